@@ -1,0 +1,28 @@
+// Particle–collider response by backtracking to the time of impact (ERRATA item 6):
+// the straight segment a particle travels in a step is intersected with each collider,
+// the velocity at the impact is reflected (normal part scaled by -restitution,
+// tangential part reduced by Coulomb friction), and the rest of the step is replayed from
+// the impact point with the step's mean acceleration. Nothing tunnels at any speed.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "drape/scene.hpp"
+
+namespace drape::reference {
+
+template <typename Real>
+struct ParticleMotion {
+  using V3 = Eigen::Matrix<Real, 3, 1>;
+  V3 x0, v0;  // at the start of the (remaining) step
+  V3 x1, v1;  // at its end, as the integrator left them
+};
+
+// Resolves up to a few successive impacts within one step of length dt for a particle of
+// radius r; writes the corrected end state into motion.x1 / motion.v1.
+template <typename Real>
+void resolve_collider_impacts(ParticleMotion<Real>& motion, Real r, Real dt, const std::vector<Plane>& planes,
+                              const std::vector<Sphere>& spheres);
+
+}  // namespace drape::reference

@@ -1,0 +1,357 @@
+#include "cpu_reference/cpu_backend.hpp"
+
+#include <omp.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "backends/registry.hpp"
+#include "cpu_reference/collide.hpp"
+#include "cpu_reference/cpu_vector.hpp"
+#include "cpu_reference/rng.hpp"
+#include "cpu_reference/spring_terms.hpp"
+
+namespace drape::reference {
+namespace {
+
+template <typename Real>
+using V3 = Eigen::Matrix<Real, 3, 1>;
+
+template <typename Real>
+V3<Real> xyz(const Vec4Of<Real>& a) { return V3<Real>(a[0], a[1], a[2]); }
+
+template <typename Real>
+void set_xyz(Vec4Of<Real>& a, const V3<Real>& v) { a[0] = v[0]; a[1] = v[1]; a[2] = v[2]; }
+
+// Reductions are summed in fixed chunks, then over chunks in order, so that the result
+// is the same bit for bit whatever the number of threads.
+constexpr std::int64_t kReductionChunk = 4096;
+
+template <typename Fn>
+double chunked_sum(std::int64_t n, Fn&& term) {
+  const std::int64_t chunks = (n + kReductionChunk - 1) / kReductionChunk;
+  std::vector<double> partial(static_cast<std::size_t>(chunks), 0.0);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t c = 0; c < chunks; ++c) {
+    double s = 0.0;
+    const std::int64_t end = std::min(n, (c + 1) * kReductionChunk);
+    for (std::int64_t i = c * kReductionChunk; i < end; ++i) s += term(i);
+    partial[static_cast<std::size_t>(c)] = s;
+  }
+  double total = 0.0;
+  for (double p : partial) total += p;
+  return total;
+}
+
+}  // namespace
+
+template <typename Real>
+std::string CpuBackend<Real>::device() const {
+  return "CPU reference (Eigen, OpenMP, " + std::to_string(omp_get_max_threads()) + " threads)";
+}
+
+template <typename Real>
+Precision CpuBackend<Real>::precision() const {
+  return sizeof(Real) == 4 ? Precision::Float32 : Precision::Float64;
+}
+
+template <typename Real>
+void CpuBackend<Real>::initialize(const SystemDesc& desc) {
+  desc_ = desc;
+  radius_.assign(desc.radius.begin(), desc.radius.end());
+  radius_.resize(static_cast<std::size_t>(desc.capacity), Real(0));
+}
+
+template <typename Real>
+std::unique_ptr<DeviceVector> CpuBackend<Real>::allocate(std::int64_t size) {
+  return std::make_unique<CpuVector<Real>>(size);
+}
+
+template <typename Real>
+void CpuBackend<Real>::upload(DeviceVector& dst, const std::vector<Real4>& src) {
+  auto& d = as_cpu<Real>(dst).data;
+  d.resize(src.size());
+  for (std::size_t i = 0; i < src.size(); ++i)
+    for (int k = 0; k < 4; ++k) d[i][k] = static_cast<Real>(src[i][k]);
+}
+
+template <typename Real>
+void CpuBackend<Real>::download(const DeviceVector& src, std::vector<Real4>& dst) {
+  const auto& s = as_cpu<Real>(src).data;
+  dst.resize(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (int k = 0; k < 4; ++k) dst[i][k] = static_cast<double>(s[i][k]);
+}
+
+template <typename Real>
+void CpuBackend<Real>::copy(DeviceVector& dst, const DeviceVector& src) {
+  as_cpu<Real>(dst).data = as_cpu<Real>(src).data;
+}
+
+template <typename Real>
+void CpuBackend<Real>::combine(DeviceVector& out, const DeviceVector& base, const std::vector<double>& coef,
+                               const std::vector<const DeviceVector*>& terms) {
+  auto& o = as_cpu<Real>(out).data;
+  const auto& b = as_cpu<Real>(base).data;
+  std::vector<const Vec4Of<Real>*> t;
+  std::vector<Real> c;
+  for (std::size_t k = 0; k < terms.size(); ++k) {
+    t.push_back(as_cpu<Real>(*terms[k]).data.data());
+    c.push_back(static_cast<Real>(coef[k]));
+  }
+  const std::int64_t n = static_cast<std::int64_t>(b.size());
+  o.resize(b.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    Vec4Of<Real> r = b[i];
+    for (std::size_t k = 0; k < t.size(); ++k)
+      for (int d = 0; d < 3; ++d) r[d] += c[k] * t[k][i][d];
+    o[i] = r;
+  }
+}
+
+template <typename Real>
+double CpuBackend<Real>::dot(const DeviceVector& a, const DeviceVector& b) {
+  const auto& x = as_cpu<Real>(a).data;
+  const auto& y = as_cpu<Real>(b).data;
+  return chunked_sum(static_cast<std::int64_t>(x.size()), [&](std::int64_t i) {
+    return double(x[i][0]) * y[i][0] + double(x[i][1]) * y[i][1] + double(x[i][2]) * y[i][2];
+  });
+}
+
+template <typename Real>
+double CpuBackend<Real>::scaled_max_error(const DeviceVector& err, const DeviceVector& y0, const DeviceVector& y1) {
+  const auto& e = as_cpu<Real>(err).data;
+  const auto& a = as_cpu<Real>(y0).data;
+  const auto& b = as_cpu<Real>(y1).data;
+  double m = 0.0;
+  const std::int64_t n = static_cast<std::int64_t>(e.size());
+#pragma omp parallel for reduction(max : m) schedule(static)
+  for (std::int64_t i = 0; i < n; ++i)
+    for (int d = 0; d < 3; ++d) {
+      const double scale = 1.0 + std::max(std::abs(double(a[i][d])), std::abs(double(b[i][d])));
+      const double r = std::abs(double(e[i][d])) / scale;
+      m = std::isnan(r) ? std::numeric_limits<double>::infinity() : std::max(m, r);
+    }
+  return m;
+}
+
+template <typename Real>
+void CpuBackend<Real>::kick_drift(DeviceVector& state_vec, const DeviceVector& deriv_vec, double h_kick,
+                                  double h_drift) {
+  auto& s = as_cpu<Real>(state_vec).data;
+  const auto& d = as_cpu<Real>(deriv_vec).data;
+  const std::int64_t n = desc_.capacity;
+  const Real hk = Real(h_kick), hd = Real(h_drift);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;
+    for (int k = 0; k < 3; ++k) {
+      s[n + i][k] += hk * d[n + i][k];
+      s[i][k] += hd * s[n + i][k];
+    }
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& deriv_vec) {
+  const auto& s = as_cpu<Real>(state_vec).data;
+  auto& d = as_cpu<Real>(deriv_vec).data;
+  const std::int64_t n = desc_.capacity;
+  d.resize(s.size());
+  const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
+  const Real drag = Real(desc_.drag);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const auto& xi = s[i];
+    const auto& vi = s[n + i];
+    if (xi[3] == Real(0) || vi[3] == Real(0)) {  // pinned or dead: no motion
+      d[i] = {0, 0, 0, 0};
+      d[n + i] = {0, 0, 0, 0};
+      continue;
+    }
+    const V3<Real> v = xyz(vi);
+    V3<Real> force = V3<Real>::Zero();
+    for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
+      const SpringLink& L = desc_.links[static_cast<std::size_t>(k)];
+      force += spring_force<Real>(xyz(xi), v, xyz(s[L.other]), xyz(s[n + L.other]), L);
+    }
+    const V3<Real> a = g - drag * v + xi[3] * force;
+    d[i] = {vi[0], vi[1], vi[2], 0};
+    d[n + i] = {a[0], a[1], a[2], 0};
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::collide(const DeviceVector& before_vec, DeviceVector& after_vec, double dt) {
+  if (desc_.planes.empty() && desc_.spheres.empty()) return;
+  const auto& b = as_cpu<Real>(before_vec).data;
+  auto& a = as_cpu<Real>(after_vec).data;
+  const std::int64_t n = desc_.capacity;
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (a[i][3] == Real(0) || a[n + i][3] == Real(0)) continue;  // pinned or dead
+    ParticleMotion<Real> mo{xyz(b[i]), xyz(b[n + i]), xyz(a[i]), xyz(a[n + i])};
+    resolve_collider_impacts<Real>(mo, radius_[i], Real(dt), desc_.planes, desc_.spheres);
+    set_xyz(a[i], mo.x1);
+    set_xyz(a[n + i], mo.v1);
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::spawn(DeviceVector& state_vec, const std::vector<SpawnRecord>& records) {
+  auto& s = as_cpu<Real>(state_vec).data;
+  const std::int64_t n = desc_.capacity;
+  for (const SpawnRecord& rec : records) {
+    const Emitter& em = desc_.emitters[static_cast<std::size_t>(rec.emitter)];
+    const auto u = random_uniform4(em.seed, static_cast<std::uint32_t>(rec.emitter), rec.index, kRngPurposeEmit);
+    // Uniform direction on the spherical cap of half-angle spread around `direction`.
+    const Real pi = Real(3.14159265358979323846);
+    const Real cos_spread = std::cos(Real(em.spread_deg) * pi / Real(180));
+    const Real cos_a = Real(1) - Real(u[0]) * (Real(1) - cos_spread);
+    const Real sin_a = std::sqrt(std::max(Real(0), Real(1) - cos_a * cos_a));
+    const Real phi = Real(2) * pi * Real(u[1]);
+    const V3<Real> axis(Real(em.direction[0]), Real(em.direction[1]), Real(em.direction[2]));
+    const V3<Real> helper = std::abs(axis[0]) < Real(0.9) ? V3<Real>(1, 0, 0) : V3<Real>(0, 1, 0);
+    const V3<Real> t = axis.cross(helper).normalized();
+    const V3<Real> bt = axis.cross(t);
+    const V3<Real> dir = cos_a * axis + sin_a * (std::cos(phi) * t + std::sin(phi) * bt);
+    const V3<Real> v = Real(em.speed) * dir;
+    s[rec.slot] = {Real(em.position[0]), Real(em.position[1]), Real(em.position[2]), Real(1) / Real(em.mass)};
+    s[n + rec.slot] = {v[0], v[1], v[2], Real(1)};
+    radius_[rec.slot] = Real(em.radius);
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::kill(DeviceVector& state_vec, const std::vector<std::int32_t>& slots) {
+  auto& s = as_cpu<Real>(state_vec).data;
+  const std::int64_t n = desc_.capacity;
+  for (std::int32_t slot : slots) s[n + slot] = {0, 0, 0, 0};
+}
+
+template <typename Real>
+InstabilityReport CpuBackend<Real>::find_unstable(const DeviceVector& state_vec, const Vec3& center, double limit) {
+  const auto& s = as_cpu<Real>(state_vec).data;
+  const std::int64_t n = desc_.capacity;
+  InstabilityReport rep;
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (s[n + i][3] == Real(0)) continue;
+    bool finite = true;
+    for (int d = 0; d < 3; ++d) finite = finite && std::isfinite(s[i][d]) && std::isfinite(s[n + i][d]);
+    if (!finite) return {i, true};
+    const double dx = double(s[i][0]) - center[0], dy = double(s[i][1]) - center[1], dz = double(s[i][2]) - center[2];
+    if (dx * dx + dy * dy + dz * dz > limit * limit) return {i, false};
+  }
+  return rep;
+}
+
+// ---- implicit Euler ------------------------------------------------------------------
+
+template <typename Real>
+void CpuBackend<Real>::implicit_matvec(const DeviceVector& state_vec, double h, const DeviceVector& in_vec,
+                                       DeviceVector& out_vec) {
+  const auto& s = as_cpu<Real>(state_vec).data;
+  const auto& p = as_cpu<Real>(in_vec).data;
+  auto& o = as_cpu<Real>(out_vec).data;
+  const std::int64_t n = desc_.capacity;
+  o.resize(p.size());
+  const Real hr = Real(h), drag = Real(desc_.drag);
+  auto is_free = [&](std::int64_t j) { return s[j][3] != Real(0) && s[n + j][3] != Real(0); };
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (!is_free(i)) {
+      o[i] = p[i];
+      continue;
+    }
+    const V3<Real> pi = xyz(p[i]);
+    V3<Real> r = (Real(1) + hr * drag) / s[i][3] * pi;
+    for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
+      const SpringLink& L = desc_.links[static_cast<std::size_t>(k)];
+      const V3<Real> pj = is_free(L.other) ? xyz(p[L.other]) : V3<Real>::Zero();
+      r += spring_system_block<Real>(xyz(s[i]), xyz(s[L.other]), L, hr) * (pi - pj);
+    }
+    o[i] = {r[0], r[1], r[2], 0};
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::implicit_rhs(const DeviceVector& state_vec, double h, DeviceVector& rhs_vec) {
+  const auto& s = as_cpu<Real>(state_vec).data;
+  auto& o = as_cpu<Real>(rhs_vec).data;
+  const std::int64_t n = desc_.capacity;
+  o.assign(static_cast<std::size_t>(n), {0, 0, 0, 0});
+  const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
+  const Real hr = Real(h), drag = Real(desc_.drag);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;
+    const Real m = Real(1) / s[i][3];
+    const V3<Real> v = xyz(s[n + i]);
+    V3<Real> f = m * (g - drag * v);
+    for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
+      const SpringLink& L = desc_.links[static_cast<std::size_t>(k)];
+      const V3<Real> xj = xyz(s[L.other]), vj = xyz(s[n + L.other]);
+      f += spring_force<Real>(xyz(s[i]), v, xj, vj, L);
+      // h ∂f/∂x v: the filtered stiffness block acts on the relative velocity.
+      f -= hr * spring_stiffness_block<Real>(xyz(s[i]), xj, L) * (v - vj);
+    }
+    const V3<Real> r = hr * f;
+    o[i] = {r[0], r[1], r[2], 0};
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::implicit_precondition(const DeviceVector& state_vec, double h, const DeviceVector& in_vec,
+                                             DeviceVector& out_vec) {
+  const auto& s = as_cpu<Real>(state_vec).data;
+  const auto& p = as_cpu<Real>(in_vec).data;
+  auto& o = as_cpu<Real>(out_vec).data;
+  const std::int64_t n = desc_.capacity;
+  o.resize(p.size());
+  const Real hr = Real(h), drag = Real(desc_.drag);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) {
+      o[i] = {0, 0, 0, 0};
+      continue;
+    }
+    Eigen::Matrix<Real, 3, 3> block = (Real(1) + hr * drag) / s[i][3] * Eigen::Matrix<Real, 3, 3>::Identity();
+    for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
+      const SpringLink& L = desc_.links[static_cast<std::size_t>(k)];
+      block += spring_system_block<Real>(xyz(s[i]), xyz(s[L.other]), L, hr);
+    }
+    const V3<Real> r = block.inverse() * xyz(p[i]);
+    o[i] = {r[0], r[1], r[2], 0};
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::implicit_update(DeviceVector& state_vec, const DeviceVector& dv_vec, double h) {
+  auto& s = as_cpu<Real>(state_vec).data;
+  const auto& dv = as_cpu<Real>(dv_vec).data;
+  const std::int64_t n = desc_.capacity;
+  const Real hr = Real(h);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;
+    for (int d = 0; d < 3; ++d) {
+      s[n + i][d] += dv[i][d];
+      s[i][d] += hr * s[n + i][d];
+    }
+  }
+}
+
+template class CpuBackend<float>;
+template class CpuBackend<double>;
+
+}  // namespace drape::reference
+
+namespace drape {
+std::unique_ptr<Backend> make_cpu_backend(Precision precision) {
+  if (precision == Precision::Float32) return std::make_unique<reference::CpuBackend<float>>();
+  return std::make_unique<reference::CpuBackend<double>>();
+}
+}  // namespace drape

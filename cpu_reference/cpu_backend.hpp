@@ -1,0 +1,48 @@
+// The `cpu` backend: the oracle every other backend is compared with, and the CPU
+// fallback. Plain C++ with Eigen, parallel over particles with OpenMP. It is written
+// independently of kernels/ so that a bug in a kernel is not also a bug in its oracle.
+#pragma once
+
+#include <memory>
+
+#include "backends/backend.hpp"
+
+namespace drape::reference {
+
+template <typename Real>
+class CpuBackend final : public Backend {
+ public:
+  std::string name() const override { return "cpu"; }
+  std::string device() const override;
+  Precision precision() const override;
+  void initialize(const SystemDesc& desc) override;
+
+  std::unique_ptr<DeviceVector> allocate(std::int64_t size) override;
+  void upload(DeviceVector& dst, const std::vector<Real4>& src) override;
+  void download(const DeviceVector& src, std::vector<Real4>& dst) override;
+  void copy(DeviceVector& dst, const DeviceVector& src) override;
+
+  void combine(DeviceVector& out, const DeviceVector& base, const std::vector<double>& coef,
+               const std::vector<const DeviceVector*>& terms) override;
+  double dot(const DeviceVector& a, const DeviceVector& b) override;
+  double scaled_max_error(const DeviceVector& err, const DeviceVector& y0, const DeviceVector& y1) override;
+
+  void kick_drift(DeviceVector& state, const DeviceVector& deriv, double h_kick, double h_drift) override;
+  void derivative(const DeviceVector& state, DeviceVector& deriv) override;
+  void collide(const DeviceVector& before, DeviceVector& after, double dt) override;
+  void spawn(DeviceVector& state, const std::vector<SpawnRecord>& records) override;
+  void kill(DeviceVector& state, const std::vector<std::int32_t>& slots) override;
+  InstabilityReport find_unstable(const DeviceVector& state, const Vec3& center, double limit) override;
+
+  void implicit_matvec(const DeviceVector& state, double h, const DeviceVector& in, DeviceVector& out) override;
+  void implicit_rhs(const DeviceVector& state, double h, DeviceVector& rhs) override;
+  void implicit_precondition(const DeviceVector& state, double h, const DeviceVector& in,
+                             DeviceVector& out) override;
+  void implicit_update(DeviceVector& state, const DeviceVector& dv, double h) override;
+
+ private:
+  SystemDesc desc_;
+  std::vector<Real> radius_;
+};
+
+}  // namespace drape::reference

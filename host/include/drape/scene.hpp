@@ -1,0 +1,126 @@
+// Scene description: what a simulation contains, independent of how it is stored on a
+// device. Filled by the JSON parser (drape/scene_io.hpp) or built in code by a host
+// program. All quantities are SI. Particle groups are already expanded to explicit
+// point lists (lattice and file sources are resolved by the parser).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace drape {
+
+using Vec3 = std::array<double, 3>;
+
+enum class BackendKind { Auto, Cpu, OpenCL, Cuda };
+enum class Precision { Float32, Float64 };
+enum class Integrator {
+  ExplicitEuler,
+  SymplecticEuler,  // velocity first: v += h a(x, v); x += h v
+  Verlet,           // velocity Verlet (kick-drift-kick)
+  Rk4,
+  Dopri5,           // Dormand–Prince 5(4), FSAL
+  CashKarp,         // Cash–Karp 5(4) (the table printed on the slides)
+  ImplicitEuler,    // linearised backward Euler (Baraff–Witkin), solved by CG
+};
+enum class AdaptiveMethod { Embedded, StepDoubling };
+
+struct AdaptiveSettings {
+  bool enabled = false;
+  AdaptiveMethod method = AdaptiveMethod::Embedded;
+  double tolerance = 1e-6;
+  double min_dt = 1e-9;
+  double max_dt = 1e300;  // default: unbounded (clamped to frame spacing anyway)
+};
+
+struct TimeSettings {
+  double dt = 0.0;                   // required; with adaptive on: the first step
+  std::optional<std::int64_t> steps;  // exactly one of steps / duration
+  std::optional<double> duration;
+  std::int64_t output_every = 1;      // steps between frames (fixed stepping)
+  std::optional<double> frame_dt;     // seconds between frames (replaces output_every)
+  Integrator integrator = Integrator::SymplecticEuler;
+  AdaptiveSettings adaptive;
+  // Implicit Euler's conjugate-gradient solve.
+  double cg_tolerance = 1e-8;         // relative residual
+  std::int64_t cg_max_iterations = 500;
+};
+
+struct ParticleGroup {
+  std::vector<Vec3> positions;
+  std::vector<Vec3> velocities;  // empty: all zero; else one per position
+  double mass = 0.0;             // per particle, > 0
+  double radius = 0.0;           // >= 0
+  bool pinned = false;
+};
+
+struct Spring {
+  std::int64_t a = 0, b = 0;  // particle ids
+  double stiffness = 0.0;     // N/m
+  double damping = 0.0;       // N·s/m along the spring
+  std::optional<double> rest_length;  // default: initial distance
+};
+
+struct Plane {
+  Vec3 point{0, 0, 0};
+  Vec3 normal{0, 1, 0};  // normalised by the parser
+  double restitution = 0.0;
+  double friction = 0.0;
+};
+
+struct Sphere {
+  Vec3 center{0, 0, 0};
+  double radius = 1.0;
+  double restitution = 0.0;
+  double friction = 0.0;
+};
+
+struct Emitter {
+  Vec3 position{0, 0, 0};
+  Vec3 direction{0, 1, 0};  // normalised by the parser
+  double speed = 0.0;
+  double spread_deg = 0.0;  // half-angle of the emission cone
+  double rate = 0.0;        // particles per second
+  double lifetime = 1.0;    // seconds
+  std::int64_t max_particles = 0;  // live particles at most
+  double mass = 0.0;
+  double radius = 0.0;
+  std::uint64_t seed = 0;
+};
+
+struct Scene {
+  std::string name;
+  BackendKind backend = BackendKind::Auto;
+  Precision precision = Precision::Float64;
+  TimeSettings time;
+  Vec3 gravity{0, -9.81, 0};
+  double drag = 0.0;  // 1/s: acceleration -drag * v
+  std::vector<ParticleGroup> particles;
+  std::vector<Spring> springs;
+  std::vector<Plane> planes;
+  std::vector<Sphere> spheres;
+  std::vector<Emitter> emitters;
+
+  // Number of declared (non-emitted) particles.
+  std::int64_t declared_particle_count() const {
+    std::int64_t n = 0;
+    for (const auto& g : particles) n += static_cast<std::int64_t>(g.positions.size());
+    return n;
+  }
+};
+
+// Hard limits: a scene over these is refused before anything is allocated.
+inline constexpr std::int64_t kMaxParticles = 200'000'000;
+inline constexpr std::int64_t kMaxSprings = 1'000'000'000;
+inline constexpr std::int64_t kMaxColliders = 4096;
+inline constexpr std::int64_t kMaxEmitters = 1024;
+inline constexpr std::int64_t kMaxSteps = 1'000'000'000'000;
+
+const char* to_string(BackendKind);
+const char* to_string(Precision);
+const char* to_string(Integrator);
+const char* to_string(AdaptiveMethod);
+
+}  // namespace drape

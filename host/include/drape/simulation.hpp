@@ -1,0 +1,79 @@
+// drape's C++ API: build a Scene (from JSON or in code), create a Simulation on a
+// backend, step it, read the particles back in id order.
+//
+//   drape::Simulation sim(drape::load_scene_file("scene.json"));
+//   while (!sim.done()) { sim.advance(); if (sim.frame_due()) use(sim.particles()); }
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "drape/error.hpp"
+#include "drape/scene.hpp"
+
+namespace drape {
+
+struct RunOptions {
+  std::optional<BackendKind> backend;    // overrides scene.backend
+  std::optional<Precision> precision;    // overrides scene.precision
+  std::optional<std::int64_t> steps;     // overrides time.steps / time.duration (fixed
+                                         // stepping); caps the step count when adaptive
+};
+
+// Live particles in ascending id order.
+struct ParticleSnapshot {
+  std::vector<std::int64_t> ids;
+  std::vector<Vec3> positions;
+  std::vector<Vec3> velocities;
+  std::vector<double> radii;
+};
+
+struct SimulationStats {
+  std::int64_t step = 0;
+  double time = 0.0;
+  double dt = 0.0;  // the last step taken (the first step before any)
+  double kinetic_energy = 0.0;
+  double potential_energy = 0.0;  // gravity + springs
+  Vec3 momentum{0, 0, 0};
+  double max_speed = 0.0;
+  std::int64_t particles = 0;            // alive
+  std::int64_t force_evaluations = 0;    // cumulative
+  std::vector<std::pair<std::string, double>> stage_seconds;  // since the last stats() call
+  std::int64_t cg_iterations = 0;        // since the last stats() call (implicit Euler)
+  double cg_residual = 0.0;              // largest final relative residual since then
+};
+
+class Simulation {
+ public:
+  explicit Simulation(const Scene& scene, const RunOptions& options = {});
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  std::string backend_name() const;
+  std::string device() const;
+  Precision precision() const;
+  const Scene& scene() const;
+  // The stages this scene runs, in order, with what each does ("integrate: rk4 ...").
+  std::vector<std::string> stage_list() const;
+
+  bool done() const;       // the run has reached its last step
+  void advance();          // one accepted step; throws UnstableError (exit 3)
+  bool frame_due() const;  // the last step ended on a frame (or is the final state)
+  std::int64_t step_index() const;
+  double time() const;
+
+  ParticleSnapshot particles() const;
+  SimulationStats stats();  // also restarts the per-frame stage timers and CG counters
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace drape

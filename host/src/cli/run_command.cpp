@@ -1,0 +1,145 @@
+// `drape run`: load the scene, prepare the output folder, step, write frames and stats.
+#include <fmt/format.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+
+#include "cli/commands.hpp"
+#include "cli/progress.hpp"
+#include "drape/scene_io.hpp"
+#include "drape/simulation.hpp"
+#include "output/frame_sink.hpp"
+#include "output/output_dir.hpp"
+#include "output/stats_writer.hpp"
+
+namespace drape::cli {
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+extern "C" void on_interrupt(int) { g_interrupted.store(true); }
+
+BackendKind backend_from(const std::string& s) {
+  if (s == "cpu") return BackendKind::Cpu;
+  if (s == "opencl") return BackendKind::OpenCL;
+  if (s == "cuda") return BackendKind::Cuda;
+  return BackendKind::Auto;
+}
+
+FrameData frame_from(const ParticleSnapshot& p, std::int64_t index, std::int64_t step, double time) {
+  FrameData f;
+  f.index = index;
+  f.step = step;
+  f.time = time;
+  f.ids = p.ids;
+  f.positions = p.positions;
+  f.velocities = p.velocities;
+  f.radii = p.radii;
+  return f;
+}
+
+FrameStats frame_stats_from(const SimulationStats& s, const Scene& scene) {
+  FrameStats f;
+  f.step = s.step;
+  f.time = s.time;
+  f.dt = s.dt;
+  f.kinetic_energy = s.kinetic_energy;
+  f.potential_energy = s.potential_energy;
+  f.momentum = s.momentum;
+  f.max_speed = s.max_speed;
+  f.particles = s.particles;
+  f.force_evaluations = s.force_evaluations;
+  f.stage_seconds = s.stage_seconds;
+  if (scene.time.integrator == Integrator::ImplicitEuler)
+    f.extra = {{"cg_iterations", s.cg_iterations}, {"cg_residual", s.cg_residual}};
+  return f;
+}
+
+Scene load(const RunArguments& args) {
+  if (args.scene_path.empty()) return parse_scene(default_scene_text(), "fountain");
+  return load_scene_file(args.scene_path);
+}
+
+class Run {
+ public:
+  explicit Run(const RunArguments& args) : args_(args) {}
+
+  int execute() {
+    const Scene scene = load(args_);
+    RunOptions options;
+    if (!args_.backend.empty()) options.backend = backend_from(args_.backend);
+    if (args_.precision == "float32") options.precision = Precision::Float32;
+    if (args_.precision == "float64") options.precision = Precision::Float64;
+    options.steps = args_.steps;
+    const FrameFormat format = parse_frame_format(args_.format);
+    prepare_output_dir(args_.out_dir, args_.overwrite);
+
+    Simulation sim(scene, options);
+    if (args_.verbose) {
+      fmt::print("scene {}: backend {} ({}), precision {}\nstages:\n", scene.name, sim.backend_name(), sim.device(),
+                 to_string(sim.precision()));
+      for (const auto& s : sim.stage_list()) fmt::print("  {}\n", s);
+    }
+    FrameSink frames(args_.out_dir, format);
+    StatsWriter stats(args_.out_dir, sim.backend_name(), sim.device(), to_string(sim.precision()));
+    std::int64_t frame_index = 0;
+    auto write_frame = [&] {
+      if (format != FrameFormat::None) frames.write(frame_from(sim.particles(), frame_index, sim.step_index(), sim.time()));
+      stats.add(frame_stats_from(sim.stats(), scene));
+      stats.flush();
+      ++frame_index;
+    };
+
+    std::signal(SIGINT, on_interrupt);
+    ProgressBar progress(!args_.quiet);
+    const double end = scene.time.duration.value_or(0.0);
+    const std::int64_t total_steps = args_.steps.value_or(scene.time.steps.value_or(0));
+    write_frame();
+    try {
+      while (!sim.done()) {
+        if (g_interrupted.load()) {
+          progress.finish();
+          fmt::print(stderr, "drape: interrupted at step {} (t = {:g} s); {} frame(s) and stats.json written to {}\n",
+                     sim.step_index(), sim.time(), frame_index, args_.out_dir);
+          return static_cast<int>(ExitCode::Interrupted);
+        }
+        sim.advance();
+        if (sim.frame_due()) write_frame();
+        const double fraction = total_steps > 0 ? double(sim.step_index()) / double(total_steps)
+                                                : (end > 0 ? sim.time() / end : 0.0);
+        progress.update(fraction, fmt::format("step {}, t = {:.4g} s", sim.step_index(), sim.time()));
+      }
+    } catch (const UnstableError&) {
+      progress.finish();
+      stats.flush();
+      throw;
+    }
+    progress.finish();
+    if (!args_.quiet)
+      fmt::print("drape: {} steps, t = {:g} s, {} frame(s) written to {}\n", sim.step_index(), sim.time(),
+                 frame_index, args_.out_dir);
+    return 0;
+  }
+
+ private:
+  const RunArguments& args_;
+};
+
+}  // namespace
+
+int run_command(const RunArguments& args) {
+  try {
+    return Run(args).execute();
+  } catch (const Error& e) {
+    fmt::print(stderr, "drape: error: {}\n", e.what());
+    return static_cast<int>(e.code());
+  } catch (const std::bad_alloc&) {
+    fmt::print(stderr, "drape: error: out of host memory; try a smaller scene\n");
+    return static_cast<int>(ExitCode::Failure);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "drape: error: {}\n", e.what());
+    return static_cast<int>(ExitCode::Failure);
+  }
+}
+
+}  // namespace drape::cli

@@ -1,0 +1,25 @@
+#include <fmt/format.h>
+
+#include "cli/commands.hpp"
+#include "drape/scene_io.hpp"
+
+namespace drape::cli {
+
+int validate_command(const std::string& scene_path) {
+  try {
+    const Scene scene = load_scene_file(scene_path);
+    std::int64_t emitted = 0;
+    for (const auto& e : scene.emitters) emitted += e.max_particles;
+    fmt::print("{}: valid scene \"{}\": {} particle(s), {} spring(s), {} plane(s), {} sphere(s), {} emitter(s) "
+               "(up to {} emitted), integrator {}, backend {}, precision {}\n",
+               scene_path, scene.name, scene.declared_particle_count(), scene.springs.size(), scene.planes.size(),
+               scene.spheres.size(), scene.emitters.size(), emitted, to_string(scene.time.integrator),
+               to_string(scene.backend), to_string(scene.precision));
+    return 0;
+  } catch (const Error& e) {
+    fmt::print(stderr, "drape: error: {}\n", e.what());
+    return static_cast<int>(e.code());
+  }
+}
+
+}  // namespace drape::cli

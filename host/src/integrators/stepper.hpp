@@ -1,0 +1,74 @@
+// One step of every time integrator, written once over the Backend's vector operations.
+//
+// A step maps a state vector u0 (positions then velocities, see backends/backend.hpp) to
+// u1 over a step h; the embedded pairs also return their error estimate. Collisions,
+// emission and step-size control are the pipeline's business, not the stepper's.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "backends/backend.hpp"
+#include "drape/scene.hpp"
+#include "integrators/tableau.hpp"
+
+namespace drape {
+
+struct StepCounters {
+  std::int64_t force_evaluations = 0;  // right-hand-side evaluations (a reused FSAL stage is not counted)
+  std::int64_t cg_iterations = 0;
+  double cg_residual = 0.0;            // largest final relative residual
+  std::int64_t cg_failures = 0;        // solves that stopped at the iteration limit
+};
+
+struct StepperOptions {
+  Integrator integrator = Integrator::SymplecticEuler;
+  std::int64_t size = 0;                  // entries of a state vector (2N)
+  bool velocity_dependent_forces = false;  // drag or spring damping present
+  double cg_tolerance = 1e-8;
+  std::int64_t cg_max_iterations = 500;
+};
+
+class Stepper {
+ public:
+  Stepper(Backend& backend, const StepperOptions& options);
+
+  // Order of the propagated solution (1 for the Euler schemes, 2 verlet, 4 rk4, 5 pairs).
+  int order() const;
+  bool has_embedded_error() const;
+  // Order of the lower member of an embedded pair (the controller's exponent).
+  int error_order() const;
+
+  // u1 = step of u0 over h. u1 must not alias u0. When `error` is given (embedded pairs
+  // only) it receives the difference between the pair's two solutions.
+  void step(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& counters,
+            DeviceVector* error = nullptr);
+
+  // The cached derivative at u0 (FSAL stage, verlet's acceleration) is valid only while
+  // u0 is exactly the last accepted result; the pipeline calls this after it changes the
+  // state (collisions, emission, a rejected step's retry keeps it valid).
+  void invalidate_cache() { cache_valid_ = false; }
+  // Marks `u1` of the last step() as the new u0 (accepting it).
+  void accept();
+
+ private:
+  void explicit_euler(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c);
+  void symplectic_euler(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c);
+  void verlet(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c);
+  void runge_kutta(const ButcherTableau& t, const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c,
+                   DeviceVector* error);
+  void implicit_euler(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c);
+  void derivative_at_start(const DeviceVector& u0, DeviceVector& k, StepCounters& c);
+
+  Backend& backend_;
+  StepperOptions options_;
+  std::vector<std::unique_ptr<DeviceVector>> stages_;  // k_1 .. k_s (state-sized)
+  std::unique_ptr<DeviceVector> scratch_;              // stage argument (state-sized)
+  std::unique_ptr<DeviceVector> cached_derivative_;    // F(u0) when cache_valid_
+  bool cache_valid_ = false;
+  bool pending_cache_ = false;  // the last step computed F(u1) (FSAL / verlet)
+  // Velocity-sized vectors of the conjugate-gradient solve.
+  std::vector<std::unique_ptr<DeviceVector>> cg_;
+};
+
+}  // namespace drape

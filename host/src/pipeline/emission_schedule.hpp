@@ -1,0 +1,50 @@
+// Host-side bookkeeping of emitters: when each emission happens, which slot it takes,
+// which id it gets, and when it dies. Everything here is known on the host without
+// reading the device back (deaths are emission time + lifetime), so emission costs one
+// small upload per step. Emission k of an emitter of rate r happens at t = (k + 1) / r.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <vector>
+
+#include "backends/backend.hpp"
+#include "drape/scene.hpp"
+
+namespace drape {
+
+class EmissionSchedule {
+ public:
+  // Emitter e owns slots [first_slot + Σ_{f<e} max_f, ... + max_e).
+  EmissionSchedule(const std::vector<Emitter>& emitters, std::int64_t first_slot, std::int64_t first_id);
+
+  struct Update {
+    std::vector<std::int32_t> killed;
+    std::vector<SpawnRecord> spawned;
+    std::vector<std::int64_t> spawned_ids;  // parallel to spawned
+    bool empty() const { return killed.empty() && spawned.empty(); }
+  };
+
+  // Deaths and births in (t0, t1], births in emission order (time, then emitter).
+  Update advance(double t0, double t1);
+
+  std::int64_t slot_count() const { return slot_count_; }
+  std::int64_t live_count() const;
+
+ private:
+  struct Live {
+    std::int32_t slot;
+    double death;
+  };
+  struct State {
+    Emitter emitter;
+    std::uint64_t next_index = 0;
+    std::deque<Live> live;  // in emission (= death) order
+    std::vector<std::int32_t> free_slots;  // lowest slot at the back
+  };
+  std::vector<State> states_;
+  std::int64_t next_id_;
+  std::int64_t slot_count_ = 0;
+};
+
+}  // namespace drape

@@ -1,0 +1,366 @@
+// The pipeline: owns the backend, the state vectors, the stepper and the emission
+// schedule, and runs only the stages the scene needs.
+#include "drape/simulation.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "backends/registry.hpp"
+#include "integrators/stepper.hpp"
+#include "pipeline/emission_schedule.hpp"
+#include "pipeline/stage_timer.hpp"
+#include "pipeline/system_builder.hpp"
+
+namespace drape {
+
+struct Simulation::Impl {
+  Scene scene;
+  std::unique_ptr<Backend> backend;
+  SystemLayout layout;
+  std::int64_t n = 0;  // slots
+  std::unique_ptr<DeviceVector> state, next, error, half, scratch;
+  std::unique_ptr<Stepper> stepper;
+  std::unique_ptr<EmissionSchedule> emission;
+  std::vector<std::int64_t> slot_id;  // -1: unused slot
+  StageTimer timer;
+  std::size_t stage_integrate = 0, stage_collide = 0, stage_emit = 0, stage_check = 0;
+  bool has_colliders = false, has_emitters = false;
+
+  // Time control.
+  bool adaptive = false;
+  std::optional<std::int64_t> step_limit;  // fixed-steps mode, or --steps cap
+  std::optional<double> end_time;          // duration mode
+  double dt_nominal = 0.0;                 // fixed dt, or the controller's proposal
+  double last_dt = 0.0;
+  std::int64_t step = 0;
+  double t = 0.0;
+  std::int64_t frames_written = 1;  // the initial frame
+  std::int64_t steps_since_frame = 0;
+  bool frame_is_due = true;  // the initial state
+  bool finished = false;
+
+  // Counters.
+  StepCounters counters;
+  std::int64_t cg_iterations_reported = 0;
+  double cg_residual_since_frame = 0.0;
+
+  Vec3 box_center{0, 0, 0};
+  double runaway_distance = 0.0;
+
+  Impl(const Scene& s, const RunOptions& opts)
+      : scene(s),
+        backend(create_backend(opts.backend.value_or(s.backend), opts.precision.value_or(s.precision))),
+        timer(*backend) {
+    layout = build_system(scene, backend->precision());
+    n = layout.capacity;
+    backend->initialize(layout.desc);
+    state = backend->allocate(2 * n);
+    next = backend->allocate(2 * n);
+    backend->upload(*state, layout.initial_state);
+
+    adaptive = scene.time.adaptive.enabled;
+    if (adaptive) {
+      error = backend->allocate(2 * n);
+      if (scene.time.adaptive.method == AdaptiveMethod::StepDoubling) {
+        half = backend->allocate(2 * n);
+        scratch = backend->allocate(2 * n);
+      }
+    }
+    StepperOptions so;
+    so.integrator = scene.time.integrator;
+    so.size = 2 * n;
+    so.velocity_dependent_forces = has_velocity_dependent_forces(scene);
+    so.cg_tolerance = scene.time.cg_tolerance;
+    so.cg_max_iterations = scene.time.cg_max_iterations;
+    stepper = std::make_unique<Stepper>(*backend, so);
+
+    slot_id.assign(static_cast<std::size_t>(n), -1);
+    for (std::int64_t i = 0; i < layout.declared; ++i) slot_id[static_cast<std::size_t>(i)] = i;
+    has_emitters = !scene.emitters.empty();
+    has_colliders = !scene.planes.empty() || !scene.spheres.empty();
+    if (has_emitters) emission = std::make_unique<EmissionSchedule>(scene.emitters, layout.declared, layout.declared);
+
+    if (has_emitters) stage_emit = timer.add("emit");
+    stage_integrate = timer.add("integrate");
+    if (has_colliders) stage_collide = timer.add("collide");
+    stage_check = timer.add("check");
+
+    dt_nominal = scene.time.dt;
+    last_dt = scene.time.dt;
+    if (opts.steps) {
+      step_limit = *opts.steps;
+      if (adaptive) end_time = scene.time.duration;
+    } else if (scene.time.steps) {
+      step_limit = *scene.time.steps;
+    } else {
+      end_time = scene.time.duration;
+    }
+    for (int k = 0; k < 3; ++k) box_center[k] = 0.5 * (layout.box_min[k] + layout.box_max[k]);
+    double diag2 = 0.0;
+    for (int k = 0; k < 3; ++k) diag2 += (layout.box_max[k] - layout.box_min[k]) * (layout.box_max[k] - layout.box_min[k]);
+    const double diag = std::sqrt(diag2);
+    runaway_distance = 0.5 * diag + 1e6 * std::max(1.0, diag);
+
+    // Particles emitted at t = 0 exist in the initial frame (none with (k+1)/rate).
+  }
+
+  double frame_time(std::int64_t frame) const { return static_cast<double>(frame) * *scene.time.frame_dt; }
+
+  // The time this step must not overshoot: the end of the run, or the next frame time
+  // when frames are spaced in seconds (steps land on them exactly).
+  std::optional<double> landing_target() const {
+    std::optional<double> target = end_time;
+    if (scene.time.frame_dt && (end_time || adaptive)) {
+      const double f = frame_time(frames_written);
+      if (!target || f < *target) target = f;
+    }
+    return target;
+  }
+
+  // Chooses h and whether this step lands exactly on `target`.
+  double choose_step(bool& lands, double& target_time) const {
+    double h = dt_nominal;
+    if (adaptive) h = std::min(h, scene.time.adaptive.max_dt);
+    lands = false;
+    if (const auto target = landing_target()) {
+      const double remaining = *target - t;
+      // Land when the step would reach or pass the target, or stop a hair short of it.
+      if (h >= remaining * (1.0 - 1e-9)) {
+        h = remaining;
+        lands = true;
+        target_time = *target;
+      }
+    }
+    return h;
+  }
+
+  std::string unstable_message(std::int64_t particle, bool non_finite, const std::string& what) const {
+    return fmt::format(
+        "the run became unstable at step {} (t = {:.9g} s): particle {} {}. Remedy: a smaller time.dt "
+        "(now {:g} s), stiffer-safe time.integrator \"implicit_euler\", or an adaptive step (time.adaptive).",
+        step, t, particle, non_finite ? "has a non-finite position or velocity" : what, last_dt);
+  }
+
+  // Error norm of a candidate step relative to the tolerance (<= 1: accept).
+  double take_trial_step(double h) {
+    const double tol = scene.time.adaptive.tolerance;
+    if (!adaptive) {
+      stepper->step(*state, *next, h, counters);
+      return 0.0;
+    }
+    if (scene.time.adaptive.method == AdaptiveMethod::Embedded) {
+      stepper->step(*state, *next, h, counters, error.get());
+      return backend->scaled_max_error(*error, *state, *next) / tol;
+    }
+    // Step doubling: one step of h against two of h/2; Richardson extrapolation of the
+    // pair gains an order (ERRATA item 10).
+    const double p = stepper->order();
+    const double richardson = 1.0 / (std::pow(2.0, p) - 1.0);
+    stepper->step(*state, *scratch, h, counters);
+    stepper->step(*state, *half, 0.5 * h, counters);
+    stepper->accept();
+    stepper->step(*half, *next, 0.5 * h, counters);
+    stepper->invalidate_cache();  // the cache now belongs to a sub-step, not to *state
+    backend->combine(*error, *next, {-1.0}, {scratch.get()});
+    backend->combine(*error, *error, {richardson - 1.0}, {error.get()});  // error *= richardson
+    backend->combine(*next, *next, {1.0}, {error.get()});
+    return backend->scaled_max_error(*error, *state, *next) / tol;
+  }
+
+  double controller_factor(double err) const {
+    const double q = stepper->error_order();
+    if (err <= 0.0) return 5.0;
+    return std::clamp(0.9 * std::pow(err, -1.0 / (q + 1.0)), 0.2, 5.0);
+  }
+
+  void advance() {
+    if (finished) throw Error(ExitCode::Failure, "Simulation::advance called after the run finished");
+    bool lands = false;
+    double target = 0.0;
+    double h = choose_step(lands, target);
+    {
+      auto scope = timer.time(stage_integrate);
+      for (;;) {
+        const double err = take_trial_step(h);
+        if (!adaptive) break;
+        if (!std::isfinite(err)) {
+          h *= 0.2;
+        } else if (err <= 1.0) {
+          const double proposal = h * controller_factor(err);
+          // A step shortened to land on a frame says nothing against the previous size.
+          dt_nominal = lands ? std::max(proposal, dt_nominal) : proposal;
+          break;
+        } else {
+          h *= controller_factor(err);
+        }
+        lands = false;
+        if (h < scene.time.adaptive.min_dt)
+          throw UnstableError(fmt::format(
+              "the run became unstable at step {} (t = {:.9g} s): the adaptive step fell to {:.3g} s, below "
+              "time.adaptive.min_dt = {:g} s. Remedy: loosen time.adaptive.tolerance (now {:g}), lower min_dt, or "
+              "use time.integrator \"implicit_euler\" for stiff springs.",
+              step, t, h, scene.time.adaptive.min_dt, scene.time.adaptive.tolerance));
+        if (const auto tgt = landing_target(); tgt && h >= (*tgt - t) * (1.0 - 1e-9)) {
+          h = *tgt - t;
+          lands = true;
+          target = *tgt;
+        }
+      }
+    }
+    if (has_colliders) {
+      auto scope = timer.time(stage_collide);
+      backend->collide(*state, *next, h);
+    }
+    std::swap(state, next);
+    stepper->accept();
+    if (has_colliders) stepper->invalidate_cache();
+    const double t0 = t;
+    t = lands ? target : t + h;
+    last_dt = h;
+    ++step;
+    ++steps_since_frame;
+
+    if (has_emitters) {
+      auto scope = timer.time(stage_emit);
+      const auto up = emission->advance(t0, t);
+      if (!up.empty()) {
+        if (!up.killed.empty()) backend->kill(*state, up.killed);
+        if (!up.spawned.empty()) backend->spawn(*state, up.spawned);
+        for (auto s : up.killed) slot_id[static_cast<std::size_t>(s)] = -1;
+        for (std::size_t k = 0; k < up.spawned.size(); ++k) {
+          slot_id[static_cast<std::size_t>(up.spawned[k].slot)] = up.spawned_ids[k];
+          const Emitter& em = scene.emitters[static_cast<std::size_t>(up.spawned[k].emitter)];
+          layout.slot_mass[static_cast<std::size_t>(up.spawned[k].slot)] = em.mass;
+          layout.desc.radius[static_cast<std::size_t>(up.spawned[k].slot)] = em.radius;
+        }
+        stepper->invalidate_cache();
+      }
+    }
+    {
+      auto scope = timer.time(stage_check);
+      const InstabilityReport bad = backend->find_unstable(*state, box_center, runaway_distance);
+      if (bad.slot >= 0)
+        throw UnstableError(unstable_message(
+            slot_id[static_cast<std::size_t>(bad.slot)], bad.non_finite,
+            fmt::format("went farther than {:.3g} m from the initial bounding box", runaway_distance)));
+    }
+    update_frame_schedule();
+  }
+
+  void update_frame_schedule() {
+    finished = (step_limit && step >= *step_limit) || (end_time && t >= *end_time);
+    bool due = false;
+    if (scene.time.frame_dt) {
+      const double f = frame_time(frames_written);
+      if (t >= f * (1.0 - 1e-12)) due = true;
+    } else if (steps_since_frame >= scene.time.output_every) {
+      due = true;
+    }
+    frame_is_due = due || finished;
+    if (frame_is_due) {
+      ++frames_written;
+      steps_since_frame = 0;
+    }
+  }
+
+  std::vector<Real4> download_state() const {
+    std::vector<Real4> host;
+    backend->download(*state, host);
+    return host;
+  }
+};
+
+Simulation::Simulation(const Scene& scene, const RunOptions& options)
+    : impl_(std::make_unique<Impl>(scene, options)) {}
+Simulation::~Simulation() = default;
+
+std::string Simulation::backend_name() const { return impl_->backend->name(); }
+std::string Simulation::device() const { return impl_->backend->device(); }
+Precision Simulation::precision() const { return impl_->backend->precision(); }
+const Scene& Simulation::scene() const { return impl_->scene; }
+bool Simulation::done() const { return impl_->finished; }
+void Simulation::advance() { impl_->advance(); }
+bool Simulation::frame_due() const { return impl_->frame_is_due; }
+std::int64_t Simulation::step_index() const { return impl_->step; }
+double Simulation::time() const { return impl_->t; }
+
+std::vector<std::string> Simulation::stage_list() const {
+  const Scene& s = impl_->scene;
+  std::vector<std::string> stages;
+  if (!s.emitters.empty()) stages.push_back(fmt::format("emit: {} emitter(s), counter-based random directions", s.emitters.size()));
+  std::string forces = "gravity";
+  if (s.drag != 0.0) forces += ", drag";
+  if (!s.springs.empty()) forces += fmt::format(", {} spring(s) (per-vertex gather)", s.springs.size());
+  std::string scheme = to_string(s.time.integrator);
+  if (s.time.adaptive.enabled) scheme += fmt::format(", adaptive {} tol {:g}", to_string(s.time.adaptive.method), s.time.adaptive.tolerance);
+  stages.push_back(fmt::format("integrate: {} (forces: {})", scheme, forces));
+  if (!s.planes.empty() || !s.spheres.empty())
+    stages.push_back(fmt::format("collide: {} plane(s), {} sphere(s), backtracking to the time of impact",
+                                 s.planes.size(), s.spheres.size()));
+  stages.push_back("check: non-finite or runaway particles");
+  return stages;
+}
+
+ParticleSnapshot Simulation::particles() const {
+  const auto host = impl_->download_state();
+  const std::int64_t n = impl_->n;
+  std::vector<std::pair<std::int64_t, std::int64_t>> order;  // (id, slot)
+  for (std::int64_t s = 0; s < n; ++s) {
+    const std::int64_t id = impl_->slot_id[static_cast<std::size_t>(s)];
+    if (id >= 0) order.emplace_back(id, s);
+  }
+  std::sort(order.begin(), order.end());
+  ParticleSnapshot snap;
+  for (const auto& [id, s] : order) {
+    const Real4& x = host[static_cast<std::size_t>(s)];
+    const Real4& v = host[static_cast<std::size_t>(n + s)];
+    snap.ids.push_back(id);
+    snap.positions.push_back({x[0], x[1], x[2]});
+    snap.velocities.push_back({v[0], v[1], v[2]});
+    snap.radii.push_back(impl_->layout.desc.radius[static_cast<std::size_t>(s)]);
+  }
+  return snap;
+}
+
+SimulationStats Simulation::stats() {
+  Impl& m = *impl_;
+  const auto host = m.download_state();
+  const std::int64_t n = m.n;
+  SimulationStats st;
+  st.step = m.step;
+  st.time = m.t;
+  st.dt = m.last_dt;
+  const Vec3 g = m.scene.gravity;
+  for (std::int64_t s = 0; s < n; ++s) {
+    if (m.slot_id[static_cast<std::size_t>(s)] < 0) continue;
+    const Real4& x = host[static_cast<std::size_t>(s)];
+    const Real4& v = host[static_cast<std::size_t>(n + s)];
+    const double mass = m.layout.slot_mass[static_cast<std::size_t>(s)];
+    const double v2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    ++st.particles;
+    st.max_speed = std::max(st.max_speed, std::sqrt(v2));
+    st.potential_energy -= mass * (g[0] * x[0] + g[1] * x[1] + g[2] * x[2]);
+    if (x[3] == 0.0) continue;  // pinned: never moves, carries no momentum
+    st.kinetic_energy += 0.5 * mass * v2;
+    for (int k = 0; k < 3; ++k) st.momentum[k] += mass * v[k];
+  }
+  for (std::size_t k = 0; k < m.scene.springs.size(); ++k) {
+    const Spring& sp = m.scene.springs[k];
+    const Real4& a = host[static_cast<std::size_t>(sp.a)];
+    const Real4& b = host[static_cast<std::size_t>(sp.b)];
+    const double l = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+    const double stretch = l - m.layout.rest_lengths[k];
+    st.potential_energy += 0.5 * sp.stiffness * stretch * stretch;
+  }
+  st.force_evaluations = m.counters.force_evaluations;
+  st.stage_seconds = m.timer.take();
+  st.cg_iterations = m.counters.cg_iterations - m.cg_iterations_reported;
+  m.cg_iterations_reported = m.counters.cg_iterations;
+  st.cg_residual = m.counters.cg_residual;
+  m.counters.cg_residual = 0.0;
+  return st;
+}
+
+}  // namespace drape

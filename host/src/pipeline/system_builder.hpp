@@ -1,0 +1,28 @@
+// Turns a Scene into what a backend holds: the slot layout (declared particles first,
+// then each emitter's slots), the static SystemDesc and the initial state vector.
+#pragma once
+
+#include <vector>
+
+#include "backends/backend.hpp"
+#include "drape/scene.hpp"
+
+namespace drape {
+
+struct SystemLayout {
+  std::int64_t declared = 0;  // slots [0, declared) hold the declared particles, id = slot
+  std::int64_t capacity = 0;  // + every emitter's max_particles
+  SystemDesc desc;
+  std::vector<Real4> initial_state;  // 2N entries
+  std::vector<double> slot_mass;     // per slot (0 for unused emitter slots)
+  std::vector<double> rest_lengths;  // per scene spring, resolved
+  Vec3 box_min{0, 0, 0}, box_max{0, 0, 0};  // initial bounding box of particles and emitters
+};
+
+SystemLayout build_system(const Scene& scene, Precision precision);
+
+// Whether any force depends on velocity (drag, spring damping): verlet cannot then reuse
+// its end-of-step acceleration.
+bool has_velocity_dependent_forces(const Scene& scene);
+
+}  // namespace drape

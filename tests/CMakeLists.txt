@@ -1,0 +1,25 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Fast tests: every file tests/*.cpp. Slow ones (over a few seconds) live in tests/long/
+# and carry the ctest label `long`, which CI leaves out (ctest -LE long).
+file(GLOB DRAPE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(drape_tests ${DRAPE_TEST_SOURCES})
+target_include_directories(drape_tests PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR})
+target_link_libraries(drape_tests PRIVATE drape GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
+target_compile_options(drape_tests PRIVATE ${DRAPE_WARNINGS})
+target_compile_definitions(drape_tests PRIVATE
+  DRAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DRAPE_CLI_PATH="$<TARGET_FILE:drape_cli>")
+add_dependencies(drape_tests drape_cli)
+gtest_discover_tests(drape_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+file(GLOB DRAPE_LONG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/long/*.cpp)
+if(DRAPE_LONG_TEST_SOURCES)
+  add_executable(drape_long_tests ${DRAPE_LONG_TEST_SOURCES})
+  target_include_directories(drape_long_tests PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(drape_long_tests PRIVATE drape GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
+  target_compile_options(drape_long_tests PRIVATE ${DRAPE_WARNINGS})
+  target_compile_definitions(drape_long_tests PRIVATE
+    DRAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DRAPE_CLI_PATH="$<TARGET_FILE:drape_cli>")
+  gtest_discover_tests(drape_long_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS long TIMEOUT 3600)
+endif()
