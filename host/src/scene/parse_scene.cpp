@@ -1,0 +1,132 @@
+// parse_scene / load_scene_file: strict JSON in, a validated Scene out. The scene's
+// top-level keys are a table (kTopLevelKeys) of key -> section parser; adding a key is
+// one function and one row.
+#include <fmt/format.h>
+
+#include "drape/scene_io.hpp"
+#include "scene/json_reader.hpp"
+#include "scene/read_file.hpp"
+#include "scene/scene_names.hpp"
+#include "scene/scene_sections.hpp"
+
+namespace drape {
+
+namespace {
+
+using scene_json::Json;
+using scene_json::Node;
+using scene_json::ObjectReader;
+using scene_sections::SceneContext;
+using scene_sections::SectionParser;
+
+// ---- the small sections ---------------------------------------------------------------
+
+void parse_name(const Node& value, const SceneContext&, Scene& scene) {
+  const std::string name = value.string();
+  // The name may become an output folder or file prefix: keep it a single plain path part.
+  if (name.empty() || name == "." || name == "..") value.fail("must be a non-empty name, " + value.got());
+  for (const char c : name) {
+    if (c == '/' || c == '\\' || static_cast<unsigned char>(c) < 0x20) {
+      value.fail("must not contain path separators or control characters, " + value.got());
+    }
+  }
+  scene.name = name;
+}
+
+void parse_backend(const Node& value, const SceneContext&, Scene& scene) {
+  scene.backend = value.enumerated(scene_names::kBackends);
+}
+
+void parse_precision(const Node& value, const SceneContext&, Scene& scene) {
+  scene.precision = value.enumerated(scene_names::kPrecisions);
+}
+
+void parse_gravity(const Node& value, const SceneContext&, Scene& scene) { scene.gravity = value.vec3(); }
+
+void parse_drag(const Node& value, const SceneContext&, Scene& scene) { scene.drag = value.non_negative(); }
+
+// ---- the table ------------------------------------------------------------------------
+
+struct TopLevelKey {
+  const char* key;
+  bool required;
+  SectionParser parse;
+};
+
+// Parsed in this order, whatever the order in the file: springs come after particles
+// because they refer to particle ids.
+constexpr TopLevelKey kTopLevelKeys[] = {
+    {"name", false, parse_name},
+    {"backend", false, parse_backend},
+    {"precision", false, parse_precision},
+    {"time", true, scene_sections::parse_time},
+    {"gravity", false, parse_gravity},
+    {"drag", false, parse_drag},
+    {"particles", false, scene_sections::parse_particles},
+    {"springs", false, scene_sections::parse_springs},
+    {"planes", false, scene_sections::parse_planes},
+    {"spheres", false, scene_sections::parse_spheres},
+    {"emitters", false, scene_sections::parse_emitters},
+};
+
+std::vector<std::string> top_level_key_names() {
+  std::vector<std::string> names;
+  for (const auto& entry : kTopLevelKeys) names.emplace_back(entry.key);
+  return names;
+}
+
+// ---- checks across sections -----------------------------------------------------------
+
+void check_whole_scene(const Scene& scene) {
+  if (scene.particles.empty() && scene.emitters.empty()) {
+    scene_json::fail("particles", "the scene has no particles and no emitters");
+  }
+  std::int64_t emitted = 0;  // each emitter is <= kMaxParticles and there are <= kMaxEmitters: no overflow
+  for (const Emitter& emitter : scene.emitters) emitted += emitter.max_particles;
+  const std::int64_t declared = scene.declared_particle_count();
+  if (declared + emitted > kMaxParticles) {
+    scene_json::fail("emitters", fmt::format("the scene would hold up to {} particles ({} declared + {} from "
+                                             "emitters' max_particles), over the limit of {}",
+                                             declared + emitted, declared, emitted, kMaxParticles));
+  }
+  const auto colliders = static_cast<std::int64_t>(scene.planes.size() + scene.spheres.size());
+  if (colliders > kMaxColliders) {
+    scene_json::fail("spheres", fmt::format("the scene has {} colliders (planes and spheres), over the limit of {}",
+                                            colliders, kMaxColliders));
+  }
+}
+
+}  // namespace
+
+Scene parse_scene(const std::string& json_text, const std::string& source_name,
+                  const std::filesystem::path& base_dir) {
+  const SceneContext context{source_name.empty() ? std::string("scene") : source_name,
+                             base_dir.empty() ? std::filesystem::path(".") : base_dir};
+  const Json root = scene_json::parse_strict(json_text, context.source_name);
+  if (!root.is_object()) {
+    scene_json::fail(context.source_name, "the scene must be a JSON object, got " + scene_json::describe(root));
+  }
+
+  const ObjectReader scene_keys(Node(root, ""), top_level_key_names());
+  Scene scene;
+  scene.name = context.source_name;
+  for (const auto& entry : kTopLevelKeys) {
+    if (const auto value = scene_keys.find(entry.key)) {
+      entry.parse(*value, context, scene);
+    } else if (entry.required) {
+      scene_keys.require(entry.key);  // throws "time: required key is missing"
+    }
+  }
+  check_whole_scene(scene);
+  return scene;
+}
+
+Scene load_scene_file(const std::filesystem::path& path) {
+  std::string reason;
+  const auto text = scene_io_detail::read_file_bytes(path, reason);
+  if (!text) throw SceneError(fmt::format("cannot open scene file \"{}\": {}", path.string(), reason));
+  const std::filesystem::path base_dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  return parse_scene(*text, path.stem().string(), base_dir);
+}
+
+}  // namespace drape

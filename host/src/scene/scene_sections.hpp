@@ -1,0 +1,29 @@
+// One parser per top-level scene key. Each reads the key's JSON value into `scene`,
+// refusing anything invalid with a SceneError that names the key path (json_reader.hpp).
+// parse_scene.cpp holds the table that maps key names to these functions.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "drape/scene.hpp"
+#include "scene/json_reader.hpp"
+
+namespace drape::scene_sections {
+
+struct SceneContext {
+  std::string source_name;         // the default scene name
+  std::filesystem::path base_dir;  // where relative particle files are looked up
+};
+
+using SectionParser = void (*)(const scene_json::Node& value, const SceneContext& context, Scene& scene);
+
+void parse_time(const scene_json::Node& value, const SceneContext& context, Scene& scene);
+void parse_particles(const scene_json::Node& value, const SceneContext& context, Scene& scene);
+// Springs refer to particles by id: call after parse_particles.
+void parse_springs(const scene_json::Node& value, const SceneContext& context, Scene& scene);
+void parse_planes(const scene_json::Node& value, const SceneContext& context, Scene& scene);
+void parse_spheres(const scene_json::Node& value, const SceneContext& context, Scene& scene);
+void parse_emitters(const scene_json::Node& value, const SceneContext& context, Scene& scene);
+
+}  // namespace drape::scene_sections
