@@ -48,6 +48,9 @@ if(DRAPE_ENABLE_CUDA)
   endif()
 endif()
 message(STATUS "drape: backends cpu=ON opencl=${DRAPE_HAVE_OPENCL} cuda=${DRAPE_HAVE_CUDA}")
+set(DRAPE_BUILT_WITH_OPENCL ${DRAPE_HAVE_OPENCL})
+set(DRAPE_BUILT_WITH_CUDA ${DRAPE_HAVE_CUDA})
+configure_file(${PROJECT_SOURCE_DIR}/cmake/config.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/drape/config.hpp)
 
 set(DRAPE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-unknown-pragmas)
 
@@ -61,7 +64,8 @@ list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/backends/cuda/")
 add_library(drape SHARED ${DRAPE_HOST_SOURCES})
 add_library(drape::drape ALIAS drape)
 target_include_directories(drape
-  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/host/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/host/include> $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
+         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(drape PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(drape PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${DRAPE_WARNINGS}>)
@@ -69,20 +73,25 @@ set_target_properties(drape PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 
 if(DRAPE_HAVE_OPENCL)
   # Kernel sources are embedded as strings and compiled at run time (with the precision
-  # defines), so the binary needs no kernel files beside it.
+  # defines), so the binary needs no kernel files beside it. The common headers are
+  # concatenated in dependency order (vec before springs before particles ...), which is
+  # also the order kernels/cuda includes them in.
   set(DRAPE_OPENCL_KERNEL_FILES
     ${PROJECT_SOURCE_DIR}/kernels/opencl/prelude.cl
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_rng.h
-    ${PROJECT_SOURCE_DIR}/kernels/common/dr_particles.h
+    ${PROJECT_SOURCE_DIR}/kernels/common/dr_vec.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_springs.h
+    ${PROJECT_SOURCE_DIR}/kernels/common/dr_particles.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_colliders.h
+    ${PROJECT_SOURCE_DIR}/kernels/common/dr_reduce.h
     ${PROJECT_SOURCE_DIR}/kernels/opencl/kernels.cl)
   set(DRAPE_EMBEDDED_CL ${CMAKE_CURRENT_BINARY_DIR}/generated/drape_opencl_source.inc)
   add_custom_command(OUTPUT ${DRAPE_EMBEDDED_CL}
     COMMAND ${CMAKE_COMMAND} -DOUTPUT=${DRAPE_EMBEDDED_CL} -DLABEL_FILES=ON "-DINPUTS=${DRAPE_OPENCL_KERNEL_FILES}"
             -P ${PROJECT_SOURCE_DIR}/cmake/EmbedSources.cmake
     DEPENDS ${DRAPE_OPENCL_KERNEL_FILES} ${PROJECT_SOURCE_DIR}/cmake/EmbedSources.cmake
-    COMMENT "Embedding OpenCL kernel sources")
+    COMMENT "Embedding OpenCL kernel sources"
+    VERBATIM)  # keeps the ;-list INPUTS one argument (else the shell splits it at ';')
   file(GLOB DRAPE_OPENCL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/host/src/backends/opencl/*.cpp)
   target_sources(drape PRIVATE ${DRAPE_OPENCL_SOURCES} ${DRAPE_EMBEDDED_CL})
   target_compile_definitions(drape PRIVATE DRAPE_HAVE_OPENCL=1 CL_TARGET_OPENCL_VERSION=120)

@@ -29,11 +29,14 @@ void set_xyz(Vec4Of<Real>& a, const V3<Real>& v) { a[0] = v[0]; a[1] = v[1]; a[2
 // is the same bit for bit whatever the number of threads.
 constexpr std::int64_t kReductionChunk = 4096;
 
+// Below this many entries a parallel region costs more than it saves.
+constexpr std::int64_t kParallelThreshold = 2048;
+
 template <typename Fn>
 double chunked_sum(std::int64_t n, Fn&& term) {
   const std::int64_t chunks = (n + kReductionChunk - 1) / kReductionChunk;
   std::vector<double> partial(static_cast<std::size_t>(chunks), 0.0);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (chunks > 1)
   for (std::int64_t c = 0; c < chunks; ++c) {
     double s = 0.0;
     const std::int64_t end = std::min(n, (c + 1) * kReductionChunk);
@@ -103,7 +106,7 @@ void CpuBackend<Real>::combine(DeviceVector& out, const DeviceVector& base, cons
   }
   const std::int64_t n = static_cast<std::int64_t>(b.size());
   o.resize(b.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i) {
     Vec4Of<Real> r = b[i];
     for (std::size_t k = 0; k < t.size(); ++k)
@@ -128,7 +131,7 @@ double CpuBackend<Real>::scaled_max_error(const DeviceVector& err, const DeviceV
   const auto& b = as_cpu<Real>(y1).data;
   double m = 0.0;
   const std::int64_t n = static_cast<std::int64_t>(e.size());
-#pragma omp parallel for reduction(max : m) schedule(static)
+#pragma omp parallel for reduction(max : m) schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i)
     for (int d = 0; d < 3; ++d) {
       const double scale = 1.0 + std::max(std::abs(double(a[i][d])), std::abs(double(b[i][d])));
@@ -145,7 +148,7 @@ void CpuBackend<Real>::kick_drift(DeviceVector& state_vec, const DeviceVector& d
   const auto& d = as_cpu<Real>(deriv_vec).data;
   const std::int64_t n = desc_.capacity;
   const Real hk = Real(h_kick), hd = Real(h_drift);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i) {
     if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;
     for (int k = 0; k < 3; ++k) {
@@ -163,7 +166,7 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
   d.resize(s.size());
   const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
   const Real drag = Real(desc_.drag);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i) {
     const auto& xi = s[i];
     const auto& vi = s[n + i];
@@ -190,7 +193,7 @@ void CpuBackend<Real>::collide(const DeviceVector& before_vec, DeviceVector& aft
   const auto& b = as_cpu<Real>(before_vec).data;
   auto& a = as_cpu<Real>(after_vec).data;
   const std::int64_t n = desc_.capacity;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i) {
     if (a[i][3] == Real(0) || a[n + i][3] == Real(0)) continue;  // pinned or dead
     ParticleMotion<Real> mo{xyz(b[i]), xyz(b[n + i]), xyz(a[i]), xyz(a[n + i])};
@@ -260,7 +263,7 @@ void CpuBackend<Real>::implicit_matvec(const DeviceVector& state_vec, double h, 
   o.resize(p.size());
   const Real hr = Real(h), drag = Real(desc_.drag);
   auto is_free = [&](std::int64_t j) { return s[j][3] != Real(0) && s[n + j][3] != Real(0); };
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i) {
     if (!is_free(i)) {
       o[i] = p[i];
@@ -285,7 +288,7 @@ void CpuBackend<Real>::implicit_rhs(const DeviceVector& state_vec, double h, Dev
   o.assign(static_cast<std::size_t>(n), {0, 0, 0, 0});
   const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
   const Real hr = Real(h), drag = Real(desc_.drag);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i) {
     if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;
     const Real m = Real(1) / s[i][3];
@@ -312,7 +315,7 @@ void CpuBackend<Real>::implicit_precondition(const DeviceVector& state_vec, doub
   const std::int64_t n = desc_.capacity;
   o.resize(p.size());
   const Real hr = Real(h), drag = Real(desc_.drag);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i) {
     if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) {
       o[i] = {0, 0, 0, 0};
@@ -334,7 +337,7 @@ void CpuBackend<Real>::implicit_update(DeviceVector& state_vec, const DeviceVect
   const auto& dv = as_cpu<Real>(dv_vec).data;
   const std::int64_t n = desc_.capacity;
   const Real hr = Real(h);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i) {
     if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;
     for (int d = 0; d < 3; ++d) {

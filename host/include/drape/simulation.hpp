@@ -23,6 +23,9 @@ struct RunOptions {
   std::optional<Precision> precision;    // overrides scene.precision
   std::optional<std::int64_t> steps;     // overrides time.steps / time.duration (fixed
                                          // stepping); caps the step count when adaptive
+  // Stop with UnstableError at the first non-finite or runaway particle. Sweeps that
+  // include unstable members on purpose (stability measurements) turn it off.
+  bool stop_when_unstable = true;
 };
 
 // Live particles in ascending id order.

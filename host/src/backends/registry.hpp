@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "backends/backend.hpp"
+#include "drape/config.hpp"
 #include "drape/scene.hpp"
 
 namespace drape {

@@ -27,6 +27,7 @@ struct Simulation::Impl {
   StageTimer timer;
   std::size_t stage_integrate = 0, stage_collide = 0, stage_emit = 0, stage_check = 0;
   bool has_colliders = false, has_emitters = false;
+  bool stop_when_unstable = true;
 
   // Time control.
   bool adaptive = false;
@@ -53,6 +54,7 @@ struct Simulation::Impl {
       : scene(s),
         backend(create_backend(opts.backend.value_or(s.backend), opts.precision.value_or(s.precision))),
         timer(*backend) {
+    stop_when_unstable = opts.stop_when_unstable;
     layout = build_system(scene, backend->precision());
     n = layout.capacity;
     backend->initialize(layout.desc);
@@ -85,7 +87,7 @@ struct Simulation::Impl {
     if (has_emitters) stage_emit = timer.add("emit");
     stage_integrate = timer.add("integrate");
     if (has_colliders) stage_collide = timer.add("collide");
-    stage_check = timer.add("check");
+    if (stop_when_unstable) stage_check = timer.add("check");
 
     dt_nominal = scene.time.dt;
     last_dt = scene.time.dt;
@@ -238,7 +240,7 @@ struct Simulation::Impl {
         stepper->invalidate_cache();
       }
     }
-    {
+    if (stop_when_unstable) {
       auto scope = timer.time(stage_check);
       const InstabilityReport bad = backend->find_unstable(*state, box_center, runaway_distance);
       if (bad.slot >= 0)
