@@ -1,27 +1,23 @@
-// The CLI's subcommands. Each returns the process exit code (drape::ExitCode values).
+// The CLI's subcommands. Each file defines `add_<name>_command(app)`, which declares its
+// options on `app` and returns the action to run when it was chosen; the action returns
+// the process exit code (drape::ExitCode values).
 #pragma once
 
-#include <cstdint>
-#include <optional>
-#include <string>
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <memory>
 
 namespace drape::cli {
 
-struct RunArguments {
-  std::string scene_path;  // empty: the embedded default scene
-  std::string backend;     // empty: the scene's
-  std::string precision;   // empty: the scene's
-  std::string out_dir = "drape-out";
-  std::string format = "ply";
-  std::optional<std::int64_t> steps;
-  bool overwrite = false;
-  bool quiet = false;
-  bool verbose = false;
+struct Subcommand {
+  CLI::App* command = nullptr;
+  std::function<int()> action;
+  bool parsed() const { return command && command->parsed(); }
 };
 
-int run_command(const RunArguments& args);
-int validate_command(const std::string& scene_path);
-int info_command(bool json);
+Subcommand add_run_command(CLI::App& app);
+Subcommand add_validate_command(CLI::App& app);
+Subcommand add_info_command(CLI::App& app);
 
 // The default scene compiled into the binary (scenes/fountain.json).
 const char* default_scene_text();

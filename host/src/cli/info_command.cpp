@@ -7,6 +7,8 @@
 
 namespace drape::cli {
 
+namespace {
+
 int info_command(bool json) {
   const auto backends = probe_backends();
   if (json) {
@@ -23,6 +25,15 @@ int info_command(bool json) {
   }
   fmt::print("auto -> {}\n", to_string(resolve_backend(BackendKind::Auto)));
   return 0;
+}
+
+}  // namespace
+
+Subcommand add_info_command(CLI::App& app) {
+  auto json = std::make_shared<bool>(false);
+  auto* cmd = app.add_subcommand("info", "List the backends and devices found, and why one is missing");
+  cmd->add_flag("--json", *json, "Print {\"backends\": [...]} as JSON");
+  return {cmd, [json] { return info_command(*json); }};
 }
 
 }  // namespace drape::cli

@@ -4,6 +4,8 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <optional>
+#include <string>
 
 #include "cli/commands.hpp"
 #include "cli/progress.hpp"
@@ -15,6 +17,18 @@
 
 namespace drape::cli {
 namespace {
+
+struct RunArguments {
+  std::string scene_path;  // empty: the embedded default scene
+  std::string backend;     // empty: the scene's
+  std::string precision;   // empty: the scene's
+  std::string out_dir = "drape-out";
+  std::string format = "ply";
+  std::optional<std::int64_t> steps;
+  bool overwrite = false;
+  bool quiet = false;
+  bool verbose = false;
+};
 
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_interrupt(int) { g_interrupted.store(true); }
@@ -125,8 +139,6 @@ class Run {
   const RunArguments& args_;
 };
 
-}  // namespace
-
 int run_command(const RunArguments& args) {
   try {
     return Run(args).execute();
@@ -140,6 +152,28 @@ int run_command(const RunArguments& args) {
     fmt::print(stderr, "drape: error: {}\n", e.what());
     return static_cast<int>(ExitCode::Failure);
   }
+}
+
+}  // namespace
+
+Subcommand add_run_command(CLI::App& app) {
+  auto args = std::make_shared<RunArguments>();
+  auto* cmd = app.add_subcommand("run", "Run a scene (the embedded default scene when SCENE is omitted)");
+  cmd->add_option("SCENE", args->scene_path, "Scene file (JSON)");
+  cmd->add_option("--backend", args->backend, "Backend: auto, cpu, opencl, cuda (default: the scene's)")
+      ->check(CLI::IsMember({"auto", "cpu", "opencl", "cuda"}));
+  cmd->add_option("--precision", args->precision, "float32 or float64 (default: the scene's)")
+      ->check(CLI::IsMember({"float32", "float64"}));
+  cmd->add_option("--out", args->out_dir, "Output folder")->capture_default_str();
+  cmd->add_option("--format", args->format, "Frame format: ply, vtk, csv, none")
+      ->check(CLI::IsMember({"ply", "vtk", "csv", "none"}))
+      ->capture_default_str();
+  cmd->add_option("--steps", args->steps, "Number of steps (overrides the scene's steps/duration)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--overwrite", args->overwrite, "Replace drape output already in the output folder");
+  auto* quiet = cmd->add_flag("--quiet", args->quiet, "Print only errors");
+  cmd->add_flag("--verbose", args->verbose, "Print the backend, device and stage list")->excludes(quiet);
+  return {cmd, [args] { return run_command(*args); }};
 }
 
 }  // namespace drape::cli

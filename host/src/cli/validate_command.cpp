@@ -5,6 +5,8 @@
 
 namespace drape::cli {
 
+namespace {
+
 int validate_command(const std::string& scene_path) {
   try {
     const Scene scene = load_scene_file(scene_path);
@@ -20,6 +22,15 @@ int validate_command(const std::string& scene_path) {
     fmt::print(stderr, "drape: error: {}\n", e.what());
     return static_cast<int>(e.code());
   }
+}
+
+}  // namespace
+
+Subcommand add_validate_command(CLI::App& app) {
+  auto path = std::make_shared<std::string>();
+  auto* cmd = app.add_subcommand("validate", "Check a scene file and report what it holds");
+  cmd->add_option("SCENE", *path, "Scene file (JSON)")->required();
+  return {cmd, [path] { return validate_command(*path); }};
 }
 
 }  // namespace drape::cli
