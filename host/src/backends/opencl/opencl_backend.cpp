@@ -1,0 +1,692 @@
+// The `opencl` backend: the shared kernels (kernels/common, wrapped by
+// kernels/opencl/kernels.cl) embedded as a string and compiled at run time for the
+// chosen device and precision. OpenCL 1.2 C API only, so it runs on PoCL as on GPUs.
+#include <CL/cl.h>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cstdlib>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "backends/backend.hpp"
+#include "backends/registry.hpp"
+#include "drape/error.hpp"
+#include "kernels/common/dr_pack.hpp"
+
+namespace drape {
+namespace {
+
+const char* kKernelSource =
+#include "drape_opencl_source.inc"
+    ;
+
+const char* cl_error_name(cl_int e) {
+  switch (e) {
+#define DR_CASE(x) \
+  case x:          \
+    return #x;
+    DR_CASE(CL_SUCCESS)
+    DR_CASE(CL_DEVICE_NOT_FOUND)
+    DR_CASE(CL_DEVICE_NOT_AVAILABLE)
+    DR_CASE(CL_COMPILER_NOT_AVAILABLE)
+    DR_CASE(CL_MEM_OBJECT_ALLOCATION_FAILURE)
+    DR_CASE(CL_OUT_OF_RESOURCES)
+    DR_CASE(CL_OUT_OF_HOST_MEMORY)
+    DR_CASE(CL_BUILD_PROGRAM_FAILURE)
+    DR_CASE(CL_INVALID_VALUE)
+    DR_CASE(CL_INVALID_DEVICE)
+    DR_CASE(CL_INVALID_CONTEXT)
+    DR_CASE(CL_INVALID_COMMAND_QUEUE)
+    DR_CASE(CL_INVALID_MEM_OBJECT)
+    DR_CASE(CL_INVALID_BUILD_OPTIONS)
+    DR_CASE(CL_INVALID_PROGRAM)
+    DR_CASE(CL_INVALID_PROGRAM_EXECUTABLE)
+    DR_CASE(CL_INVALID_KERNEL_NAME)
+    DR_CASE(CL_INVALID_KERNEL)
+    DR_CASE(CL_INVALID_ARG_INDEX)
+    DR_CASE(CL_INVALID_ARG_VALUE)
+    DR_CASE(CL_INVALID_ARG_SIZE)
+    DR_CASE(CL_INVALID_KERNEL_ARGS)
+    DR_CASE(CL_INVALID_WORK_GROUP_SIZE)
+    DR_CASE(CL_INVALID_WORK_ITEM_SIZE)
+    DR_CASE(CL_INVALID_GLOBAL_WORK_SIZE)
+    DR_CASE(CL_INVALID_BUFFER_SIZE)
+    DR_CASE(CL_INVALID_PLATFORM)
+#undef DR_CASE
+    case -1001:
+      return "CL_PLATFORM_NOT_FOUND_KHR";
+    default:
+      return "unknown OpenCL error";
+  }
+}
+
+std::string cl_error_text(cl_int e) { return std::string(cl_error_name(e)) + " (" + std::to_string(e) + ")"; }
+
+bool is_out_of_memory(cl_int e) {
+  return e == CL_MEM_OBJECT_ALLOCATION_FAILURE || e == CL_OUT_OF_RESOURCES || e == CL_OUT_OF_HOST_MEMORY ||
+         e == CL_INVALID_BUFFER_SIZE;
+}
+
+void check(cl_int e, const char* what) {
+  if (e != CL_SUCCESS) throw Error(ExitCode::Failure, std::string("opencl: ") + what + " failed: " + cl_error_text(e));
+}
+
+std::string device_string(cl_device_id d, cl_device_info what) {
+  std::size_t size = 0;
+  if (clGetDeviceInfo(d, what, 0, nullptr, &size) != CL_SUCCESS || size == 0) return {};
+  std::string s(size, '\0');
+  clGetDeviceInfo(d, what, size, s.data(), nullptr);
+  while (!s.empty() && (s.back() == '\0' || s.back() == ' ')) s.pop_back();
+  return s;
+}
+
+std::string platform_string(cl_platform_id p, cl_platform_info what) {
+  std::size_t size = 0;
+  if (clGetPlatformInfo(p, what, 0, nullptr, &size) != CL_SUCCESS || size == 0) return {};
+  std::string s(size, '\0');
+  clGetPlatformInfo(p, what, size, s.data(), nullptr);
+  while (!s.empty() && (s.back() == '\0' || s.back() == ' ')) s.pop_back();
+  return s;
+}
+
+template <typename T>
+T device_value(cl_device_id d, cl_device_info what) {
+  T v{};
+  if (clGetDeviceInfo(d, what, sizeof(T), &v, nullptr) != CL_SUCCESS) return T{};
+  return v;
+}
+
+struct ClDevice {
+  cl_platform_id platform = nullptr;
+  cl_device_id id = nullptr;
+  std::string name, platform_name, version;
+  bool gpu = false;
+  bool fp64 = false;
+  cl_ulong max_alloc = 0, global_mem = 0;
+  std::size_t max_wg = 1;
+  bool fp32_correct_div_sqrt = false;
+
+  std::string label() const { return platform_name + ": " + name + (gpu ? " (GPU)" : ""); }
+};
+
+// All devices of all platforms; `error` gets the reason when there are none.
+std::vector<ClDevice> list_devices(std::string* error) {
+  std::vector<ClDevice> out;
+  cl_uint np = 0;
+  cl_int e = clGetPlatformIDs(0, nullptr, &np);
+  if (e != CL_SUCCESS || np == 0) {
+    if (error) *error = e != CL_SUCCESS ? "no OpenCL platform (clGetPlatformIDs: " + cl_error_text(e) + ")" : "no OpenCL platform installed";
+    return out;
+  }
+  std::vector<cl_platform_id> platforms(np);
+  clGetPlatformIDs(np, platforms.data(), nullptr);
+  for (cl_platform_id p : platforms) {
+    cl_uint nd = 0;
+    if (clGetDeviceIDs(p, CL_DEVICE_TYPE_ALL, 0, nullptr, &nd) != CL_SUCCESS || nd == 0) continue;
+    std::vector<cl_device_id> ids(nd);
+    clGetDeviceIDs(p, CL_DEVICE_TYPE_ALL, nd, ids.data(), nullptr);
+    for (cl_device_id id : ids) {
+      ClDevice d;
+      d.platform = p;
+      d.id = id;
+      d.name = device_string(id, CL_DEVICE_NAME);
+      d.version = device_string(id, CL_DEVICE_VERSION);
+      d.platform_name = platform_string(p, CL_PLATFORM_NAME);
+      d.gpu = (device_value<cl_device_type>(id, CL_DEVICE_TYPE) & CL_DEVICE_TYPE_GPU) != 0;
+      const std::string ext = device_string(id, CL_DEVICE_EXTENSIONS);
+      d.fp64 = ext.find("cl_khr_fp64") != std::string::npos ||
+               device_value<cl_device_fp_config>(id, CL_DEVICE_DOUBLE_FP_CONFIG) != 0;
+      d.fp32_correct_div_sqrt =
+          (device_value<cl_device_fp_config>(id, CL_DEVICE_SINGLE_FP_CONFIG) & CL_FP_CORRECTLY_ROUNDED_DIVIDE_SQRT) != 0;
+      d.max_alloc = device_value<cl_ulong>(id, CL_DEVICE_MAX_MEM_ALLOC_SIZE);
+      d.global_mem = device_value<cl_ulong>(id, CL_DEVICE_GLOBAL_MEM_SIZE);
+      d.max_wg = std::max<std::size_t>(1, device_value<std::size_t>(id, CL_DEVICE_MAX_WORK_GROUP_SIZE));
+      out.push_back(d);
+    }
+  }
+  if (out.empty() && error) *error = "no OpenCL device found on " + std::to_string(np) + " platform(s)";
+  return out;
+}
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// DRAPE_OPENCL_DEVICE (substring of "platform: device", case-insensitive) if set;
+// else a GPU (one with fp64 first when float64 is asked for), else the first device.
+ClDevice choose_device(Precision precision) {
+  std::string why;
+  std::vector<ClDevice> all = list_devices(&why);
+  if (all.empty()) throw Error(ExitCode::Failure, "opencl: " + why);
+  const char* env = std::getenv("DRAPE_OPENCL_DEVICE");
+  if (env && *env) {
+    const std::string want = lower(env);
+    for (const ClDevice& d : all)
+      if (lower(d.label()).find(want) != std::string::npos) return d;
+    std::string names;
+    for (const ClDevice& d : all) names += "\n  " + d.label();
+    throw Error(ExitCode::Failure, std::string("opencl: DRAPE_OPENCL_DEVICE=\"") + env +
+                                       "\" matches no device; devices found:" + names);
+  }
+  const bool need64 = precision == Precision::Float64;
+  auto rank = [&](const ClDevice& d) { return (d.gpu ? 2 : 0) + ((!need64 || d.fp64) ? 1 : 0); };
+  std::stable_sort(all.begin(), all.end(), [&](const ClDevice& a, const ClDevice& b) { return rank(a) > rank(b); });
+  return all.front();
+}
+
+class OpenClVector final : public DeviceVector {
+ public:
+  OpenClVector(cl_mem m, std::int64_t n) : mem(m), count(n) {}
+  ~OpenClVector() override {
+    if (mem) clReleaseMemObject(mem);
+  }
+  OpenClVector(const OpenClVector&) = delete;
+  OpenClVector& operator=(const OpenClVector&) = delete;
+  std::int64_t size() const override { return count; }
+  cl_mem mem = nullptr;  // null when count == 0
+  std::int64_t count = 0;
+};
+
+const OpenClVector& cl_vec(const DeviceVector& v) { return static_cast<const OpenClVector&>(v); }
+OpenClVector& cl_vec(DeviceVector& v) { return static_cast<OpenClVector&>(v); }
+
+// Kernel arguments that the launch helper converts to the device precision.
+struct RealArg {
+  double v;
+};
+struct AccArg {
+  double v;
+};
+struct Real4Arg {
+  double x, y, z, w;
+};
+
+enum Kernel {
+  kCombine,
+  kDotPartial,
+  kScaledErrorPartial,
+  kUnstablePartial,
+  kDerivative,
+  kCollide,
+  kSpawn,
+  kKill,
+  kImplicitMatvec,
+  kImplicitRhs,
+  kImplicitPrecondition,
+  kImplicitUpdate,
+  kKickDrift,
+  kKernelCount
+};
+const char* const kKernelNames[kKernelCount] = {
+    "dr_combine", "dr_dot_partial", "dr_scaled_error_partial", "dr_unstable_partial",
+    "dr_derivative", "dr_collide", "dr_spawn", "dr_kill",
+    "dr_implicit_matvec", "dr_implicit_rhs", "dr_implicit_precondition", "dr_implicit_update", "dr_kick_drift"};
+
+class OpenClBackend final : public Backend {
+ public:
+  explicit OpenClBackend(Precision precision) : precision_(precision), dev_(choose_device(precision)) {
+    dbl_ = precision == Precision::Float64;
+    if (dbl_ && !dev_.fp64)
+      throw Error(ExitCode::Failure, "opencl: device \"" + dev_.label() +
+                                         "\" has no float64 support (cl_khr_fp64): use precision float32 or "
+                                         "another device (DRAPE_OPENCL_DEVICE)");
+    acc_dbl_ = dev_.fp64;
+    real_size_ = dbl_ ? sizeof(double) : sizeof(float);
+    cl_int e = CL_SUCCESS;
+    ctx_ = clCreateContext(nullptr, 1, &dev_.id, nullptr, nullptr, &e);
+    check(e, "clCreateContext");
+    queue_ = clCreateCommandQueue(ctx_, dev_.id, 0, &e);  // in order: launches need no events
+    check(e, "clCreateCommandQueue");
+    build();
+  }
+
+  ~OpenClBackend() override {
+    for (cl_kernel k : kernels_)
+      if (k) clReleaseKernel(k);
+    for (cl_mem m : {offsets_, other_, params_, planes_, spheres_, emitters_, seeds_, radius_, partial_})
+      if (m) clReleaseMemObject(m);
+    if (program_) clReleaseProgram(program_);
+    if (queue_) clReleaseCommandQueue(queue_);
+    if (ctx_) clReleaseContext(ctx_);
+  }
+  OpenClBackend(const OpenClBackend&) = delete;
+  OpenClBackend& operator=(const OpenClBackend&) = delete;
+
+  std::string name() const override { return "opencl"; }
+  std::string device() const override { return dev_.label() + ", " + dev_.version; }
+  Precision precision() const override { return precision_; }
+
+  void initialize(const SystemDesc& desc) override {
+    const devpack::PackedSystem p = devpack::pack_system(desc);
+    n_ = p.capacity;
+    gravity_ = desc.gravity;
+    drag_ = desc.drag;
+    n_planes_ = p.n_planes;
+    n_spheres_ = p.n_spheres;
+    n_emitters_ = desc.emitters.size();
+    offsets_ = make_buffer(p.link_offsets.data(), p.link_offsets.size() * sizeof(std::int64_t), "spring offsets");
+    other_ = make_buffer(p.link_other.data(), p.link_other.size() * sizeof(std::int32_t), "spring links");
+    params_ = make_reals(p.link_param, "spring parameters");
+    planes_ = make_reals(p.planes, "planes");
+    spheres_ = make_reals(p.spheres, "spheres");
+    emitters_ = make_reals(p.emitters, "emitters");
+    seeds_ = make_buffer(p.seeds.data(), p.seeds.size() * sizeof(std::uint64_t), "emitter seeds");
+    radius_ = make_reals(p.radius, "radii");
+    partial_ = make_buffer(nullptr, devpack::kReduceMaxGroups * sizeof(cl_long), "reduction partials");
+  }
+
+  void synchronize() override { check(clFinish(queue_), "clFinish"); }
+
+  // ---- storage --------------------------------------------------------------------
+  std::unique_ptr<DeviceVector> allocate(std::int64_t size) override {
+    return std::make_unique<OpenClVector>(alloc_zeroed(size), size);
+  }
+
+  void upload(DeviceVector& dst, const std::vector<Real4>& src) override {
+    OpenClVector& d = cl_vec(dst);
+    ensure_size(d, static_cast<std::int64_t>(src.size()));
+    if (src.empty()) return;
+    const std::vector<unsigned char> bytes = devpack::to_device_reals(src, dbl_);
+    check(clEnqueueWriteBuffer(queue_, d.mem, CL_TRUE, 0, bytes.size(), bytes.data(), 0, nullptr, nullptr),
+          "clEnqueueWriteBuffer (upload)");
+  }
+
+  void download(const DeviceVector& src, std::vector<Real4>& dst) override {
+    const OpenClVector& s = cl_vec(src);
+    std::vector<unsigned char> bytes(static_cast<std::size_t>(s.count) * 4 * real_size_);
+    if (s.count > 0)
+      check(clEnqueueReadBuffer(queue_, s.mem, CL_TRUE, 0, bytes.size(), bytes.data(), 0, nullptr, nullptr),
+            "clEnqueueReadBuffer (download)");
+    devpack::from_device_reals(bytes, dbl_, dst);
+  }
+
+  void copy(DeviceVector& dst, const DeviceVector& src) override {
+    const OpenClVector& s = cl_vec(src);
+    OpenClVector& d = cl_vec(dst);
+    if (&s == &d) return;
+    ensure_size(d, s.count);
+    if (s.count == 0) return;
+    check(clEnqueueCopyBuffer(queue_, s.mem, d.mem, 0, 0, bytes_of(s.count), 0, nullptr, nullptr),
+          "clEnqueueCopyBuffer");
+  }
+
+  // ---- vector operations ------------------------------------------------------------
+  void combine(DeviceVector& out, const DeviceVector& base, const std::vector<double>& coef,
+               const std::vector<const DeviceVector*>& terms) override {
+    if (terms.size() > devpack::kMaxCombineTerms || coef.size() != terms.size())
+      throw Error(ExitCode::Failure, "opencl: combine takes at most 8 terms, one coefficient each");
+    const OpenClVector& b = cl_vec(base);
+    for (const DeviceVector* t : terms)
+      if (t->size() != b.count) throw Error(ExitCode::Failure, "opencl: combine: term size differs from base size");
+    OpenClVector& o = cl_vec(out);
+    // `out` aliasing `base` or a term is fine element-wise, but a resize must not drop them.
+    if (o.count != b.count) ensure_size(o, b.count);
+    if (b.count == 0) return;
+    cl_mem t[devpack::kMaxCombineTerms];
+    double c[devpack::kMaxCombineTerms];
+    for (int k = 0; k < devpack::kMaxCombineTerms; ++k) {
+      const bool used = k < static_cast<int>(terms.size());
+      t[k] = used ? cl_vec(*terms[k]).mem : b.mem;
+      c[k] = used ? coef[k] : 0.0;
+    }
+    launch(kCombine, b.count, b.count, o.mem, b.mem, static_cast<cl_int>(terms.size()), t[0], t[1], t[2], t[3], t[4],
+           t[5], t[6], t[7], RealArg{c[0]}, RealArg{c[1]}, RealArg{c[2]}, RealArg{c[3]}, RealArg{c[4]},
+           RealArg{c[5]}, RealArg{c[6]}, RealArg{c[7]});
+  }
+
+  double dot(const DeviceVector& a, const DeviceVector& b) override {
+    const OpenClVector& x = cl_vec(a);
+    const OpenClVector& y = cl_vec(b);
+    const std::int64_t count = std::min(x.count, y.count);
+    if (count == 0) return 0.0;
+    const std::int64_t groups = devpack::reduce_groups(count, reduce_wg_);
+    launch_groups(kDotPartial, groups, count, x.mem, y.mem, partial_);
+    double total = 0.0;
+    for (double p : read_partials_acc(groups)) total += p;  // fixed order
+    return total;
+  }
+
+  double scaled_max_error(const DeviceVector& err, const DeviceVector& y0, const DeviceVector& y1) override {
+    const OpenClVector& e = cl_vec(err);
+    const std::int64_t count = e.count;
+    if (y0.size() < count || y1.size() < count)
+      throw Error(ExitCode::Failure, "opencl: scaled_max_error: vectors of different sizes");
+    if (count == 0) return 0.0;
+    const std::int64_t groups = devpack::reduce_groups(count, reduce_wg_);
+    launch_groups(kScaledErrorPartial, groups, count, e.mem, cl_vec(y0).mem, cl_vec(y1).mem, partial_);
+    double m = 0.0;
+    for (double p : read_partials_acc(groups)) m = std::max(m, p);
+    return m;
+  }
+
+  void kick_drift(DeviceVector& state, const DeviceVector& deriv, double h_kick, double h_drift) override {
+    OpenClVector& s = state_of(state);
+    const OpenClVector& d = state_of(deriv);
+    if (n_ == 0) return;
+    launch(kKickDrift, n_, n_, s.mem, d.mem, RealArg{h_kick}, RealArg{h_drift});
+  }
+
+  // ---- physics ------------------------------------------------------------------------
+  void derivative(const DeviceVector& state, DeviceVector& deriv) override {
+    const OpenClVector& s = state_of(state);
+    OpenClVector& d = cl_vec(deriv);
+    ensure_size(d, s.count);
+    if (n_ == 0) return;
+    launch(kDerivative, n_, n_, s.mem, d.mem, gravity_arg(), RealArg{drag_}, offsets_, other_, params_);
+  }
+
+  void collide(const DeviceVector& before, DeviceVector& after, double dt) override {
+    if ((n_planes_ == 0 && n_spheres_ == 0) || n_ == 0) return;
+    launch(kCollide, n_, n_, state_of(before).mem, state_of(after).mem, radius_, RealArg{dt}, planes_,
+           static_cast<cl_int>(n_planes_), spheres_, static_cast<cl_int>(n_spheres_));
+  }
+
+  void spawn(DeviceVector& state, const std::vector<SpawnRecord>& records) override {
+    OpenClVector& s = state_of(state);
+    const std::vector<std::uint64_t> rec = devpack::pack_spawn(records, n_, n_emitters_);
+    if (rec.empty()) return;
+    const std::int64_t count = static_cast<std::int64_t>(rec.size() / 2);
+    cl_mem buf = make_buffer(rec.data(), rec.size() * sizeof(std::uint64_t), "spawn records");
+    // Released right away: OpenCL keeps it alive until the enqueued kernel is done.
+    struct Release {
+      cl_mem m;
+      ~Release() { clReleaseMemObject(m); }
+    } release{buf};
+    launch(kSpawn, count, count, buf, n_, s.mem, radius_, emitters_, seeds_);
+  }
+
+  void kill(DeviceVector& state, const std::vector<std::int32_t>& slots) override {
+    OpenClVector& s = state_of(state);
+    if (slots.empty()) return;
+    for (std::int32_t slot : slots)
+      if (slot < 0 || slot >= n_) throw Error(ExitCode::Failure, "opencl: kill: slot " + std::to_string(slot) + " out of range");
+    const std::int64_t count = static_cast<std::int64_t>(slots.size());
+    cl_mem buf = make_buffer(slots.data(), slots.size() * sizeof(std::int32_t), "kill list");
+    struct Release {
+      cl_mem m;
+      ~Release() { clReleaseMemObject(m); }
+    } release{buf};
+    launch(kKill, count, count, buf, n_, s.mem);
+  }
+
+  InstabilityReport find_unstable(const DeviceVector& state, const Vec3& center, double limit) override {
+    const OpenClVector& s = state_of(state);
+    if (n_ == 0) return {};
+    const std::int64_t groups = devpack::reduce_groups(n_, reduce_wg_);
+    launch_groups(kUnstablePartial, groups, n_, s.mem, AccArg{center[0]}, AccArg{center[1]}, AccArg{center[2]},
+                  AccArg{limit}, partial_);
+    std::vector<cl_long> part(static_cast<std::size_t>(groups));
+    check(clEnqueueReadBuffer(queue_, partial_, CL_TRUE, 0, part.size() * sizeof(cl_long), part.data(), 0, nullptr,
+                              nullptr),
+          "clEnqueueReadBuffer (find_unstable)");
+    const cl_long code = *std::min_element(part.begin(), part.end());
+    if (code == std::numeric_limits<cl_long>::max()) return {};
+    return {code / 2, (code & 1) != 0};
+  }
+
+  // ---- implicit Euler -------------------------------------------------------------------
+  void implicit_matvec(const DeviceVector& state, double h, const DeviceVector& in, DeviceVector& out) override {
+    const OpenClVector& s = state_of(state);
+    const OpenClVector& p = velocity_sized(in);
+    OpenClVector& o = cl_vec(out);
+    ensure_size(o, p.count);
+    if (n_ == 0) return;
+    launch(kImplicitMatvec, n_, n_, s.mem, RealArg{h}, RealArg{drag_}, p.mem, o.mem, offsets_, other_, params_);
+  }
+
+  void implicit_rhs(const DeviceVector& state, double h, DeviceVector& rhs) override {
+    const OpenClVector& s = state_of(state);
+    OpenClVector& o = cl_vec(rhs);
+    ensure_size(o, n_);
+    if (n_ == 0) return;
+    launch(kImplicitRhs, n_, n_, s.mem, RealArg{h}, gravity_arg(), RealArg{drag_}, o.mem, offsets_, other_, params_);
+  }
+
+  void implicit_precondition(const DeviceVector& state, double h, const DeviceVector& in,
+                             DeviceVector& out) override {
+    const OpenClVector& s = state_of(state);
+    const OpenClVector& p = velocity_sized(in);
+    OpenClVector& o = cl_vec(out);
+    ensure_size(o, p.count);
+    if (n_ == 0) return;
+    launch(kImplicitPrecondition, n_, n_, s.mem, RealArg{h}, RealArg{drag_}, p.mem, o.mem, offsets_, other_,
+           params_);
+  }
+
+  void implicit_update(DeviceVector& state, const DeviceVector& dv, double h) override {
+    OpenClVector& s = state_of(state);
+    const OpenClVector& d = velocity_sized(dv);
+    if (n_ == 0) return;
+    launch(kImplicitUpdate, n_, n_, s.mem, d.mem, RealArg{h});
+  }
+
+ private:
+  void build() {
+    // Reductions use one fixed work-group size; a smaller device gets a smaller power of two.
+    reduce_wg_ = devpack::kReduceWg;
+    while (static_cast<std::size_t>(reduce_wg_) > dev_.max_wg) reduce_wg_ /= 2;
+    std::string options = "-cl-std=CL1.2 -DDR_REDUCE_WG=" + std::to_string(reduce_wg_);
+    if (dbl_) options += " -DDR_REAL_IS_DOUBLE";
+    if (acc_dbl_) options += " -DDR_ACC_IS_DOUBLE";
+    // Default float division and sqrt may be off by ulps; ask for IEEE rounding when offered,
+    // so float32 agrees with the oracle as closely as it can.
+    if (!dbl_ && dev_.fp32_correct_div_sqrt) options += " -cl-fp32-correctly-rounded-divide-sqrt";
+    cl_int e = CL_SUCCESS;
+    program_ = clCreateProgramWithSource(ctx_, 1, &kKernelSource, nullptr, &e);
+    check(e, "clCreateProgramWithSource");
+    e = clBuildProgram(program_, 1, &dev_.id, options.c_str(), nullptr, nullptr);
+    if (e != CL_SUCCESS) {
+      std::size_t size = 0;
+      clGetProgramBuildInfo(program_, dev_.id, CL_PROGRAM_BUILD_LOG, 0, nullptr, &size);
+      std::string log(size, '\0');
+      if (size) clGetProgramBuildInfo(program_, dev_.id, CL_PROGRAM_BUILD_LOG, size, log.data(), nullptr);
+      throw Error(ExitCode::Failure, "opencl: building the kernels for \"" + dev_.label() + "\" failed (" +
+                                         cl_error_text(e) + ", options: " + options + "); build log:\n" + log);
+    }
+    for (int k = 0; k < kKernelCount; ++k) {
+      kernels_[k] = clCreateKernel(program_, kKernelNames[k], &e);
+      check(e, "clCreateKernel");
+    }
+    // Element-wise launches use 128 items per group (or what the kernel allows).
+    std::size_t wg = 128;
+    for (int k = 0; k < kKernelCount; ++k) {
+      std::size_t kmax = 0;
+      if (clGetKernelWorkGroupInfo(kernels_[k], dev_.id, CL_KERNEL_WORK_GROUP_SIZE, sizeof(kmax), &kmax, nullptr) ==
+              CL_SUCCESS &&
+          kmax > 0)
+        local_[k] = std::min(wg, kmax);
+      else
+        local_[k] = 1;
+    }
+  }
+
+  std::size_t bytes_of(std::int64_t count) const { return static_cast<std::size_t>(count) * 4 * real_size_; }
+
+  [[noreturn]] void out_of_memory(std::size_t bytes, const char* what, cl_int e) const {
+    throw Error(ExitCode::Failure, "opencl: out of device memory: allocating " + std::to_string(bytes) +
+                                       " bytes for " + what + " on \"" + dev_.label() + "\" failed (" +
+                                       cl_error_text(e) + "; device memory " + std::to_string(dev_.global_mem) +
+                                       " bytes, largest single allocation " + std::to_string(dev_.max_alloc) + " bytes)");
+  }
+
+  // A device buffer, zero-filled (as the cpu backend's vectors are). The fill also makes
+  // a lazily allocating driver fail here, where the size is known, rather than later.
+  cl_mem alloc_zeroed(std::int64_t count) {
+    if (count < 0) throw Error(ExitCode::Failure, "opencl: negative vector size");
+    if (count == 0) return nullptr;
+    const std::size_t bytes = bytes_of(count);
+    if (dev_.max_alloc && bytes > dev_.max_alloc) out_of_memory(bytes, "a state vector", CL_INVALID_BUFFER_SIZE);
+    cl_int e = CL_SUCCESS;
+    cl_mem m = clCreateBuffer(ctx_, CL_MEM_READ_WRITE, bytes, nullptr, &e);
+    if (e != CL_SUCCESS) {
+      if (is_out_of_memory(e)) out_of_memory(bytes, "a state vector", e);
+      check(e, "clCreateBuffer");
+    }
+    const cl_uchar zero = 0;
+    e = clEnqueueFillBuffer(queue_, m, &zero, sizeof(zero), 0, bytes, 0, nullptr, nullptr);
+    if (e != CL_SUCCESS) {
+      clReleaseMemObject(m);
+      if (is_out_of_memory(e)) out_of_memory(bytes, "a state vector", e);
+      check(e, "clEnqueueFillBuffer");
+    }
+    return m;
+  }
+
+  // Resizes a vector as the cpu backend's std::vector resize would (contents are then
+  // overwritten by the caller).
+  void ensure_size(OpenClVector& v, std::int64_t count) {
+    if (v.count == count) return;
+    cl_mem m = alloc_zeroed(count);
+    if (v.mem) clReleaseMemObject(v.mem);
+    v.mem = m;
+    v.count = count;
+  }
+
+  cl_mem make_buffer(const void* data, std::size_t bytes, const char* what) {
+    cl_int e = CL_SUCCESS;
+    cl_mem m = clCreateBuffer(ctx_, CL_MEM_READ_WRITE | (data ? CL_MEM_COPY_HOST_PTR : 0), bytes,
+                              const_cast<void*>(data), &e);
+    if (e != CL_SUCCESS) {
+      if (is_out_of_memory(e)) out_of_memory(bytes, what, e);
+      check(e, "clCreateBuffer");
+    }
+    return m;
+  }
+  cl_mem make_reals(const std::vector<double>& v, const char* what) {
+    const std::vector<unsigned char> bytes = devpack::to_device_reals(v, dbl_);
+    return make_buffer(bytes.data(), bytes.size(), what);
+  }
+
+  OpenClVector& state_of(DeviceVector& v) {
+    if (v.size() != 2 * n_) throw Error(ExitCode::Failure, "opencl: a state vector must have 2 x capacity entries");
+    return cl_vec(v);
+  }
+  const OpenClVector& state_of(const DeviceVector& v) const {
+    if (v.size() != 2 * n_) throw Error(ExitCode::Failure, "opencl: a state vector must have 2 x capacity entries");
+    return cl_vec(v);
+  }
+  const OpenClVector& velocity_sized(const DeviceVector& v) const {
+    if (v.size() < n_) throw Error(ExitCode::Failure, "opencl: an implicit-solve vector must have capacity entries");
+    return cl_vec(v);
+  }
+
+  Real4Arg gravity_arg() const { return {gravity_[0], gravity_[1], gravity_[2], 0.0}; }
+
+  std::vector<double> read_partials_acc(std::int64_t groups) {
+    std::vector<double> out(static_cast<std::size_t>(groups));
+    if (acc_dbl_) {
+      check(clEnqueueReadBuffer(queue_, partial_, CL_TRUE, 0, out.size() * sizeof(double), out.data(), 0, nullptr,
+                                nullptr),
+            "clEnqueueReadBuffer (reduction)");
+    } else {
+      std::vector<float> f(out.size());
+      check(clEnqueueReadBuffer(queue_, partial_, CL_TRUE, 0, f.size() * sizeof(float), f.data(), 0, nullptr,
+                                nullptr),
+            "clEnqueueReadBuffer (reduction)");
+      std::copy(f.begin(), f.end(), out.begin());
+    }
+    return out;
+  }
+
+  // ---- the launch helper: sets the arguments in order, then enqueues ---------------------
+  void set_arg(cl_kernel k, cl_uint i, cl_mem m) { check(clSetKernelArg(k, i, sizeof(cl_mem), &m), "clSetKernelArg"); }
+  void set_arg(cl_kernel k, cl_uint i, std::int64_t v) {
+    const cl_long x = v;
+    check(clSetKernelArg(k, i, sizeof(x), &x), "clSetKernelArg");
+  }
+  void set_arg(cl_kernel k, cl_uint i, cl_int v) { check(clSetKernelArg(k, i, sizeof(v), &v), "clSetKernelArg"); }
+  void set_real(cl_kernel k, cl_uint i, double v, bool dbl) {
+    if (dbl) {
+      check(clSetKernelArg(k, i, sizeof(cl_double), &v), "clSetKernelArg");
+    } else {
+      const cl_float f = static_cast<cl_float>(v);
+      check(clSetKernelArg(k, i, sizeof(f), &f), "clSetKernelArg");
+    }
+  }
+  void set_arg(cl_kernel k, cl_uint i, RealArg v) { set_real(k, i, v.v, dbl_); }
+  void set_arg(cl_kernel k, cl_uint i, AccArg v) { set_real(k, i, v.v, acc_dbl_); }
+  void set_arg(cl_kernel k, cl_uint i, Real4Arg v) {
+    if (dbl_) {
+      cl_double4 x;
+      x.s[0] = v.x, x.s[1] = v.y, x.s[2] = v.z, x.s[3] = v.w;
+      check(clSetKernelArg(k, i, sizeof(x), &x), "clSetKernelArg");
+    } else {
+      cl_float4 x;
+      x.s[0] = static_cast<cl_float>(v.x), x.s[1] = static_cast<cl_float>(v.y);
+      x.s[2] = static_cast<cl_float>(v.z), x.s[3] = static_cast<cl_float>(v.w);
+      check(clSetKernelArg(k, i, sizeof(x), &x), "clSetKernelArg");
+    }
+  }
+
+  template <typename... Args>
+  void enqueue(Kernel which, std::size_t global, std::size_t local, const Args&... args) {
+    cl_kernel k = kernels_[which];
+    cl_uint i = 0;
+    (set_arg(k, i++, args), ...);
+    const cl_int e = clEnqueueNDRangeKernel(queue_, k, 1, nullptr, &global, &local, 0, nullptr, nullptr);
+    if (e != CL_SUCCESS)
+      throw Error(ExitCode::Failure, std::string("opencl: clEnqueueNDRangeKernel(") + kKernelNames[which] +
+                                         ") failed: " + cl_error_text(e));
+  }
+  // One item per element (items >= 1), the global size rounded up to the group size.
+  template <typename... Args>
+  void launch(Kernel which, std::int64_t items, const Args&... args) {
+    const std::size_t local = local_[which];
+    const std::size_t global = (static_cast<std::size_t>(items) + local - 1) / local * local;
+    enqueue(which, global, local, args...);
+  }
+  // A reduction: `groups` groups of reduce_wg_ items.
+  template <typename... Args>
+  void launch_groups(Kernel which, std::int64_t groups, const Args&... args) {
+    enqueue(which, static_cast<std::size_t>(groups) * reduce_wg_, static_cast<std::size_t>(reduce_wg_), args...);
+  }
+
+  Precision precision_;
+  ClDevice dev_;
+  bool dbl_ = true, acc_dbl_ = true;
+  std::size_t real_size_ = 8;
+  int reduce_wg_ = devpack::kReduceWg;
+  cl_context ctx_ = nullptr;
+  cl_command_queue queue_ = nullptr;
+  cl_program program_ = nullptr;
+  std::array<cl_kernel, kKernelCount> kernels_{};
+  std::array<std::size_t, kKernelCount> local_{};
+
+  std::int64_t n_ = 0;
+  Vec3 gravity_{0, 0, 0};
+  double drag_ = 0.0;
+  int n_planes_ = 0, n_spheres_ = 0;
+  std::size_t n_emitters_ = 0;
+  cl_mem offsets_ = nullptr, other_ = nullptr, params_ = nullptr, planes_ = nullptr, spheres_ = nullptr,
+         emitters_ = nullptr, seeds_ = nullptr, radius_ = nullptr, partial_ = nullptr;
+};
+
+}  // namespace
+
+std::unique_ptr<Backend> make_opencl_backend(Precision precision) {
+  return std::make_unique<OpenClBackend>(precision);
+}
+
+BackendAvailability probe_opencl() {
+  BackendAvailability a;
+  a.name = "opencl";
+  std::string why;
+  for (const ClDevice& d : list_devices(&why))
+    a.devices.push_back(d.label() + (d.fp64 ? "" : " [float32 only]"));
+  a.available = !a.devices.empty();
+  if (!a.available) a.reason = why;
+  return a;
+}
+
+bool opencl_has_gpu() {
+  for (const ClDevice& d : list_devices(nullptr))
+    if (d.gpu) return true;
+  return false;
+}
+
+}  // namespace drape

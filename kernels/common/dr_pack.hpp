@@ -1,0 +1,135 @@
+// Host side of the kernels' data layout: packs a SystemDesc into the flat arrays that
+// kernels/common/*.h read, and converts Real4 arrays to and from device precision.
+// Plain C++ (not the kernel dialect); shared by the OpenCL and CUDA hosts so the layout
+// is written once, next to the headers that read it.
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <unordered_set>
+#include <vector>
+
+#include "backends/backend.hpp"
+#include "drape/error.hpp"
+
+namespace drape::devpack {
+
+inline constexpr int kReduceWg = 256;         // DR_REDUCE_WG default (dr_reduce.h)
+inline constexpr int kReduceMaxGroups = 1024;  // DR_REDUCE_MAX_GROUPS (dr_reduce.h)
+inline constexpr int kMaxCombineTerms = 8;     // DR_MAX_COMBINE_TERMS (dr_particles.h)
+
+// Groups of a reduction over `count` entries: a function of count only (determinism).
+inline std::int64_t reduce_groups(std::int64_t count, int wg) {
+  const std::int64_t g = (count + wg - 1) / wg;
+  return g < 1 ? 1 : (g > kReduceMaxGroups ? kReduceMaxGroups : g);
+}
+
+// Arrays in kernel layout; every real is a double here and converted on upload. Empty
+// tables get one dummy entry so that no device buffer has size zero.
+struct PackedSystem {
+  std::int64_t capacity = 0;
+  std::vector<std::int64_t> link_offsets;  // capacity + 1
+  std::vector<std::int32_t> link_other;    // per link
+  std::vector<double> link_param;          // 4 per link: rest length, stiffness, damping, 0
+  std::vector<double> planes;              // 8 per plane: point, restitution, normal, friction
+  std::vector<double> spheres;             // 8 per sphere: center, radius, restitution, friction, 0, 0
+  std::vector<double> emitters;            // 12 per emitter (DR_EMITTER_STRIDE real4)
+  std::vector<std::uint64_t> seeds;        // per emitter
+  std::vector<double> radius;              // per slot
+  int n_planes = 0, n_spheres = 0;
+};
+
+inline PackedSystem pack_system(const SystemDesc& d) {
+  PackedSystem p;
+  const std::int64_t n = d.capacity;
+  if (n < 0 || n > std::numeric_limits<std::int32_t>::max()) throw Error(ExitCode::Failure, "backend: capacity " + std::to_string(n) + " out of range");
+  p.capacity = n;
+  if (d.link_offsets.empty()) {
+    if (!d.links.empty()) throw Error(ExitCode::Failure, "backend: springs given without link_offsets");
+    p.link_offsets.assign(static_cast<std::size_t>(n + 1), 0);
+  } else {
+    if (static_cast<std::int64_t>(d.link_offsets.size()) != n + 1 || d.link_offsets.front() != 0 ||
+        d.link_offsets.back() != static_cast<std::int64_t>(d.links.size()))
+      throw Error(ExitCode::Failure, "backend: link_offsets must have capacity + 1 entries from 0 to links.size()");
+    p.link_offsets = d.link_offsets;
+  }
+  for (const SpringLink& l : d.links) {
+    if (l.other < 0 || l.other >= n) throw Error(ExitCode::Failure, "backend: spring link to slot " + std::to_string(l.other) + " out of range");
+    p.link_other.push_back(l.other);
+    p.link_param.insert(p.link_param.end(), {l.rest_length, l.stiffness, l.damping, 0.0});
+  }
+  for (const Plane& pl : d.planes)
+    p.planes.insert(p.planes.end(), {pl.point[0], pl.point[1], pl.point[2], pl.restitution, pl.normal[0], pl.normal[1],
+                                     pl.normal[2], pl.friction});
+  for (const Sphere& s : d.spheres)
+    p.spheres.insert(p.spheres.end(), {s.center[0], s.center[1], s.center[2], s.radius, s.restitution, s.friction, 0.0, 0.0});
+  for (const Emitter& e : d.emitters) {
+    p.emitters.insert(p.emitters.end(), {e.position[0], e.position[1], e.position[2], e.mass, e.direction[0],
+                                         e.direction[1], e.direction[2], e.speed, e.spread_deg, e.radius, 0.0, 0.0});
+    p.seeds.push_back(e.seed);
+  }
+  p.n_planes = static_cast<int>(d.planes.size());
+  p.n_spheres = static_cast<int>(d.spheres.size());
+  p.radius.assign(d.radius.begin(), d.radius.end());
+  p.radius.resize(static_cast<std::size_t>(n), 0.0);
+  if (p.link_other.empty()) p.link_other.push_back(0);
+  if (p.link_param.empty()) p.link_param.assign(4, 0.0);
+  if (p.planes.empty()) p.planes.assign(8, 0.0);
+  if (p.spheres.empty()) p.spheres.assign(8, 0.0);
+  if (p.emitters.empty()) p.emitters.assign(12, 0.0);
+  if (p.seeds.empty()) p.seeds.push_back(0);
+  if (p.radius.empty()) p.radius.push_back(0.0);
+  return p;
+}
+
+// Spawn records as (slot | emitter << 32, index) pairs. When a slot appears twice the
+// last record wins (as the sequential oracle has it), so the kernel's writes never race.
+inline std::vector<std::uint64_t> pack_spawn(const std::vector<SpawnRecord>& records, std::int64_t capacity,
+                                             std::size_t n_emitters) {
+  std::vector<std::uint64_t> out;
+  std::unordered_set<std::int32_t> seen;
+  out.reserve(records.size() * 2);
+  for (auto it = records.rbegin(); it != records.rend(); ++it) {
+    if (it->slot < 0 || it->slot >= capacity || it->emitter < 0 || static_cast<std::size_t>(it->emitter) >= n_emitters)
+      throw Error(ExitCode::Failure, "backend: spawn record slot " + std::to_string(it->slot) + " / emitter " +
+                                         std::to_string(it->emitter) + " out of range");
+    if (!seen.insert(it->slot).second) continue;
+    out.push_back(static_cast<std::uint32_t>(it->slot) | (static_cast<std::uint64_t>(it->emitter) << 32));
+    out.push_back(it->index);
+  }
+  return out;
+}
+
+// Doubles -> device reals (float or double), as raw bytes.
+inline std::vector<unsigned char> to_device_reals(const double* src, std::size_t count, bool dbl) {
+  std::vector<unsigned char> bytes(count * (dbl ? sizeof(double) : sizeof(float)));
+  if (dbl) {
+    if (count) std::memcpy(bytes.data(), src, count * sizeof(double));
+  } else {
+    auto* f = reinterpret_cast<float*>(bytes.data());
+    for (std::size_t i = 0; i < count; ++i) f[i] = static_cast<float>(src[i]);
+  }
+  return bytes;
+}
+inline std::vector<unsigned char> to_device_reals(const std::vector<Real4>& src, bool dbl) {
+  return to_device_reals(src.empty() ? nullptr : src.front().data(), src.size() * 4, dbl);
+}
+inline std::vector<unsigned char> to_device_reals(const std::vector<double>& src, bool dbl) {
+  return to_device_reals(src.data(), src.size(), dbl);
+}
+inline void from_device_reals(const std::vector<unsigned char>& bytes, bool dbl, std::vector<Real4>& dst) {
+  const std::size_t count = bytes.size() / (dbl ? sizeof(double) : sizeof(float));
+  dst.resize(count / 4);
+  if (dst.empty()) return;
+  if (dbl) {
+    std::memcpy(dst.front().data(), bytes.data(), count * sizeof(double));
+  } else {
+    const auto* f = reinterpret_cast<const float*>(bytes.data());
+    double* d = dst.front().data();
+    for (std::size_t i = 0; i < count; ++i) d[i] = static_cast<double>(f[i]);
+  }
+}
+
+}  // namespace drape::devpack

@@ -1,0 +1,95 @@
+/* Deterministic reductions (dot, scaled max error, first unstable slot).
+ * The partition depends on n only: group g of `groups` (each DR_REDUCE_WG work-items)
+ * has its item t sum entries g*WG + t, then every groups*WG further, in index order; the
+ * group then folds its items by a fixed binary tree in local memory and writes one
+ * partial. The host folds the partials in group order. No float atomics anywhere, so the
+ * result is the same bit for bit run to run (and the same on every device with the same
+ * WG and rounding). The accumulator dr_acc is double wherever the device has it. */
+#ifndef DR_REDUCE_H
+#define DR_REDUCE_H
+
+#ifndef DR_REDUCE_WG
+#define DR_REDUCE_WG 256
+#endif
+#define DR_REDUCE_MAX_GROUPS 1024
+
+/* a.xyz . b.xyz in the accumulator precision: products of widened values, x + y + z. */
+DR_INLINE dr_acc dr_dot_entry(dr_real4 a, dr_real4 b) {
+  return (dr_acc)a.x * (dr_acc)b.x + (dr_acc)a.y * (dr_acc)b.y + (dr_acc)a.z * (dr_acc)b.z;
+}
+
+/* max over xyz of |e| / (1 + max(|y0|, |y1|)); NaN counts as +infinity. */
+DR_INLINE dr_acc dr_scaled_error_entry(dr_acc m, dr_real4 e, dr_real4 a, dr_real4 b) {
+  const dr_acc ev[3] = {(dr_acc)e.x, (dr_acc)e.y, (dr_acc)e.z};
+  const dr_acc av[3] = {(dr_acc)a.x, (dr_acc)a.y, (dr_acc)a.z};
+  const dr_acc bv[3] = {(dr_acc)b.x, (dr_acc)b.y, (dr_acc)b.z};
+  for (int d = 0; d < 3; ++d) {
+    const dr_acc fa = dr_fabs_acc(av[d]), fb = dr_fabs_acc(bv[d]);
+    const dr_acc scale = (dr_acc)1 + ((fa < fb) ? fb : fa);
+    const dr_acc r = dr_fabs_acc(ev[d]) / scale;
+    m = dr_isnan(r) ? DR_ACC_INF : ((m < r) ? r : m);
+  }
+  return m;
+}
+
+/* Fixed-tree folds of one group's values in local memory (all items call them). */
+DR_INLINE dr_acc dr_group_sum(DR_LOCAL dr_acc* buf, int t, dr_acc v) {
+  buf[t] = v;
+  DR_LOCAL_BARRIER();
+  for (int s = DR_REDUCE_WG / 2; s > 0; s >>= 1) {
+    if (t < s) buf[t] = buf[t] + buf[t + s];
+    DR_LOCAL_BARRIER();
+  }
+  return buf[0];
+}
+DR_INLINE dr_acc dr_group_max(DR_LOCAL dr_acc* buf, int t, dr_acc v) {
+  buf[t] = v;
+  DR_LOCAL_BARRIER();
+  for (int s = DR_REDUCE_WG / 2; s > 0; s >>= 1) {
+    if (t < s && buf[t] < buf[t + s]) buf[t] = buf[t + s];
+    DR_LOCAL_BARRIER();
+  }
+  return buf[0];
+}
+DR_INLINE dr_long dr_group_min_long(DR_LOCAL dr_long* buf, int t, dr_long v) {
+  buf[t] = v;
+  DR_LOCAL_BARRIER();
+  for (int s = DR_REDUCE_WG / 2; s > 0; s >>= 1) {
+    if (t < s && buf[t + s] < buf[t]) buf[t] = buf[t + s];
+    DR_LOCAL_BARRIER();
+  }
+  return buf[0];
+}
+
+/* Group bodies: each writes partial[g]. */
+DR_INLINE void dr_dot_group(DR_GLOBAL const dr_real4* a, DR_GLOBAL const dr_real4* b, dr_long n, dr_long g,
+                            dr_long groups, int t, DR_LOCAL dr_acc* buf, DR_GLOBAL dr_acc* partial) {
+  dr_acc s = (dr_acc)0;
+  for (dr_long i = g * DR_REDUCE_WG + t; i < n; i += groups * DR_REDUCE_WG) s += dr_dot_entry(a[i], b[i]);
+  s = dr_group_sum(buf, t, s);
+  if (t == 0) partial[g] = s;
+}
+
+DR_INLINE void dr_scaled_error_group(DR_GLOBAL const dr_real4* e, DR_GLOBAL const dr_real4* y0,
+                                     DR_GLOBAL const dr_real4* y1, dr_long n, dr_long g, dr_long groups, int t,
+                                     DR_LOCAL dr_acc* buf, DR_GLOBAL dr_acc* partial) {
+  dr_acc m = (dr_acc)0;
+  for (dr_long i = g * DR_REDUCE_WG + t; i < n; i += groups * DR_REDUCE_WG)
+    m = dr_scaled_error_entry(m, e[i], y0[i], y1[i]);
+  m = dr_group_max(buf, t, m);
+  if (t == 0) partial[g] = m;
+}
+
+DR_INLINE void dr_unstable_group(DR_GLOBAL const dr_real4* state, dr_long n, dr_acc cx, dr_acc cy, dr_acc cz,
+                                 dr_acc limit, dr_long g, dr_long groups, int t, DR_LOCAL dr_long* buf,
+                                 DR_GLOBAL dr_long* partial) {
+  dr_long code = DR_CODE_NONE;
+  for (dr_long i = g * DR_REDUCE_WG + t; i < n; i += groups * DR_REDUCE_WG) {
+    const dr_long c = dr_unstable_code(state, n, i, cx, cy, cz, limit);
+    if (c < code) code = c;
+  }
+  code = dr_group_min_long(buf, t, code);
+  if (t == 0) partial[g] = code;
+}
+
+#endif
