@@ -107,7 +107,12 @@ if(DRAPE_HAVE_CUDA)
   # reports "no CUDA device" at run time.
   set_target_properties(drape PROPERTIES CUDA_RUNTIME_LIBRARY Static CUDA_SEPARABLE_COMPILATION OFF)
   target_link_libraries(drape PRIVATE CUDA::cudart_static)
-  target_compile_options(drape PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -Xcompiler=-Wall>)
+  set_target_properties(drape PROPERTIES CUDA_STANDARD 17 CUDA_STANDARD_REQUIRED ON)
+  # --fmad=false: no contraction into fused multiply-add, as the cpu oracle and the OpenCL
+  # prelude (FP_CONTRACT OFF) have none, so float64 agrees with the oracle to the ulp. The
+  # kernels are memory bound; the cost is small.
+  target_compile_options(drape PRIVATE
+    $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr --fmad=false -Xcompiler=-Wall,-Wextra>)
 endif()
 
 # ---- the CLI --------------------------------------------------------------------------

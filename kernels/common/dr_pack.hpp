@@ -102,6 +102,31 @@ inline std::vector<std::uint64_t> pack_spawn(const std::vector<SpawnRecord>& rec
   return out;
 }
 
+// Argument checks shared by the device backends (`who`: "opencl" | "cuda").
+inline void require_state(const char* who, const DeviceVector& v, std::int64_t capacity) {
+  if (v.size() != 2 * capacity)
+    throw Error(ExitCode::Failure, std::string(who) + ": a state vector must have 2 x capacity = " +
+                                       std::to_string(2 * capacity) + " entries, got " + std::to_string(v.size()));
+}
+inline void require_velocity_sized(const char* who, const DeviceVector& v, std::int64_t capacity) {
+  if (v.size() < capacity)
+    throw Error(ExitCode::Failure, std::string(who) + ": an implicit-solve vector must have capacity = " +
+                                       std::to_string(capacity) + " entries, got " + std::to_string(v.size()));
+}
+inline void require_combine(const char* who, const DeviceVector& base, const std::vector<double>& coef,
+                            const std::vector<const DeviceVector*>& terms) {
+  if (terms.size() > static_cast<std::size_t>(kMaxCombineTerms) || coef.size() != terms.size())
+    throw Error(ExitCode::Failure, std::string(who) + ": combine takes at most 8 terms, one coefficient each");
+  for (const DeviceVector* t : terms)
+    if (t->size() != base.size())
+      throw Error(ExitCode::Failure, std::string(who) + ": combine: a term's size differs from the base's");
+}
+inline void require_kill(const char* who, const std::vector<std::int32_t>& slots, std::int64_t capacity) {
+  for (std::int32_t slot : slots)
+    if (slot < 0 || slot >= capacity)
+      throw Error(ExitCode::Failure, std::string(who) + ": kill: slot " + std::to_string(slot) + " out of range");
+}
+
 // Doubles -> device reals (float or double), as raw bytes.
 inline std::vector<unsigned char> to_device_reals(const double* src, std::size_t count, bool dbl) {
   std::vector<unsigned char> bytes(count * (dbl ? sizeof(double) : sizeof(float)));

@@ -318,11 +318,8 @@ class OpenClBackend final : public Backend {
   // ---- vector operations ------------------------------------------------------------
   void combine(DeviceVector& out, const DeviceVector& base, const std::vector<double>& coef,
                const std::vector<const DeviceVector*>& terms) override {
-    if (terms.size() > devpack::kMaxCombineTerms || coef.size() != terms.size())
-      throw Error(ExitCode::Failure, "opencl: combine takes at most 8 terms, one coefficient each");
+    devpack::require_combine("opencl", base, coef, terms);
     const OpenClVector& b = cl_vec(base);
-    for (const DeviceVector* t : terms)
-      if (t->size() != b.count) throw Error(ExitCode::Failure, "opencl: combine: term size differs from base size");
     OpenClVector& o = cl_vec(out);
     // `out` aliasing `base` or a term is fine element-wise, but a resize must not drop them.
     if (o.count != b.count) ensure_size(o, b.count);
@@ -403,8 +400,7 @@ class OpenClBackend final : public Backend {
   void kill(DeviceVector& state, const std::vector<std::int32_t>& slots) override {
     OpenClVector& s = state_of(state);
     if (slots.empty()) return;
-    for (std::int32_t slot : slots)
-      if (slot < 0 || slot >= n_) throw Error(ExitCode::Failure, "opencl: kill: slot " + std::to_string(slot) + " out of range");
+    devpack::require_kill("opencl", slots, n_);
     const std::int64_t count = static_cast<std::int64_t>(slots.size());
     cl_mem buf = make_buffer(slots.data(), slots.size() * sizeof(std::int32_t), "kill list");
     struct Release {
@@ -563,15 +559,15 @@ class OpenClBackend final : public Backend {
   }
 
   OpenClVector& state_of(DeviceVector& v) {
-    if (v.size() != 2 * n_) throw Error(ExitCode::Failure, "opencl: a state vector must have 2 x capacity entries");
+    devpack::require_state("opencl", v, n_);
     return cl_vec(v);
   }
   const OpenClVector& state_of(const DeviceVector& v) const {
-    if (v.size() != 2 * n_) throw Error(ExitCode::Failure, "opencl: a state vector must have 2 x capacity entries");
+    devpack::require_state("opencl", v, n_);
     return cl_vec(v);
   }
   const OpenClVector& velocity_sized(const DeviceVector& v) const {
-    if (v.size() < n_) throw Error(ExitCode::Failure, "opencl: an implicit-solve vector must have capacity entries");
+    devpack::require_velocity_sized("opencl", v, n_);
     return cl_vec(v);
   }
 

@@ -1,0 +1,372 @@
+// The `cuda` backend: host side over the CUDA runtime API only (cudart_static, never
+// libcuda), so a binary built with it starts on machines without a driver and reports
+// why at run time. The kernels are kernels/cuda/kernels_f{32,64}.cu, one launcher table
+// per precision; this class is the same for both.
+#include <cuda_runtime_api.h>
+
+#include <algorithm>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "backends/backend.hpp"
+#include "backends/registry.hpp"
+#include "drape/error.hpp"
+#include "kernels/common/dr_pack.hpp"
+#include "kernels/cuda/cuda_kernels.hpp"
+
+namespace drape {
+namespace {
+
+std::string cuda_error_text(cudaError_t e) {
+  return std::string(cudaGetErrorName(e)) + ": " + cudaGetErrorString(e);
+}
+
+std::string mem_info() {
+  std::size_t free_b = 0, total_b = 0;
+  if (cudaMemGetInfo(&free_b, &total_b) != cudaSuccess) {
+    cudaGetLastError();
+    return "device memory unknown";
+  }
+  return std::to_string(free_b) + " of " + std::to_string(total_b) + " bytes free";
+}
+
+void check(cudaError_t e, const char* what) {
+  if (e == cudaSuccess) return;
+  cudaGetLastError();  // clear a non-sticky error so later calls report their own
+  if (e == cudaErrorMemoryAllocation)
+    throw Error(ExitCode::Failure, std::string("cuda: out of device memory in ") + what + " (" + mem_info() + ")");
+  throw Error(ExitCode::Failure, std::string("cuda: ") + what + " failed: " + cuda_error_text(e));
+}
+
+// Device memory, freed on destruction (errors at teardown are ignored on purpose).
+void* device_alloc(std::size_t bytes, const char* what) {
+  if (bytes == 0) return nullptr;
+  void* p = nullptr;
+  const cudaError_t e = cudaMalloc(&p, bytes);
+  if (e == cudaErrorMemoryAllocation) {
+    cudaGetLastError();
+    throw Error(ExitCode::Failure, "cuda: out of device memory: allocating " + std::to_string(bytes) + " bytes for " +
+                                       what + " failed (" + mem_info() + ")");
+  }
+  check(e, "cudaMalloc");
+  return p;
+}
+
+struct DeviceBuffer {
+  void* ptr = nullptr;
+  DeviceBuffer() = default;
+  DeviceBuffer(const void* host, std::size_t bytes, const char* what) : ptr(device_alloc(bytes, what)) {
+    if (host && bytes) check(cudaMemcpy(ptr, host, bytes, cudaMemcpyHostToDevice), "cudaMemcpy (upload)");
+  }
+  ~DeviceBuffer() {
+    if (ptr) cudaFree(ptr);
+  }
+  DeviceBuffer(DeviceBuffer&& o) noexcept : ptr(o.ptr) { o.ptr = nullptr; }
+  DeviceBuffer& operator=(DeviceBuffer&& o) noexcept {
+    std::swap(ptr, o.ptr);
+    return *this;
+  }
+  DeviceBuffer(const DeviceBuffer&) = delete;
+  DeviceBuffer& operator=(const DeviceBuffer&) = delete;
+};
+
+class CudaVector final : public DeviceVector {
+ public:
+  CudaVector(DeviceBuffer b, std::int64_t n) : buf(std::move(b)), count(n) {}
+  std::int64_t size() const override { return count; }
+  DeviceBuffer buf;  // null when count == 0
+  std::int64_t count = 0;
+};
+
+const CudaVector& cu_vec(const DeviceVector& v) { return static_cast<const CudaVector&>(v); }
+CudaVector& cu_vec(DeviceVector& v) { return static_cast<CudaVector&>(v); }
+
+class CudaBackend final : public Backend {
+ public:
+  explicit CudaBackend(Precision precision)
+      : precision_(precision),
+        dbl_(precision == Precision::Float64),
+        k_(dbl_ ? cuda::kernels_f64() : cuda::kernels_f32()) {
+    int count = 0;
+    const cudaError_t e = cudaGetDeviceCount(&count);
+    if (e != cudaSuccess) {
+      cudaGetLastError();
+      throw Error(ExitCode::Failure, "cuda: no usable device: " + std::string(cudaGetErrorString(e)));
+    }
+    if (count == 0) throw Error(ExitCode::Failure, "cuda: no CUDA-capable device is detected");
+    check(cudaGetDevice(&device_), "cudaGetDevice");
+    cudaDeviceProp prop{};
+    check(cudaGetDeviceProperties(&prop, device_), "cudaGetDeviceProperties");
+    device_name_ = std::string(prop.name) + " (sm_" + std::to_string(prop.major) + std::to_string(prop.minor) + ", " +
+                   std::to_string(prop.totalGlobalMem >> 20) + " MiB)";
+  }
+
+  std::string name() const override { return "cuda"; }
+  std::string device() const override { return device_name_; }
+  Precision precision() const override { return precision_; }
+
+  void initialize(const SystemDesc& desc) override {
+    const devpack::PackedSystem p = devpack::pack_system(desc);
+    n_emitters_ = desc.emitters.size();
+    offsets_ = DeviceBuffer(p.link_offsets.data(), p.link_offsets.size() * sizeof(std::int64_t), "spring offsets");
+    other_ = DeviceBuffer(p.link_other.data(), p.link_other.size() * sizeof(std::int32_t), "spring links");
+    params_ = reals(p.link_param, "spring parameters");
+    planes_ = reals(p.planes, "planes");
+    spheres_ = reals(p.spheres, "spheres");
+    emitters_ = reals(p.emitters, "emitters");
+    seeds_ = DeviceBuffer(p.seeds.data(), p.seeds.size() * sizeof(std::uint64_t), "emitter seeds");
+    radius_ = reals(p.radius, "radii");
+    partial_ = DeviceBuffer(nullptr, devpack::kReduceMaxGroups * sizeof(double), "reduction partials");
+    sys_.n = p.capacity;
+    sys_.link_offsets = static_cast<const std::int64_t*>(offsets_.ptr);
+    sys_.link_other = static_cast<const std::int32_t*>(other_.ptr);
+    sys_.link_param = params_.ptr;
+    sys_.planes = planes_.ptr;
+    sys_.n_planes = p.n_planes;
+    sys_.spheres = spheres_.ptr;
+    sys_.n_spheres = p.n_spheres;
+    sys_.radius = radius_.ptr;
+    sys_.emitters = emitters_.ptr;
+    sys_.seeds = static_cast<const std::uint64_t*>(seeds_.ptr);
+    for (int k = 0; k < 3; ++k) sys_.gravity[k] = desc.gravity[k];
+    sys_.drag = desc.drag;
+  }
+
+  void synchronize() override { check(cudaDeviceSynchronize(), "cudaDeviceSynchronize"); }
+
+  // ---- storage --------------------------------------------------------------------
+  std::unique_ptr<DeviceVector> allocate(std::int64_t size) override {
+    return std::make_unique<CudaVector>(zeroed(size), size);
+  }
+
+  void upload(DeviceVector& dst, const std::vector<Real4>& src) override {
+    CudaVector& d = cu_vec(dst);
+    ensure_size(d, static_cast<std::int64_t>(src.size()));
+    if (src.empty()) return;
+    const std::vector<unsigned char> bytes = devpack::to_device_reals(src, dbl_);
+    check(cudaMemcpy(d.buf.ptr, bytes.data(), bytes.size(), cudaMemcpyHostToDevice), "cudaMemcpy (upload)");
+  }
+
+  void download(const DeviceVector& src, std::vector<Real4>& dst) override {
+    const CudaVector& s = cu_vec(src);
+    std::vector<unsigned char> bytes(bytes_of(s.count));
+    if (s.count > 0)
+      check(cudaMemcpy(bytes.data(), s.buf.ptr, bytes.size(), cudaMemcpyDeviceToHost), "cudaMemcpy (download)");
+    devpack::from_device_reals(bytes, dbl_, dst);
+  }
+
+  void copy(DeviceVector& dst, const DeviceVector& src) override {
+    const CudaVector& s = cu_vec(src);
+    CudaVector& d = cu_vec(dst);
+    if (&s == &d) return;
+    ensure_size(d, s.count);
+    if (s.count > 0)
+      check(cudaMemcpyAsync(d.buf.ptr, s.buf.ptr, bytes_of(s.count), cudaMemcpyDeviceToDevice, nullptr),
+            "cudaMemcpyAsync (copy)");
+  }
+
+  // ---- vector operations ------------------------------------------------------------
+  void combine(DeviceVector& out, const DeviceVector& base, const std::vector<double>& coef,
+               const std::vector<const DeviceVector*>& terms) override {
+    devpack::require_combine("cuda", base, coef, terms);
+    const CudaVector& b = cu_vec(base);
+    CudaVector& o = cu_vec(out);
+    if (o.count != b.count) ensure_size(o, b.count);
+    if (b.count == 0) return;
+    const void* t[devpack::kMaxCombineTerms] = {};
+    for (std::size_t k = 0; k < terms.size(); ++k) t[k] = cu_vec(*terms[k]).buf.ptr;
+    check(k_.combine(b.count, o.buf.ptr, b.buf.ptr, static_cast<int>(terms.size()), t, coef.data()), "combine kernel");
+  }
+
+  double dot(const DeviceVector& a, const DeviceVector& b) override {
+    const std::int64_t count = std::min(a.size(), b.size());
+    if (count == 0) return 0.0;
+    const std::int64_t groups = devpack::reduce_groups(count, devpack::kReduceWg);
+    check(k_.dot_partial(count, cu_vec(a).buf.ptr, cu_vec(b).buf.ptr, groups, partials()), "dot kernel");
+    double total = 0.0;
+    for (double p : read_partials<double>(groups)) total += p;  // fixed order
+    return total;
+  }
+
+  double scaled_max_error(const DeviceVector& err, const DeviceVector& y0, const DeviceVector& y1) override {
+    const std::int64_t count = err.size();
+    if (y0.size() < count || y1.size() < count)
+      throw Error(ExitCode::Failure, "cuda: scaled_max_error: vectors of different sizes");
+    if (count == 0) return 0.0;
+    const std::int64_t groups = devpack::reduce_groups(count, devpack::kReduceWg);
+    check(k_.scaled_error_partial(count, cu_vec(err).buf.ptr, cu_vec(y0).buf.ptr, cu_vec(y1).buf.ptr, groups,
+                                  partials()),
+          "scaled_max_error kernel");
+    double m = 0.0;
+    for (double p : read_partials<double>(groups)) m = std::max(m, p);
+    return m;
+  }
+
+  void kick_drift(DeviceVector& state, const DeviceVector& deriv, double h_kick, double h_drift) override {
+    CudaVector& s = state_of(state);
+    const CudaVector& d = state_of(deriv);
+    if (sys_.n > 0) check(k_.kick_drift(sys_, s.buf.ptr, d.buf.ptr, h_kick, h_drift), "kick_drift kernel");
+  }
+
+  // ---- physics ------------------------------------------------------------------------
+  void derivative(const DeviceVector& state, DeviceVector& deriv) override {
+    const CudaVector& s = state_of(state);
+    CudaVector& d = cu_vec(deriv);
+    ensure_size(d, s.count);
+    if (sys_.n > 0) check(k_.derivative(sys_, s.buf.ptr, d.buf.ptr), "derivative kernel");
+  }
+
+  void collide(const DeviceVector& before, DeviceVector& after, double dt) override {
+    if ((sys_.n_planes == 0 && sys_.n_spheres == 0) || sys_.n == 0) return;
+    check(k_.collide(sys_, state_of(before).buf.ptr, state_of(after).buf.ptr, dt), "collide kernel");
+  }
+
+  void spawn(DeviceVector& state, const std::vector<SpawnRecord>& records) override {
+    CudaVector& s = state_of(state);
+    const std::vector<std::uint64_t> rec = devpack::pack_spawn(records, sys_.n, n_emitters_);
+    if (rec.empty()) return;
+    // cudaMemcpy from pageable memory returns once the data is staged, and the buffer is
+    // freed only after the kernel (cudaFree synchronises), so a plain local buffer is safe.
+    DeviceBuffer buf(rec.data(), rec.size() * sizeof(std::uint64_t), "spawn records");
+    check(k_.spawn(sys_, static_cast<std::int64_t>(rec.size() / 2), static_cast<const std::uint64_t*>(buf.ptr),
+                   s.buf.ptr),
+          "spawn kernel");
+  }
+
+  void kill(DeviceVector& state, const std::vector<std::int32_t>& slots) override {
+    CudaVector& s = state_of(state);
+    if (slots.empty()) return;
+    devpack::require_kill("cuda", slots, sys_.n);
+    DeviceBuffer buf(slots.data(), slots.size() * sizeof(std::int32_t), "kill list");
+    check(k_.kill(sys_, static_cast<std::int64_t>(slots.size()), static_cast<const std::int32_t*>(buf.ptr), s.buf.ptr),
+          "kill kernel");
+  }
+
+  InstabilityReport find_unstable(const DeviceVector& state, const Vec3& center, double limit) override {
+    const CudaVector& s = state_of(state);
+    if (sys_.n == 0) return {};
+    const std::int64_t groups = devpack::reduce_groups(sys_.n, devpack::kReduceWg);
+    const double c[3] = {center[0], center[1], center[2]};
+    check(k_.unstable_partial(sys_, s.buf.ptr, c, limit, groups, static_cast<long long*>(partial_.ptr)),
+          "find_unstable kernel");
+    const std::vector<long long> part = read_partials<long long>(groups);
+    const long long code = *std::min_element(part.begin(), part.end());
+    if (code == std::numeric_limits<long long>::max()) return {};
+    return {code / 2, (code & 1) != 0};
+  }
+
+  // ---- implicit Euler -------------------------------------------------------------------
+  void implicit_matvec(const DeviceVector& state, double h, const DeviceVector& in, DeviceVector& out) override {
+    const CudaVector& s = state_of(state);
+    const CudaVector& p = velocity_sized(in);
+    CudaVector& o = cu_vec(out);
+    ensure_size(o, p.count);
+    if (sys_.n > 0) check(k_.implicit_matvec(sys_, s.buf.ptr, h, p.buf.ptr, o.buf.ptr), "implicit_matvec kernel");
+  }
+
+  void implicit_rhs(const DeviceVector& state, double h, DeviceVector& rhs) override {
+    const CudaVector& s = state_of(state);
+    CudaVector& o = cu_vec(rhs);
+    ensure_size(o, sys_.n);
+    if (sys_.n > 0) check(k_.implicit_rhs(sys_, s.buf.ptr, h, o.buf.ptr), "implicit_rhs kernel");
+  }
+
+  void implicit_precondition(const DeviceVector& state, double h, const DeviceVector& in,
+                             DeviceVector& out) override {
+    const CudaVector& s = state_of(state);
+    const CudaVector& p = velocity_sized(in);
+    CudaVector& o = cu_vec(out);
+    ensure_size(o, p.count);
+    if (sys_.n > 0)
+      check(k_.implicit_precondition(sys_, s.buf.ptr, h, p.buf.ptr, o.buf.ptr), "implicit_precondition kernel");
+  }
+
+  void implicit_update(DeviceVector& state, const DeviceVector& dv, double h) override {
+    CudaVector& s = state_of(state);
+    const CudaVector& d = velocity_sized(dv);
+    if (sys_.n > 0) check(k_.implicit_update(sys_, s.buf.ptr, d.buf.ptr, h), "implicit_update kernel");
+  }
+
+ private:
+  std::size_t bytes_of(std::int64_t count) const { return static_cast<std::size_t>(count) * 4 * k_.real_size; }
+
+  // Zero-filled like the cpu backend's vectors.
+  DeviceBuffer zeroed(std::int64_t count) {
+    if (count < 0) throw Error(ExitCode::Failure, "cuda: negative vector size");
+    DeviceBuffer b(nullptr, bytes_of(count), "a state vector");
+    if (b.ptr) check(cudaMemsetAsync(b.ptr, 0, bytes_of(count), nullptr), "cudaMemsetAsync");
+    return b;
+  }
+  void ensure_size(CudaVector& v, std::int64_t count) {
+    if (v.count == count) return;
+    v.buf = zeroed(count);
+    v.count = count;
+  }
+  DeviceBuffer reals(const std::vector<double>& v, const char* what) {
+    const std::vector<unsigned char> bytes = devpack::to_device_reals(v, dbl_);
+    return DeviceBuffer(bytes.data(), bytes.size(), what);
+  }
+  double* partials() { return static_cast<double*>(partial_.ptr); }
+  template <typename T>
+  std::vector<T> read_partials(std::int64_t groups) {
+    std::vector<T> out(static_cast<std::size_t>(groups));
+    check(cudaMemcpy(out.data(), partial_.ptr, out.size() * sizeof(T), cudaMemcpyDeviceToHost),
+          "cudaMemcpy (reduction partials)");
+    return out;
+  }
+
+  CudaVector& state_of(DeviceVector& v) {
+    devpack::require_state("cuda", v, sys_.n);
+    return cu_vec(v);
+  }
+  const CudaVector& state_of(const DeviceVector& v) const {
+    devpack::require_state("cuda", v, sys_.n);
+    return cu_vec(v);
+  }
+  const CudaVector& velocity_sized(const DeviceVector& v) const {
+    devpack::require_velocity_sized("cuda", v, sys_.n);
+    return cu_vec(v);
+  }
+
+  Precision precision_;
+  bool dbl_;
+  const cuda::Kernels& k_;
+  int device_ = 0;
+  std::string device_name_;
+  std::size_t n_emitters_ = 0;
+  cuda::SystemArgs sys_;
+  DeviceBuffer offsets_, other_, params_, planes_, spheres_, emitters_, seeds_, radius_, partial_;
+};
+
+}  // namespace
+
+std::unique_ptr<Backend> make_cuda_backend(Precision precision) { return std::make_unique<CudaBackend>(precision); }
+
+BackendAvailability probe_cuda() {
+  BackendAvailability a;
+  a.name = "cuda";
+  int count = 0;
+  const cudaError_t e = cudaGetDeviceCount(&count);
+  if (e != cudaSuccess) {
+    cudaGetLastError();
+    a.reason = cudaGetErrorString(e);  // e.g. "no CUDA-capable device is detected"
+    return a;
+  }
+  if (count == 0) {
+    a.reason = "no CUDA-capable device is detected";
+    return a;
+  }
+  for (int d = 0; d < count; ++d) {
+    cudaDeviceProp prop{};
+    if (cudaGetDeviceProperties(&prop, d) == cudaSuccess)
+      a.devices.push_back(std::string(prop.name) + " (sm_" + std::to_string(prop.major) + std::to_string(prop.minor) +
+                          ")");
+  }
+  a.available = !a.devices.empty();
+  if (!a.available) a.reason = "no CUDA device could be queried";
+  return a;
+}
+
+}  // namespace drape

@@ -1,0 +1,11 @@
+// The CUDA kernels in single precision (kernels_body.cuh with dr_real = float).
+#include <cuda_runtime.h>
+#include <math_constants.h>
+
+#include "kernels/cuda/cuda_kernels.hpp"
+
+namespace drape::cuda::f32 {
+#include "kernels/cuda/kernels_body.cuh"
+}  // namespace drape::cuda::f32
+
+const drape::cuda::Kernels& drape::cuda::kernels_f32() { return f32::table(); }

@@ -1,0 +1,12 @@
+// The CUDA kernels in double precision (kernels_body.cuh with dr_real = double).
+#include <cuda_runtime.h>
+#include <math_constants.h>
+
+#include "kernels/cuda/cuda_kernels.hpp"
+
+namespace drape::cuda::f64 {
+#define DR_REAL_IS_DOUBLE
+#include "kernels/cuda/kernels_body.cuh"
+}  // namespace drape::cuda::f64
+
+const drape::cuda::Kernels& drape::cuda::kernels_f64() { return f64::table(); }
