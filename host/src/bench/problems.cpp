@@ -1,0 +1,121 @@
+#include "bench/problems.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <limits>
+
+#include "bench/scenes.hpp"
+
+namespace drape::bench {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// `copies` oscillators of one frequency at evenly spread phases (amplitude 0.1 m), so
+// the error is not a lucky zero crossing and a run does enough work to time.
+std::vector<Oscillator> phased_bank(double stiffness, double damping, int copies) {
+  std::vector<Oscillator> bank;
+  const double w = std::sqrt(stiffness);
+  for (int j = 0; j < copies; ++j) {
+    const double phase = 2.0 * kPi * j / copies;
+    Oscillator o;
+    o.stiffness = stiffness;
+    o.damping = damping;
+    o.displacement = 0.1 * std::cos(phase);
+    o.velocity = -0.1 * w * std::sin(phase);
+    bank.push_back(o);
+  }
+  return bank;
+}
+
+ReferenceProblem oscillator_problem(const std::string& name, double zeta) {
+  const double k = 4.0 * kPi * kPi;  // 1 Hz
+  const double mu = 2.0 * zeta * std::sqrt(k);
+  const auto bank = phased_bank(k, mu, 32);
+  ReferenceProblem p;
+  p.name = name;
+  p.description = zeta == 0.0 ? "32 undamped springs, 1 Hz, m = 1, amplitude 0.1 m, 2 s; closed form"
+                              : fmt::format("32 damped springs, 1 Hz, damping ratio {}, m = 1, 2 s; closed form", zeta);
+  p.duration = 2.0;
+  p.coarse_steps = 16;
+  p.scale = 0.1;
+  p.build = [bank](Integrator i) { return oscillator_bank(bank, i); };
+  const Scene s = oscillator_bank(bank, Integrator::Rk4);
+  for (const auto& g : s.particles)
+    for (const auto& x : g.positions) p.answer.push_back(x);
+  const std::size_t n = bank.size();
+  for (std::size_t j = 0; j < n; ++j) p.answer[n + j][0] = bank[j].rest_length + oscillator_exact(bank[j], p.duration).first;
+  p.answer_note = "closed form";
+  return p;
+}
+
+// The converged float64 answer of a problem without a closed form (see the header).
+void compute_reference(ReferenceProblem& p, int levels, Progress& progress) {
+  const std::int64_t finest = p.coarse_steps << (levels - 1);
+  RunOptions o;
+  o.backend = BackendKind::Cpu;
+  o.precision = Precision::Float64;
+  o.stop_when_unstable = false;
+  auto run = [&](std::int64_t steps) {
+    progress.step(fmt::format("{} reference: rk4 float64 cpu, {} steps", p.name, steps));
+    Scene s = p.build(Integrator::Rk4);
+    set_fixed_steps(s, p.duration, steps);
+    return timed_run(s, o).final_state.positions;
+  };
+  const auto check = run(8 * finest);
+  p.answer = run(16 * finest);
+  double diff = 0.0;
+  for (std::size_t i = 0; i < p.answer.size(); ++i)
+    for (int k = 0; k < 3; ++k) diff = std::max(diff, std::abs(p.answer[i][k] - check[i][k]));
+  p.answer_uncertainty = diff / 15.0 / p.scale;
+  p.answer_note = fmt::format(
+      "rk4 float64 cpu at dt = {:.3g} s ({} steps); vs dt = {:.3g} s: max difference {:.2g} (relative), "
+      "so its own error is about {:.2g}",
+      p.duration / static_cast<double>(16 * finest), 16 * finest, p.duration / static_cast<double>(8 * finest),
+      diff / p.scale, p.answer_uncertainty);
+}
+
+}  // namespace
+
+std::vector<ReferenceProblem> reference_problems(int levels, Progress& progress) {
+  std::vector<ReferenceProblem> problems;
+  problems.push_back(oscillator_problem("oscillator", 0.0));
+  problems.push_back(oscillator_problem("damped_oscillator", 0.1));
+
+  ReferenceProblem chain;
+  chain.name = "chain";
+  chain.description = "16 masses of 0.05 kg on springs of 200 N/m, 1 m long, fixed top, released under gravity; 1 s";
+  chain.duration = 1.0;
+  chain.coarse_steps = 128;  // h ω_max ≈ 1 (ω_max ≈ 2 √(K/m) ≈ 126 rad/s)
+  chain.scale = 1.0;         // the chain's length
+  chain.build = [](Integrator i) { return hanging_chain(16, 0.05, 200.0, 1.0 / 16.0, i); };
+  compute_reference(chain, levels, progress);
+  problems.push_back(std::move(chain));
+
+  ReferenceProblem cloth;
+  cloth.name = "cloth";
+  cloth.description =
+      "10×10 cloth patch, 0.1 m spacing, 0.01 kg per vertex, structural + shear springs of 20 N/m, pinned at two "
+      "corners, falling from horizontal; 0.5 s";
+  cloth.duration = 0.5;
+  cloth.coarse_steps = 128;
+  cloth.scale = 0.9;  // the patch's width
+  cloth.build = [](Integrator i) { return cloth_patch(10, 10, 0.1, 0.01, 20.0, i); };
+  compute_reference(cloth, levels, progress);
+  problems.push_back(std::move(cloth));
+  return problems;
+}
+
+double relative_error(const ReferenceProblem& p, const ParticleSnapshot& final_state) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < p.answer.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      const double d = std::abs(final_state.positions[i][k] - p.answer[i][k]);
+      if (!std::isfinite(d)) return std::numeric_limits<double>::infinity();
+      worst = std::max(worst, d);
+    }
+  return worst / p.scale;
+}
+
+}  // namespace drape::bench
