@@ -18,6 +18,7 @@ struct Subcommand {
 Subcommand add_run_command(CLI::App& app);
 Subcommand add_validate_command(CLI::App& app);
 Subcommand add_info_command(CLI::App& app);
+Subcommand add_bench_command(CLI::App& app);
 
 // The default scene compiled into the binary (scenes/fountain.json).
 const char* default_scene_text();

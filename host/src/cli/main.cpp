@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "drape 0.1.0");
 
   const std::vector<Subcommand> subcommands = {add_run_command(app), add_validate_command(app),
-                                               add_info_command(app)};
+                                               add_info_command(app), add_bench_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
