@@ -143,3 +143,29 @@ endif()
 if(DRAPE_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# ---- install: headers, libdrape.so and the CMake package ------------------------------
+# A consumer does find_package(drape CONFIG) and links drape::drape. Every toolkit
+# (Eigen, OpenMP, fmt, nlohmann_json, OpenCL, the static CUDA runtime) is a PRIVATE
+# dependency of the shared library and no public header includes one, so the package
+# needs none of them (drapeConfig.cmake has no find_dependency).
+include(CMakePackageConfigHelpers)
+set(DRAPE_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/drape)
+set_target_properties(drape PROPERTIES EXPORT_NAME drape)
+set_target_properties(drape_cli PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+install(TARGETS drape EXPORT drapeTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+file(GLOB DRAPE_PUBLIC_HEADERS CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/host/include/drape/*.hpp ${PROJECT_SOURCE_DIR}/host/include/drape/*.h)
+install(FILES ${DRAPE_PUBLIC_HEADERS} ${CMAKE_CURRENT_BINARY_DIR}/generated/drape/config.hpp
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/drape)
+install(EXPORT drapeTargets NAMESPACE drape:: DESTINATION ${DRAPE_INSTALL_CMAKEDIR})
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/drapeConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/drapeConfig.cmake INSTALL_DESTINATION ${DRAPE_INSTALL_CMAKEDIR})
+# 0.x: a minor version may break the API.
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/drapeConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/drapeConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/drapeConfigVersion.cmake
+  DESTINATION ${DRAPE_INSTALL_CMAKEDIR})

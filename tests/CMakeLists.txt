@@ -24,3 +24,14 @@ if(DRAPE_LONG_TEST_SOURCES)
     DRAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DRAPE_CLI_PATH="$<TARGET_FILE:drape_cli>")
   gtest_discover_tests(drape_long_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS long TIMEOUT 3600)
 endif()
+
+# ---- consumer tests: the installed package, used by separate projects ------------------
+# Each installs this build into a scratch prefix, then configures, builds and runs
+# tests/consumer/<cpp|c> against it with find_package(drape CONFIG REQUIRED).
+foreach(consumer cpp c)
+  add_test(NAME consumer_${consumer}
+    COMMAND ${CMAKE_COMMAND} -DDRAPE_BUILD_DIR=${PROJECT_BINARY_DIR} -DCONSUMER=${consumer}
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_${consumer}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+  set_tests_properties(consumer_${consumer} PROPERTIES TIMEOUT 120 LABELS consumer)
+endforeach()

@@ -74,6 +74,30 @@ class Simulation {
   ParticleSnapshot particles() const;
   SimulationStats stats();  // also restarts the per-frame stage timers and CG counters
 
+  // ---- a host program steering the run (call between advance() calls) -------------
+  // All of these speak in particle ids, whatever order the backend keeps internally;
+  // `ids` may come in any order, each id at most once, and must name live particles.
+  // A bad id, a length mismatch or a non-finite value throws Error(BadInput) and
+  // changes nothing.
+  //
+  // Overwrite positions (a pinned particle may be moved: an animated pin; it still never
+  // moves by itself) or velocities (a pinned particle's velocity stays zero).
+  void set_positions(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& positions);
+  void set_velocities(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& velocities);
+
+  // External forces in newtons, one per id, replacing all earlier ones; they stay
+  // constant until the next call (an empty call removes them). Particles not listed get
+  // none; a listed emitted particle's force ends when it dies. A force that changes
+  // every step (a coupling to another solver) is simply set before each advance().
+  //
+  // How they act: as velocity kicks, F/m · h/2 before each step and h/2 after it
+  // (Strang splitting), not as a term inside the backends' force evaluation. That is
+  // second-order accurate with every integrator and exact with velocity Verlet when the
+  // scene's own forces do not depend on velocity (a constant force then moves a
+  // particle exactly like gravity). It costs two vector operations per step on the
+  // device; without external forces nothing changes.
+  void set_external_forces(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& forces);
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

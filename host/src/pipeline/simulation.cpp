@@ -10,6 +10,7 @@
 #include "backends/registry.hpp"
 #include "integrators/stepper.hpp"
 #include "pipeline/emission_schedule.hpp"
+#include "pipeline/external_forces.hpp"
 #include "pipeline/stage_timer.hpp"
 #include "pipeline/system_builder.hpp"
 
@@ -24,6 +25,7 @@ struct Simulation::Impl {
   std::unique_ptr<Stepper> stepper;
   std::unique_ptr<EmissionSchedule> emission;
   std::vector<std::int64_t> slot_id;  // -1: unused slot
+  std::unique_ptr<ExternalForces> external;  // set_external_forces; null until first used
   StageTimer timer;
   std::size_t stage_integrate = 0, stage_collide = 0, stage_emit = 0, stage_check = 0;
   bool has_colliders = false, has_emitters = false;
@@ -185,6 +187,7 @@ struct Simulation::Impl {
     {
       auto scope = timer.time(stage_integrate);
       for (;;) {
+        if (external && external->kick_first_half(*state, h)) stepper->invalidate_cache();
         const double err = take_trial_step(h);
         if (!adaptive) break;
         if (!std::isfinite(err)) {
@@ -218,6 +221,10 @@ struct Simulation::Impl {
     std::swap(state, next);
     stepper->accept();
     if (has_colliders) stepper->invalidate_cache();
+    if (external && external->active()) {
+      external->kick_second_half(*state, h);
+      stepper->invalidate_cache();
+    }
     const double t0 = t;
     t = lands ? target : t + h;
     last_dt = h;
@@ -238,6 +245,7 @@ struct Simulation::Impl {
           layout.desc.radius[static_cast<std::size_t>(up.spawned[k].slot)] = em.radius;
         }
         stepper->invalidate_cache();
+        if (external) external->mark_slots_changed();
       }
     }
     if (stop_when_unstable) {
@@ -363,6 +371,68 @@ SimulationStats Simulation::stats() {
   st.cg_residual = m.counters.cg_residual;
   m.counters.cg_residual = 0.0;
   return st;
+}
+
+// ---- a host program steering the run ---------------------------------------------------
+
+namespace {
+
+// Slots of `ids` (checked: live, distinct, one value each, finite). Throws
+// Error(BadInput) naming the call, before anything is changed.
+std::vector<std::int64_t> slots_of(const char* call, const std::vector<std::int64_t>& slot_id,
+                                   const std::vector<std::int64_t>& ids, const std::vector<Vec3>& values) {
+  if (ids.size() != values.size())
+    throw Error(ExitCode::BadInput, fmt::format("{}: {} ids but {} values", call, ids.size(), values.size()));
+  std::vector<std::pair<std::int64_t, std::int64_t>> live;  // (id, slot), ascending id
+  for (std::size_t s = 0; s < slot_id.size(); ++s)
+    if (slot_id[s] >= 0) live.emplace_back(slot_id[s], static_cast<std::int64_t>(s));
+  std::sort(live.begin(), live.end());
+  std::vector<std::int64_t> slots;
+  std::vector<bool> seen(slot_id.size(), false);
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    const auto it = std::lower_bound(live.begin(), live.end(), std::make_pair(ids[k], std::int64_t{-1}));
+    if (it == live.end() || it->first != ids[k])
+      throw Error(ExitCode::BadInput, fmt::format("{}: no live particle with id {}", call, ids[k]));
+    if (seen[static_cast<std::size_t>(it->second)])
+      throw Error(ExitCode::BadInput, fmt::format("{}: id {} given twice", call, ids[k]));
+    for (double x : values[k])
+      if (!std::isfinite(x)) throw Error(ExitCode::BadInput, fmt::format("{}: non-finite value for id {}", call, ids[k]));
+    seen[static_cast<std::size_t>(it->second)] = true;
+    slots.push_back(it->second);
+  }
+  return slots;
+}
+
+}  // namespace
+
+void Simulation::set_positions(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& positions) {
+  Impl& m = *impl_;
+  const auto slots = slots_of("set_positions", m.slot_id, ids, positions);
+  auto host = m.download_state();
+  for (std::size_t k = 0; k < slots.size(); ++k)
+    for (std::size_t c = 0; c < 3; ++c) host[static_cast<std::size_t>(slots[k])][c] = positions[k][c];
+  m.backend->upload(*m.state, host);
+  m.stepper->invalidate_cache();
+}
+
+void Simulation::set_velocities(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& velocities) {
+  Impl& m = *impl_;
+  const auto slots = slots_of("set_velocities", m.slot_id, ids, velocities);
+  auto host = m.download_state();
+  for (std::size_t k = 0; k < slots.size(); ++k) {
+    const auto s = static_cast<std::size_t>(slots[k]);
+    if (host[s][3] == 0.0) continue;  // pinned: inverse mass 0, velocity stays zero
+    for (std::size_t c = 0; c < 3; ++c) host[static_cast<std::size_t>(m.n) + s][c] = velocities[k][c];
+  }
+  m.backend->upload(*m.state, host);
+  m.stepper->invalidate_cache();
+}
+
+void Simulation::set_external_forces(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& forces) {
+  Impl& m = *impl_;
+  slots_of("set_external_forces", m.slot_id, ids, forces);
+  if (!m.external) m.external = std::make_unique<ExternalForces>(*m.backend, m.layout, m.slot_id);
+  m.external->set(ids, forces);
 }
 
 }  // namespace drape
