@@ -2,10 +2,12 @@
 #include <fmt/format.h>
 
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <optional>
 #include <string>
+#include <tuple>
 
 #include "cli/commands.hpp"
 #include "cli/progress.hpp"
@@ -14,6 +16,8 @@
 #include "output/frame_sink.hpp"
 #include "output/output_dir.hpp"
 #include "output/stats_writer.hpp"
+#include "preview/preview_writer.hpp"
+#include "preview/video.hpp"
 
 namespace drape::cli {
 namespace {
@@ -28,7 +32,28 @@ struct RunArguments {
   bool overwrite = false;
   bool quiet = false;
   bool verbose = false;
+  // --preview, --video (implies --preview), --trails N, --preview-size WxH.
+  bool preview = false;
+  bool video = false;
+  int trails = 0;
+  std::string preview_size = "640x480";
 };
+
+// The preview writer when one was asked for; checks its options (and that ffmpeg is
+// there for --video) so that a bad request fails before the run starts.
+std::optional<preview::PreviewOptions> preview_options(const RunArguments& args, const Scene& scene) {
+  if (!args.preview && !args.video) return std::nullopt;
+  preview::PreviewOptions options;
+  std::tie(options.width, options.height) = preview::parse_preview_size(args.preview_size);
+  options.trail_length = args.trails;
+  if (args.video) {
+    options.ffmpeg = preview::find_ffmpeg();
+    if (!options.ffmpeg)
+      throw Error(ExitCode::BadInput, "--video: ffmpeg is not on the PATH (apt-get install ffmpeg), so no MP4 can be written");
+    options.frames_per_second = preview::video_frame_rate(scene);
+  }
+  return options;
+}
 
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_interrupt(int) { g_interrupted.store(true); }
@@ -86,6 +111,7 @@ class Run {
     if (args_.precision == "float64") options.precision = Precision::Float64;
     options.steps = args_.steps;
     const FrameFormat format = parse_frame_format(args_.format);
+    const auto preview_opts = preview_options(args_, scene);
     prepare_output_dir(args_.out_dir, args_.overwrite);
 
     Simulation sim(scene, options);
@@ -96,9 +122,15 @@ class Run {
     }
     FrameSink frames(args_.out_dir, format);
     StatsWriter stats(args_.out_dir, sim.backend_name(), sim.device(), to_string(sim.precision()));
+    std::optional<preview::PreviewWriter> preview;
+    if (preview_opts) preview.emplace(args_.out_dir, scene, *preview_opts);
     std::int64_t frame_index = 0;
     auto write_frame = [&] {
-      if (format != FrameFormat::None) frames.write(frame_from(sim.particles(), frame_index, sim.step_index(), sim.time()));
+      if (format != FrameFormat::None || preview) {
+        const FrameData frame = frame_from(sim.particles(), frame_index, sim.step_index(), sim.time());
+        if (format != FrameFormat::None) frames.write(frame);
+        if (preview) preview->write(frame);
+      }
       stats.add(frame_stats_from(sim.stats(), scene));
       stats.flush();
       ++frame_index;
@@ -113,6 +145,7 @@ class Run {
       while (!sim.done()) {
         if (g_interrupted.load()) {
           progress.finish();
+          stats.flush();
           fmt::print(stderr, "drape: interrupted at step {} (t = {:g} s); {} frame(s) and stats.json written to {}\n",
                      sim.step_index(), sim.time(), frame_index, args_.out_dir);
           return static_cast<int>(ExitCode::Interrupted);
@@ -129,6 +162,7 @@ class Run {
       throw;
     }
     progress.finish();
+    if (preview) preview->finish();
     if (!args_.quiet)
       fmt::print("drape: {} steps, t = {:g} s, {} frame(s) written to {}\n", sim.step_index(), sim.time(),
                  frame_index, args_.out_dir);
@@ -173,6 +207,11 @@ Subcommand add_run_command(CLI::App& app) {
   cmd->add_flag("--overwrite", args->overwrite, "Replace drape output already in the output folder");
   auto* quiet = cmd->add_flag("--quiet", args->quiet, "Print only errors");
   cmd->add_flag("--verbose", args->verbose, "Print the backend, device and stage list")->excludes(quiet);
+  cmd->add_flag("--preview", args->preview, "Also render each frame to OUT/preview_NNNNNN.png and a contact sheet OUT/preview.png");
+  cmd->add_flag("--video", args->video, "With --preview: also OUT/preview.mp4 (needs ffmpeg on the PATH; implies --preview)");
+  cmd->add_option("--trails", args->trails, "Preview: draw each particle's last N frame positions as a line")
+      ->check(CLI::Range(0, 1000));
+  cmd->add_option("--preview-size", args->preview_size, "Preview image size WIDTHxHEIGHT")->capture_default_str();
   return {cmd, [args] { return run_command(*args); }};
 }
 

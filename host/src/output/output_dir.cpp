@@ -34,6 +34,13 @@ bool is_frame_name(const std::string& name) {
          (extension == "ply" || extension == "vtp" || extension == "csv");
 }
 
+bool is_preview_frame_name(const std::string& name) {  // preview_<digits>.png
+  const std::string prefix = "preview_", suffix = ".png";
+  return name.size() > prefix.size() + suffix.size() && starts_with(name, prefix) &&
+         name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0 &&
+         is_digits(name.substr(prefix.size(), name.size() - prefix.size() - suffix.size()));
+}
+
 [[noreturn]] void refuse(const std::string& message) {
   throw Error(ExitCode::BadInput, "--out: " + message);
 }
@@ -85,7 +92,8 @@ bool is_drape_output_name(const std::string& file_name) {
   const auto tmp = name.rfind(".tmp-");
   if (tmp != std::string::npos && is_digits(name.substr(tmp + 5))) name.resize(tmp);
   return is_frame_name(name) || name == "stats.json" || name == "frames.pvd" ||
-         name == "preview.png" || starts_with(name, "checkpoint");
+         name == "preview.png" || name == "preview.mp4" || is_preview_frame_name(name) ||
+         starts_with(name, "checkpoint");
 }
 
 void prepare_output_dir(const fs::path& path, bool overwrite) {

@@ -1,0 +1,50 @@
+#include "preview/renderer.hpp"
+
+#include <cmath>
+
+#include "preview/vec3_ops.hpp"
+
+namespace drape::preview {
+namespace {
+
+constexpr Rgb kParticle{232, 120, 40};
+constexpr Rgb kCloth{70, 130, 200};
+constexpr Rgb kCollider{150, 155, 165};
+constexpr Rgb kTrail{120, 140, 190};
+
+// A tidy tile size near a fifth of the scene: 1, 2 or 5 times a power of ten.
+double checker_square(double radius) {
+  const double target = std::max(radius / 5.0, 1e-6);
+  const double decade = std::pow(10.0, std::floor(std::log10(target)));
+  for (double m : {1.0, 2.0, 5.0})
+    if (m * decade >= target) return m * decade;
+  return 10.0 * decade;
+}
+
+}  // namespace
+
+Renderer::Renderer(const Scene& scene, int width, int height) : spheres_(scene.spheres) {
+  const Bounds bounds = initial_bounds(scene);
+  camera_ = frame_bounds(bounds, scene.gravity, width, height);
+  center_ = 0.5 * (bounds.min + bounds.max);
+  extent_ = std::max(0.5 * norm(bounds.max - bounds.min), 1e-3);
+  if (!scene.planes.empty()) floor_.push_back(scene.planes.front());
+}
+
+Image Renderer::render(const FrameData& frame, const std::vector<Trail>& trails) const {
+  Canvas canvas(camera_);
+  for (const Plane& p : floor_) canvas.floor(p, center_, 3.0 * extent_, checker_square(extent_));
+  for (const Sphere& s : spheres_) canvas.sphere(s.center, s.radius, kCollider);
+  for (const auto& t : frame.triangles)
+    canvas.triangle(frame.positions[static_cast<std::size_t>(t[0])], frame.positions[static_cast<std::size_t>(t[1])],
+                    frame.positions[static_cast<std::size_t>(t[2])], kCloth);
+  for (const Trail& trail : trails)
+    for (std::size_t k = 1; k < trail.size(); ++k) canvas.line(trail[k - 1], trail[k], kTrail);
+  for (std::size_t i = 0; i < frame.positions.size(); ++i) {
+    const double r = i < frame.radii.size() ? frame.radii[i] : 0.0;
+    canvas.sphere(frame.positions[i], r, kParticle);
+  }
+  return canvas.image();
+}
+
+}  // namespace drape::preview

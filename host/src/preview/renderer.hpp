@@ -1,0 +1,33 @@
+// Draws one frame of a run: the floor (the scene's first plane), the static spheres,
+// cloth triangles, particle trails and the particles themselves.
+#pragma once
+
+#include <vector>
+
+#include "drape/scene.hpp"
+#include "output/frame_data.hpp"
+#include "preview/camera.hpp"
+#include "preview/canvas.hpp"
+
+namespace drape::preview {
+
+// Recent positions of one particle, oldest first.
+using Trail = std::vector<Vec3>;
+
+class Renderer {
+ public:
+  // The camera is fixed for the whole run, framed on the scene's initial extent.
+  Renderer(const Scene& scene, int width, int height);
+
+  Image render(const FrameData& frame, const std::vector<Trail>& trails = {}) const;
+  const Camera& camera() const { return camera_; }
+
+ private:
+  Camera camera_;
+  std::vector<Sphere> spheres_;
+  std::vector<Plane> floor_;  // none or the first plane
+  Vec3 center_{0, 0, 0};
+  double extent_ = 1.0;  // scene radius
+};
+
+}  // namespace drape::preview

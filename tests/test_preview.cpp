@@ -1,0 +1,171 @@
+// The preview renderer: what a known scene looks like (pixels), the files `--preview`
+// writes (PNG signature, the contact sheet's size) and its command-line checks.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "drape/error.hpp"
+#include "drape/scene.hpp"
+#include "preview/contact_sheet.hpp"
+#include "preview/png_file.hpp"
+#include "preview/preview_writer.hpp"
+#include "preview/renderer.hpp"
+
+namespace drape::preview {
+namespace {
+
+namespace fs = std::filesystem;
+
+int brightness(Rgb c) { return c[0] + c[1] + c[2]; }
+
+Scene one_sphere_scene() {
+  Scene scene;
+  scene.time.dt = 0.01;
+  scene.time.steps = 2;
+  ParticleGroup g;
+  g.positions = {{0, 0, 0}};
+  g.mass = 1.0;
+  g.radius = 1.0;
+  scene.particles.push_back(g);
+  return scene;
+}
+
+FrameData frame_of(const Scene& scene, std::int64_t index) {
+  FrameData f;
+  f.index = index;
+  f.ids = {0};
+  f.positions = scene.particles[0].positions;
+  f.velocities = {{0, 0, 0}};
+  f.radii = {scene.particles[0].radius};
+  return f;
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("drape_test_preview_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+bool has_png_signature(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  char head[8] = {};
+  in.read(head, 8);
+  return in && std::string(head, 8) == std::string("\x89PNG\r\n\x1a\n", 8);
+}
+
+TEST(PreviewRenderer, SphereInFrontOfTheCameraIsLitInTheCentreWithBackgroundCorners) {
+  const Scene scene = one_sphere_scene();
+  const Renderer renderer(scene, 160, 120);
+  const Image image = renderer.render(frame_of(scene, 0));
+  ASSERT_EQ(image.width, 160);
+  ASSERT_EQ(image.height, 120);
+  const Rgb centre = image.at(80, 60);
+  EXPECT_NE(centre, kBackground);
+  EXPECT_GT(brightness(centre), 0.4 * brightness({232, 120, 40}));  // lit, not the ambient floor of the shading
+  for (auto [x, y] : {std::pair{0, 0}, {159, 0}, {0, 119}, {159, 119}}) EXPECT_EQ(image.at(x, y), kBackground) << x << "," << y;
+  // Lambert: the side facing the light (up and to the left) is brighter than the other.
+  EXPECT_GT(brightness(image.at(70, 45)), brightness(image.at(90, 75)));
+}
+
+TEST(PreviewRenderer, FloorIsDrawnBelowAndHiddenBehindTheSphere) {
+  Scene scene = one_sphere_scene();
+  scene.particles[0].positions = {{0, 1, 0}};
+  scene.planes.push_back(Plane{{0, 0, 0}, {0, 1, 0}, 0.0, 0.0});
+  const Renderer renderer(scene, 160, 120);
+  const Image image = renderer.render(frame_of(scene, 0));
+  EXPECT_NE(image.at(80, 118), kBackground);  // the floor in front, below
+  const Rgb centre = image.at(80, 60);
+  EXPECT_GT(centre[0], centre[2]);  // the orange sphere, not the grey floor behind it
+}
+
+TEST(PreviewRenderer, ClothTrianglesAreShaded) {
+  Scene scene = one_sphere_scene();
+  FrameData f = frame_of(scene, 0);
+  f.ids = {0, 1, 2};
+  f.positions = {{-1, -1, 0}, {1, -1, 0}, {0, 1, 0}};
+  f.velocities.assign(3, {0, 0, 0});
+  f.radii.assign(3, 0.0);
+  f.triangles = {{0, 1, 2}};
+  const Image image = Renderer(scene, 160, 120).render(f);
+  const Rgb centre = image.at(80, 60);
+  EXPECT_NE(centre, kBackground);
+  EXPECT_GT(centre[2], centre[0]);  // cloth blue
+}
+
+TEST(PreviewFiles, FramesAndContactSheetArePngsOfTheRightSize) {
+  const fs::path dir = fresh_dir("files");
+  const Scene scene = one_sphere_scene();
+  PreviewOptions options;
+  options.width = 64;
+  options.height = 48;
+  options.trail_length = 3;
+  PreviewWriter writer(dir, scene, options);
+  for (std::int64_t i = 0; i < 4; ++i) writer.write(frame_of(scene, i));
+  writer.finish();
+  EXPECT_TRUE(has_png_signature(dir / "preview_000000.png"));
+  EXPECT_TRUE(has_png_signature(dir / "preview_000003.png"));
+  ASSERT_TRUE(has_png_signature(dir / "preview.png"));
+  const Image sheet = read_png(dir / "preview.png");
+  EXPECT_EQ(sheet.width, 3 * 32);
+  EXPECT_EQ(sheet.height, 3 * 24);
+  const Image frame = read_png(dir / "preview_000002.png");
+  EXPECT_EQ(frame.width, 64);
+  EXPECT_EQ(frame.at(32, 24), Renderer(scene, 64, 48).render(frame_of(scene, 2)).at(32, 24));
+  fs::remove_all(dir);
+}
+
+TEST(PreviewFiles, ContactSheetFramesSpreadEvenlyWithFirstAndLast) {
+  EXPECT_EQ(contact_sheet_frames(9), (std::vector<std::int64_t>{0, 1, 2, 3, 4, 5, 6, 7, 8}));
+  EXPECT_EQ(contact_sheet_frames(76), (std::vector<std::int64_t>{0, 9, 19, 28, 38, 47, 56, 66, 75}));
+  EXPECT_EQ(contact_sheet_frames(1), std::vector<std::int64_t>(9, 0));
+}
+
+TEST(PreviewFiles, SizeOptionIsParsedOrRefused) {
+  EXPECT_EQ(parse_preview_size("640x480"), (std::pair{640, 480}));
+  for (const char* bad : {"640", "x480", "640x", "10x10", "640x480x3", "-5x10", "99999x100", ""})
+    EXPECT_THROW(parse_preview_size(bad), SceneError) << bad;
+}
+
+// ---- through the command line ------------------------------------------------------
+
+int run_shell(const std::string& command) {
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(PreviewCli, RunWithPreviewWritesFramesAndContactSheet) {
+  const fs::path dir = fresh_dir("cli");
+  const int rc = run_shell(std::string(DRAPE_CLI_PATH) + " run --steps 30 --format none --quiet --preview --trails 4 " +
+                           "--preview-size 96x64 --overwrite --out " + (dir / "out").string());
+  ASSERT_EQ(rc, 0);
+  EXPECT_TRUE(has_png_signature(dir / "out" / "preview_000000.png"));
+  const Image sheet = read_png(dir / "out" / "preview.png");
+  EXPECT_EQ(sheet.width, 3 * 48);
+  EXPECT_EQ(sheet.height, 3 * 32);
+  fs::remove_all(dir);
+}
+
+TEST(PreviewCli, VideoWithoutFfmpegIsRefusedBeforeTheRun) {
+  const fs::path dir = fresh_dir("video");
+  // An empty PATH: no ffmpeg to be found.
+  const int rc = run_shell("PATH=" + dir.string() + " " + DRAPE_CLI_PATH + " run --steps 5 --quiet --video --out " +
+                           (dir / "out").string() + " 2>" + (dir / "err.txt").string());
+  EXPECT_EQ(rc, 2);
+  EXPECT_FALSE(fs::exists(dir / "out"));  // refused before anything was written
+  std::ifstream err(dir / "err.txt");
+  const std::string text((std::istreambuf_iterator<char>(err)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("ffmpeg"), std::string::npos) << text;
+  EXPECT_EQ(run_shell(std::string(DRAPE_CLI_PATH) + " run --steps 5 --quiet --preview --preview-size 5x5 --out " +
+                      (dir / "out").string() + " 2>/dev/null"),
+            2);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace drape::preview
