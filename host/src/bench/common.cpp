@@ -6,6 +6,7 @@
 #include <array>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -97,6 +98,10 @@ std::string meta_json(const std::string& benchmark, const BenchOptions& options,
   const std::string commit = first_line_of("git rev-parse --short HEAD 2>/dev/null");
   m["commit"] = commit.empty() ? "unknown" : commit;
   m["quick"] = options.quick;
+  // Timings on a shared machine mean little without its load beside them.
+  m["load_average"] = first_line_of("cut -d' ' -f1-3 /proc/loadavg 2>/dev/null");
+  const char* omp = std::getenv("OMP_NUM_THREADS");
+  m["OMP_NUM_THREADS"] = omp ? omp : "";
   m["devices"] = nlohmann::ordered_json::object();
   for (const auto& b : backends) m["devices"][b.name] = b.device;
   return m.dump();

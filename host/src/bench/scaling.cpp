@@ -116,11 +116,12 @@ ScalingConfig scaling_config(bool quick) {
   return c;
 }
 
-int run_scaling(const BenchOptions& options) {
+int run_scaling(const BenchOptions& options) { return run_scaling(options, scaling_config(options.quick)); }
+
+int run_scaling(const BenchOptions& options, const ScalingConfig& config) {
   std::vector<std::string> skipped;
   const auto backends = usable_backends(options.backends, skipped);
   for (const auto& s : skipped) fmt::print(stderr, "scaling: skipping {}\n", s);
-  const ScalingConfig config = scaling_config(options.quick);
   const std::vector<Precision> precisions = {Precision::Float64, Precision::Float32};
   Progress progress("scaling", static_cast<long>(backends.size() * precisions.size() * (scaling_cases().size() * config.sizes.size() + 1)),
                     options.progress);
@@ -128,8 +129,7 @@ int run_scaling(const BenchOptions& options) {
   for (const auto& b : backends)
     for (Precision prec : precisions) {
       progress.step(fmt::format("copy bandwidth {} {}", b.name, to_string(prec)));
-      // 4M entries: 128 MB (float64) per vector, well past every cache.
-      const double copy_bw = copy_bandwidth(b.kind, prec, std::int64_t{1} << 22);
+      const double copy_bw = copy_bandwidth(b.kind, prec, config.copy_entries);
       for (const auto& c : scaling_cases())
         for (std::int64_t size : config.sizes) {
           progress.step(fmt::format("{} {} {} {} particles", c.scene, b.name, to_string(prec), size));
@@ -164,7 +164,7 @@ int run_scaling(const BenchOptions& options) {
                fmt::format("{:.0f}/{:.0f}/{:.0f}", 100 * i / p.step_s, 100 * co / p.step_s, 100 * ch / p.step_s),
                p.bytes_per_particle, p.effective_bw * 1e-9, 100 * p.effective_bw / p.copy_bw);
   }
-  fmt::print("copy bandwidth measured through Backend::copy of 4M entries (read + write)\n");
+  fmt::print("copy bandwidth: Backend::copy of {} entries (bytes read + written); small sizes run from cache, so can pass 100%\n", config.copy_entries);
   fmt::print("wrote {}/scaling.csv, scaling.json{}\n", options.out.string(),
              options.plots && gnuplot_available() ? ", scaling.png" : "");
   return 0;

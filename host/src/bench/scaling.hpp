@@ -17,10 +17,12 @@ struct ScalingConfig {
   std::vector<std::int64_t> sizes;
   double seconds_per_point = 0.5;  // stepping time measured per point (after warm-up)
   std::int64_t max_steps = 2000;
+  std::int64_t copy_entries = std::int64_t{1} << 22;  // 4M: 128 MB a vector in float64, past every cache
 };
 
 ScalingConfig scaling_config(bool quick);
 
-int run_scaling(const BenchOptions& options);
+int run_scaling(const BenchOptions& options);  // scaling_config(options.quick)
+int run_scaling(const BenchOptions& options, const ScalingConfig& config);
 
 }  // namespace drape::bench

@@ -264,11 +264,13 @@ std::vector<StabilityLimit> measure_stability_limits(const StabilityConfig& conf
   return out;
 }
 
-int run_stability(const BenchOptions& options) {
+int run_stability(const BenchOptions& options) { return run_stability(options, stability_config(options.quick)); }
+
+int run_stability(const BenchOptions& options, const StabilityConfig& config) {
   std::vector<std::string> skipped;
   const auto backends = usable_backends(options.backends, skipped);
   for (const auto& s : skipped) fmt::print(stderr, "stability: skipping {}\n", s);
-  const auto limits = measure_stability_limits(stability_config(options.quick), backends, options.progress);
+  const auto limits = measure_stability_limits(config, backends, options.progress);
 
   Table table({"system", "integrator", "backend", "precision", "rate_per_s", "stiffness", "dt_max", "h_lambda_max",
                "theory_h_lambda", "measured_over_theory"});
@@ -289,8 +291,8 @@ int run_stability(const BenchOptions& options) {
   write_table(options.out, "amplification", amp_table, meta_json("amplification", options, backends));
 
   // The table: the spread over |λ| of the measured limit, against theory.
-  fmt::print("stability limits in h|lambda| over |lambda| = {:g} .. {:g} 1/s, on {}\n", stability_config(options.quick).rates.front(),
-             stability_config(options.quick).rates.back(), devices_label(backends));
+  fmt::print("stability limits in h|lambda| over |lambda| = {:g} .. {:g} 1/s, on {}\n", config.rates.front(),
+             config.rates.back(), devices_label(backends));
   fmt::print("{:<22} {:<17} {:<8} {:<7} {:>9} {:>9} {:>9}\n", "system", "integrator", "precision", "backend", "min",
              "max", "theory");
   for (std::size_t i = 0; i < limits.size();) {

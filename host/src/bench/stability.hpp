@@ -36,6 +36,7 @@ StabilityConfig stability_config(bool quick);
 std::vector<StabilityLimit> measure_stability_limits(const StabilityConfig& config,
                                                      const std::vector<BackendChoice>& backends, bool progress);
 
-int run_stability(const BenchOptions& options);
+int run_stability(const BenchOptions& options);  // stability_config(options.quick)
+int run_stability(const BenchOptions& options, const StabilityConfig& config);
 
 }  // namespace drape::bench
