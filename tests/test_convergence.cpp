@@ -26,8 +26,9 @@ TEST_P(Convergence, SlopeOfLogErrorMatchesTheOrder) {
   // linear.
   const OscillatorSpec osc{4.0, 0.0, 1.0, 10.0, 1.0, 0.5};
   // Half a period is π/2; neither end time is a multiple of it. The high orders run
-  // longer, so that their 1e-2 errors come at small hω, in the asymptotic regime; the
-  // low orders run shorter, so that their 1e-2 errors need fewer steps.
+  // longer (ωT = 22.6), so that their 1e-2 errors come at small hω, in the asymptotic
+  // regime; the low orders run shorter (ωT = 0.5), so that their errors reach 1e-2 in a
+  // few dozen steps.
   // In float32 the round-off floor is near 1e-6 of the amplitude: fit above it.
   const double lowest_error = is_float32() ? 3e-5 * osc.displacement : 1e-9;
   for (const auto& c : cases) {
@@ -36,7 +37,10 @@ TEST_P(Convergence, SlopeOfLogErrorMatchesTheOrder) {
     // while still pre-asymptotic (local slope 5.2–5.4 there even in float64): their
     // order is asserted in float64 on every backend, and float32 checks orders 1–4.
     if (is_float32() && c.order > 4) continue;
-    const double end_time = c.order >= 4 ? 11.3 : 2.3;
+    const double end_time = c.order >= 4 ? 11.3 : 0.25;
+    // The 5th-order pairs are pre-asymptotic above ~1e-5 (local slope 5.2–5.4 between
+    // 1e-2 and 1e-5, measured): fit them over [1e-9, 1e-5], the others from 1e-2 down.
+    const double highest_error = c.order >= 5 ? 1e-5 : 1e-2;
     std::vector<double> dts, errors;
     // Denser sampling for the high orders, whose error falls fast between 1e-2 and round-off.
     const double ratio = c.order >= 4 ? std::pow(2.0, 0.25) : std::sqrt(2.0);
@@ -53,13 +57,13 @@ TEST_P(Convergence, SlopeOfLogErrorMatchesTheOrder) {
       if (::testing::Test::HasFailure() || std::getenv("DRAPE_TEST_VERBOSE"))
         std::printf("%s dt %.4g error %.3g\n", to_string(c.integrator), dt, err);
       if (err < lowest_error) break;  // round-off from here on
-      if (err <= 1e-2) {
+      if (err <= highest_error) {
         dts.push_back(dt);
         errors.push_back(err);
       }
-      if (c.order == 1 && dts.size() >= 5) break;  // enough points; keeps the first-order runs short
+      if (dts.size() >= 8) break;  // enough for the fit; keeps the runs short
     }
-    ASSERT_GE(dts.size(), 3u) << "too few points between 1e-2 and the round-off floor";
+    ASSERT_GE(dts.size(), 3u) << "too few points between " << highest_error << " and the round-off floor";
     EXPECT_NEAR(log_log_slope(dts, errors), c.order, 0.15);
   }
 }

@@ -27,7 +27,8 @@ void sync_directory(const std::filesystem::path& dir) noexcept {
 
 }  // namespace
 
-AtomicFileWriter::AtomicFileWriter(std::filesystem::path path) : path_(std::move(path)) {
+AtomicFileWriter::AtomicFileWriter(std::filesystem::path path, Durability durability)
+    : path_(std::move(path)), durability_(durability) {
   temp_path_ = path_;
   temp_path_ += fmt::format(".tmp-{}", static_cast<long>(::getpid()));
   fd_ = ::open(temp_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
@@ -71,13 +72,13 @@ void AtomicFileWriter::flush_buffer() {
 void AtomicFileWriter::commit() {
   if (committed_) return;
   flush_buffer();
-  if (::fsync(fd_) != 0) fail("cannot sync", errno);
+  if (durability_ == Durability::Durable && ::fsync(fd_) != 0) fail("cannot sync", errno);
   const int fd = fd_;
   fd_ = -1;
   if (::close(fd) != 0) fail("cannot close", errno);
   if (::rename(temp_path_.c_str(), path_.c_str()) != 0) fail("cannot rename into place", errno);
   committed_ = true;
-  sync_directory(path_.parent_path());
+  if (durability_ == Durability::Durable) sync_directory(path_.parent_path());
 }
 
 void AtomicFileWriter::discard() noexcept {
@@ -94,8 +95,8 @@ void AtomicFileWriter::fail(const char* what, int error_number) {
               fmt::format("{} {}: {}", what, path_.string(), std::strerror(error_number)));
 }
 
-void write_file_atomically(const std::filesystem::path& path, std::string_view contents) {
-  AtomicFileWriter file(path);
+void write_file_atomically(const std::filesystem::path& path, std::string_view contents, Durability durability) {
+  AtomicFileWriter file(path, durability);
   file.write(contents);
   file.commit();
 }
