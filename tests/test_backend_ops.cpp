@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <limits>
 #include <memory>
+#include <ostream>
 #include <random>
 #include <string>
 #include <vector>
@@ -30,6 +31,10 @@ struct OpsCase {
   BackendKind kind;
   Precision precision;
 };
+
+void PrintTo(const OpsCase& c, std::ostream* os) {
+  *os << (c.kind == BackendKind::Cuda ? "cuda " : "opencl ") << to_string(c.precision);
+}
 
 std::string ops_case_name(const ::testing::TestParamInfo<OpsCase>& info) {
   return std::string(info.param.kind == BackendKind::Cuda ? "cuda" : "opencl") + "_" +

@@ -237,23 +237,20 @@ class OpenClBackend final : public Backend {
                                          "another device (DRAPE_OPENCL_DEVICE)");
     acc_dbl_ = dev_.fp64;
     real_size_ = dbl_ ? sizeof(double) : sizeof(float);
-    cl_int e = CL_SUCCESS;
-    ctx_ = clCreateContext(nullptr, 1, &dev_.id, nullptr, nullptr, &e);
-    check(e, "clCreateContext");
-    queue_ = clCreateCommandQueue(ctx_, dev_.id, 0, &e);  // in order: launches need no events
-    check(e, "clCreateCommandQueue");
-    build();
+    try {
+      cl_int e = CL_SUCCESS;
+      ctx_ = clCreateContext(nullptr, 1, &dev_.id, nullptr, nullptr, &e);
+      check(e, "clCreateContext");
+      queue_ = clCreateCommandQueue(ctx_, dev_.id, 0, &e);  // in order: launches need no events
+      check(e, "clCreateCommandQueue");
+      build();
+    } catch (...) {
+      release();  // no destructor runs for a half-built object
+      throw;
+    }
   }
 
-  ~OpenClBackend() override {
-    for (cl_kernel k : kernels_)
-      if (k) clReleaseKernel(k);
-    for (cl_mem m : {offsets_, other_, params_, planes_, spheres_, emitters_, seeds_, radius_, partial_})
-      if (m) clReleaseMemObject(m);
-    if (program_) clReleaseProgram(program_);
-    if (queue_) clReleaseCommandQueue(queue_);
-    if (ctx_) clReleaseContext(ctx_);
-  }
+  ~OpenClBackend() override { release(); }
   OpenClBackend(const OpenClBackend&) = delete;
   OpenClBackend& operator=(const OpenClBackend&) = delete;
 
@@ -263,6 +260,7 @@ class OpenClBackend final : public Backend {
 
   void initialize(const SystemDesc& desc) override {
     const devpack::PackedSystem p = devpack::pack_system(desc);
+    release_static_buffers();  // a second initialize replaces the first
     n_ = p.capacity;
     gravity_ = desc.gravity;
     drag_ = desc.drag;
@@ -462,6 +460,20 @@ class OpenClBackend final : public Backend {
   }
 
  private:
+  void release_static_buffers() {
+    for (cl_mem* m : {&offsets_, &other_, &params_, &planes_, &spheres_, &emitters_, &seeds_, &radius_, &partial_})
+      if (*m) clReleaseMemObject(*m), *m = nullptr;
+  }
+
+  void release() {
+    for (cl_kernel& k : kernels_)
+      if (k) clReleaseKernel(k), k = nullptr;
+    release_static_buffers();
+    if (program_) clReleaseProgram(program_), program_ = nullptr;
+    if (queue_) clReleaseCommandQueue(queue_), queue_ = nullptr;
+    if (ctx_) clReleaseContext(ctx_), ctx_ = nullptr;
+  }
+
   void build() {
     // Reductions use one fixed work-group size; a smaller device gets a smaller power of two.
     reduce_wg_ = devpack::kReduceWg;
