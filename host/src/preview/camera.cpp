@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "preview/vec3_ops.hpp"
 
@@ -41,45 +42,72 @@ Bounds initial_bounds(const Scene& scene) {
   for (const auto& group : scene.particles)
     for (const auto& p : group.positions) b.add_sphere(p, group.radius);
   for (const auto& s : scene.spheres) b.add_sphere(s.center, s.radius);
-  const double g = norm(scene.gravity);
+  const Plane* floor = scene.planes.empty() ? nullptr : &scene.planes.front();
+  const double kPi = 3.14159265358979323846;
   for (const auto& e : scene.emitters) {
-    // A projectile's range is at most v²/g, and it flies at most speed·lifetime.
-    const double reach = std::min(e.speed * e.lifetime, g > 0 ? e.speed * e.speed / g : e.speed * e.lifetime);
-    b.add_sphere(e.position, reach);
+    // Where the emitted particles go: the central ballistic path (gravity only) with the
+    // cone's width around it, until the lifetime ends or the path reaches the floor.
+    const double widening = std::sin(std::min(e.spread_deg, 89.0) * kPi / 180.0);
+    const int samples = 16;
+    b.add_sphere(e.position, e.radius);
+    for (int i = 1; i <= samples; ++i) {
+      const double t = e.lifetime * i / samples;
+      const Vec3 p = e.position + (e.speed * t) * e.direction + (0.5 * t * t) * scene.gravity;
+      if (floor && dot(p - floor->point, floor->normal) < 0.0) break;
+      b.add_sphere(p, e.speed * t * widening + e.radius);
+    }
   }
   if (b.empty) b.add_sphere({0, 0, 0}, 1.0);
-  if (!scene.planes.empty()) {
-    const Plane& floor = scene.planes.front();
+  if (floor) {
     const Vec3 center = 0.5 * (b.min + b.max);
-    b.add(center - dot(center - floor.point, floor.normal) * floor.normal);
+    b.add(center - dot(center - floor->point, floor->normal) * floor->normal);
   }
   return b;
 }
 
 Camera frame_bounds(const Bounds& bounds, const Vec3& gravity, int width, int height) {
   const double kPi = 3.14159265358979323846;
-  const double fov = 40.0 * kPi / 180.0, elevation = 25.0 * kPi / 180.0, azimuth = 35.0 * kPi / 180.0;
+  const double fov = 40.0 * kPi / 180.0, elevation = 25.0 * kPi / 180.0, azimuth = 30.0 * kPi / 180.0;
   const Vec3 world_up = normalized(-1.0 * gravity, {0, 1, 0});
-  // A horizontal reference: the world z axis flattened onto the ground (x if z is up).
+  // Two horizontal axes: the world z axis flattened onto the ground (x if z is up), and
+  // the one across it.
   Vec3 ahead = Vec3{0, 0, 1} - world_up[2] * world_up;
   if (norm(ahead) < 1e-6) ahead = Vec3{1, 0, 0} - world_up[0] * world_up;
   ahead = normalized(ahead);
-  const Vec3 side = cross(world_up, ahead);
+  Vec3 side = cross(world_up, ahead);
 
   const Vec3 center = 0.5 * (bounds.min + bounds.max);
-  const double radius = std::max(0.5 * norm(bounds.max - bounds.min), 1e-3);
-  const double distance = 1.1 * radius / std::sin(0.5 * fov);
+  std::vector<Vec3> corners;
+  for (int i = 0; i < 8; ++i)
+    corners.push_back({(i & 1) ? bounds.max[0] : bounds.min[0], (i & 2) ? bounds.max[1] : bounds.min[1],
+                       (i & 4) ? bounds.max[2] : bounds.min[2]});
+  // Look across the scene's longer horizontal extent (a fountain is seen from the side).
+  double extent_ahead = 0.0, extent_side = 0.0;
+  for (const Vec3& p : corners) {
+    extent_ahead = std::max(extent_ahead, std::abs(dot(p - center, ahead)));
+    extent_side = std::max(extent_side, std::abs(dot(p - center, side)));
+  }
+  if (extent_ahead > extent_side) std::swap(ahead, side);
   const Vec3 toward_eye = std::cos(elevation) * (std::cos(azimuth) * ahead + std::sin(azimuth) * side) +
                           std::sin(elevation) * world_up;
 
   Camera cam;
   cam.width = width;
   cam.height = height;
-  cam.eye = center + distance * toward_eye;
-  cam.forward = normalized(center - cam.eye);
+  cam.forward = -1.0 * toward_eye;
   cam.right = normalized(cross(cam.forward, world_up), {1, 0, 0});
   cam.up = cross(cam.right, cam.forward);
   cam.focal = 0.5 * height / std::tan(0.5 * fov);
+  // Near enough that the box's corners fill 90% of the picture: with a corner at (x, y,
+  // z) in camera axes around the centre, the eye must be at least f|x|/(0.45 W) - z back.
+  const double radius = std::max(0.5 * norm(bounds.max - bounds.min), 1e-3);
+  double distance = 1.05 * radius;  // outside the box
+  for (const Vec3& p : corners) {
+    const Vec3 v = cam.to_view(p - center);
+    distance = std::max({distance, cam.focal * std::abs(v[0]) / (0.45 * width) - v[2],
+                         cam.focal * std::abs(v[1]) / (0.45 * height) - v[2]});
+  }
+  cam.eye = center + distance * toward_eye;
   cam.near = 1e-3 * distance;
   return cam;
 }

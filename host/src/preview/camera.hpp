@@ -35,13 +35,14 @@ struct Bounds {
   void add_sphere(const Vec3& c, double r);
 };
 
-// What a picture of this scene must show: its declared particles, spheres, emitters
-// with the ballistic range of what they emit, and the foot of all that on the first
-// plane (the floor things land on).
+// What a picture of this scene must show: its declared particles, spheres, the paths of
+// what emitters emit, and the foot of all that on the first plane (the floor things
+// land on).
 Bounds initial_bounds(const Scene& scene);
 
-// Looks at `bounds` from 25° above the horizon and 35° to the side, "up" against
-// gravity, far enough that the bounding sphere fits the 40° vertical field of view.
+// Looks at `bounds` across its longer horizontal side, from 25° above the horizon and
+// 30° round, "up" against gravity, with a 40° vertical field of view, as near as keeps
+// the box in the picture.
 Camera frame_bounds(const Bounds& bounds, const Vec3& gravity, int width, int height);
 
 }  // namespace drape::preview

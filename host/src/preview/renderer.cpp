@@ -9,7 +9,7 @@ namespace {
 
 constexpr Rgb kParticle{232, 120, 40};
 constexpr Rgb kCloth{70, 130, 200};
-constexpr Rgb kCollider{150, 155, 165};
+constexpr Rgb kCollider{175, 180, 190};
 constexpr Rgb kTrail{120, 140, 190};
 
 // A tidy tile size near a fifth of the scene: 1, 2 or 5 times a power of ten.
