@@ -98,14 +98,14 @@ Camera frame_bounds(const Bounds& bounds, const Vec3& gravity, int width, int he
   cam.right = normalized(cross(cam.forward, world_up), {1, 0, 0});
   cam.up = cross(cam.right, cam.forward);
   cam.focal = 0.5 * height / std::tan(0.5 * fov);
-  // Near enough that the box's corners fill 90% of the picture: with a corner at (x, y,
-  // z) in camera axes around the centre, the eye must be at least f|x|/(0.45 W) - z back.
+  // Near enough that the box's corners fill 84% of the picture: with a corner at (x, y,
+  // z) in camera axes around the centre, the eye must be at least f|x|/(0.42 W) - z back.
   const double radius = std::max(0.5 * norm(bounds.max - bounds.min), 1e-3);
   double distance = 1.05 * radius;  // outside the box
   for (const Vec3& p : corners) {
     const Vec3 v = cam.to_view(p - center);
-    distance = std::max({distance, cam.focal * std::abs(v[0]) / (0.45 * width) - v[2],
-                         cam.focal * std::abs(v[1]) / (0.45 * height) - v[2]});
+    distance = std::max({distance, cam.focal * std::abs(v[0]) / (0.42 * width) - v[2],
+                         cam.focal * std::abs(v[1]) / (0.42 * height) - v[2]});
   }
   cam.eye = center + distance * toward_eye;
   cam.near = 1e-3 * distance;
