@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# The test suite under AddressSanitizer + UndefinedBehaviorSanitizer, without CUDA (no
+# GPU on CI; the CUDA backend gets compute-sanitizer on the GPU machine instead).
+#
+#   .ci/sanitizers.sh            # build-asan/, then ctest
+#   JOBS=4 .ci/sanitizers.sh     # parallelism (default: nproc)
+#   DRAPE_SANITIZER_CMAKE_ARGS="-DDRAPE_ENABLE_OPENCL=OFF" .ci/sanitizers.sh
+#
+# Left out of the run, and why:
+#   - label `long`: minutes each even unsanitised (CI leaves them out everywhere);
+#   - label `consumer`: those build a separate, uninstrumented program against the
+#     installed libdrape.so, which cannot load an ASan-instrumented library (ASan's
+#     runtime must come first); the C API they use runs in-tree in CApi.* instead.
+# Any sanitizer report fails the test it occurs in (halt_on_error, no recovery).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+build=${DRAPE_SANITIZER_BUILD_DIR:-build-asan}
+jobs=${JOBS:-$(nproc)}
+start=$(date +%s)
+
+flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g -O1"
+# shellcheck disable=SC2086  # DRAPE_SANITIZER_CMAKE_ARGS is a list of arguments
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
+  -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" \
+  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" \
+  -DDRAPE_ENABLE_CUDA=OFF -DDRAPE_BUILD_BENCH=OFF ${DRAPE_SANITIZER_CMAKE_ARGS:-}
+cmake --build "$build" -j "$jobs"
+built=$(date +%s)
+
+# detect_leaks: LeakSanitizer runs with ASan; PoCL and the OpenCL ICD loader keep some
+# allocations until exit on purpose (tests/sanitizers/lsan.supp lists them).
+export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0"
+ctest --test-dir "$build" -LE 'long|consumer' --output-on-failure -j "$jobs" --timeout 900
+end=$(date +%s)
+echo "sanitizers: build $((built - start)) s, tests $((end - built)) s"
