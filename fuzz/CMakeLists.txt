@@ -1,6 +1,7 @@
 # libFuzzer target for the scene parser: a standalone project (clang only), built and
 # run by .ci/fuzz.sh. It compiles just the parser's sources (host/src/scene) with
-# -fsanitize=fuzzer,address,undefined, so it builds in seconds and needs no backend.
+# -fsanitize=fuzzer,address,undefined (plus the header-only generator in cpu_reference/),
+# so it builds in seconds and needs no backend.
 cmake_minimum_required(VERSION 3.22)
 project(drape_fuzz LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 17)
@@ -15,7 +16,8 @@ find_package(fmt REQUIRED)
 
 file(GLOB DRAPE_SCENE_SOURCES CONFIGURE_DEPENDS ${DRAPE_ROOT}/host/src/scene/*.cpp)
 add_executable(scene_parser_fuzzer scene_parser_fuzzer.cpp ${DRAPE_SCENE_SOURCES})
-target_include_directories(scene_parser_fuzzer PRIVATE ${DRAPE_ROOT}/host/include ${DRAPE_ROOT}/host/src)
+# The parser shares the counter-based generator (lattice jitter) with cpu_reference.
+target_include_directories(scene_parser_fuzzer PRIVATE ${DRAPE_ROOT}/host/include ${DRAPE_ROOT}/host/src ${DRAPE_ROOT})
 target_link_libraries(scene_parser_fuzzer PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 set(DRAPE_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g -O1)
 target_compile_options(scene_parser_fuzzer PRIVATE ${DRAPE_FUZZ_FLAGS})
