@@ -9,6 +9,7 @@
 
 #include "backends/registry.hpp"
 #include "cpu_reference/collide.hpp"
+#include "cpu_reference/contacts.hpp"
 #include "cpu_reference/cpu_vector.hpp"
 #include "cpu_reference/rng.hpp"
 #include "cpu_reference/spring_terms.hpp"
@@ -65,6 +66,10 @@ void CpuBackend<Real>::initialize(const SystemDesc& desc) {
   desc_ = desc;
   radius_.assign(desc.radius.begin(), desc.radius.end());
   radius_.resize(static_cast<std::size_t>(desc.capacity), Real(0));
+  ids_ = desc.slot_id;
+  ids_.resize(static_cast<std::size_t>(desc.capacity), -1);
+  grid_ = CpuGrid{};
+  dem_ = desc.contacts.enabled && desc.contacts.model == ContactModel::Dem;
 }
 
 template <typename Real>
@@ -166,6 +171,7 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
   d.resize(s.size());
   const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
   const Real drag = Real(desc_.drag);
+  if (dem_) require_grid("derivative (dem contacts)");
 #pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i) {
     const auto& xi = s[i];
@@ -181,6 +187,8 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
       const SpringLink& L = desc_.links[static_cast<std::size_t>(k)];
       force += spring_force<Real>(xyz(xi), v, xyz(s[L.other]), xyz(s[n + L.other]), L);
     }
+    if (dem_ && i >= desc_.contacts.sortable_begin)
+      force += dem_force<Real>({s.data(), n, radius_.data(), &grid_, &desc_.contacts}, i);
     const V3<Real> a = g - drag * v + xi[3] * force;
     d[i] = {vi[0], vi[1], vi[2], 0};
     d[n + i] = {a[0], a[1], a[2], 0};
@@ -225,6 +233,7 @@ void CpuBackend<Real>::spawn(DeviceVector& state_vec, const std::vector<SpawnRec
     s[rec.slot] = {Real(em.position[0]), Real(em.position[1]), Real(em.position[2]), Real(1) / Real(em.mass)};
     s[n + rec.slot] = {v[0], v[1], v[2], Real(1)};
     radius_[rec.slot] = Real(em.radius);
+    ids_[static_cast<std::size_t>(rec.slot)] = rec.id;
   }
 }
 
@@ -232,7 +241,10 @@ template <typename Real>
 void CpuBackend<Real>::kill(DeviceVector& state_vec, const std::vector<std::int32_t>& slots) {
   auto& s = as_cpu<Real>(state_vec).data;
   const std::int64_t n = desc_.capacity;
-  for (std::int32_t slot : slots) s[n + slot] = {0, 0, 0, 0};
+  for (std::int32_t slot : slots) {
+    s[n + slot] = {0, 0, 0, 0};
+    ids_[static_cast<std::size_t>(slot)] = -1;
+  }
 }
 
 template <typename Real>
@@ -301,6 +313,8 @@ void CpuBackend<Real>::implicit_rhs(const DeviceVector& state_vec, double h, Dev
       // h ∂f/∂x v: the filtered stiffness block acts on the relative velocity.
       f -= hr * spring_stiffness_block<Real>(xyz(s[i]), xj, L) * (v - vj);
     }
+    if (dem_ && i >= desc_.contacts.sortable_begin)  // contacts: explicit (ERRATA item 7)
+      f += dem_force<Real>({s.data(), n, radius_.data(), &grid_, &desc_.contacts}, i);
     const V3<Real> r = hr * f;
     o[i] = {r[0], r[1], r[2], 0};
   }
@@ -345,6 +359,83 @@ void CpuBackend<Real>::implicit_update(DeviceVector& state_vec, const DeviceVect
       s[i][d] += hr * s[n + i][d];
     }
   }
+}
+
+// ---- particle ids, broad phase and contacts ------------------------------------------
+
+template <typename Real>
+void CpuBackend<Real>::download_ids(std::vector<std::int64_t>& ids) {
+  ids = ids_;
+}
+
+template <typename Real>
+void CpuBackend<Real>::kill_ids(DeviceVector& state_vec, const std::vector<std::int64_t>& sorted_ids) {
+  if (sorted_ids.empty()) return;
+  auto& s = as_cpu<Real>(state_vec).data;
+  const std::int64_t n = desc_.capacity;
+  for (std::int64_t i = 0; i < n; ++i) {
+    const std::int64_t id = ids_[static_cast<std::size_t>(i)];
+    if (id < 0 || s[n + i][3] == Real(0)) continue;
+    if (std::binary_search(sorted_ids.begin(), sorted_ids.end(), id)) {
+      s[n + i] = {0, 0, 0, 0};
+      ids_[static_cast<std::size_t>(i)] = -1;
+    }
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::require_grid(const char* op) const {
+  if (!desc_.contacts.enabled) throw Error(ExitCode::Failure, std::string(op) + ": contacts are off in this system");
+  if (desc_.contacts.broad_phase != BroadPhase::BruteForce && !grid_.built)
+    throw Error(ExitCode::Failure, std::string(op) + ": no grid yet (call broad_phase first)");
+}
+
+template <typename Real>
+void CpuBackend<Real>::grid_keys(const DeviceVector& state_vec) {
+  if (desc_.contacts.broad_phase == BroadPhase::BruteForce) return;
+  grid_compute_keys<Real>(grid_, desc_.contacts, as_cpu<Real>(state_vec).data, desc_.capacity);
+}
+
+template <typename Real>
+void CpuBackend<Real>::grid_sort() {
+  if (desc_.contacts.broad_phase == BroadPhase::BruteForce) return;
+  grid_counting_sort(grid_, desc_.contacts);
+}
+
+template <typename Real>
+void CpuBackend<Real>::grid_cells() {
+  if (desc_.contacts.broad_phase == BroadPhase::BruteForce) return;
+  grid_cell_ranges(grid_, desc_.contacts);
+}
+
+template <typename Real>
+void CpuBackend<Real>::grid_reorder(DeviceVector& state_vec) {
+  if (desc_.contacts.broad_phase == BroadPhase::BruteForce) return;
+  auto& s = as_cpu<Real>(state_vec).data;
+  const std::int64_t b = desc_.contacts.sortable_begin, n = desc_.capacity;
+  permute_range(s, b, grid_.index);
+  permute_range(s, n + b, grid_.index);
+  permute_range(radius_, b, grid_.index);
+  permute_range(ids_, b, grid_.index);
+  permute_range(grid_.cells, 0, grid_.index);
+  // The slots now are in sorted order: sorted position k is slot b + k.
+  const auto m = static_cast<std::int64_t>(grid_.index.size());
+  for (std::int64_t k = 0; k < m; ++k) grid_.index[static_cast<std::size_t>(k)] = static_cast<std::int32_t>(k);
+}
+
+template <typename Real>
+std::int64_t CpuBackend<Real>::count_contacts(const DeviceVector& state_vec,
+                                              std::vector<std::array<std::int64_t, 2>>* id_pairs) {
+  require_grid("count_contacts");
+  const auto& s = as_cpu<Real>(state_vec).data;
+  return reference::count_contacts<Real>({s.data(), desc_.capacity, radius_.data(), &grid_, &desc_.contacts}, ids_,
+                                         id_pairs);
+}
+
+template <typename Real>
+void CpuBackend<Real>::resolve_contacts(DeviceVector& state_vec) {
+  require_grid("resolve_contacts");
+  impulse_sweeps<Real>(grid_, desc_.contacts, as_cpu<Real>(state_vec).data, desc_.capacity, radius_);
 }
 
 template class CpuBackend<float>;

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "backends/backend.hpp"
+#include "cpu_reference/broad_phase.hpp"
 
 namespace drape::reference {
 
@@ -40,9 +41,22 @@ class CpuBackend final : public Backend {
                              DeviceVector& out) override;
   void implicit_update(DeviceVector& state, const DeviceVector& dv, double h) override;
 
+  void download_ids(std::vector<std::int64_t>& ids) override;
+  void kill_ids(DeviceVector& state, const std::vector<std::int64_t>& sorted_ids) override;
+  void grid_keys(const DeviceVector& state) override;
+  void grid_sort() override;
+  void grid_cells() override;
+  void grid_reorder(DeviceVector& state) override;
+  std::int64_t count_contacts(const DeviceVector& state, std::vector<std::array<std::int64_t, 2>>* id_pairs) override;
+  void resolve_contacts(DeviceVector& state) override;
+
  private:
   SystemDesc desc_;
   std::vector<Real> radius_;
+  std::vector<std::int64_t> ids_;  // per slot, -1: unused or dead
+  CpuGrid grid_;
+  bool dem_ = false;  // contacts on with the dem model: derivative() adds contact forces
+  void require_grid(const char* op) const;
 };
 
 }  // namespace drape::reference

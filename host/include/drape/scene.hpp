@@ -26,6 +26,9 @@ enum class Integrator {
   ImplicitEuler,    // linearised backward Euler (Baraff–Witkin), solved by CG
 };
 enum class AdaptiveMethod { Embedded, StepDoubling };
+// Sphere–sphere contact models and broad phases (scene key "contacts").
+enum class ContactModel { Impulse, Dem };
+enum class BroadPhase { HashedGrid, Grid, BruteForce };
 
 struct AdaptiveSettings {
   bool enabled = false;
@@ -90,6 +93,27 @@ struct Emitter {
   std::uint64_t seed = 0;
 };
 
+// "contacts": sphere–sphere collisions between particles that are in no spring.
+//   impulse: after each step, hard spheres: restitution impulse along the normal (ERRATA
+//            item 1) with Coulomb friction, overlaps pushed apart by inverse mass,
+//            `iterations` Jacobi sweeps;
+//   dem:     a spring–dashpot force k·overlap − c·v_n plus viscous friction capped by
+//            Coulomb (friction · normal force), inside every force evaluation.
+// broad_phase: hashed_grid (default: any world size), grid (bounded by the initial
+// bounding box; particles outside are clamped into its border cells), brute_force (the
+// O(N²) oracle). cell_size: default the largest particle diameter (+0.1%).
+struct ContactSettings {
+  bool enabled = false;  // the scene has a "contacts" section
+  ContactModel model = ContactModel::Impulse;
+  double restitution = 0.9;     // [0, 1]
+  double friction = 0.1;        // Coulomb coefficient, >= 0
+  double stiffness = 1e4;       // dem, N/m
+  double damping = 10.0;        // dem, N·s/m (normal dashpot and tangential viscous friction)
+  std::int64_t iterations = 4;  // impulse: sweeps per step, >= 1
+  BroadPhase broad_phase = BroadPhase::HashedGrid;
+  std::optional<double> cell_size;  // > 0; at least the largest diameter
+};
+
 struct Scene {
   std::string name;
   BackendKind backend = BackendKind::Auto;
@@ -102,6 +126,7 @@ struct Scene {
   std::vector<Plane> planes;
   std::vector<Sphere> spheres;
   std::vector<Emitter> emitters;
+  ContactSettings contacts;
 
   // Number of declared (non-emitted) particles.
   std::int64_t declared_particle_count() const {
@@ -122,5 +147,7 @@ const char* to_string(BackendKind);
 const char* to_string(Precision);
 const char* to_string(Integrator);
 const char* to_string(AdaptiveMethod);
+const char* to_string(ContactModel);
+const char* to_string(BroadPhase);
 
 }  // namespace drape

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "drape/error.hpp"
 #include "drape/scene.hpp"
 
 namespace drape {
@@ -40,6 +41,49 @@ struct SpringLink {
   double damping = 0.0;
 };
 
+// Sphere–sphere contacts and their broad phase (issue 3), resolved for the device.
+//
+// Slots are laid out [spring/cloth particles][free declared particles][emitter slots].
+// Contacts act only between live slots of the "sortable range" [sortable_begin, capacity)
+// (the particles in no spring); only that range is ever reordered (grid_reorder), so CSR
+// lists that hold slot indices stay valid. Slots below sortable_begin take no part in
+// sphere–sphere contacts.
+//
+// Cell coordinates of a position x (both grids): q = floor((x − grid_origin) / cell_size)
+// per axis, computed in the backend's precision, clamped to [−2^30, 2^30] as a 32-bit
+// integer (a non-finite coordinate gives 0). Clamping only ever merges cells, so two
+// particles closer than cell_size always get coordinates that differ by at most 1 per axis:
+// the 27 cells around a particle's cell hold every sphere it can touch.
+//   Grid:       q clamped further into [0, grid_dims[a]); key = qx + dx (qy + dy qz),
+//               key_count = dx·dy·dz (the host caps it near max(8·slots, 2^16) by growing
+//               cell_size).
+//   HashedGrid: key = ((ux·73856093) ^ (uy·19349663) ^ (uz·83492791)) & (hash_table_size − 1)
+//               in uint32 arithmetic, u = (uint32)q; key_count = hash_table_size (a power
+//               of two, next_pow2(2 · sortable slots)). Distinct cells may share a key: the
+//               distance test sorts them out, and a key visited twice among a particle's 27
+//               neighbour cells is visited once.
+//   BruteForce: no keys; contact ops test all pairs (the O(N²) oracle).
+// Dead slots (velocity.w == 0) get the sentinel key key_count: after a sort they sit at
+// the end of the sortable range, in no cell.
+struct ContactDesc {
+  bool enabled = false;  // false: no grid or contact op is ever called
+  ContactModel model = ContactModel::Impulse;
+  double restitution = 0.9;  // impulse
+  double friction = 0.1;     // Coulomb coefficient (both models)
+  double stiffness = 1e4;    // dem: N/m
+  double damping = 10.0;     // dem: N·s/m (normal dashpot; tangential viscous coefficient)
+  std::int32_t iterations = 4;  // impulse: Jacobi sweeps per resolve_contacts()
+  BroadPhase broad_phase = BroadPhase::HashedGrid;
+  double cell_size = 1.0;  // > 0 and >= the largest diameter
+  Vec3 grid_origin{0, 0, 0};
+  std::array<std::int64_t, 3> grid_dims{1, 1, 1};  // Grid only
+  std::int64_t hash_table_size = 1;                // HashedGrid only
+  std::int64_t sortable_begin = 0;
+  std::int64_t key_count() const {
+    return broad_phase == BroadPhase::Grid ? grid_dims[0] * grid_dims[1] * grid_dims[2] : hash_table_size;
+  }
+};
+
 // Everything static a backend needs, resolved to slots.
 struct SystemDesc {
   Precision precision = Precision::Float64;
@@ -53,6 +97,11 @@ struct SystemDesc {
   std::vector<Plane> planes;
   std::vector<Sphere> spheres;
   std::vector<Emitter> emitters;
+  ContactDesc contacts;
+  // Particle id of each slot at the start (−1: unused emitter slot). The backend keeps a
+  // per-slot id array on the device from it: spawn() sets a record's id, kill() and
+  // kill_ids() set −1, grid_reorder() permutes it with the state; download_ids() reads it.
+  std::vector<std::int64_t> slot_id;  // size capacity
 };
 
 // A particle to (re)initialise in a slot from emitter `emitter`'s `index`-th emission.
@@ -60,6 +109,7 @@ struct SpawnRecord {
   std::int32_t slot = 0;
   std::int32_t emitter = 0;
   std::uint64_t index = 0;
+  std::int64_t id = -1;  // particle id the slot takes (the device's per-slot id array)
 };
 
 // Result of the instability scan: the first offending slot, or -1.
@@ -138,6 +188,97 @@ class Backend {
                                      DeviceVector& out) = 0;
   // v += dv; x += h v (the new v), for live unpinned slots.
   virtual void implicit_update(DeviceVector& state, const DeviceVector& dv, double h) = 0;
+
+  // ---- particle ids (per slot, on the device) ---------------------------------------
+  // ids[s] = id of slot s, or −1 (unused or dead). Size capacity. The pipeline reads it
+  // only after slots were reordered (contacts on); without contacts it mirrors ids itself.
+  virtual void download_ids(std::vector<std::int64_t>& ids) { not_implemented("download_ids"); (void)ids; }
+  // Marks dead every live slot whose id is in `sorted_ids` (ascending): velocity = 0,
+  // velocity.w = 0, id = −1. For when only ids are known (slots reordered).
+  virtual void kill_ids(DeviceVector& state, const std::vector<std::int64_t>& sorted_ids) {
+    not_implemented("kill_ids");
+    (void)state, (void)sorted_ids;
+  }
+
+  // ---- broad phase: uniform grid by sorted cell keys (desc.contacts, see ContactDesc) --
+  // Only called when desc.contacts.enabled. Four ops, so that each can be timed; the
+  // pipeline runs broad_phase() = all four in order once per step on the accepted state.
+  // With BroadPhase::BruteForce all four do nothing (no sort, no reorder). Let b =
+  // sortable_begin, m = capacity − b.
+  //
+  // grid_keys: for k in [0, m): key[k] = cell key of slot b+k's position (the sentinel
+  //   key_count for a dead slot), index[k] = k, and cell[k] = its cell coordinates q
+  //   (before the Grid clamp to dims is fine either way: they are only used to name the
+  //   27 neighbour cells, whose keys are computed exactly as the particle's own).
+  virtual void grid_keys(const DeviceVector& state) { not_implemented("grid_keys"); (void)state; }
+  // grid_sort: sorts the (key, index) pairs by key, stably (equal keys keep ascending
+  //   index), so the result is a pure function of the keys: radix / counting sort over
+  //   only the bits key_count needs.
+  virtual void grid_sort() { not_implemented("grid_sort"); }
+  // grid_cells: in one pass over the sorted keys, for each key c in [0, key_count):
+  //   cell c = sorted positions [start[c], end[c]) (start = end = 0 when empty). The
+  //   sentinel (dead slots) has no cell.
+  virtual void grid_cells() { not_implemented("grid_cells"); }
+  // grid_reorder: permutes slots [b, capacity) of `state` (positions [0, N) and velocities
+  //   [N, 2N)), the per-slot radius, id and cell coordinates into sorted order: slot b+k
+  //   receives what was at slot b + index[k]. Afterwards cells are slot ranges
+  //   (b + start[c], b + end[c]), live slots are [b, b + live) and dead ones follow, and
+  //   the slot order stays so until the next broad_phase() (DESIGN: sorted order is the
+  //   master copy). Other DeviceVectors are not permuted: the caller treats them as stale.
+  virtual void grid_reorder(DeviceVector& state) { not_implemented("grid_reorder"); (void)state; }
+  virtual void broad_phase(DeviceVector& state) {
+    grid_keys(state);
+    grid_sort();
+    grid_cells();
+    grid_reorder(state);
+  }
+
+  // ---- sphere–sphere contacts -------------------------------------------------------
+  // A contact is a pair of live slots i != j of the sortable range with |xi − xj| < ri + rj
+  // (strict; compared as squared distance < (ri + rj)², positions of the given state).
+  // Candidates of i are the slots in the cells whose keys are those of the 27 cells around
+  // i's build-time cell (each distinct key once) — or all slots with BruteForce. Positions
+  // may have moved since the last broad_phase() (stage states of a step): pairs are still
+  // found exactly while no particle has moved more than (cell_size − ri − rj)/2 since, and
+  // always symmetrically (i finds j iff j finds i), so forces stay equal and opposite.
+  //
+  // count_contacts: the number of contacts (each pair once). When `id_pairs` is not null
+  //   it receives them as particle ids {lower, higher}, sorted ascending.
+  virtual std::int64_t count_contacts(const DeviceVector& state, std::vector<std::array<std::int64_t, 2>>* id_pairs) {
+    not_implemented("count_contacts");
+    (void)state, (void)id_pairs;
+    return 0;
+  }
+  // resolve_contacts (model impulse; the pipeline calls it after each step, after the
+  //   broad phase): `iterations` Jacobi sweeps. A sweep reads the state as it was at its
+  //   start and writes the new one (no atomics: each slot gathers over its contacts in
+  //   ascending slot order, so the result is independent of thread order). Per contact
+  //   (i, j), with n = (xj − xi)/|xj − xi| (coincident centres: n = ±(1, 0, 0), pointing
+  //   from the lower slot to the higher), w = inverse masses (0: pinned; pairs with
+  //   wi + wj = 0 are skipped), u = vi − vj, un = <u, n>:
+  //     s   = 1 / max(ci, cj), c = the number of contacts of each slot at the sweep start
+  //           (the symmetric average: momentum is conserved exactly, and the total
+  //           correction of a slot is a convex combination: nothing explodes);
+  //     if un > 0 (approaching): jn = (1 + e) un / (wi + wj)  (ERRATA item 1),
+  //           ut = u − un n, jt = min(friction · jn, |ut| / (wi + wj)) (Coulomb, sticking
+  //           at most), vi −= s wi (jn n + jt ut/|ut|), vj += s wj (jn n + jt ut/|ut|);
+  //     overlap p = ri + rj − |xi − xj|: xi −= s p wi/(wi + wj) n, xj += s p wj/(wi + wj) n.
+  //   Pinned slots and pairs of two pinned slots do not move.
+  virtual void resolve_contacts(DeviceVector& state) { not_implemented("resolve_contacts"); (void)state; }
+  // Model dem (no separate op): derivative() and implicit_rhs() add, for each live
+  // unpinned slot i of the sortable range, the sum over its contacts j (ascending slot
+  // order) of the force on i, with n = (xj − xi)/d, overlap p = ri + rj − d,
+  // u = vj − vi (relative velocity of j seen from i), un = <u, n> (< 0 approaching):
+  //   fn = max(0, stiffness · p − damping · un)            (spring–dashpot, repulsive only)
+  //   ut = u − un n;  ft = min(damping · |ut|, friction · fn) along ut/|ut| (0 when ut = 0)
+  //   F_i = −fn n + ft ut/|ut|                            (F_j = −F_i exactly)
+  // and a_i += w_i F_i. Coincident centres (d = 0) give no force. Contacts stay explicit
+  // in implicit Euler (ERRATA item 7): the matrix does not include them.
+
+ protected:
+  [[noreturn]] void not_implemented(const char* op) const {
+    throw Error(ExitCode::Failure, std::string(op) + ": not implemented on the " + name() + " backend yet");
+  }
 };
 
 }  // namespace drape

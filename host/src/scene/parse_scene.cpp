@@ -67,6 +67,7 @@ constexpr TopLevelKey kTopLevelKeys[] = {
     {"planes", false, scene_sections::parse_planes},
     {"spheres", false, scene_sections::parse_spheres},
     {"emitters", false, scene_sections::parse_emitters},
+    {"contacts", false, scene_sections::parse_contacts},
 };
 
 std::vector<std::string> top_level_key_names() {

@@ -18,5 +18,7 @@ const char* to_string(BackendKind value) { return name_of(value, scene_names::kB
 const char* to_string(Precision value) { return name_of(value, scene_names::kPrecisions); }
 const char* to_string(Integrator value) { return name_of(value, scene_names::kIntegrators); }
 const char* to_string(AdaptiveMethod value) { return name_of(value, scene_names::kAdaptiveMethods); }
+const char* to_string(ContactModel value) { return name_of(value, scene_names::kContactModels); }
+const char* to_string(BroadPhase value) { return name_of(value, scene_names::kBroadPhases); }
 
 }  // namespace drape

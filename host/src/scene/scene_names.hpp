@@ -32,4 +32,15 @@ inline constexpr std::pair<const char*, AdaptiveMethod> kAdaptiveMethods[] = {
     {"step_doubling", AdaptiveMethod::StepDoubling},
 };
 
+inline constexpr std::pair<const char*, ContactModel> kContactModels[] = {
+    {"impulse", ContactModel::Impulse},
+    {"dem", ContactModel::Dem},
+};
+
+inline constexpr std::pair<const char*, BroadPhase> kBroadPhases[] = {
+    {"hashed_grid", BroadPhase::HashedGrid},
+    {"grid", BroadPhase::Grid},
+    {"brute_force", BroadPhase::BruteForce},
+};
+
 }  // namespace drape::scene_names

@@ -25,5 +25,6 @@ void parse_springs(const scene_json::Node& value, const SceneContext& context, S
 void parse_planes(const scene_json::Node& value, const SceneContext& context, Scene& scene);
 void parse_spheres(const scene_json::Node& value, const SceneContext& context, Scene& scene);
 void parse_emitters(const scene_json::Node& value, const SceneContext& context, Scene& scene);
+void parse_contacts(const scene_json::Node& value, const SceneContext& context, Scene& scene);
 
 }  // namespace drape::scene_sections

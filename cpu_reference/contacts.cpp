@@ -1,0 +1,126 @@
+#include "cpu_reference/contacts.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace drape::reference {
+namespace {
+
+template <typename Real>
+using V3 = Eigen::Matrix<Real, 3, 1>;
+
+template <typename Real>
+bool in_contact(const ContactView<Real>& cv, std::int64_t i, std::int64_t j) {
+  if (cv.s[cv.n + j][3] == Real(0)) return false;
+  const Vec4Of<Real>& a = cv.s[i];
+  const Vec4Of<Real>& b = cv.s[j];
+  const Real dx = b[0] - a[0], dy = b[1] - a[1], dz = b[2] - a[2];
+  const Real rr = cv.radius[i] + cv.radius[j];
+  return dx * dx + dy * dy + dz * dz < rr * rr;
+}
+
+}  // namespace
+
+template <typename Real>
+std::int64_t count_contacts(const ContactView<Real>& cv, const std::vector<std::int64_t>& ids,
+                            std::vector<std::array<std::int64_t, 2>>* id_pairs) {
+  const std::int64_t b = cv.desc->sortable_begin, n = cv.n;
+  std::vector<std::int64_t> per(static_cast<std::size_t>(n - b), 0);
+#pragma omp parallel for schedule(dynamic, 1024) if (n - b >= 4096)
+  for (std::int64_t i = b; i < n; ++i) {
+    if (cv.s[n + i][3] == Real(0)) continue;
+    std::int64_t c = 0;
+    for_each_candidate(*cv.grid, *cv.desc, n, i, [&](std::int64_t j) {
+      if (j > i && in_contact(cv, i, j)) ++c;
+    });
+    per[static_cast<std::size_t>(i - b)] = c;
+  }
+  std::int64_t total = 0;
+  for (auto c : per) total += c;
+  if (id_pairs) {
+    id_pairs->clear();
+    for (std::int64_t i = b; i < n; ++i) {
+      if (cv.s[n + i][3] == Real(0)) continue;
+      for_each_candidate(*cv.grid, *cv.desc, n, i, [&](std::int64_t j) {
+        if (j > i && in_contact(cv, i, j)) {
+          const std::int64_t a = ids[static_cast<std::size_t>(i)], c = ids[static_cast<std::size_t>(j)];
+          id_pairs->push_back({std::min(a, c), std::max(a, c)});
+        }
+      });
+    }
+    std::sort(id_pairs->begin(), id_pairs->end());
+  }
+  return total;
+}
+
+template <typename Real>
+void impulse_sweeps(const CpuGrid& grid, const ContactDesc& desc, std::vector<Vec4Of<Real>>& state, std::int64_t n,
+                    const std::vector<Real>& radius) {
+  const std::int64_t b = desc.sortable_begin, m = n - b;
+  if (m <= 0) return;
+  const Real e = Real(desc.restitution), mu = Real(desc.friction);
+  std::vector<std::int32_t> count(static_cast<std::size_t>(m));
+  std::vector<Vec4Of<Real>> old;
+  for (int it = 0; it < desc.iterations; ++it) {
+    old = state;  // the sweep reads the state as it was at its start (Jacobi)
+    const ContactView<Real> cv{old.data(), n, radius.data(), &grid, &desc};
+    bool any = false;
+#pragma omp parallel for schedule(dynamic, 1024) if (m >= 4096) reduction(|| : any)
+    for (std::int64_t i = b; i < n; ++i) {
+      std::int32_t c = 0;
+      if (old[static_cast<std::size_t>(n + i)][3] != Real(0))
+        for_each_candidate(grid, desc, n, i, [&](std::int64_t j) { c += in_contact(cv, i, j) ? 1 : 0; });
+      count[static_cast<std::size_t>(i - b)] = c;
+      any = any || c > 0;
+    }
+    if (!any) return;
+#pragma omp parallel for schedule(dynamic, 1024) if (m >= 4096)
+    for (std::int64_t i = b; i < n; ++i) {
+      const Vec4Of<Real>& xi = old[static_cast<std::size_t>(i)];
+      const Vec4Of<Real>& vi = old[static_cast<std::size_t>(n + i)];
+      const Real wi = xi[3];
+      if (vi[3] == Real(0) || wi == Real(0) || count[static_cast<std::size_t>(i - b)] == 0) continue;
+      V3<Real> dv = V3<Real>::Zero(), dx = V3<Real>::Zero();
+      for_each_candidate(grid, desc, n, i, [&](std::int64_t j) {
+        if (!in_contact(cv, i, j)) return;
+        const Vec4Of<Real>& xj = old[static_cast<std::size_t>(j)];
+        const Vec4Of<Real>& vj = old[static_cast<std::size_t>(n + j)];
+        const Real wj = xj[3];
+        const Real wsum = wi + wj;
+        const V3<Real> d(xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]);
+        const Real dist = d.norm();
+        V3<Real> nrm = dist > Real(0) ? V3<Real>(d / dist) : V3<Real>(j > i ? Real(1) : Real(-1), 0, 0);
+        const Real s = Real(1) / Real(std::max(count[static_cast<std::size_t>(i - b)], count[static_cast<std::size_t>(j - b)]));
+        const V3<Real> u(vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]);
+        const Real un = u.dot(nrm);
+        if (un > Real(0)) {
+          const Real jn = (Real(1) + e) * un / wsum;
+          V3<Real> imp = jn * nrm;
+          const V3<Real> ut = u - un * nrm;
+          const Real utn = ut.norm();
+          if (utn > Real(0)) imp += (std::min(mu * jn, utn / wsum) / utn) * ut;
+          dv -= (s * wi) * imp;
+        }
+        const Real p = radius[static_cast<std::size_t>(i)] + radius[static_cast<std::size_t>(j)] - dist;
+        dx -= (s * p * wi / wsum) * nrm;
+      });
+      Vec4Of<Real>& xo = state[static_cast<std::size_t>(i)];
+      Vec4Of<Real>& vo = state[static_cast<std::size_t>(n + i)];
+      for (int k = 0; k < 3; ++k) {
+        xo[static_cast<std::size_t>(k)] += dx[k];
+        vo[static_cast<std::size_t>(k)] += dv[k];
+      }
+    }
+  }
+}
+
+template std::int64_t count_contacts<float>(const ContactView<float>&, const std::vector<std::int64_t>&,
+                                            std::vector<std::array<std::int64_t, 2>>*);
+template std::int64_t count_contacts<double>(const ContactView<double>&, const std::vector<std::int64_t>&,
+                                             std::vector<std::array<std::int64_t, 2>>*);
+template void impulse_sweeps<float>(const CpuGrid&, const ContactDesc&, std::vector<Vec4Of<float>>&, std::int64_t,
+                                    const std::vector<float>&);
+template void impulse_sweeps<double>(const CpuGrid&, const ContactDesc&, std::vector<Vec4Of<double>>&, std::int64_t,
+                                     const std::vector<double>&);
+
+}  // namespace drape::reference

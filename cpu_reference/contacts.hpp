@@ -1,0 +1,69 @@
+// Sphere–sphere contacts on the cpu reference: pair counting, the DEM force and the
+// impulse model's Jacobi sweeps, each a per-slot gather over the broad phase's
+// candidates (no atomics; sums in ascending slot order, so results do not depend on the
+// number of threads). The formulas are the ones stated in backends/backend.hpp.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "backends/backend.hpp"
+#include "cpu_reference/broad_phase.hpp"
+#include "cpu_reference/cpu_vector.hpp"
+
+namespace drape::reference {
+
+// Everything a contact kernel reads: the state (positions [0, n), velocities [n, 2n)),
+// per-slot radii, the grid and the contact parameters.
+template <typename Real>
+struct ContactView {
+  const Vec4Of<Real>* s = nullptr;
+  std::int64_t n = 0;
+  const Real* radius = nullptr;
+  const CpuGrid* grid = nullptr;
+  const ContactDesc* desc = nullptr;
+};
+
+// DEM force on live sortable slot i from all its contacts.
+template <typename Real>
+Eigen::Matrix<Real, 3, 1> dem_force(const ContactView<Real>& cv, std::int64_t i) {
+  using V3 = Eigen::Matrix<Real, 3, 1>;
+  const ContactDesc& c = *cv.desc;
+  const Vec4Of<Real>& xi = cv.s[i];
+  const Vec4Of<Real>& vi = cv.s[cv.n + i];
+  const Real ri = cv.radius[i];
+  const Real k = Real(c.stiffness), damp = Real(c.damping), mu = Real(c.friction);
+  V3 f = V3::Zero();
+  for_each_candidate(*cv.grid, c, cv.n, i, [&](std::int64_t j) {
+    const Vec4Of<Real>& vj = cv.s[cv.n + j];
+    if (vj[3] == Real(0)) return;
+    const Vec4Of<Real>& xj = cv.s[j];
+    const V3 dx(xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]);
+    const Real rr = ri + cv.radius[j];
+    const Real d2 = dx.squaredNorm();
+    if (!(d2 < rr * rr) || d2 == Real(0)) return;
+    const Real d = std::sqrt(d2);
+    const V3 nrm = dx / d;
+    const V3 u(vj[0] - vi[0], vj[1] - vi[1], vj[2] - vi[2]);
+    const Real un = u.dot(nrm);
+    const Real fn = std::max(Real(0), k * (rr - d) - damp * un);
+    f -= fn * nrm;
+    const V3 ut = u - un * nrm;
+    const Real utn = ut.norm();
+    if (utn > Real(0)) f += (std::min(damp * utn, mu * fn) / utn) * ut;
+  });
+  return f;
+}
+
+template <typename Real>
+std::int64_t count_contacts(const ContactView<Real>& cv, const std::vector<std::int64_t>& ids,
+                            std::vector<std::array<std::int64_t, 2>>* id_pairs);
+
+// One resolve_contacts(): desc.iterations Jacobi sweeps over the state in place.
+template <typename Real>
+void impulse_sweeps(const CpuGrid& grid, const ContactDesc& desc, std::vector<Vec4Of<Real>>& state, std::int64_t n,
+                    const std::vector<Real>& radius);
+
+}  // namespace drape::reference
