@@ -31,7 +31,7 @@ endif()
 foreach(consumer cpp c)
   add_test(NAME consumer_${consumer}
     COMMAND ${CMAKE_COMMAND} -DDRAPE_BUILD_DIR=${PROJECT_BINARY_DIR} -DCONSUMER=${consumer}
-            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_${consumer}
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_${consumer} "-DGENERATOR=${CMAKE_GENERATOR}"
             -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
   set_tests_properties(consumer_${consumer} PROPERTIES TIMEOUT 120 LABELS consumer)
 endforeach()

@@ -167,5 +167,28 @@ TEST(PreviewCli, VideoWithoutFfmpegIsRefusedBeforeTheRun) {
   fs::remove_all(dir);
 }
 
+// The --video plumbing, with a stand-in ffmpeg that writes its output argument (the
+// real encoder is not a test dependency).
+TEST(PreviewCli, VideoRunsFfmpegAndRenamesItsOutputIntoPlace) {
+  const fs::path dir = fresh_dir("fake_ffmpeg");
+  fs::create_directories(dir / "bin");
+  {
+    std::ofstream script(dir / "bin" / "ffmpeg");
+    script << "#!/bin/sh\nfor last; do :; done\necho \"$@\" > \"$last\"\n";
+  }
+  fs::permissions(dir / "bin" / "ffmpeg", fs::perms::owner_all);
+  const int rc = run_shell("PATH=" + (dir / "bin").string() + ":/usr/bin:/bin " + DRAPE_CLI_PATH +
+                           " run --steps 10 --format none --quiet --video --preview-size 32x32 --out " +
+                           (dir / "out").string());
+  ASSERT_EQ(rc, 0);
+  std::ifstream video(dir / "out" / "preview.mp4");
+  const std::string args((std::istreambuf_iterator<char>(video)), std::istreambuf_iterator<char>());
+  EXPECT_NE(args.find("preview_%06d.png"), std::string::npos) << args;
+  EXPECT_TRUE(fs::exists(dir / "out" / "preview.png"));
+  for (const auto& entry : fs::directory_iterator(dir / "out"))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp-"), std::string::npos) << entry.path();
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace drape::preview
