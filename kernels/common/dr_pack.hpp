@@ -38,8 +38,80 @@ struct PackedSystem {
   std::vector<double> emitters;            // 12 per emitter (DR_EMITTER_STRIDE real4)
   std::vector<std::uint64_t> seeds;        // per emitter
   std::vector<double> radius;              // per slot
-  int n_planes = 0, n_spheres = 0;
+  std::vector<double> boxes;               // 8 per box: center, restitution, half extents, friction
+  std::vector<std::int64_t> slot_id;       // per slot (-1: none)
+  // Triangle aerodynamics (has_triangles): tri_v 4 per triangle (vertex slots, 0),
+  // tri_param 4 per triangle (wind, drag), the vertex -> triangle CSR.
+  std::vector<std::int32_t> tri_v;
+  std::vector<double> tri_param;
+  std::vector<std::int64_t> tri_offsets;  // capacity + 1
+  std::vector<std::int32_t> vertex_tris;
+  int n_planes = 0, n_spheres = 0, n_boxes = 0;
+  bool has_triangles = false;
 };
+
+// The grid and contact constants the kernels take (see dr_contacts.h), resolved from
+// ContactDesc. mode: 0 hashed, 1 grid, 2 brute force (DR_BROAD_*).
+struct PackedContacts {
+  bool enabled = false, dem = false;
+  int mode = 2;
+  std::int64_t dims[3] = {1, 1, 1};
+  std::uint32_t mask = 0;
+  std::int64_t b = 0, m = 0;      // sortable range [b, b + m)
+  std::int64_t key_count = 0;     // the sentinel key; keys are in [0, key_count]
+  int end_bit = 0;                // bits of the sort: enough for key_count
+  double origin[3] = {0, 0, 0};
+  double cell_size = 1.0;
+  double param[4] = {0, 0, 0, 0};  // dem: stiffness, damping, friction; impulse: restitution, friction
+  int iterations = 0;
+};
+
+// Number of bits needed to hold v (v >= 0): the radix sort's end bit for keys <= key_count.
+inline int bit_width(std::uint64_t v) {
+  int w = 0;
+  while (v) ++w, v >>= 1;
+  return w;
+}
+
+inline PackedContacts pack_contacts(const SystemDesc& d) {
+  PackedContacts p;
+  const ContactDesc& c = d.contacts;
+  p.enabled = c.enabled;
+  if (!c.enabled) return p;
+  p.dem = c.model == ContactModel::Dem;
+  p.mode = c.broad_phase == BroadPhase::HashedGrid ? 0 : (c.broad_phase == BroadPhase::Grid ? 1 : 2);
+  if (c.sortable_begin < 0 || c.sortable_begin > d.capacity)
+    throw Error(ExitCode::Failure, "backend: contacts.sortable_begin " + std::to_string(c.sortable_begin) + " out of range");
+  if (!(c.cell_size > 0)) throw Error(ExitCode::Failure, "backend: contacts.cell_size must be > 0");
+  p.b = c.sortable_begin;
+  p.m = d.capacity - c.sortable_begin;
+  for (int a = 0; a < 3; ++a) {
+    p.dims[a] = c.grid_dims[static_cast<std::size_t>(a)];
+    p.origin[a] = c.grid_origin[static_cast<std::size_t>(a)];
+  }
+  p.cell_size = c.cell_size;
+  if (p.mode != 2) {
+    p.key_count = c.key_count();
+    if (p.mode == 1 && (p.dims[0] < 1 || p.dims[1] < 1 || p.dims[2] < 1))
+      throw Error(ExitCode::Failure, "backend: contacts.grid_dims must be >= 1");
+    if (p.mode == 0 && (c.hash_table_size < 1 || (c.hash_table_size & (c.hash_table_size - 1)) != 0))
+      throw Error(ExitCode::Failure, "backend: contacts.hash_table_size must be a power of two");
+    if (p.key_count < 1 || p.key_count >= (std::int64_t(1) << 31))
+      throw Error(ExitCode::Failure, "backend: contacts key count " + std::to_string(p.key_count) + " out of range");
+    p.mask = static_cast<std::uint32_t>(c.hash_table_size - 1);
+    p.end_bit = bit_width(static_cast<std::uint64_t>(p.key_count));
+  }
+  if (p.dem) {
+    p.param[0] = c.stiffness;
+    p.param[1] = c.damping;
+    p.param[2] = c.friction;
+  } else {
+    p.param[0] = c.restitution;
+    p.param[1] = c.friction;
+  }
+  p.iterations = c.iterations;
+  return p;
+}
 
 inline PackedSystem pack_system(const SystemDesc& d) {
   PackedSystem p;
@@ -70,6 +142,30 @@ inline PackedSystem pack_system(const SystemDesc& d) {
                                          e.direction[1], e.direction[2], e.speed, e.spread_deg, e.radius, 0.0, 0.0});
     p.seeds.push_back(e.seed);
   }
+  for (const Box& b : d.boxes)
+    p.boxes.insert(p.boxes.end(), {b.center[0], b.center[1], b.center[2], b.restitution, b.half_extents[0],
+                                   b.half_extents[1], b.half_extents[2], b.friction});
+  p.n_boxes = static_cast<int>(d.boxes.size());
+  p.slot_id.assign(d.slot_id.begin(), d.slot_id.end());
+  p.slot_id.resize(static_cast<std::size_t>(n), -1);
+  if (!d.triangle_offsets.empty()) {
+    if (static_cast<std::int64_t>(d.triangle_offsets.size()) != n + 1 || d.triangle_offsets.front() != 0 ||
+        d.triangle_offsets.back() != static_cast<std::int64_t>(d.vertex_triangles.size()))
+      throw Error(ExitCode::Failure, "backend: triangle_offsets must have capacity + 1 entries from 0 to vertex_triangles.size()");
+    for (std::int32_t t : d.vertex_triangles)
+      if (t < 0 || static_cast<std::size_t>(t) >= d.triangles.size())
+        throw Error(ExitCode::Failure, "backend: vertex triangle " + std::to_string(t) + " out of range");
+    for (const SurfaceTriangle& t : d.triangles) {
+      for (int k = 0; k < 3; ++k)
+        if (t.v[static_cast<std::size_t>(k)] < 0 || t.v[static_cast<std::size_t>(k)] >= n)
+          throw Error(ExitCode::Failure, "backend: triangle vertex slot " + std::to_string(t.v[static_cast<std::size_t>(k)]) + " out of range");
+      p.tri_v.insert(p.tri_v.end(), {t.v[0], t.v[1], t.v[2], 0});
+      p.tri_param.insert(p.tri_param.end(), {t.wind[0], t.wind[1], t.wind[2], t.drag});
+    }
+    p.tri_offsets = d.triangle_offsets;
+    p.vertex_tris = d.vertex_triangles;
+    p.has_triangles = true;
+  }
   p.n_planes = static_cast<int>(d.planes.size());
   p.n_spheres = static_cast<int>(d.spheres.size());
   p.radius.assign(d.radius.begin(), d.radius.end());
@@ -81,16 +177,22 @@ inline PackedSystem pack_system(const SystemDesc& d) {
   if (p.emitters.empty()) p.emitters.assign(12, 0.0);
   if (p.seeds.empty()) p.seeds.push_back(0);
   if (p.radius.empty()) p.radius.push_back(0.0);
+  if (p.boxes.empty()) p.boxes.assign(8, 0.0);
+  if (p.slot_id.empty()) p.slot_id.push_back(-1);
+  if (p.tri_v.empty()) p.tri_v.assign(4, 0);
+  if (p.tri_param.empty()) p.tri_param.assign(4, 0.0);
+  if (p.tri_offsets.empty()) p.tri_offsets.assign(2, 0);
+  if (p.vertex_tris.empty()) p.vertex_tris.push_back(0);
   return p;
 }
 
-// Spawn records as (slot | emitter << 32, index) pairs. When a slot appears twice the
-// last record wins (as the sequential oracle has it), so the kernel's writes never race.
+// Spawn records as (slot | emitter << 32, index, id) triples. When a slot appears twice
+// the last record wins (as the sequential oracle has it), so the kernel's writes never race.
 inline std::vector<std::uint64_t> pack_spawn(const std::vector<SpawnRecord>& records, std::int64_t capacity,
                                              std::size_t n_emitters) {
   std::vector<std::uint64_t> out;
   std::unordered_set<std::int32_t> seen;
-  out.reserve(records.size() * 2);
+  out.reserve(records.size() * 3);
   for (auto it = records.rbegin(); it != records.rend(); ++it) {
     if (it->slot < 0 || it->slot >= capacity || it->emitter < 0 || static_cast<std::size_t>(it->emitter) >= n_emitters)
       throw Error(ExitCode::Failure, "backend: spawn record slot " + std::to_string(it->slot) + " / emitter " +
@@ -98,6 +200,7 @@ inline std::vector<std::uint64_t> pack_spawn(const std::vector<SpawnRecord>& rec
     if (!seen.insert(it->slot).second) continue;
     out.push_back(static_cast<std::uint32_t>(it->slot) | (static_cast<std::uint64_t>(it->emitter) << 32));
     out.push_back(it->index);
+    out.push_back(static_cast<std::uint64_t>(it->id));
   }
   return out;
 }

@@ -21,10 +21,17 @@ DR_INLINE dr_real4 dr_combine_entry(dr_real4 base, const dr_real* coef, DR_GLOBA
   return r;
 }
 
-/* d(state)/dt for slot i: (v, a) with a = g - drag v + w * springs; zero when fixed. */
+/* d(state)/dt for slot i: (v, a) with a = g - drag v + w * (springs + triangle
+ * aerodynamics + DEM contacts), summed in that order as the oracle; zero when fixed. */
 DR_INLINE void dr_derivative_slot(DR_GLOBAL const dr_real4* state, DR_GLOBAL dr_real4* deriv, dr_long n, dr_long i,
                                   dr_vec3 g, dr_real drag, DR_GLOBAL const dr_long* link_offsets,
-                                  DR_GLOBAL const dr_int* link_other, DR_GLOBAL const dr_real4* link_param) {
+                                  DR_GLOBAL const dr_int* link_other, DR_GLOBAL const dr_real4* link_param,
+                                  int has_triangles, DR_GLOBAL const dr_long* tri_offsets,
+                                  DR_GLOBAL const dr_int* vertex_tris, DR_GLOBAL const dr_int* tri_v,
+                                  DR_GLOBAL const dr_real4* tri_param, int dem, dr_grid grid,
+                                  DR_GLOBAL const dr_real* radius, DR_GLOBAL const dr_int* cells,
+                                  DR_GLOBAL const dr_int* start, DR_GLOBAL const dr_int* end,
+                                  dr_real4 contact_param) {
   const dr_real4 xi = state[i], vi = state[n + i];
   const dr_real4 zero = dr_make_real4(DR_R(0.0), DR_R(0.0), DR_R(0.0), DR_R(0.0));
   if (xi.w == DR_R(0.0) || vi.w == DR_R(0.0)) {
@@ -33,7 +40,10 @@ DR_INLINE void dr_derivative_slot(DR_GLOBAL const dr_real4* state, DR_GLOBAL dr_
     return;
   }
   const dr_vec3 v = dr_xyz(vi);
-  const dr_vec3 force = dr_spring_force_sum(state, n, i, link_offsets, link_other, link_param);
+  dr_vec3 force = dr_spring_force_sum(state, n, i, link_offsets, link_other, link_param);
+  force = dr_add(force, dr_aero_force_sum(state, n, i, has_triangles, tri_offsets, vertex_tris, tri_v, tri_param));
+  if (dem && i >= grid.b)
+    force = dr_add(force, dr_dem_force(state, n, radius, cells, start, end, grid, contact_param, i));
   const dr_vec3 a = dr_add(dr_sub(g, dr_scale(drag, v)), dr_scale(xi.w, force));
   deriv[i] = dr_make_real4(vi.x, vi.y, vi.z, DR_R(0.0));
   deriv[n + i] = dr_with_w(a, DR_R(0.0));
@@ -45,8 +55,9 @@ DR_INLINE void dr_derivative_slot(DR_GLOBAL const dr_real4* state, DR_GLOBAL dr_
 
 /* Initialises `slot` from emission `index` of emitter `e` (stream = emitter number):
  * a uniform direction on the spherical cap of half-angle spread around the axis. */
-DR_INLINE void dr_spawn_one(DR_GLOBAL dr_real4* state, DR_GLOBAL dr_real* radius, dr_long n, dr_long slot, dr_uint e,
-                            dr_ulong index, DR_GLOBAL const dr_real4* emitters, DR_GLOBAL const dr_ulong* seeds) {
+DR_INLINE void dr_spawn_one(DR_GLOBAL dr_real4* state, DR_GLOBAL dr_real* radius, DR_GLOBAL dr_long* ids, dr_long n,
+                            dr_long slot, dr_uint e, dr_ulong index, dr_long id, DR_GLOBAL const dr_real4* emitters,
+                            DR_GLOBAL const dr_ulong* seeds) {
   const dr_real4 e0 = emitters[DR_EMITTER_STRIDE * e + 0];
   const dr_real4 e1 = emitters[DR_EMITTER_STRIDE * e + 1];
   const dr_real4 e2 = emitters[DR_EMITTER_STRIDE * e + 2];
@@ -70,10 +81,12 @@ DR_INLINE void dr_spawn_one(DR_GLOBAL dr_real4* state, DR_GLOBAL dr_real* radius
   state[slot] = dr_make_real4(e0.x, e0.y, e0.z, DR_R(1.0) / e0.w);
   state[n + slot] = dr_with_w(v, DR_R(1.0));
   radius[slot] = e2.y;
+  ids[slot] = id;
 }
 
-DR_INLINE void dr_kill_one(DR_GLOBAL dr_real4* state, dr_long n, dr_long slot) {
+DR_INLINE void dr_kill_one(DR_GLOBAL dr_real4* state, DR_GLOBAL dr_long* ids, dr_long n, dr_long slot) {
   state[n + slot] = dr_make_real4(DR_R(0.0), DR_R(0.0), DR_R(0.0), DR_R(0.0));
+  ids[slot] = -1;
 }
 
 /* Instability code of slot i: 2i + 1 non-finite, 2i too far from center, else "none"

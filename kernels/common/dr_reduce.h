@@ -61,6 +61,16 @@ DR_INLINE dr_long dr_group_min_long(DR_LOCAL dr_long* buf, int t, dr_long v) {
   return buf[0];
 }
 
+DR_INLINE dr_long dr_group_sum_long(DR_LOCAL dr_long* buf, int t, dr_long v) {
+  buf[t] = v;
+  DR_LOCAL_BARRIER();
+  for (int s = DR_REDUCE_WG / 2; s > 0; s >>= 1) {
+    if (t < s) buf[t] = buf[t] + buf[t + s];
+    DR_LOCAL_BARRIER();
+  }
+  return buf[0];
+}
+
 /* Group bodies: each writes partial[g]. */
 DR_INLINE void dr_dot_group(DR_GLOBAL const dr_real4* a, DR_GLOBAL const dr_real4* b, dr_long n, dr_long g,
                             dr_long groups, int t, DR_LOCAL dr_acc* buf, DR_GLOBAL dr_acc* partial) {
@@ -90,6 +100,15 @@ DR_INLINE void dr_unstable_group(DR_GLOBAL const dr_real4* state, dr_long n, dr_
   }
   code = dr_group_min_long(buf, t, code);
   if (t == 0) partial[g] = code;
+}
+
+/* Sum of per-slot integer counts (contact counting): exact, so any order would do. */
+DR_INLINE void dr_count_sum_group(DR_GLOBAL const dr_int* counts, dr_long n, dr_long g, dr_long groups, int t,
+                                  DR_LOCAL dr_long* buf, DR_GLOBAL dr_long* partial) {
+  dr_long s = 0;
+  for (dr_long i = g * DR_REDUCE_WG + t; i < n; i += groups * DR_REDUCE_WG) s += counts[i];
+  s = dr_group_sum_long(buf, t, s);
+  if (t == 0) partial[g] = s;
 }
 
 #endif

@@ -104,20 +104,30 @@ DR_INLINE dr_real4 dr_implicit_matvec_slot(DR_GLOBAL const dr_real4* state, dr_l
   return dr_with_w(r, DR_R(0.0));
 }
 
-/* rhs_i = h (f_i + h K v): m (g - drag v) + springs, minus h K (vi - vj) per link. */
+/* rhs_i = h (f_i + h K v): m (g - drag v) + triangle aerodynamics + springs, minus
+ * h K (vi - vj) per link, + DEM contacts (dem != 0, sortable slots); aerodynamics and
+ * contacts stay explicit (ERRATA item 7). */
 DR_INLINE dr_real4 dr_implicit_rhs_slot(DR_GLOBAL const dr_real4* state, dr_long n, dr_long i, dr_real h,
                                         dr_vec3 g, dr_real drag, DR_GLOBAL const dr_long* link_offsets,
-                                        DR_GLOBAL const dr_int* link_other, DR_GLOBAL const dr_real4* link_param) {
+                                        DR_GLOBAL const dr_int* link_other, DR_GLOBAL const dr_real4* link_param,
+                                        int has_triangles, DR_GLOBAL const dr_long* tri_offsets,
+                                        DR_GLOBAL const dr_int* vertex_tris, DR_GLOBAL const dr_int* tri_v,
+                                        DR_GLOBAL const dr_real4* tri_param, int dem, dr_grid grid,
+                                        DR_GLOBAL const dr_real* radius, DR_GLOBAL const dr_int* cells,
+                                        DR_GLOBAL const dr_int* start, DR_GLOBAL const dr_int* end,
+                                        dr_real4 contact_param) {
   if (!dr_slot_free(state, n, i)) return dr_make_real4(DR_R(0.0), DR_R(0.0), DR_R(0.0), DR_R(0.0));
   const dr_real m = DR_R(1.0) / state[i].w;
   const dr_vec3 xi = dr_xyz(state[i]), v = dr_xyz(state[n + i]);
-  dr_vec3 f = dr_scale(m, dr_sub(g, dr_scale(drag, v)));
+  dr_vec3 f = dr_add(dr_scale(m, dr_sub(g, dr_scale(drag, v))),
+                     dr_aero_force_sum(state, n, i, has_triangles, tri_offsets, vertex_tris, tri_v, tri_param));
   for (dr_long k = link_offsets[i]; k < link_offsets[i + 1]; ++k) {
     const dr_long j = link_other[k];
     const dr_vec3 xj = dr_xyz(state[j]), vj = dr_xyz(state[n + j]);
     f = dr_add(f, dr_spring_force(xi, v, xj, vj, link_param[k]));
     f = dr_sub(f, dr_mat3_scaled_mul(h, dr_spring_stiffness_block(xi, xj, link_param[k]), dr_sub(v, vj)));
   }
+  if (dem && i >= grid.b) f = dr_add(f, dr_dem_force(state, n, radius, cells, start, end, grid, contact_param, i));
   return dr_with_w(dr_scale(h, f), DR_R(0.0));
 }
 

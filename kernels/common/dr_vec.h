@@ -58,6 +58,17 @@ DR_INLINE dr_vec3 dr_cross(dr_vec3 a, dr_vec3 b) {
 }
 /* std::max semantics (returns a when either is NaN and a is first), as the oracle uses. */
 DR_INLINE dr_real dr_max_r(dr_real a, dr_real b) { return (a < b) ? b : a; }
+/* std::min semantics: (b < a) ? b : a. */
+DR_INLINE dr_real dr_min_r(dr_real a, dr_real b) { return (b < a) ? b : a; }
+
+/* Component k (0, 1, 2) of a vector, and a copy with component k replaced. */
+DR_INLINE dr_real dr_v3_get(dr_vec3 a, int k) { return k == 0 ? a.x : (k == 1 ? a.y : a.z); }
+DR_INLINE dr_vec3 dr_v3_set(dr_vec3 a, int k, dr_real v) {
+  if (k == 0) a.x = v;
+  else if (k == 1) a.y = v;
+  else a.z = v;
+  return a;
+}
 
 DR_INLINE dr_mat3 dr_mat3_zero(void) {
   dr_mat3 m;

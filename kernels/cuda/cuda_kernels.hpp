@@ -28,6 +28,36 @@ struct SystemArgs {
   const std::uint64_t* seeds = nullptr;
   double gravity[3] = {0, 0, 0};
   double drag = 0.0;
+  const void* boxes = nullptr;  // feature "boxes"
+  int n_boxes = 0;
+  std::int64_t* ids = nullptr;  // per-slot particle ids
+  // Feature "triangle_aero" (dr_cloth.h).
+  int has_triangles = 0;
+  const std::int64_t* tri_offsets = nullptr;
+  const std::int32_t* vertex_tris = nullptr;
+  const std::int32_t* tri_v = nullptr;
+  const void* tri_param = nullptr;
+  // Broad phase and contacts (dr_contacts.h; values from devpack::PackedContacts).
+  int dem = 0;   // DEM forces inside derivative / implicit_rhs
+  int mode = 2;  // DR_BROAD_*
+  std::int64_t dims[3] = {1, 1, 1};
+  std::uint32_t mask = 0;
+  std::int64_t b = 0, m = 0;  // sortable range
+  std::uint32_t sentinel = 0;  // key_count
+  double origin[3] = {0, 0, 0};
+  double inv_cell = 1.0;               // 1 / cell_size in the state's precision
+  double contact_param[4] = {0, 0, 0, 0};
+  std::int32_t* cells = nullptr;       // 4 per sortable position
+  std::int32_t* cell_start = nullptr;  // per key
+  std::int32_t* cell_end = nullptr;
+};
+
+// Scratch of grid_reorder (sortable-range sized).
+struct ReorderScratch {
+  void* state = nullptr;  // 2 m real4
+  void* radius = nullptr;
+  std::int64_t* ids = nullptr;
+  std::int32_t* cells = nullptr;
 };
 
 struct Kernels {
@@ -49,9 +79,30 @@ struct Kernels {
   cudaError_t (*implicit_rhs)(const SystemArgs& s, const void* state, double h, void* rhs);
   cudaError_t (*implicit_precondition)(const SystemArgs& s, const void* state, double h, const void* in, void* out);
   cudaError_t (*implicit_update)(const SystemArgs& s, void* state, const void* dv, double h);
+  // ---- ids, broad phase, contacts
+  cudaError_t (*kill_ids)(const SystemArgs& s, void* state, const std::int64_t* sorted_ids, std::int64_t count);
+  cudaError_t (*grid_keys)(const SystemArgs& s, const void* state, std::uint32_t* keys, std::int32_t* index);
+  // start/end must be zero (cudaMemsetAsync) before.
+  cudaError_t (*grid_cells)(const SystemArgs& s, const std::uint32_t* keys);
+  cudaError_t (*grid_reorder)(const SystemArgs& s, void* state, std::int32_t* index, const ReorderScratch& tmp);
+  cudaError_t (*contact_count)(const SystemArgs& s, const void* state, int all, std::int32_t* count);
+  cudaError_t (*count_sum_partial)(std::int64_t m, const std::int32_t* count, std::int64_t groups,
+                                   long long* partial);
+  cudaError_t (*contact_pairs)(const SystemArgs& s, const void* state, const std::int64_t* offsets,
+                               std::int32_t* out);
+  cudaError_t (*impulse_sweep)(const SystemArgs& s, const void* old, void* state, const std::int32_t* count);
 };
 
 const Kernels& kernels_f32();
 const Kernels& kernels_f64();
+
+// The stable (key, value) radix sort of the broad phase (kernels_sort.cu, CUB
+// DeviceRadixSort::SortPairs over bits [0, end_bit)), on the legacy default stream.
+// keys[2] / values[2] are ping-pong buffers of m entries; *current (0 or 1) names the
+// input on entry and the sorted output on return (decided on the host: no sync).
+// temp_bytes: the scratch size for m entries, queried once (sort_pairs_temp_bytes).
+cudaError_t sort_pairs_temp_bytes(std::int64_t m, int end_bit, std::size_t* temp_bytes);
+cudaError_t sort_pairs(void* temp, std::size_t temp_bytes, std::uint32_t* keys[2], std::int32_t* values[2],
+                       int* current, std::int64_t m, int end_bit);
 
 }  // namespace drape::cuda

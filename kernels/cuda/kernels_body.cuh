@@ -6,6 +6,8 @@
 // Dependency order, the same as the OpenCL embedding (CMakeLists.txt).
 #include "kernels/common/dr_rng.h"
 #include "kernels/common/dr_vec.h"
+#include "kernels/common/dr_cloth.h"
+#include "kernels/common/dr_contacts.h"
 #include "kernels/common/dr_springs.h"
 #include "kernels/common/dr_particles.h"
 #include "kernels/common/dr_colliders.h"
@@ -26,6 +28,23 @@ struct DevSystem {
   const dr_ulong* seeds;
   dr_real drag;
   dr_vec3 gravity;
+  const dr_real4* boxes;
+  int n_boxes;
+  dr_long* ids;
+  int has_tris;
+  const dr_long* tri_offsets;
+  const dr_int* vertex_tris;
+  const dr_int* tri_v;
+  const dr_real4* tri_param;
+  int dem;
+  dr_grid grid;
+  dr_uint sentinel;
+  dr_vec3 origin;
+  dr_real inv_cell;
+  dr_real4 contact_param;
+  dr_int* cells;
+  dr_int* cell_start;
+  dr_int* cell_end;
 };
 
 struct CombineTerms {
@@ -50,8 +69,40 @@ static DevSystem dev_system(const SystemArgs& s) {
   d.gravity.x = static_cast<dr_real>(s.gravity[0]);
   d.gravity.y = static_cast<dr_real>(s.gravity[1]);
   d.gravity.z = static_cast<dr_real>(s.gravity[2]);
+  d.boxes = static_cast<const dr_real4*>(s.boxes);
+  d.n_boxes = s.n_boxes;
+  d.ids = reinterpret_cast<dr_long*>(s.ids);
+  d.has_tris = s.has_triangles;
+  d.tri_offsets = reinterpret_cast<const dr_long*>(s.tri_offsets);
+  d.vertex_tris = reinterpret_cast<const dr_int*>(s.vertex_tris);
+  d.tri_v = reinterpret_cast<const dr_int*>(s.tri_v);
+  d.tri_param = static_cast<const dr_real4*>(s.tri_param);
+  d.dem = s.dem;
+  d.grid.mode = s.mode;
+  d.grid.dx = s.dims[0];
+  d.grid.dy = s.dims[1];
+  d.grid.dz = s.dims[2];
+  d.grid.mask = s.mask;
+  d.grid.b = s.b;
+  d.grid.m = s.m;
+  d.sentinel = s.sentinel;
+  d.origin.x = static_cast<dr_real>(s.origin[0]);
+  d.origin.y = static_cast<dr_real>(s.origin[1]);
+  d.origin.z = static_cast<dr_real>(s.origin[2]);
+  d.inv_cell = static_cast<dr_real>(s.inv_cell);
+  d.contact_param =
+      dr_make_real4(static_cast<dr_real>(s.contact_param[0]), static_cast<dr_real>(s.contact_param[1]),
+                    static_cast<dr_real>(s.contact_param[2]), static_cast<dr_real>(s.contact_param[3]));
+  d.cells = reinterpret_cast<dr_int*>(s.cells);
+  d.cell_start = reinterpret_cast<dr_int*>(s.cell_start);
+  d.cell_end = reinterpret_cast<dr_int*>(s.cell_end);
   return d;
 }
+
+// The force arguments beyond the springs (DR_FORCE_PASS in kernels.cl).
+#define DR_FORCE_PASS(s)                                                                                        \
+  (s).has_tris, (s).tri_offsets, (s).vertex_tris, (s).tri_v, (s).tri_param, (s).dem, (s).grid, (s).radius,      \
+      (s).cells, (s).cell_start, (s).cell_end, (s).contact_param
 
 static __device__ __forceinline__ dr_long thread_index() {
   return static_cast<dr_long>(blockIdx.x) * blockDim.x + threadIdx.x;
@@ -94,25 +145,86 @@ __global__ void k_kick_drift(DevSystem s, dr_real4* state, const dr_real4* deriv
 
 __global__ void k_derivative(DevSystem s, const dr_real4* state, dr_real4* deriv) {
   const dr_long i = thread_index();
-  if (i < s.n) dr_derivative_slot(state, deriv, s.n, i, s.gravity, s.drag, s.link_offsets, s.link_other, s.link_param);
+  if (i < s.n)
+    dr_derivative_slot(state, deriv, s.n, i, s.gravity, s.drag, s.link_offsets, s.link_other, s.link_param,
+                       DR_FORCE_PASS(s));
 }
 
 __global__ void k_collide(DevSystem s, const dr_real4* before, dr_real4* after, dr_real dt) {
   const dr_long i = thread_index();
-  if (i < s.n) dr_collide_slot(before, after, s.n, i, s.radius, dt, s.planes, s.n_planes, s.spheres, s.n_spheres);
+  if (i < s.n)
+    dr_collide_slot(before, after, s.n, i, s.radius, dt, s.planes, s.n_planes, s.spheres, s.n_spheres, s.boxes,
+                    s.n_boxes);
 }
 
+// records: (slot | emitter << 32, index, id) triples, slots distinct
 __global__ void k_spawn(DevSystem s, dr_long count, const dr_ulong* records, dr_real4* state) {
   const dr_long r = thread_index();
   if (r >= count) return;
-  const dr_ulong key = records[2 * r];
-  dr_spawn_one(state, s.radius, s.n, static_cast<dr_long>(key & 0xFFFFFFFFu), static_cast<dr_uint>(key >> 32),
-               records[2 * r + 1], s.emitters, s.seeds);
+  const dr_ulong key = records[3 * r];
+  dr_spawn_one(state, s.radius, s.ids, s.n, static_cast<dr_long>(key & 0xFFFFFFFFu), static_cast<dr_uint>(key >> 32),
+               records[3 * r + 1], static_cast<dr_long>(records[3 * r + 2]), s.emitters, s.seeds);
 }
 
 __global__ void k_kill(DevSystem s, dr_long count, const dr_int* slots, dr_real4* state) {
   const dr_long r = thread_index();
-  if (r < count) dr_kill_one(state, s.n, slots[r]);
+  if (r < count) dr_kill_one(state, s.ids, s.n, slots[r]);
+}
+
+__global__ void k_kill_ids(DevSystem s, dr_real4* state, const dr_long* sorted_ids, dr_long count) {
+  const dr_long i = thread_index();
+  if (i < s.n) dr_kill_ids_slot(state, s.n, i, s.ids, sorted_ids, count);
+}
+
+__global__ void k_grid_keys(DevSystem s, const dr_real4* state, dr_uint* keys, dr_int* index) {
+  const dr_long k = thread_index();
+  if (k < s.grid.m)
+    dr_grid_keys_entry(state, s.n, s.grid, k, s.origin, s.inv_cell, s.sentinel, keys, index, s.cells);
+}
+
+__global__ void k_grid_cells(DevSystem s, const dr_uint* keys) {
+  const dr_long k = thread_index();
+  if (k < s.grid.m) dr_grid_cells_entry(keys, s.grid.m, k, s.sentinel, s.cell_start, s.cell_end);
+}
+
+__global__ void k_reorder_gather(DevSystem s, const dr_real4* state, dr_int* index, dr_real4* tmp_state,
+                                 dr_real* tmp_radius, dr_long* tmp_ids, dr_int* tmp_cells) {
+  const dr_long k = thread_index();
+  if (k < s.grid.m)
+    dr_reorder_gather(state, s.n, s.grid, k, index, s.radius, s.ids, s.cells, tmp_state, tmp_radius, tmp_ids,
+                      tmp_cells);
+}
+
+__global__ void k_reorder_scatter(DevSystem s, dr_real4* state, const dr_real4* tmp_state, const dr_real* tmp_radius,
+                                  const dr_long* tmp_ids, const dr_int* tmp_cells) {
+  const dr_long k = thread_index();
+  if (k < s.grid.m)
+    dr_reorder_scatter(state, s.n, s.grid, k, s.radius, s.ids, s.cells, tmp_state, tmp_radius, tmp_ids, tmp_cells);
+}
+
+__global__ void k_contact_count(DevSystem s, const dr_real4* state, int all, dr_int* count) {
+  const dr_long k = thread_index();
+  if (k < s.grid.m)
+    count[k] = dr_contact_count(state, s.n, s.radius, s.cells, s.cell_start, s.cell_end, s.grid, s.grid.b + k, all);
+}
+
+__global__ void __launch_bounds__(DR_REDUCE_WG) k_count_sum_partial(dr_long m, const dr_int* count,
+                                                                    dr_long* partial) {
+  __shared__ dr_long buf[DR_REDUCE_WG];
+  dr_count_sum_group(count, m, blockIdx.x, gridDim.x, threadIdx.x, buf, partial);
+}
+
+__global__ void k_contact_pairs(DevSystem s, const dr_real4* state, const dr_long* offsets, dr_int* out) {
+  const dr_long k = thread_index();
+  if (k < s.grid.m)
+    dr_contact_pairs(state, s.n, s.radius, s.cells, s.cell_start, s.cell_end, s.grid, s.grid.b + k, offsets[k], out);
+}
+
+__global__ void k_impulse_sweep(DevSystem s, const dr_real4* old, dr_real4* state, const dr_int* count) {
+  const dr_long k = thread_index();
+  if (k < s.grid.m)
+    dr_impulse_slot(old, state, s.n, s.radius, s.cells, s.cell_start, s.cell_end, count, s.grid, s.contact_param,
+                    s.grid.b + k);
 }
 
 __global__ void k_implicit_matvec(DevSystem s, const dr_real4* state, dr_real h, const dr_real4* in, dr_real4* out) {
@@ -124,7 +236,8 @@ __global__ void k_implicit_matvec(DevSystem s, const dr_real4* state, dr_real h,
 __global__ void k_implicit_rhs(DevSystem s, const dr_real4* state, dr_real h, dr_real4* rhs) {
   const dr_long i = thread_index();
   if (i < s.n)
-    rhs[i] = dr_implicit_rhs_slot(state, s.n, i, h, s.gravity, s.drag, s.link_offsets, s.link_other, s.link_param);
+    rhs[i] = dr_implicit_rhs_slot(state, s.n, i, h, s.gravity, s.drag, s.link_offsets, s.link_other, s.link_param,
+                                  DR_FORCE_PASS(s));
 }
 
 __global__ void k_implicit_precondition(DevSystem s, const dr_real4* state, dr_real h, const dr_real4* in,
@@ -239,9 +352,79 @@ static cudaError_t implicit_update(const SystemArgs& s, void* state, const void*
   return cudaGetLastError();
 }
 
+static cudaError_t kill_ids(const SystemArgs& s, void* state, const std::int64_t* sorted_ids, std::int64_t count) {
+  k_kill_ids<<<blocks_for(s.n), kElementBlock>>>(dev_system(s), static_cast<dr_real4*>(state),
+                                                 reinterpret_cast<const dr_long*>(sorted_ids), count);
+  return cudaGetLastError();
+}
+
+static cudaError_t grid_keys(const SystemArgs& s, const void* state, std::uint32_t* keys, std::int32_t* index) {
+  if (s.m <= 0) return cudaSuccess;
+  k_grid_keys<<<blocks_for(s.m), kElementBlock>>>(dev_system(s), static_cast<const dr_real4*>(state),
+                                                  reinterpret_cast<dr_uint*>(keys), reinterpret_cast<dr_int*>(index));
+  return cudaGetLastError();
+}
+
+static cudaError_t grid_cells(const SystemArgs& s, const std::uint32_t* keys) {
+  if (s.m <= 0) return cudaSuccess;
+  k_grid_cells<<<blocks_for(s.m), kElementBlock>>>(dev_system(s), reinterpret_cast<const dr_uint*>(keys));
+  return cudaGetLastError();
+}
+
+static cudaError_t grid_reorder(const SystemArgs& s, void* state, std::int32_t* index, const ReorderScratch& tmp) {
+  if (s.m <= 0) return cudaSuccess;
+  const DevSystem d = dev_system(s);
+  k_reorder_gather<<<blocks_for(s.m), kElementBlock>>>(d, static_cast<const dr_real4*>(state),
+                                                       reinterpret_cast<dr_int*>(index),
+                                                       static_cast<dr_real4*>(tmp.state),
+                                                       static_cast<dr_real*>(tmp.radius),
+                                                       reinterpret_cast<dr_long*>(tmp.ids),
+                                                       reinterpret_cast<dr_int*>(tmp.cells));
+  const cudaError_t e = cudaGetLastError();
+  if (e != cudaSuccess) return e;
+  k_reorder_scatter<<<blocks_for(s.m), kElementBlock>>>(d, static_cast<dr_real4*>(state),
+                                                        static_cast<const dr_real4*>(tmp.state),
+                                                        static_cast<const dr_real*>(tmp.radius),
+                                                        reinterpret_cast<const dr_long*>(tmp.ids),
+                                                        reinterpret_cast<const dr_int*>(tmp.cells));
+  return cudaGetLastError();
+}
+
+static cudaError_t contact_count(const SystemArgs& s, const void* state, int all, std::int32_t* count) {
+  if (s.m <= 0) return cudaSuccess;
+  k_contact_count<<<blocks_for(s.m), kElementBlock>>>(dev_system(s), static_cast<const dr_real4*>(state), all,
+                                                      reinterpret_cast<dr_int*>(count));
+  return cudaGetLastError();
+}
+
+static cudaError_t count_sum_partial(std::int64_t m, const std::int32_t* count, std::int64_t groups,
+                                     long long* partial) {
+  k_count_sum_partial<<<static_cast<unsigned>(groups), DR_REDUCE_WG>>>(m, reinterpret_cast<const dr_int*>(count),
+                                                                       reinterpret_cast<dr_long*>(partial));
+  return cudaGetLastError();
+}
+
+static cudaError_t contact_pairs(const SystemArgs& s, const void* state, const std::int64_t* offsets,
+                                 std::int32_t* out) {
+  if (s.m <= 0) return cudaSuccess;
+  k_contact_pairs<<<blocks_for(s.m), kElementBlock>>>(dev_system(s), static_cast<const dr_real4*>(state),
+                                                      reinterpret_cast<const dr_long*>(offsets),
+                                                      reinterpret_cast<dr_int*>(out));
+  return cudaGetLastError();
+}
+
+static cudaError_t impulse_sweep(const SystemArgs& s, const void* old, void* state, const std::int32_t* count) {
+  if (s.m <= 0) return cudaSuccess;
+  k_impulse_sweep<<<blocks_for(s.m), kElementBlock>>>(dev_system(s), static_cast<const dr_real4*>(old),
+                                                      static_cast<dr_real4*>(state),
+                                                      reinterpret_cast<const dr_int*>(count));
+  return cudaGetLastError();
+}
+
 static const Kernels& table() {
   static const Kernels k = {sizeof(dr_real), &combine, &dot_partial, &scaled_error_partial, &unstable_partial,
                             &kick_drift, &derivative, &collide, &spawn, &kill, &implicit_matvec, &implicit_rhs,
-                            &implicit_precondition, &implicit_update};
+                            &implicit_precondition, &implicit_update, &kill_ids, &grid_keys, &grid_cells,
+                            &grid_reorder, &contact_count, &count_sum_partial, &contact_pairs, &impulse_sweep};
   return k;
 }

@@ -35,6 +35,7 @@ typedef double4 dr_real4;
 #define dr_cos(x) cos(x)
 #define dr_sin(x) sin(x)
 #define dr_fabs(x) fabs(x)
+#define dr_floor(x) floor(x)
 #else
 typedef float dr_real;
 typedef float4 dr_real4;
@@ -44,6 +45,7 @@ typedef float4 dr_real4;
 #define dr_cos(x) cosf(x)
 #define dr_sin(x) sinf(x)
 #define dr_fabs(x) fabsf(x)
+#define dr_floor(x) floorf(x)
 #endif
 
 #define DR_ACC_IS_DOUBLE 1

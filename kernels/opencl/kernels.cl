@@ -41,35 +41,56 @@ __kernel void dr_kick_drift(long n, __global dr_real4* state, __global const dr_
   dr_kick_drift_slot(state, deriv, n, i, h_kick, h_drift);
 }
 
+/* The grid as kernel arguments: DR_GRID_ARGS in the signature, DR_GRID to rebuild it. */
+#define DR_GRID_ARGS int g_mode, long g_dx, long g_dy, long g_dz, uint g_mask, long g_b, long g_m
+#define DR_GRID dr_make_grid(g_mode, g_dx, g_dy, g_dz, g_mask, g_b, g_m)
+/* Everything a force evaluation reads beyond the springs: triangles and DEM contacts. */
+#define DR_FORCE_ARGS                                                                                             \
+  int has_tris, __global const long *tri_offsets, __global const int *vertex_tris, __global const int *tri_v,     \
+      __global const dr_real4 *tri_param, int dem, DR_GRID_ARGS, __global const dr_real *radius,                 \
+      __global const int *cells, __global const int *cell_start, __global const int *cell_end, dr_real4 contact_param
+#define DR_FORCE_PASS \
+  has_tris, tri_offsets, vertex_tris, tri_v, tri_param, dem, DR_GRID, radius, cells, cell_start, cell_end, contact_param
+
 __kernel void dr_derivative(long n, __global const dr_real4* state, __global dr_real4* deriv, dr_real4 gravity,
                             dr_real drag, __global const long* link_offsets, __global const int* link_other,
-                            __global const dr_real4* link_param) {
+                            __global const dr_real4* link_param, DR_FORCE_ARGS) {
   const long i = get_global_id(0);
   if (i >= n) return;
-  dr_derivative_slot(state, deriv, n, i, dr_xyz(gravity), drag, link_offsets, link_other, link_param);
+  dr_derivative_slot(state, deriv, n, i, dr_xyz(gravity), drag, link_offsets, link_other, link_param, DR_FORCE_PASS);
 }
 
 __kernel void dr_collide(long n, __global const dr_real4* before, __global dr_real4* after,
                          __global const dr_real* radius, dr_real dt, __global const dr_real4* planes, int n_planes,
-                         __global const dr_real4* spheres, int n_spheres) {
+                         __global const dr_real4* spheres, int n_spheres, __global const dr_real4* boxes,
+                         int n_boxes) {
   const long i = get_global_id(0);
   if (i >= n) return;
-  dr_collide_slot(before, after, n, i, radius, dt, planes, n_planes, spheres, n_spheres);
+  dr_collide_slot(before, after, n, i, radius, dt, planes, n_planes, spheres, n_spheres, boxes, n_boxes);
 }
 
-/* records: (slot | emitter << 32, index) pairs, slots distinct */
+/* records: (slot | emitter << 32, index, id) triples, slots distinct */
 __kernel void dr_spawn(long count, __global const ulong* records, long n, __global dr_real4* state,
-                       __global dr_real* radius, __global const dr_real4* emitters, __global const ulong* seeds) {
+                       __global dr_real* radius, __global long* ids, __global const dr_real4* emitters,
+                       __global const ulong* seeds) {
   const long r = get_global_id(0);
   if (r >= count) return;
-  const ulong key = records[2 * r];
-  dr_spawn_one(state, radius, n, (long)(key & 0xFFFFFFFFu), (uint)(key >> 32), records[2 * r + 1], emitters, seeds);
+  const ulong key = records[3 * r];
+  dr_spawn_one(state, radius, ids, n, (long)(key & 0xFFFFFFFFu), (uint)(key >> 32), records[3 * r + 1],
+               (long)records[3 * r + 2], emitters, seeds);
 }
 
-__kernel void dr_kill(long count, __global const int* slots, long n, __global dr_real4* state) {
+__kernel void dr_kill(long count, __global const int* slots, long n, __global dr_real4* state, __global long* ids) {
   const long r = get_global_id(0);
   if (r >= count) return;
-  dr_kill_one(state, n, slots[r]);
+  dr_kill_one(state, ids, n, slots[r]);
+}
+
+__kernel void dr_kill_ids(long n, __global dr_real4* state, __global long* ids, __global const long* sorted_ids,
+                          long count) {
+  const long i = get_global_id(0);
+  if (i >= n) return;
+  dr_kill_ids_slot(state, n, i, ids, sorted_ids, count);
 }
 
 __kernel void dr_implicit_matvec(long n, __global const dr_real4* state, dr_real h, dr_real drag,
@@ -83,10 +104,11 @@ __kernel void dr_implicit_matvec(long n, __global const dr_real4* state, dr_real
 
 __kernel void dr_implicit_rhs(long n, __global const dr_real4* state, dr_real h, dr_real4 gravity, dr_real drag,
                               __global dr_real4* rhs, __global const long* link_offsets,
-                              __global const int* link_other, __global const dr_real4* link_param) {
+                              __global const int* link_other, __global const dr_real4* link_param, DR_FORCE_ARGS) {
   const long i = get_global_id(0);
   if (i >= n) return;
-  rhs[i] = dr_implicit_rhs_slot(state, n, i, h, dr_xyz(gravity), drag, link_offsets, link_other, link_param);
+  rhs[i] = dr_implicit_rhs_slot(state, n, i, h, dr_xyz(gravity), drag, link_offsets, link_other, link_param,
+                                DR_FORCE_PASS);
 }
 
 __kernel void dr_implicit_precondition(long n, __global const dr_real4* state, dr_real h, dr_real drag,
@@ -102,4 +124,71 @@ __kernel void dr_implicit_update(long n, __global dr_real4* state, __global cons
   const long i = get_global_id(0);
   if (i >= n) return;
   dr_implicit_update_slot(state, dv, n, i, h);
+}
+
+/* ---- broad phase and contacts (kernels/common/dr_contacts.h; the sort: radix_sort.cl) -- */
+
+__kernel void dr_grid_keys(long n, __global const dr_real4* state, DR_GRID_ARGS, dr_real4 origin, dr_real inv,
+                           uint sentinel, __global uint* keys, __global int* index, __global int* cells) {
+  const long k = get_global_id(0);
+  if (k >= g_m) return;
+  dr_grid_keys_entry(state, n, DR_GRID, k, dr_xyz(origin), inv, sentinel, keys, index, cells);
+}
+
+__kernel void dr_grid_cells(long m, __global const uint* keys, uint sentinel, __global int* cell_start,
+                            __global int* cell_end) {
+  const long k = get_global_id(0);
+  if (k >= m) return;
+  dr_grid_cells_entry(keys, m, k, sentinel, cell_start, cell_end);
+}
+
+__kernel void dr_reorder_gather(long n, __global const dr_real4* state, DR_GRID_ARGS, __global int* index,
+                                __global const dr_real* radius, __global const long* ids, __global const int* cells,
+                                __global dr_real4* tmp_state, __global dr_real* tmp_radius, __global long* tmp_ids,
+                                __global int* tmp_cells) {
+  const long k = get_global_id(0);
+  if (k >= g_m) return;
+  dr_reorder_gather(state, n, DR_GRID, k, index, radius, ids, cells, tmp_state, tmp_radius, tmp_ids, tmp_cells);
+}
+
+__kernel void dr_reorder_scatter(long n, __global dr_real4* state, DR_GRID_ARGS, __global dr_real* radius,
+                                 __global long* ids, __global int* cells, __global const dr_real4* tmp_state,
+                                 __global const dr_real* tmp_radius, __global const long* tmp_ids,
+                                 __global const int* tmp_cells) {
+  const long k = get_global_id(0);
+  if (k >= g_m) return;
+  dr_reorder_scatter(state, n, DR_GRID, k, radius, ids, cells, tmp_state, tmp_radius, tmp_ids, tmp_cells);
+}
+
+/* count[k] = contacts of slot b + k (all != 0: with every candidate; else only j > i). */
+__kernel void dr_contact_count(long n, __global const dr_real4* state, __global const dr_real* radius,
+                               __global const int* cells, __global const int* cell_start,
+                               __global const int* cell_end, DR_GRID_ARGS, int all, __global int* count) {
+  const long k = get_global_id(0);
+  if (k >= g_m) return;
+  count[k] = dr_contact_count(state, n, radius, cells, cell_start, cell_end, DR_GRID, g_b + k, all);
+}
+
+__kernel __attribute__((reqd_work_group_size(DR_REDUCE_WG, 1, 1))) void dr_count_sum_partial(
+    long m, __global const int* count, __global long* partial) {
+  __local long buf[DR_REDUCE_WG];
+  dr_count_sum_group(count, m, get_group_id(0), get_num_groups(0), get_local_id(0), buf, partial);
+}
+
+__kernel void dr_contact_pairs(long n, __global const dr_real4* state, __global const dr_real* radius,
+                               __global const int* cells, __global const int* cell_start,
+                               __global const int* cell_end, DR_GRID_ARGS, __global const long* offsets,
+                               __global int* out) {
+  const long k = get_global_id(0);
+  if (k >= g_m) return;
+  dr_contact_pairs(state, n, radius, cells, cell_start, cell_end, DR_GRID, g_b + k, offsets[k], out);
+}
+
+__kernel void dr_impulse_sweep(long n, __global const dr_real4* old, __global dr_real4* state,
+                               __global const dr_real* radius, __global const int* cells,
+                               __global const int* cell_start, __global const int* cell_end,
+                               __global const int* count, DR_GRID_ARGS, dr_real4 contact_param) {
+  const long k = get_global_id(0);
+  if (k >= g_m) return;
+  dr_impulse_slot(old, state, n, radius, cells, cell_start, cell_end, count, DR_GRID, contact_param, g_b + k);
 }

@@ -45,6 +45,7 @@ typedef float dr_acc;
 #define dr_cos(x) cos(x)
 #define dr_sin(x) sin(x)
 #define dr_fabs(x) fabs(x)
+#define dr_floor(x) floor(x)
 #define dr_fabs_acc(x) fabs(x)
 #define dr_isfinite(x) isfinite(x)
 #define dr_isnan(x) isnan(x)

@@ -106,9 +106,15 @@ class CudaBackend final : public Backend {
   std::string name() const override { return "cuda"; }
   std::string device() const override { return device_name_; }
   Precision precision() const override { return precision_; }
+  bool supports(const std::string& feature) const override {
+    return feature == kFeatureBoxes || feature == kFeatureTriangleAero || Backend::supports(feature);
+  }
 
   void initialize(const SystemDesc& desc) override {
     const devpack::PackedSystem p = devpack::pack_system(desc);
+    const devpack::PackedContacts c = devpack::pack_contacts(desc);
+    sys_ = cuda::SystemArgs{};
+    c_ = c;
     n_emitters_ = desc.emitters.size();
     offsets_ = DeviceBuffer(p.link_offsets.data(), p.link_offsets.size() * sizeof(std::int64_t), "spring offsets");
     other_ = DeviceBuffer(p.link_other.data(), p.link_other.size() * sizeof(std::int32_t), "spring links");
@@ -132,6 +138,64 @@ class CudaBackend final : public Backend {
     sys_.seeds = static_cast<const std::uint64_t*>(seeds_.ptr);
     for (int k = 0; k < 3; ++k) sys_.gravity[k] = desc.gravity[k];
     sys_.drag = desc.drag;
+    boxes_ = reals(p.boxes, "boxes");
+    sys_.boxes = boxes_.ptr;
+    sys_.n_boxes = p.n_boxes;
+    ids_ = DeviceBuffer(p.slot_id.data(), p.slot_id.size() * sizeof(std::int64_t), "particle ids");
+    sys_.ids = static_cast<std::int64_t*>(ids_.ptr);
+    tri_v_ = DeviceBuffer(p.tri_v.data(), p.tri_v.size() * sizeof(std::int32_t), "triangles");
+    tri_param_ = reals(p.tri_param, "triangle parameters");
+    tri_offsets_ = DeviceBuffer(p.tri_offsets.data(), p.tri_offsets.size() * sizeof(std::int64_t), "triangle offsets");
+    vertex_tris_ = DeviceBuffer(p.vertex_tris.data(), p.vertex_tris.size() * sizeof(std::int32_t), "vertex triangles");
+    sys_.has_triangles = p.has_triangles ? 1 : 0;
+    sys_.tri_v = static_cast<const std::int32_t*>(tri_v_.ptr);
+    sys_.tri_param = tri_param_.ptr;
+    sys_.tri_offsets = static_cast<const std::int64_t*>(tri_offsets_.ptr);
+    sys_.vertex_tris = static_cast<const std::int32_t*>(vertex_tris_.ptr);
+    // Broad phase and contacts: every buffer (CUB's scratch included) is allocated here,
+    // once, so that a step allocates nothing and can be captured in a CUDA graph.
+    built_ = false;
+    keys_done_ = false;
+    cur_ = 0;
+    sort_temp_bytes_ = 0;
+    for (auto* b : {&keys_buf_[0], &keys_buf_[1], &index_buf_[0], &index_buf_[1], &cells_, &tmp_cells_, &start_, &end_,
+                    &tmp_state_, &tmp_radius_, &tmp_ids_, &counts_, &old_state_, &sort_temp_})
+      *b = DeviceBuffer();
+    sys_.mode = c_.mode;
+    for (int a = 0; a < 3; ++a) sys_.dims[a] = c_.dims[a], sys_.origin[a] = c_.origin[a];
+    sys_.mask = c_.mask;
+    sys_.b = c_.b;
+    sys_.m = c_.m;
+    sys_.sentinel = static_cast<std::uint32_t>(c_.key_count);
+    sys_.inv_cell = dbl_ ? 1.0 / c_.cell_size : static_cast<double>(1.0f / static_cast<float>(c_.cell_size));
+    for (int a = 0; a < 4; ++a) sys_.contact_param[a] = c_.param[a];
+    sys_.dem = c_.enabled && c_.dem ? 1 : 0;
+    dummy_ = DeviceBuffer(nullptr, 64, "placeholder");
+    if (c_.enabled) {
+      const auto m1 = static_cast<std::size_t>(std::max<std::int64_t>(1, c_.m));
+      counts_ = DeviceBuffer(nullptr, m1 * sizeof(std::int32_t), "contact counts");
+      old_state_ = DeviceBuffer(nullptr, bytes_of(std::max<std::int64_t>(1, 2 * sys_.n)), "contact sweep state");
+      if (c_.mode != kBrute) {
+        for (int q = 0; q < 2; ++q) {
+          keys_buf_[q] = DeviceBuffer(nullptr, m1 * sizeof(std::uint32_t), "cell keys");
+          index_buf_[q] = DeviceBuffer(nullptr, m1 * sizeof(std::int32_t), "cell key indices");
+        }
+        cells_ = DeviceBuffer(nullptr, m1 * 4 * sizeof(std::int32_t), "cell coordinates");
+        tmp_cells_ = DeviceBuffer(nullptr, m1 * 4 * sizeof(std::int32_t), "cell coordinates (reorder)");
+        const auto kc = static_cast<std::size_t>(c_.key_count);
+        start_ = DeviceBuffer(nullptr, kc * sizeof(std::int32_t), "cell starts");
+        end_ = DeviceBuffer(nullptr, kc * sizeof(std::int32_t), "cell ends");
+        tmp_state_ = DeviceBuffer(nullptr, bytes_of(2 * static_cast<std::int64_t>(m1)), "reorder state");
+        tmp_radius_ = DeviceBuffer(nullptr, m1 * k_.real_size, "reorder radii");
+        tmp_ids_ = DeviceBuffer(nullptr, m1 * sizeof(std::int64_t), "reorder ids");
+        check(cuda::sort_pairs_temp_bytes(static_cast<std::int64_t>(m1), c_.end_bit, &sort_temp_bytes_),
+              "cub::DeviceRadixSort::SortPairs (scratch size)");
+        sort_temp_ = DeviceBuffer(nullptr, std::max<std::size_t>(1, sort_temp_bytes_), "radix sort scratch");
+      }
+    }
+    sys_.cells = static_cast<std::int32_t*>(grid_ptr(cells_));
+    sys_.cell_start = static_cast<std::int32_t*>(grid_ptr(start_));
+    sys_.cell_end = static_cast<std::int32_t*>(grid_ptr(end_));
   }
 
   void synchronize() override { check(cudaDeviceSynchronize(), "cudaDeviceSynchronize"); }
@@ -215,11 +279,12 @@ class CudaBackend final : public Backend {
     const CudaVector& s = state_of(state);
     CudaVector& d = cu_vec(deriv);
     ensure_size(d, s.count);
+    if (sys_.dem) require_grid("derivative (dem contacts)");
     if (sys_.n > 0) check(k_.derivative(sys_, s.buf.ptr, d.buf.ptr), "derivative kernel");
   }
 
   void collide(const DeviceVector& before, DeviceVector& after, double dt) override {
-    if ((sys_.n_planes == 0 && sys_.n_spheres == 0) || sys_.n == 0) return;
+    if ((sys_.n_planes == 0 && sys_.n_spheres == 0 && sys_.n_boxes == 0) || sys_.n == 0) return;
     check(k_.collide(sys_, state_of(before).buf.ptr, state_of(after).buf.ptr, dt), "collide kernel");
   }
 
@@ -230,7 +295,7 @@ class CudaBackend final : public Backend {
     // cudaMemcpy from pageable memory returns once the data is staged, and the buffer is
     // freed only after the kernel (cudaFree synchronises), so a plain local buffer is safe.
     DeviceBuffer buf(rec.data(), rec.size() * sizeof(std::uint64_t), "spawn records");
-    check(k_.spawn(sys_, static_cast<std::int64_t>(rec.size() / 2), static_cast<const std::uint64_t*>(buf.ptr),
+    check(k_.spawn(sys_, static_cast<std::int64_t>(rec.size() / 3), static_cast<const std::uint64_t*>(buf.ptr),
                    s.buf.ptr),
           "spawn kernel");
   }
@@ -270,6 +335,7 @@ class CudaBackend final : public Backend {
     const CudaVector& s = state_of(state);
     CudaVector& o = cu_vec(rhs);
     ensure_size(o, sys_.n);
+    if (sys_.dem) require_grid("implicit_rhs (dem contacts)");
     if (sys_.n > 0) check(k_.implicit_rhs(sys_, s.buf.ptr, h, o.buf.ptr), "implicit_rhs kernel");
   }
 
@@ -289,7 +355,132 @@ class CudaBackend final : public Backend {
     if (sys_.n > 0) check(k_.implicit_update(sys_, s.buf.ptr, d.buf.ptr, h), "implicit_update kernel");
   }
 
+  // ---- particle ids ------------------------------------------------------------------
+  void download_ids(std::vector<std::int64_t>& ids) override {
+    ids.assign(static_cast<std::size_t>(sys_.n), -1);
+    if (sys_.n > 0)
+      check(cudaMemcpy(ids.data(), ids_.ptr, ids.size() * sizeof(std::int64_t), cudaMemcpyDeviceToHost),
+            "cudaMemcpy (ids)");
+  }
+
+  void kill_ids(DeviceVector& state, const std::vector<std::int64_t>& sorted_ids) override {
+    CudaVector& s = state_of(state);
+    if (sorted_ids.empty() || sys_.n == 0) return;
+    DeviceBuffer buf(sorted_ids.data(), sorted_ids.size() * sizeof(std::int64_t), "kill ids");
+    check(k_.kill_ids(sys_, s.buf.ptr, static_cast<const std::int64_t*>(buf.ptr),
+                      static_cast<std::int64_t>(sorted_ids.size())),
+          "kill_ids kernel");
+  }
+
+  // ---- broad phase: keys -> CUB sort -> cell ranges -> reorder, no host sync ----------
+  void grid_keys(const DeviceVector& state) override {
+    require_contacts("grid_keys");
+    const CudaVector& s = state_of(state);
+    if (c_.mode == kBrute) return;
+    cur_ = 0;
+    keys_done_ = true;
+    check(k_.grid_keys(sys_, s.buf.ptr, keys(cur_), index(cur_)), "grid_keys kernel");
+  }
+
+  void grid_sort() override {
+    require_contacts("grid_sort");
+    if (c_.mode == kBrute || c_.m == 0 || !keys_done_) return;
+    std::uint32_t* k[2] = {keys(0), keys(1)};
+    std::int32_t* v[2] = {index(0), index(1)};
+    check(cuda::sort_pairs(sort_temp_.ptr, sort_temp_bytes_, k, v, &cur_, c_.m, c_.end_bit),
+          "cub::DeviceRadixSort::SortPairs");
+  }
+
+  void grid_cells() override {
+    require_contacts("grid_cells");
+    if (c_.mode == kBrute) return;
+    const std::size_t bytes = static_cast<std::size_t>(c_.key_count) * sizeof(std::int32_t);
+    check(cudaMemsetAsync(start_.ptr, 0, bytes, nullptr), "cudaMemsetAsync (cell starts)");
+    check(cudaMemsetAsync(end_.ptr, 0, bytes, nullptr), "cudaMemsetAsync (cell ends)");
+    if (keys_done_) check(k_.grid_cells(sys_, keys(cur_)), "grid_cells kernel");
+    built_ = true;
+  }
+
+  void grid_reorder(DeviceVector& state) override {
+    require_contacts("grid_reorder");
+    CudaVector& s = state_of(state);
+    if (c_.mode == kBrute || c_.m == 0 || !keys_done_) return;
+    cuda::ReorderScratch tmp;
+    tmp.state = tmp_state_.ptr;
+    tmp.radius = tmp_radius_.ptr;
+    tmp.ids = static_cast<std::int64_t*>(tmp_ids_.ptr);
+    tmp.cells = static_cast<std::int32_t*>(tmp_cells_.ptr);
+    check(k_.grid_reorder(sys_, s.buf.ptr, index(cur_), tmp), "grid_reorder kernels");
+  }
+
+  // ---- sphere-sphere contacts ----------------------------------------------------------
+  std::int64_t count_contacts(const DeviceVector& state, std::vector<std::array<std::int64_t, 2>>* id_pairs) override {
+    require_grid("count_contacts");
+    const CudaVector& s = state_of(state);
+    if (id_pairs) id_pairs->clear();
+    if (c_.m == 0) return 0;
+    std::int32_t* counts = static_cast<std::int32_t*>(counts_.ptr);
+    check(k_.contact_count(sys_, s.buf.ptr, 0, counts), "contact_count kernel");
+    const std::int64_t groups = devpack::reduce_groups(c_.m, devpack::kReduceWg);
+    check(k_.count_sum_partial(c_.m, counts, groups, static_cast<long long*>(partial_.ptr)), "count_sum kernel");
+    std::int64_t total = 0;
+    for (long long v : read_partials<long long>(groups)) total += v;
+    if (id_pairs && total > 0) {
+      std::vector<std::int32_t> per(static_cast<std::size_t>(c_.m));
+      check(cudaMemcpy(per.data(), counts, per.size() * sizeof(std::int32_t), cudaMemcpyDeviceToHost),
+            "cudaMemcpy (contact counts)");
+      std::vector<std::int64_t> offsets(per.size());
+      std::int64_t run = 0;
+      for (std::size_t k = 0; k < per.size(); ++k) offsets[k] = run, run += per[k];
+      DeviceBuffer off(offsets.data(), offsets.size() * sizeof(std::int64_t), "contact pair offsets");
+      DeviceBuffer out(nullptr, static_cast<std::size_t>(total) * 2 * sizeof(std::int32_t), "contact pairs");
+      check(k_.contact_pairs(sys_, s.buf.ptr, static_cast<const std::int64_t*>(off.ptr),
+                             static_cast<std::int32_t*>(out.ptr)),
+            "contact_pairs kernel");
+      std::vector<std::int32_t> pairs(static_cast<std::size_t>(total) * 2);
+      check(cudaMemcpy(pairs.data(), out.ptr, pairs.size() * sizeof(std::int32_t), cudaMemcpyDeviceToHost),
+            "cudaMemcpy (contact pairs)");
+      std::vector<std::int64_t> ids;
+      download_ids(ids);
+      id_pairs->reserve(static_cast<std::size_t>(total));
+      for (std::size_t k = 0; k < pairs.size(); k += 2) {
+        const std::int64_t a = ids[static_cast<std::size_t>(pairs[k])], b = ids[static_cast<std::size_t>(pairs[k + 1])];
+        id_pairs->push_back({std::min(a, b), std::max(a, b)});
+      }
+      std::sort(id_pairs->begin(), id_pairs->end());
+    }
+    return total;
+  }
+
+  void resolve_contacts(DeviceVector& state) override {
+    require_grid("resolve_contacts");
+    CudaVector& s = state_of(state);
+    if (c_.m == 0) return;
+    std::int32_t* counts = static_cast<std::int32_t*>(counts_.ptr);
+    for (int it = 0; it < c_.iterations; ++it) {
+      // Jacobi: the sweep reads the state as it was at its start.
+      check(cudaMemcpyAsync(old_state_.ptr, s.buf.ptr, bytes_of(2 * sys_.n), cudaMemcpyDeviceToDevice, nullptr),
+            "cudaMemcpyAsync (contact sweep)");
+      check(k_.contact_count(sys_, old_state_.ptr, 1, counts), "contact_count kernel");
+      check(k_.impulse_sweep(sys_, old_state_.ptr, s.buf.ptr, counts), "impulse_sweep kernel");
+    }
+  }
+
  private:
+  static constexpr int kBrute = 2;  // PackedContacts::mode of BroadPhase::BruteForce
+
+  void require_contacts(const char* op) const {
+    if (!c_.enabled) throw Error(ExitCode::Failure, std::string("cuda: ") + op + ": contacts are off in this system");
+  }
+  void require_grid(const char* op) const {
+    require_contacts(op);
+    if (c_.mode != kBrute && !built_)
+      throw Error(ExitCode::Failure, std::string("cuda: ") + op + ": no grid yet (call broad_phase first)");
+  }
+  void* grid_ptr(const DeviceBuffer& b) const { return b.ptr ? b.ptr : dummy_.ptr; }
+  std::uint32_t* keys(int q) { return static_cast<std::uint32_t*>(keys_buf_[q].ptr); }
+  std::int32_t* index(int q) { return static_cast<std::int32_t*>(index_buf_[q].ptr); }
+
   std::size_t bytes_of(std::int64_t count) const { return static_cast<std::size_t>(count) * 4 * k_.real_size; }
 
   // Zero-filled like the cpu backend's vectors.
@@ -338,6 +529,15 @@ class CudaBackend final : public Backend {
   std::size_t n_emitters_ = 0;
   cuda::SystemArgs sys_;
   DeviceBuffer offsets_, other_, params_, planes_, spheres_, emitters_, seeds_, radius_, partial_;
+  DeviceBuffer boxes_, ids_, tri_v_, tri_param_, tri_offsets_, vertex_tris_, dummy_;
+  // Broad phase and contacts: (keys, index) ping-pong pairs for CUB, keys_buf_[cur_]
+  // current; cells per sortable position; start/end per key; reorder and sweep scratch.
+  devpack::PackedContacts c_;
+  bool built_ = false, keys_done_ = false;
+  int cur_ = 0;
+  std::size_t sort_temp_bytes_ = 0;
+  DeviceBuffer keys_buf_[2], index_buf_[2], cells_, tmp_cells_, start_, end_, tmp_state_, tmp_radius_, tmp_ids_,
+      counts_, old_state_, sort_temp_;
 };
 
 }  // namespace

@@ -205,6 +205,9 @@ struct AccArg {
 struct Real4Arg {
   double x, y, z, w;
 };
+struct UIntArg {
+  std::uint32_t v;
+};
 
 enum Kernel {
   kCombine,
@@ -220,12 +223,32 @@ enum Kernel {
   kImplicitPrecondition,
   kImplicitUpdate,
   kKickDrift,
+  kKillIds,
+  kGridKeys,
+  kGridCells,
+  kReorderGather,
+  kReorderScatter,
+  kContactCount,
+  kCountSumPartial,
+  kContactPairs,
+  kImpulseSweep,
+  kRsHistogram,
+  kRsScan,
+  kRsScatter,
   kKernelCount
 };
 const char* const kKernelNames[kKernelCount] = {
     "dr_combine", "dr_dot_partial", "dr_scaled_error_partial", "dr_unstable_partial",
     "dr_derivative", "dr_collide", "dr_spawn", "dr_kill",
-    "dr_implicit_matvec", "dr_implicit_rhs", "dr_implicit_precondition", "dr_implicit_update", "dr_kick_drift"};
+    "dr_implicit_matvec", "dr_implicit_rhs", "dr_implicit_precondition", "dr_implicit_update", "dr_kick_drift",
+    "dr_kill_ids", "dr_grid_keys", "dr_grid_cells", "dr_reorder_gather", "dr_reorder_scatter",
+    "dr_contact_count", "dr_count_sum_partial", "dr_contact_pairs", "dr_impulse_sweep",
+    "dr_rs_histogram", "dr_rs_scan", "dr_rs_scatter"};
+
+// The radix sort's launch shape (kernels/opencl/radix_sort.cl).
+constexpr int kRsWg = 128;                  // DR_RS_WG
+constexpr int kRsBlock = kRsWg * 8;         // DR_RS_BLOCK: entries per group
+constexpr int kRsBits = 4, kRsBuckets = 16;  // digit width
 
 class OpenClBackend final : public Backend {
  public:
@@ -257,11 +280,16 @@ class OpenClBackend final : public Backend {
   std::string name() const override { return "opencl"; }
   std::string device() const override { return dev_.label() + ", " + dev_.version; }
   Precision precision() const override { return precision_; }
+  bool supports(const std::string& feature) const override {
+    return feature == kFeatureBoxes || feature == kFeatureTriangleAero || Backend::supports(feature);
+  }
 
   void initialize(const SystemDesc& desc) override {
     const devpack::PackedSystem p = devpack::pack_system(desc);
+    const devpack::PackedContacts c = devpack::pack_contacts(desc);
     release_static_buffers();  // a second initialize replaces the first
     n_ = p.capacity;
+    c_ = c;
     gravity_ = desc.gravity;
     drag_ = desc.drag;
     n_planes_ = p.n_planes;
@@ -276,6 +304,41 @@ class OpenClBackend final : public Backend {
     seeds_ = make_buffer(p.seeds.data(), p.seeds.size() * sizeof(std::uint64_t), "emitter seeds");
     radius_ = make_reals(p.radius, "radii");
     partial_ = make_buffer(nullptr, devpack::kReduceMaxGroups * sizeof(cl_long), "reduction partials");
+    n_boxes_ = p.n_boxes;
+    boxes_ = make_reals(p.boxes, "boxes");
+    ids_ = make_buffer(p.slot_id.data(), p.slot_id.size() * sizeof(std::int64_t), "particle ids");
+    has_tris_ = p.has_triangles;
+    tri_v_ = make_buffer(p.tri_v.data(), p.tri_v.size() * sizeof(std::int32_t), "triangles");
+    tri_param_ = make_reals(p.tri_param, "triangle parameters");
+    tri_offsets_ = make_buffer(p.tri_offsets.data(), p.tri_offsets.size() * sizeof(std::int64_t), "triangle offsets");
+    vertex_tris_ = make_buffer(p.vertex_tris.data(), p.vertex_tris.size() * sizeof(std::int32_t), "vertex triangles");
+    dummy_ = make_buffer(nullptr, 64, "placeholder");
+    // Broad phase and contacts: every buffer is allocated here, once (no allocation per step).
+    built_ = false;
+    keys_done_ = false;
+    cur_ = 0;
+    if (c_.enabled) {
+      const auto m1 = static_cast<std::size_t>(std::max<std::int64_t>(1, c_.m));
+      inv_cell_ = dbl_ ? 1.0 / c_.cell_size : static_cast<double>(1.0f / static_cast<float>(c_.cell_size));
+      counts_ = make_buffer(nullptr, m1 * sizeof(cl_int), "contact counts");
+      old_state_ = make_buffer(nullptr, bytes_of(std::max<std::int64_t>(1, 2 * n_)), "contact sweep state");
+      if (c_.mode != kBrute) {
+        for (int q = 0; q < 2; ++q) {
+          keys_[q] = make_buffer(nullptr, m1 * sizeof(cl_uint), "cell keys");
+          index_[q] = make_buffer(nullptr, m1 * sizeof(cl_int), "cell key indices");
+        }
+        cells_ = make_buffer(nullptr, m1 * 4 * sizeof(cl_int), "cell coordinates");
+        tmp_cells_ = make_buffer(nullptr, m1 * 4 * sizeof(cl_int), "cell coordinates (reorder)");
+        const auto kc = static_cast<std::size_t>(c_.key_count);
+        start_ = make_buffer(nullptr, kc * sizeof(cl_int), "cell starts");
+        end_ = make_buffer(nullptr, kc * sizeof(cl_int), "cell ends");
+        tmp_state_ = make_buffer(nullptr, bytes_of(2 * static_cast<std::int64_t>(m1)), "reorder state");
+        tmp_radius_ = make_buffer(nullptr, m1 * real_size_, "reorder radii");
+        tmp_ids_ = make_buffer(nullptr, m1 * sizeof(cl_long), "reorder ids");
+        const std::size_t groups = (m1 + kRsBlock - 1) / kRsBlock;
+        hist_ = make_buffer(nullptr, groups * kRsBuckets * sizeof(cl_uint), "radix sort histogram");
+      }
+    }
   }
 
   void synchronize() override { check(clFinish(queue_), "clFinish"); }
@@ -372,27 +435,29 @@ class OpenClBackend final : public Backend {
     OpenClVector& d = cl_vec(deriv);
     ensure_size(d, s.count);
     if (n_ == 0) return;
-    launch(kDerivative, n_, n_, s.mem, d.mem, gravity_arg(), RealArg{drag_}, offsets_, other_, params_);
+    const ForceArgs f = force_args("derivative (dem contacts)");
+    launch(kDerivative, n_, n_, s.mem, d.mem, gravity_arg(), RealArg{drag_}, offsets_, other_, params_, f);
   }
 
   void collide(const DeviceVector& before, DeviceVector& after, double dt) override {
-    if ((n_planes_ == 0 && n_spheres_ == 0) || n_ == 0) return;
+    if ((n_planes_ == 0 && n_spheres_ == 0 && n_boxes_ == 0) || n_ == 0) return;
     launch(kCollide, n_, n_, state_of(before).mem, state_of(after).mem, radius_, RealArg{dt}, planes_,
-           static_cast<cl_int>(n_planes_), spheres_, static_cast<cl_int>(n_spheres_));
+           static_cast<cl_int>(n_planes_), spheres_, static_cast<cl_int>(n_spheres_), boxes_,
+           static_cast<cl_int>(n_boxes_));
   }
 
   void spawn(DeviceVector& state, const std::vector<SpawnRecord>& records) override {
     OpenClVector& s = state_of(state);
     const std::vector<std::uint64_t> rec = devpack::pack_spawn(records, n_, n_emitters_);
     if (rec.empty()) return;
-    const std::int64_t count = static_cast<std::int64_t>(rec.size() / 2);
+    const std::int64_t count = static_cast<std::int64_t>(rec.size() / 3);
     cl_mem buf = make_buffer(rec.data(), rec.size() * sizeof(std::uint64_t), "spawn records");
     // Released right away: OpenCL keeps it alive until the enqueued kernel is done.
     struct Release {
       cl_mem m;
       ~Release() { clReleaseMemObject(m); }
     } release{buf};
-    launch(kSpawn, count, count, buf, n_, s.mem, radius_, emitters_, seeds_);
+    launch(kSpawn, count, count, buf, n_, s.mem, radius_, ids_, emitters_, seeds_);
   }
 
   void kill(DeviceVector& state, const std::vector<std::int32_t>& slots) override {
@@ -405,7 +470,7 @@ class OpenClBackend final : public Backend {
       cl_mem m;
       ~Release() { clReleaseMemObject(m); }
     } release{buf};
-    launch(kKill, count, count, buf, n_, s.mem);
+    launch(kKill, count, count, buf, n_, s.mem, ids_);
   }
 
   InstabilityReport find_unstable(const DeviceVector& state, const Vec3& center, double limit) override {
@@ -438,7 +503,9 @@ class OpenClBackend final : public Backend {
     OpenClVector& o = cl_vec(rhs);
     ensure_size(o, n_);
     if (n_ == 0) return;
-    launch(kImplicitRhs, n_, n_, s.mem, RealArg{h}, gravity_arg(), RealArg{drag_}, o.mem, offsets_, other_, params_);
+    const ForceArgs f = force_args("implicit_rhs (dem contacts)");
+    launch(kImplicitRhs, n_, n_, s.mem, RealArg{h}, gravity_arg(), RealArg{drag_}, o.mem, offsets_, other_, params_,
+           f);
   }
 
   void implicit_precondition(const DeviceVector& state, double h, const DeviceVector& in,
@@ -459,9 +526,185 @@ class OpenClBackend final : public Backend {
     launch(kImplicitUpdate, n_, n_, s.mem, d.mem, RealArg{h});
   }
 
+  // ---- particle ids ------------------------------------------------------------------
+  void download_ids(std::vector<std::int64_t>& ids) override {
+    ids.assign(static_cast<std::size_t>(n_), -1);
+    if (n_ > 0)
+      check(clEnqueueReadBuffer(queue_, ids_, CL_TRUE, 0, ids.size() * sizeof(std::int64_t), ids.data(), 0, nullptr,
+                                nullptr),
+            "clEnqueueReadBuffer (ids)");
+  }
+
+  void kill_ids(DeviceVector& state, const std::vector<std::int64_t>& sorted_ids) override {
+    OpenClVector& s = state_of(state);
+    if (sorted_ids.empty() || n_ == 0) return;
+    cl_mem buf = make_buffer(sorted_ids.data(), sorted_ids.size() * sizeof(std::int64_t), "kill ids");
+    struct Release {
+      cl_mem m;
+      ~Release() { clReleaseMemObject(m); }
+    } release{buf};
+    launch(kKillIds, n_, n_, s.mem, ids_, buf, static_cast<std::int64_t>(sorted_ids.size()));
+  }
+
+  // ---- broad phase -------------------------------------------------------------------
+  void grid_keys(const DeviceVector& state) override {
+    require_contacts("grid_keys");
+    const OpenClVector& s = state_of(state);
+    if (c_.mode == kBrute) return;
+    cur_ = 0;
+    keys_done_ = true;
+    if (c_.m == 0) return;
+    launch(kGridKeys, c_.m, n_, s.mem, grid_args(),
+           Real4Arg{c_.origin[0], c_.origin[1], c_.origin[2], 0.0}, RealArg{inv_cell_}, sentinel(), keys_[cur_],
+           index_[cur_], cells_);
+  }
+
+  void grid_sort() override {
+    require_contacts("grid_sort");
+    if (c_.mode == kBrute || c_.m == 0 || !keys_done_) return;
+    const std::int64_t groups = (c_.m + kRsBlock - 1) / kRsBlock;
+    for (int shift = 0; shift < c_.end_bit; shift += kRsBits) {
+      const int nxt = 1 - cur_;
+      enqueue(kRsHistogram, static_cast<std::size_t>(groups) * kRsWg, kRsWg, c_.m, static_cast<cl_int>(shift),
+              keys_[cur_], hist_, groups);
+      enqueue(kRsScan, kRsWg, kRsWg, hist_, groups * kRsBuckets);
+      enqueue(kRsScatter, static_cast<std::size_t>(groups) * kRsWg, kRsWg, c_.m, static_cast<cl_int>(shift),
+              keys_[cur_], index_[cur_], keys_[nxt], index_[nxt], hist_, groups);
+      cur_ = nxt;
+    }
+  }
+
+  void grid_cells() override {
+    require_contacts("grid_cells");
+    if (c_.mode == kBrute) return;
+    const cl_int zero = 0;
+    const std::size_t bytes = static_cast<std::size_t>(c_.key_count) * sizeof(cl_int);
+    check(clEnqueueFillBuffer(queue_, start_, &zero, sizeof(zero), 0, bytes, 0, nullptr, nullptr),
+          "clEnqueueFillBuffer (cell starts)");
+    check(clEnqueueFillBuffer(queue_, end_, &zero, sizeof(zero), 0, bytes, 0, nullptr, nullptr),
+          "clEnqueueFillBuffer (cell ends)");
+    if (c_.m > 0 && keys_done_) launch(kGridCells, c_.m, c_.m, keys_[cur_], sentinel(), start_, end_);
+    built_ = true;
+  }
+
+  void grid_reorder(DeviceVector& state) override {
+    require_contacts("grid_reorder");
+    OpenClVector& s = state_of(state);
+    if (c_.mode == kBrute || c_.m == 0 || !keys_done_) return;
+    launch(kReorderGather, c_.m, n_, s.mem, grid_args(), index_[cur_], radius_, ids_, cells_, tmp_state_, tmp_radius_,
+           tmp_ids_, tmp_cells_);
+    launch(kReorderScatter, c_.m, n_, s.mem, grid_args(), radius_, ids_, cells_, tmp_state_, tmp_radius_, tmp_ids_,
+           tmp_cells_);
+  }
+
+  // ---- sphere-sphere contacts ----------------------------------------------------------
+  std::int64_t count_contacts(const DeviceVector& state, std::vector<std::array<std::int64_t, 2>>* id_pairs) override {
+    require_grid("count_contacts");
+    const OpenClVector& s = state_of(state);
+    if (id_pairs) id_pairs->clear();
+    if (c_.m == 0) return 0;
+    launch(kContactCount, c_.m, n_, s.mem, radius_, grid_buf(cells_), grid_buf(start_), grid_buf(end_), grid_args(),
+           static_cast<cl_int>(0), counts_);
+    const std::int64_t groups = devpack::reduce_groups(c_.m, reduce_wg_);
+    launch_groups(kCountSumPartial, groups, c_.m, counts_, partial_);
+    std::vector<cl_long> part(static_cast<std::size_t>(groups));
+    check(clEnqueueReadBuffer(queue_, partial_, CL_TRUE, 0, part.size() * sizeof(cl_long), part.data(), 0, nullptr,
+                              nullptr),
+          "clEnqueueReadBuffer (contact count)");
+    std::int64_t total = 0;
+    for (cl_long v : part) total += v;
+    if (id_pairs && total > 0) {
+      std::vector<cl_int> per(static_cast<std::size_t>(c_.m));
+      check(clEnqueueReadBuffer(queue_, counts_, CL_TRUE, 0, per.size() * sizeof(cl_int), per.data(), 0, nullptr,
+                                nullptr),
+            "clEnqueueReadBuffer (contact counts)");
+      std::vector<std::int64_t> offsets(per.size());
+      std::int64_t run = 0;
+      for (std::size_t k = 0; k < per.size(); ++k) offsets[k] = run, run += per[k];
+      cl_mem off = make_buffer(offsets.data(), offsets.size() * sizeof(std::int64_t), "contact pair offsets");
+      cl_mem out = make_buffer(nullptr, static_cast<std::size_t>(total) * 2 * sizeof(cl_int), "contact pairs");
+      struct Release {
+        cl_mem a, b;
+        ~Release() { clReleaseMemObject(a), clReleaseMemObject(b); }
+      } release{off, out};
+      launch(kContactPairs, c_.m, n_, s.mem, radius_, grid_buf(cells_), grid_buf(start_), grid_buf(end_),
+             grid_args(), off, out);
+      std::vector<cl_int> pairs(static_cast<std::size_t>(total) * 2);
+      check(clEnqueueReadBuffer(queue_, out, CL_TRUE, 0, pairs.size() * sizeof(cl_int), pairs.data(), 0, nullptr,
+                                nullptr),
+            "clEnqueueReadBuffer (contact pairs)");
+      std::vector<std::int64_t> ids;
+      download_ids(ids);
+      id_pairs->reserve(static_cast<std::size_t>(total));
+      for (std::size_t k = 0; k < pairs.size(); k += 2) {
+        const std::int64_t a = ids[static_cast<std::size_t>(pairs[k])], b = ids[static_cast<std::size_t>(pairs[k + 1])];
+        id_pairs->push_back({std::min(a, b), std::max(a, b)});
+      }
+      std::sort(id_pairs->begin(), id_pairs->end());
+    }
+    return total;
+  }
+
+  void resolve_contacts(DeviceVector& state) override {
+    require_grid("resolve_contacts");
+    OpenClVector& s = state_of(state);
+    if (c_.m == 0) return;
+    const Real4Arg param{c_.param[0], c_.param[1], 0.0, 0.0};
+    for (int it = 0; it < c_.iterations; ++it) {
+      // Jacobi: the sweep reads the state as it was at its start.
+      check(clEnqueueCopyBuffer(queue_, s.mem, old_state_, 0, 0, bytes_of(2 * n_), 0, nullptr, nullptr),
+            "clEnqueueCopyBuffer (contact sweep)");
+      launch(kContactCount, c_.m, n_, old_state_, radius_, grid_buf(cells_), grid_buf(start_), grid_buf(end_),
+             grid_args(), static_cast<cl_int>(1), counts_);
+      launch(kImpulseSweep, c_.m, n_, old_state_, s.mem, radius_, grid_buf(cells_), grid_buf(start_), grid_buf(end_),
+             counts_, grid_args(), param);
+    }
+  }
+
  private:
+  static constexpr int kBrute = 2;  // PackedContacts::mode of BroadPhase::BruteForce
+
+  // The grid and force arguments of the kernels (DR_GRID_ARGS / DR_FORCE_ARGS in kernels.cl).
+  struct GridArgs {
+    cl_int mode;
+    std::int64_t dx, dy, dz;
+    UIntArg mask;
+    std::int64_t b, m;
+  };
+  struct ForceArgs {
+    cl_int has_tris;
+    cl_mem tri_offsets, vertex_tris, tri_v, tri_param;
+    cl_int dem;
+    GridArgs grid;
+    cl_mem radius, cells, start, end;
+    Real4Arg contact_param;
+  };
+  GridArgs grid_args() const {
+    return {static_cast<cl_int>(c_.mode), c_.dims[0], c_.dims[1], c_.dims[2], UIntArg{c_.mask}, c_.b, c_.m};
+  }
+  UIntArg sentinel() const { return UIntArg{static_cast<std::uint32_t>(c_.key_count)}; }
+  cl_mem grid_buf(cl_mem m) const { return m ? m : dummy_; }
+  ForceArgs force_args(const char* op) const {
+    const bool dem = c_.enabled && c_.dem;
+    if (dem) require_grid(op);
+    return {static_cast<cl_int>(has_tris_ ? 1 : 0), tri_offsets_, vertex_tris_, tri_v_, tri_param_,
+            static_cast<cl_int>(dem ? 1 : 0), grid_args(), radius_, grid_buf(cells_), grid_buf(start_),
+            grid_buf(end_), Real4Arg{c_.param[0], c_.param[1], c_.param[2], 0.0}};
+  }
+  void require_contacts(const char* op) const {
+    if (!c_.enabled) throw Error(ExitCode::Failure, std::string("opencl: ") + op + ": contacts are off in this system");
+  }
+  void require_grid(const char* op) const {
+    require_contacts(op);
+    if (c_.mode != kBrute && !built_)
+      throw Error(ExitCode::Failure, std::string("opencl: ") + op + ": no grid yet (call broad_phase first)");
+  }
+
   void release_static_buffers() {
-    for (cl_mem* m : {&offsets_, &other_, &params_, &planes_, &spheres_, &emitters_, &seeds_, &radius_, &partial_})
+    for (cl_mem* m : {&offsets_, &other_, &params_, &planes_, &spheres_, &emitters_, &seeds_, &radius_, &partial_,
+                      &boxes_, &ids_, &tri_v_, &tri_param_, &tri_offsets_, &vertex_tris_, &dummy_, &keys_[0],
+                      &keys_[1], &index_[0], &index_[1], &cells_, &tmp_cells_, &start_, &end_, &tmp_state_,
+                      &tmp_radius_, &tmp_ids_, &counts_, &old_state_, &hist_})
       if (*m) clReleaseMemObject(*m), *m = nullptr;
   }
 
@@ -478,7 +721,12 @@ class OpenClBackend final : public Backend {
     // Reductions use one fixed work-group size; a smaller device gets a smaller power of two.
     reduce_wg_ = devpack::kReduceWg;
     while (static_cast<std::size_t>(reduce_wg_) > dev_.max_wg) reduce_wg_ /= 2;
-    std::string options = "-cl-std=CL1.2 -DDR_REDUCE_WG=" + std::to_string(reduce_wg_);
+    if (dev_.max_wg < static_cast<std::size_t>(kRsWg))
+      throw Error(ExitCode::Failure, "opencl: device \"" + dev_.label() + "\" allows work-groups of " +
+                                         std::to_string(dev_.max_wg) + " items; the radix sort needs " +
+                                         std::to_string(kRsWg));
+    std::string options = "-cl-std=CL1.2 -DDR_REDUCE_WG=" + std::to_string(reduce_wg_) +
+                          " -DDR_RS_WG=" + std::to_string(kRsWg);
     if (dbl_) options += " -DDR_REAL_IS_DOUBLE";
     if (acc_dbl_) options += " -DDR_ACC_IS_DOUBLE";
     // Default float division and sqrt may be off by ulps; ask for IEEE rounding when offered,
@@ -616,6 +864,10 @@ class OpenClBackend final : public Backend {
       check(clSetKernelArg(k, i, sizeof(f), &f), "clSetKernelArg");
     }
   }
+  void set_arg(cl_kernel k, cl_uint i, UIntArg v) {
+    const cl_uint x = v.v;
+    check(clSetKernelArg(k, i, sizeof(x), &x), "clSetKernelArg");
+  }
   void set_arg(cl_kernel k, cl_uint i, RealArg v) { set_real(k, i, v.v, dbl_); }
   void set_arg(cl_kernel k, cl_uint i, AccArg v) { set_real(k, i, v.v, acc_dbl_); }
   void set_arg(cl_kernel k, cl_uint i, Real4Arg v) {
@@ -631,11 +883,26 @@ class OpenClBackend final : public Backend {
     }
   }
 
+  // put(): one kernel argument, or the several a GridArgs / ForceArgs stands for.
+  template <typename T>
+  void put(cl_kernel k, cl_uint& i, const T& v) {
+    set_arg(k, i++, v);
+  }
+  void put(cl_kernel k, cl_uint& i, const GridArgs& g) {
+    put(k, i, g.mode), put(k, i, g.dx), put(k, i, g.dy), put(k, i, g.dz), put(k, i, g.mask), put(k, i, g.b);
+    put(k, i, g.m);
+  }
+  void put(cl_kernel k, cl_uint& i, const ForceArgs& f) {
+    put(k, i, f.has_tris), put(k, i, f.tri_offsets), put(k, i, f.vertex_tris), put(k, i, f.tri_v);
+    put(k, i, f.tri_param), put(k, i, f.dem), put(k, i, f.grid), put(k, i, f.radius), put(k, i, f.cells);
+    put(k, i, f.start), put(k, i, f.end), put(k, i, f.contact_param);
+  }
+
   template <typename... Args>
   void enqueue(Kernel which, std::size_t global, std::size_t local, const Args&... args) {
     cl_kernel k = kernels_[which];
     cl_uint i = 0;
-    (set_arg(k, i++, args), ...);
+    (put(k, i, args), ...);
     const cl_int e = clEnqueueNDRangeKernel(queue_, k, 1, nullptr, &global, &local, 0, nullptr, nullptr);
     if (e != CL_SUCCESS)
       throw Error(ExitCode::Failure, std::string("opencl: clEnqueueNDRangeKernel(") + kKernelNames[which] +
@@ -672,6 +939,20 @@ class OpenClBackend final : public Backend {
   std::size_t n_emitters_ = 0;
   cl_mem offsets_ = nullptr, other_ = nullptr, params_ = nullptr, planes_ = nullptr, spheres_ = nullptr,
          emitters_ = nullptr, seeds_ = nullptr, radius_ = nullptr, partial_ = nullptr;
+  // Boxes, ids, triangles.
+  int n_boxes_ = 0;
+  bool has_tris_ = false;
+  cl_mem boxes_ = nullptr, ids_ = nullptr, tri_v_ = nullptr, tri_param_ = nullptr, tri_offsets_ = nullptr,
+         vertex_tris_ = nullptr, dummy_ = nullptr;
+  // Broad phase and contacts: (keys, index) ping-pong pairs of the radix sort, keys_[cur_]
+  // current; cells per sortable position; start/end per key; reorder and sweep scratch.
+  devpack::PackedContacts c_;
+  double inv_cell_ = 1.0;
+  bool built_ = false, keys_done_ = false;
+  int cur_ = 0;
+  cl_mem keys_[2] = {nullptr, nullptr}, index_[2] = {nullptr, nullptr};
+  cl_mem cells_ = nullptr, tmp_cells_ = nullptr, start_ = nullptr, end_ = nullptr, tmp_state_ = nullptr,
+         tmp_radius_ = nullptr, tmp_ids_ = nullptr, counts_ = nullptr, old_state_ = nullptr, hist_ = nullptr;
 };
 
 }  // namespace

@@ -1,0 +1,312 @@
+/* Broad phase (uniform grid by sorted cell keys) and sphere-sphere contacts over the
+ * "sortable range" of slots [b, n), as cpu_reference/broad_phase.cpp and contacts.cpp
+ * (semantics: ContactDesc and the grid/contact ops in host/src/backends/backend.hpp).
+ *
+ * Per sortable position k in [0, m), m = n - b:
+ *   keys[k]   cell key of slot b + k (the sentinel key_count when dead), sorted by the
+ *             backend's radix sort together with index[k] (the original position);
+ *   cells[4k] its cell coordinates q (x, y, z, unused), permuted with the slots;
+ *   start/end per key: the sorted positions [start, end) of that cell.
+ * Every contact loop is a per-slot gather over the candidates in ascending slot order
+ * (the distinct neighbour keys ascending, each cell's slots ascending): no atomics, the
+ * result is independent of thread order and equal to the oracle's sums. */
+#ifndef DR_CONTACTS_H
+#define DR_CONTACTS_H
+
+#define DR_BROAD_HASHED 0
+#define DR_BROAD_GRID 1
+#define DR_BROAD_BRUTE 2
+
+typedef struct {
+  int mode;             /* DR_BROAD_* */
+  dr_long dx, dy, dz;   /* Grid: dims */
+  dr_uint mask;         /* HashedGrid: hash_table_size - 1 */
+  dr_long b, m;         /* sortable range [b, b + m) */
+} dr_grid;
+
+DR_INLINE dr_grid dr_make_grid(int mode, dr_long dx, dr_long dy, dr_long dz, dr_uint mask, dr_long b, dr_long m) {
+  dr_grid g;
+  g.mode = mode;
+  g.dx = dx;
+  g.dy = dy;
+  g.dz = dz;
+  g.mask = mask;
+  g.b = b;
+  g.m = m;
+  return g;
+}
+
+/* One cell coordinate: floor((x - origin) * inv) clamped to +-2^30 (non-finite: 0), in
+ * the oracle's order (inv = 1 / cell_size computed in the state's precision). */
+DR_INLINE dr_int dr_cell_coord(dr_real x, dr_real origin, dr_real inv) {
+  dr_real t = (x - origin) * inv;
+  if (!dr_isfinite(t)) t = DR_R(0.0);
+  const dr_real lim = DR_R(1073741824.0);
+  t = dr_floor(t);
+  t = (-lim < t) ? t : -lim; /* std::max(-lim, t) */
+  t = (t < lim) ? t : lim;   /* std::min(lim, t) */
+  return (dr_int)t;
+}
+
+DR_INLINE dr_long dr_clamp_dim(dr_int q, dr_long dim) {
+  dr_long k = q > 0 ? (dr_long)q : (dr_long)0;
+  return k < dim - 1 ? k : dim - 1;
+}
+
+DR_INLINE dr_uint dr_cell_key(dr_grid g, dr_int qx, dr_int qy, dr_int qz) {
+  if (g.mode == DR_BROAD_GRID)
+    return (dr_uint)(dr_clamp_dim(qx, g.dx) + g.dx * (dr_clamp_dim(qy, g.dy) + g.dy * dr_clamp_dim(qz, g.dz)));
+  const dr_uint h = ((dr_uint)qx * 73856093u) ^ ((dr_uint)qy * 19349663u) ^ ((dr_uint)qz * 83492791u);
+  return h & g.mask;
+}
+
+/* The distinct keys of the 27 cells around q, ascending; returns how many. */
+DR_INLINE int dr_neighbour_keys(dr_grid g, dr_int qx, dr_int qy, dr_int qz, dr_uint* out) {
+  int n = 0;
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const dr_uint k = dr_cell_key(g, qx + dx, qy + dy, qz + dz);
+        int p = n;
+        while (p > 0 && out[p - 1] > k) --p;
+        if (p > 0 && out[p - 1] == k) continue;
+        for (int r = n; r > p; --r) out[r] = out[r - 1];
+        out[p] = k;
+        ++n;
+      }
+  return n;
+}
+
+/* grid_keys for sortable position k. */
+DR_INLINE void dr_grid_keys_entry(DR_GLOBAL const dr_real4* state, dr_long n, dr_grid g, dr_long k, dr_vec3 origin,
+                                  dr_real inv, dr_uint sentinel, DR_GLOBAL dr_uint* keys, DR_GLOBAL dr_int* index,
+                                  DR_GLOBAL dr_int* cells) {
+  const dr_long slot = g.b + k;
+  const dr_real4 x = state[slot];
+  const int live = state[n + slot].w != DR_R(0.0);
+  const dr_int qx = dr_cell_coord(x.x, origin.x, inv);
+  const dr_int qy = dr_cell_coord(x.y, origin.y, inv);
+  const dr_int qz = dr_cell_coord(x.z, origin.z, inv);
+  cells[4 * k] = qx;
+  cells[4 * k + 1] = qy;
+  cells[4 * k + 2] = qz;
+  cells[4 * k + 3] = 0;
+  keys[k] = live ? dr_cell_key(g, qx, qy, qz) : sentinel;
+  index[k] = (dr_int)k;
+}
+
+/* grid_cells for sorted position k (start/end were zeroed before). */
+DR_INLINE void dr_grid_cells_entry(DR_GLOBAL const dr_uint* keys, dr_long m, dr_long k, dr_uint sentinel,
+                                   DR_GLOBAL dr_int* start, DR_GLOBAL dr_int* end) {
+  const dr_uint key = keys[k];
+  if (key == sentinel) return;
+  if (k == 0 || keys[k - 1] != key) start[key] = (dr_int)k;
+  if (k + 1 == m || keys[k + 1] != key) end[key] = (dr_int)(k + 1);
+}
+
+/* grid_reorder, first half: gathers what goes to sorted position k into scratch, and
+ * makes index the identity (the slots are then in sorted order). */
+DR_INLINE void dr_reorder_gather(DR_GLOBAL const dr_real4* state, dr_long n, dr_grid g, dr_long k,
+                                 DR_GLOBAL dr_int* index, DR_GLOBAL const dr_real* radius,
+                                 DR_GLOBAL const dr_long* ids, DR_GLOBAL const dr_int* cells,
+                                 DR_GLOBAL dr_real4* tmp_state, DR_GLOBAL dr_real* tmp_radius,
+                                 DR_GLOBAL dr_long* tmp_ids, DR_GLOBAL dr_int* tmp_cells) {
+  const dr_long src = index[k];
+  tmp_state[k] = state[g.b + src];
+  tmp_state[g.m + k] = state[n + g.b + src];
+  tmp_radius[k] = radius[g.b + src];
+  tmp_ids[k] = ids[g.b + src];
+  for (int a = 0; a < 4; ++a) tmp_cells[4 * k + a] = cells[4 * src + a];
+  index[k] = (dr_int)k;
+}
+
+/* grid_reorder, second half: scratch -> slots b + k. */
+DR_INLINE void dr_reorder_scatter(DR_GLOBAL dr_real4* state, dr_long n, dr_grid g, dr_long k, DR_GLOBAL dr_real* radius,
+                                  DR_GLOBAL dr_long* ids, DR_GLOBAL dr_int* cells,
+                                  DR_GLOBAL const dr_real4* tmp_state, DR_GLOBAL const dr_real* tmp_radius,
+                                  DR_GLOBAL const dr_long* tmp_ids, DR_GLOBAL const dr_int* tmp_cells) {
+  state[g.b + k] = tmp_state[k];
+  state[n + g.b + k] = tmp_state[g.m + k];
+  radius[g.b + k] = tmp_radius[k];
+  ids[g.b + k] = tmp_ids[k];
+  for (int a = 0; a < 4; ++a) cells[4 * k + a] = tmp_cells[4 * k + a];
+}
+
+/* Candidates of sortable slot i: the keys to visit (one pseudo key for brute force) ... */
+DR_INLINE int dr_candidate_keys(dr_grid g, DR_GLOBAL const dr_int* cells, dr_long i, dr_uint* keys) {
+  if (g.mode == DR_BROAD_BRUTE) return 1;
+  const dr_long k = i - g.b;
+  return dr_neighbour_keys(g, cells[4 * k], cells[4 * k + 1], cells[4 * k + 2], keys);
+}
+/* ... and the sorted positions [*s, *e) of the kk-th key (slots b + p). */
+DR_INLINE void dr_candidate_range(dr_grid g, const dr_uint* keys, int kk, DR_GLOBAL const dr_int* start,
+                                  DR_GLOBAL const dr_int* end, dr_long* s, dr_long* e) {
+  if (g.mode == DR_BROAD_BRUTE) {
+    *s = 0;
+    *e = g.m;
+  } else {
+    *s = start[keys[kk]];
+    *e = end[keys[kk]];
+  }
+}
+
+/* |xi - xj| < ri + rj for a live j, by squared distance summed left to right (as the
+ * oracle's in_contact). */
+DR_INLINE int dr_in_contact(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBAL const dr_real* radius, dr_long i,
+                            dr_long j) {
+  if (state[n + j].w == DR_R(0.0)) return 0;
+  const dr_real4 a = state[i], c = state[j];
+  const dr_real dx = c.x - a.x, dy = c.y - a.y, dz = c.z - a.z;
+  const dr_real rr = radius[i] + radius[j];
+  return dx * dx + dy * dy + dz * dz < rr * rr;
+}
+
+/* Contacts of live sortable slot i: with every candidate (all = 1) or only with j > i. */
+DR_INLINE dr_int dr_contact_count(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBAL const dr_real* radius,
+                                  DR_GLOBAL const dr_int* cells, DR_GLOBAL const dr_int* start,
+                                  DR_GLOBAL const dr_int* end, dr_grid g, dr_long i, int all) {
+  if (state[n + i].w == DR_R(0.0)) return 0;
+  dr_uint keys[27];
+  const int nk = dr_candidate_keys(g, cells, i, keys);
+  dr_int c = 0;
+  for (int kk = 0; kk < nk; ++kk) {
+    dr_long s, e;
+    dr_candidate_range(g, keys, kk, start, end, &s, &e);
+    for (dr_long p = s; p < e; ++p) {
+      const dr_long j = g.b + p;
+      if (j == i || (!all && j < i)) continue;
+      if (dr_in_contact(state, n, radius, i, j)) ++c;
+    }
+  }
+  return c;
+}
+
+/* The pairs (i, j > i) of live sortable slot i, written from out[2 * offset]. */
+DR_INLINE void dr_contact_pairs(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBAL const dr_real* radius,
+                                DR_GLOBAL const dr_int* cells, DR_GLOBAL const dr_int* start,
+                                DR_GLOBAL const dr_int* end, dr_grid g, dr_long i, dr_long offset,
+                                DR_GLOBAL dr_int* out) {
+  if (state[n + i].w == DR_R(0.0)) return;
+  dr_uint keys[27];
+  const int nk = dr_candidate_keys(g, cells, i, keys);
+  dr_long w = offset;
+  for (int kk = 0; kk < nk; ++kk) {
+    dr_long s, e;
+    dr_candidate_range(g, keys, kk, start, end, &s, &e);
+    for (dr_long p = s; p < e; ++p) {
+      const dr_long j = g.b + p;
+      if (j <= i) continue;
+      if (dr_in_contact(state, n, radius, i, j)) {
+        out[2 * w] = (dr_int)i;
+        out[2 * w + 1] = (dr_int)j;
+        ++w;
+      }
+    }
+  }
+}
+
+/* DEM force on live sortable slot i (cp = stiffness, damping, friction, -):
+ *   fn = max(0, k p - c un), ft = min(c |ut|, mu fn) along ut, F_i = -fn n + ft ut/|ut|. */
+DR_INLINE dr_vec3 dr_dem_force(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBAL const dr_real* radius,
+                               DR_GLOBAL const dr_int* cells, DR_GLOBAL const dr_int* start,
+                               DR_GLOBAL const dr_int* end, dr_grid g, dr_real4 cp, dr_long i) {
+  const dr_real4 xi = state[i], vi = state[n + i];
+  const dr_real ri = radius[i];
+  const dr_real k = cp.x, damp = cp.y, mu = cp.z;
+  dr_vec3 f = dr_v3_zero();
+  dr_uint keys[27];
+  const int nk = dr_candidate_keys(g, cells, i, keys);
+  for (int kk = 0; kk < nk; ++kk) {
+    dr_long s, e;
+    dr_candidate_range(g, keys, kk, start, end, &s, &e);
+    for (dr_long p = s; p < e; ++p) {
+      const dr_long j = g.b + p;
+      if (j == i) continue;
+      const dr_real4 vj = state[n + j];
+      if (vj.w == DR_R(0.0)) continue;
+      const dr_real4 xj = state[j];
+      const dr_vec3 dx = dr_v3(xj.x - xi.x, xj.y - xi.y, xj.z - xi.z);
+      const dr_real rr = ri + radius[j];
+      const dr_real d2 = dr_dot3(dx, dx);
+      if (!(d2 < rr * rr) || d2 == DR_R(0.0)) continue;
+      const dr_real d = dr_sqrt(d2);
+      const dr_vec3 nrm = dr_div(dx, d);
+      const dr_vec3 u = dr_v3(vj.x - vi.x, vj.y - vi.y, vj.z - vi.z);
+      const dr_real un = dr_dot3(u, nrm);
+      const dr_real fn = dr_max_r(DR_R(0.0), k * (rr - d) - damp * un);
+      f = dr_sub(f, dr_scale(fn, nrm));
+      const dr_vec3 ut = dr_sub(u, dr_scale(un, nrm));
+      const dr_real utn = dr_norm3(ut);
+      if (utn > DR_R(0.0)) f = dr_add_scaled(f, dr_min_r(damp * utn, mu * fn) / utn, ut);
+    }
+  }
+  return f;
+}
+
+/* One Jacobi sweep of the impulse model for sortable slot i: reads `old` (the state at
+ * the sweep's start) and count (contacts per sortable slot at the start), writes slot i
+ * of `state` (cp = restitution, friction, -, -). */
+DR_INLINE void dr_impulse_slot(DR_GLOBAL const dr_real4* old, DR_GLOBAL dr_real4* state, dr_long n,
+                               DR_GLOBAL const dr_real* radius, DR_GLOBAL const dr_int* cells,
+                               DR_GLOBAL const dr_int* start, DR_GLOBAL const dr_int* end,
+                               DR_GLOBAL const dr_int* count, dr_grid g, dr_real4 cp, dr_long i) {
+  const dr_real4 xi = old[i], vi = old[n + i];
+  const dr_real wi = xi.w;
+  const dr_int ci = count[i - g.b];
+  if (vi.w == DR_R(0.0) || wi == DR_R(0.0) || ci == 0) return;
+  const dr_real e = cp.x, mu = cp.y;
+  dr_vec3 dv = dr_v3_zero(), dxs = dr_v3_zero();
+  dr_uint keys[27];
+  const int nk = dr_candidate_keys(g, cells, i, keys);
+  for (int kk = 0; kk < nk; ++kk) {
+    dr_long s0, e0;
+    dr_candidate_range(g, keys, kk, start, end, &s0, &e0);
+    for (dr_long p = s0; p < e0; ++p) {
+      const dr_long j = g.b + p;
+      if (j == i || !dr_in_contact(old, n, radius, i, j)) continue;
+      const dr_real4 xj = old[j], vj = old[n + j];
+      const dr_real wj = xj.w;
+      const dr_real wsum = wi + wj;
+      const dr_vec3 d = dr_v3(xj.x - xi.x, xj.y - xi.y, xj.z - xi.z);
+      const dr_real dist = dr_norm3(d);
+      const dr_vec3 nrm =
+          dist > DR_R(0.0) ? dr_div(d, dist) : dr_v3(j > i ? DR_R(1.0) : DR_R(-1.0), DR_R(0.0), DR_R(0.0));
+      const dr_int cj = count[j - g.b];
+      const dr_real s = DR_R(1.0) / (dr_real)(ci < cj ? cj : ci);
+      const dr_vec3 u = dr_v3(vi.x - vj.x, vi.y - vj.y, vi.z - vj.z);
+      const dr_real un = dr_dot3(u, nrm);
+      if (un > DR_R(0.0)) {
+        const dr_real jn = (DR_R(1.0) + e) * un / wsum;
+        dr_vec3 imp = dr_scale(jn, nrm);
+        const dr_vec3 ut = dr_sub(u, dr_scale(un, nrm));
+        const dr_real utn = dr_norm3(ut);
+        if (utn > DR_R(0.0)) imp = dr_add_scaled(imp, dr_min_r(mu * jn, utn / wsum) / utn, ut);
+        dv = dr_sub(dv, dr_scale(s * wi, imp));
+      }
+      const dr_real pen = radius[i] + radius[j] - dist;
+      dxs = dr_sub(dxs, dr_scale(s * pen * wi / wsum, nrm));
+    }
+  }
+  const dr_real4 xo = state[i], vo = state[n + i];
+  state[i] = dr_make_real4(xo.x + dxs.x, xo.y + dxs.y, xo.z + dxs.z, xo.w);
+  state[n + i] = dr_make_real4(vo.x + dv.x, vo.y + dv.y, vo.z + dv.z, vo.w);
+}
+
+/* kill_ids for slot i: a live slot whose id is in sorted_ids[0, count) dies. */
+DR_INLINE void dr_kill_ids_slot(DR_GLOBAL dr_real4* state, dr_long n, dr_long i, DR_GLOBAL dr_long* ids,
+                                DR_GLOBAL const dr_long* sorted_ids, dr_long count) {
+  const dr_long id = ids[i];
+  if (id < 0 || state[n + i].w == DR_R(0.0)) return;
+  dr_long lo = 0, hi = count; /* first entry >= id */
+  while (lo < hi) {
+    const dr_long mid = lo + (hi - lo) / 2;
+    if (sorted_ids[mid] < id) lo = mid + 1;
+    else hi = mid;
+  }
+  if (lo < count && sorted_ids[lo] == id) {
+    state[n + i] = dr_make_real4(DR_R(0.0), DR_R(0.0), DR_R(0.0), DR_R(0.0));
+    ids[i] = -1;
+  }
+}
+
+#endif

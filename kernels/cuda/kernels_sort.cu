@@ -1,0 +1,34 @@
+// The broad phase's key sort on CUDA: CUB's stable LSD radix sort of (key, index) pairs
+// over only the bits the keys need. CUB lives here only (DESIGN.md); the host side sees
+// the plain functions of cuda_kernels.hpp. The DoubleBuffer form sorts in place between
+// the two given buffers (no third copy); which one holds the result is known on the host
+// from the number of passes, so nothing here waits for the device: the sequence can be
+// captured in a CUDA graph.
+#include <cub/device/device_radix_sort.cuh>
+
+#include "kernels/cuda/cuda_kernels.hpp"
+
+namespace drape::cuda {
+
+cudaError_t sort_pairs_temp_bytes(std::int64_t m, int end_bit, std::size_t* temp_bytes) {
+  cub::DoubleBuffer<std::uint32_t> keys(nullptr, nullptr);
+  cub::DoubleBuffer<std::int32_t> values(nullptr, nullptr);
+  *temp_bytes = 0;
+  return cub::DeviceRadixSort::SortPairs(nullptr, *temp_bytes, keys, values, static_cast<int>(m), 0, end_bit,
+                                         cudaStream_t(0));
+}
+
+cudaError_t sort_pairs(void* temp, std::size_t temp_bytes, std::uint32_t* keys[2], std::int32_t* values[2],
+                       int* current, std::int64_t m, int end_bit) {
+  if (m <= 0 || end_bit <= 0) return cudaSuccess;
+  cub::DoubleBuffer<std::uint32_t> k(keys[*current], keys[1 - *current]);
+  cub::DoubleBuffer<std::int32_t> v(values[*current], values[1 - *current]);
+  const cudaError_t e =
+      cub::DeviceRadixSort::SortPairs(temp, temp_bytes, k, v, static_cast<int>(m), 0, end_bit, cudaStream_t(0));
+  if (e != cudaSuccess) return e;
+  // k.selector: 0 -> the result is in the buffer that was current, 1 -> in the other one.
+  if (k.selector != 0) *current = 1 - *current;
+  return cudaGetLastError();
+}
+
+}  // namespace drape::cuda
