@@ -19,6 +19,21 @@ bool in_contact(const ContactView<Real>& cv, std::int64_t i, std::int64_t j) {
   return dx * dx + dy * dy + dz * dz < rr * rr;
 }
 
+// Whether contact (i, j) approaches: <vi − vj, n> > 0, n from i to j (coincident: ±x by
+// slot order), as the sweep computes it.
+template <typename Real>
+bool approaching_pair(const ContactView<Real>& cv, std::int64_t i, std::int64_t j) {
+  const Vec4Of<Real>& a = cv.s[i];
+  const Vec4Of<Real>& b = cv.s[j];
+  const V3<Real> d(b[0] - a[0], b[1] - a[1], b[2] - a[2]);
+  const Real dist = d.norm();
+  const V3<Real> nrm = dist > Real(0) ? V3<Real>(d / dist) : V3<Real>(j > i ? Real(1) : Real(-1), 0, 0);
+  const Vec4Of<Real>& va = cv.s[cv.n + i];
+  const Vec4Of<Real>& vb = cv.s[cv.n + j];
+  const V3<Real> u(va[0] - vb[0], va[1] - vb[1], va[2] - vb[2]);
+  return u.dot(nrm) > Real(0);
+}
+
 }  // namespace
 
 template <typename Real>
@@ -59,7 +74,9 @@ void impulse_sweeps(const CpuGrid& grid, const ContactDesc& desc, std::vector<Ve
   const std::int64_t b = desc.sortable_begin, m = n - b;
   if (m <= 0) return;
   const Real e = Real(desc.restitution), mu = Real(desc.friction);
-  std::vector<std::int32_t> count(static_cast<std::size_t>(m));
+  // Per slot: contacts that approach (they take a velocity impulse) and all contacts
+  // (they take a position push), at the sweep start.
+  std::vector<std::int32_t> approaching(static_cast<std::size_t>(m)), count(static_cast<std::size_t>(m));
   std::vector<Vec4Of<Real>> old;
   for (int it = 0; it < desc.iterations; ++it) {
     old = state;  // the sweep reads the state as it was at its start (Jacobi)
@@ -67,10 +84,15 @@ void impulse_sweeps(const CpuGrid& grid, const ContactDesc& desc, std::vector<Ve
     bool any = false;
 #pragma omp parallel for schedule(dynamic, 1024) if (m >= 4096) reduction(|| : any)
     for (std::int64_t i = b; i < n; ++i) {
-      std::int32_t c = 0;
+      std::int32_t c = 0, a = 0;
       if (old[static_cast<std::size_t>(n + i)][3] != Real(0))
-        for_each_candidate(grid, desc, n, i, [&](std::int64_t j) { c += in_contact(cv, i, j) ? 1 : 0; });
+        for_each_candidate(grid, desc, n, i, [&](std::int64_t j) {
+          if (!in_contact(cv, i, j)) return;
+          ++c;
+          a += approaching_pair(cv, i, j) ? 1 : 0;
+        });
       count[static_cast<std::size_t>(i - b)] = c;
+      approaching[static_cast<std::size_t>(i - b)] = a;
       any = any || c > 0;
     }
     if (!any) return;
@@ -90,10 +112,11 @@ void impulse_sweeps(const CpuGrid& grid, const ContactDesc& desc, std::vector<Ve
         const V3<Real> d(xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]);
         const Real dist = d.norm();
         V3<Real> nrm = dist > Real(0) ? V3<Real>(d / dist) : V3<Real>(j > i ? Real(1) : Real(-1), 0, 0);
-        const Real s = Real(1) / Real(std::max(count[static_cast<std::size_t>(i - b)], count[static_cast<std::size_t>(j - b)]));
         const V3<Real> u(vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]);
         const Real un = u.dot(nrm);
         if (un > Real(0)) {
+          const Real s = Real(1) / Real(std::max(approaching[static_cast<std::size_t>(i - b)],
+                                                 approaching[static_cast<std::size_t>(j - b)]));
           const Real jn = (Real(1) + e) * un / wsum;
           V3<Real> imp = jn * nrm;
           const V3<Real> ut = u - un * nrm;
@@ -101,6 +124,7 @@ void impulse_sweeps(const CpuGrid& grid, const ContactDesc& desc, std::vector<Ve
           if (utn > Real(0)) imp += (std::min(mu * jn, utn / wsum) / utn) * ut;
           dv -= (s * wi) * imp;
         }
+        const Real s = Real(1) / Real(std::max(count[static_cast<std::size_t>(i - b)], count[static_cast<std::size_t>(j - b)]));
         const Real p = radius[static_cast<std::size_t>(i)] + radius[static_cast<std::size_t>(j)] - dist;
         dx -= (s * p * wi / wsum) * nrm;
       });

@@ -45,6 +45,9 @@ struct SimulationStats {
   Vec3 momentum{0, 0, 0};
   double max_speed = 0.0;
   std::int64_t particles = 0;            // alive
+  // Sphere–sphere contacts (pairs with |xi − xj| < ri + rj) found by the broad phase in
+  // the last step before this frame, before any projection (0 without "contacts").
+  std::int64_t contacts = 0;
   std::int64_t force_evaluations = 0;    // cumulative
   std::vector<std::pair<std::string, double>> stage_seconds;  // since the last stats() call
   std::int64_t cg_iterations = 0;        // since the last stats() call (implicit Euler)

@@ -256,13 +256,21 @@ class Backend {
   //   (i, j), with n = (xj − xi)/|xj − xi| (coincident centres: n = ±(1, 0, 0), pointing
   //   from the lower slot to the higher), w = inverse masses (0: pinned; pairs with
   //   wi + wj = 0 are skipped), u = vi − vj, un = <u, n>:
-  //     s   = 1 / max(ci, cj), c = the number of contacts of each slot at the sweep start
-  //           (the symmetric average: momentum is conserved exactly, and the total
-  //           correction of a slot is a convex combination: nothing explodes);
+  //     a = number of approaching contacts (un > 0) of a slot, c = number of contacts of
+  //     a slot, both at the sweep start; sv = 1 / max(ai, aj), sp = 1 / max(ci, cj) (the
+  //     symmetric average: momentum is conserved exactly, and a slot's total correction
+  //     is a convex combination of single-pair ones: nothing explodes; counting only
+  //     approaching contacts for impulses lets a chain pass momentum on undiluted);
   //     if un > 0 (approaching): jn = (1 + e) un / (wi + wj)  (ERRATA item 1),
   //           ut = u − un n, jt = min(friction · jn, |ut| / (wi + wj)) (Coulomb, sticking
-  //           at most), vi −= s wi (jn n + jt ut/|ut|), vj += s wj (jn n + jt ut/|ut|);
-  //     overlap p = ri + rj − |xi − xj|: xi −= s p wi/(wi + wj) n, xj += s p wj/(wi + wj) n.
+  //           at most), vi −= sv wi (jn n + jt ut/|ut|), vj += sv wj (jn n + jt ut/|ut|);
+  //     overlap p = ri + rj − |xi − xj|: xi −= sp p wi/(wi + wj) n, xj += sp p wj/(wi + wj) n.
+  //   Convergence: an isolated pair is resolved exactly in one sweep (restitution kept);
+  //   a chain passes momentum one contact per sweep or step (Newton's cradle works with
+  //   small gaps); in dense piles simultaneous contacts share each correction, so sweeps
+  //   converge towards non-penetration and non-approach but restitution is not kept there
+  //   (piles behave more inelastically than e says) and overlaps shrink geometrically
+  //   rather than vanish; more iterations help, the order never matters.
   //   Pinned slots and pairs of two pinned slots do not move.
   virtual void resolve_contacts(DeviceVector& state) { not_implemented("resolve_contacts"); (void)state; }
   // Model dem (no separate op): derivative() and implicit_rhs() add, for each live

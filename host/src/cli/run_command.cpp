@@ -91,6 +91,7 @@ FrameStats frame_stats_from(const SimulationStats& s, const Scene& scene) {
   f.stage_seconds = s.stage_seconds;
   if (scene.time.integrator == Integrator::ImplicitEuler)
     f.extra = {{"cg_iterations", s.cg_iterations}, {"cg_residual", s.cg_residual}};
+  if (scene.contacts.enabled) f.extra["contacts"] = s.contacts;  // pairs found by the last broad phase
   return f;
 }
 

@@ -13,8 +13,8 @@ bool at_or_before(double t, double limit) { return t <= limit + 1e-12 * std::max
 }  // namespace
 
 EmissionSchedule::EmissionSchedule(const std::vector<Emitter>& emitters, std::int64_t first_slot,
-                                   std::int64_t first_id)
-    : next_id_(first_id) {
+                                   std::int64_t first_id, bool assign_slots)
+    : next_id_(first_id), assign_slots_(assign_slots) {
   std::int64_t base = first_slot;
   for (const Emitter& e : emitters) {
     State s;
@@ -36,10 +36,14 @@ EmissionSchedule::Update EmissionSchedule::advance(double /*t0*/, double t1) {
   Update up;
   for (auto& s : states_)
     while (!s.live.empty() && at_or_before(s.live.front().death, t1)) {
-      up.killed.push_back(s.live.front().slot);
-      s.free_slots.push_back(s.live.front().slot);
+      if (assign_slots_) {
+        up.killed.push_back(s.live.front().slot);
+        s.free_slots.push_back(s.live.front().slot);
+      }
+      up.killed_ids.push_back(s.live.front().id);
       s.live.pop_front();
     }
+  std::sort(up.killed_ids.begin(), up.killed_ids.end());
   // Keep the free lists lowest-slot-last so reuse is deterministic and compact.
   for (auto& s : states_) std::sort(s.free_slots.begin(), s.free_slots.end(), std::greater<>());
 
@@ -65,12 +69,18 @@ EmissionSchedule::Update EmissionSchedule::advance(double /*t0*/, double t1) {
     State& s = states_[static_cast<std::size_t>(b.emitter)];
     const double death = b.time + s.emitter.lifetime;
     if (at_or_before(death, t1)) continue;  // born and dead within this step
-    if (s.free_slots.empty()) continue;     // max_particles alive: this emission is skipped
-    const std::int32_t slot = s.free_slots.back();
-    s.free_slots.pop_back();
-    s.live.push_back({slot, death});
-    up.spawned.push_back({slot, b.emitter, b.index});
-    up.spawned_ids.push_back(next_id_++);
+    // max_particles alive: this emission is skipped
+    if (assign_slots_ ? s.free_slots.empty() : static_cast<std::int64_t>(s.live.size()) >= s.emitter.max_particles)
+      continue;
+    std::int32_t slot = -1;
+    if (assign_slots_) {
+      slot = s.free_slots.back();
+      s.free_slots.pop_back();
+    }
+    const std::int64_t id = next_id_++;
+    s.live.push_back({slot, id, death});
+    up.spawned.push_back({slot, b.emitter, b.index, id});
+    up.spawned_ids.push_back(id);
   }
   return up;
 }

@@ -15,14 +15,18 @@ namespace drape {
 
 class EmissionSchedule {
  public:
-  // Emitter e owns slots [first_slot + Σ_{f<e} max_f, ... + max_e).
-  EmissionSchedule(const std::vector<Emitter>& emitters, std::int64_t first_slot, std::int64_t first_id);
+  // Emitter e owns slots [first_slot + Σ_{f<e} max_f, ... + max_e). With assign_slots
+  // false (contacts on: the broad phase reorders slots) no slot is chosen here: spawn
+  // records come with slot −1 for the pipeline to fill, and deaths are known by id only.
+  EmissionSchedule(const std::vector<Emitter>& emitters, std::int64_t first_slot, std::int64_t first_id,
+                   bool assign_slots = true);
 
   struct Update {
-    std::vector<std::int32_t> killed;
+    std::vector<std::int32_t> killed;      // slots (assign_slots only)
+    std::vector<std::int64_t> killed_ids;  // ascending
     std::vector<SpawnRecord> spawned;
     std::vector<std::int64_t> spawned_ids;  // parallel to spawned
-    bool empty() const { return killed.empty() && spawned.empty(); }
+    bool empty() const { return killed_ids.empty() && spawned.empty(); }
   };
 
   // Deaths and births in (t0, t1], births in emission order (time, then emitter).
@@ -34,6 +38,7 @@ class EmissionSchedule {
  private:
   struct Live {
     std::int32_t slot;
+    std::int64_t id;
     double death;
   };
   struct State {
@@ -44,6 +49,7 @@ class EmissionSchedule {
   };
   std::vector<State> states_;
   std::int64_t next_id_;
+  bool assign_slots_ = true;
   std::int64_t slot_count_ = 0;
 };
 

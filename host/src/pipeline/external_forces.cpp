@@ -21,11 +21,8 @@ void ExternalForces::refresh(std::int64_t entries) {
     const auto it = std::lower_bound(by_id_.begin(), by_id_.end(), id,
                                      [](const auto& entry, std::int64_t key) { return entry.first < key; });
     if (it == by_id_.end() || it->first != id) continue;
-    // Declared slots carry their inverse mass (0: pinned) in the initial position's w;
-    // emitted ones are never pinned.
-    const auto slot = static_cast<std::size_t>(s);
-    const double mass = layout_.slot_mass[slot];
-    const double w = s < layout_.declared ? layout_.initial_state[slot][3] : (mass > 0.0 ? 1.0 / mass : 0.0);
+    // The per-slot inverse mass (0: pinned), kept in step with slot_id by the pipeline.
+    const double w = layout_.slot_inv_mass[static_cast<std::size_t>(s)];
     Real4& a = host[static_cast<std::size_t>(n + s)];
     for (int k = 0; k < 3; ++k) a[static_cast<std::size_t>(k)] = it->second[static_cast<std::size_t>(k)] * w;
   }

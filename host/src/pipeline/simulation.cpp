@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <unordered_map>
 
 #include "backends/registry.hpp"
 #include "integrators/stepper.hpp"
@@ -25,6 +27,18 @@ struct Simulation::Impl {
   std::unique_ptr<Stepper> stepper;
   std::unique_ptr<EmissionSchedule> emission;
   std::vector<std::int64_t> slot_id;  // -1: unused slot
+  // Contacts (scene.contacts): the broad phase reorders the sortable range every step, so
+  // slot_id and the per-slot mirrors (layout.slot_mass / slot_inv_mass / desc.radius) are
+  // re-read from the device's per-slot ids when needed (sync_slots). Spawned particles
+  // take the first free slots [live_end, ...) of the sortable range: after a sort the
+  // live ones come first and the dead ones follow.
+  bool contacts = false;
+  bool slots_stale = false;
+  std::int64_t live_end = 0;
+  std::int64_t last_contacts = 0;  // pairs found by the last broad phase before the frame
+  std::vector<double> id_mass, id_inv_mass, id_radius;        // declared ids
+  std::unordered_map<std::int64_t, std::int32_t> emitted_of;  // live emitted id -> emitter
+  std::size_t stage_broad = 0, stage_contacts = 0;
   std::unique_ptr<ExternalForces> external;  // set_external_forces; null until first used
   StageTimer timer;
   std::size_t stage_integrate = 0, stage_collide = 0, stage_emit = 0, stage_check = 0;
@@ -80,15 +94,25 @@ struct Simulation::Impl {
     so.cg_max_iterations = scene.time.cg_max_iterations;
     stepper = std::make_unique<Stepper>(*backend, so);
 
-    slot_id.assign(static_cast<std::size_t>(n), -1);
-    for (std::int64_t i = 0; i < layout.declared; ++i) slot_id[static_cast<std::size_t>(i)] = i;
+    slot_id = layout.desc.slot_id;
+    contacts = scene.contacts.enabled;
+    live_end = layout.declared;
+    for (std::int64_t id = 0; id < layout.declared; ++id) {
+      const auto slot = static_cast<std::size_t>(layout.slot_of_id[static_cast<std::size_t>(id)]);
+      id_mass.push_back(layout.slot_mass[slot]);
+      id_inv_mass.push_back(layout.slot_inv_mass[slot]);
+      id_radius.push_back(layout.desc.radius[slot]);
+    }
     has_emitters = !scene.emitters.empty();
     has_colliders = !scene.planes.empty() || !scene.spheres.empty();
-    if (has_emitters) emission = std::make_unique<EmissionSchedule>(scene.emitters, layout.declared, layout.declared);
+    if (has_emitters)
+      emission = std::make_unique<EmissionSchedule>(scene.emitters, layout.declared, layout.declared, !contacts);
 
     if (has_emitters) stage_emit = timer.add("emit");
     stage_integrate = timer.add("integrate");
     if (has_colliders) stage_collide = timer.add("collide");
+    if (contacts) stage_broad = timer.add("broad phase");
+    if (contacts && scene.contacts.model == ContactModel::Impulse) stage_contacts = timer.add("contacts");
     if (stop_when_unstable) stage_check = timer.add("check");
 
     dt_nominal = scene.time.dt;
@@ -108,6 +132,72 @@ struct Simulation::Impl {
     runaway_distance = 0.5 * diag + 1e6 * std::max(1.0, diag);
 
     // Particles emitted at t = 0 exist in the initial frame (none with (k+1)/rate).
+    if (contacts) {  // the first step's forces need a grid; the initial frame its count
+      run_broad_phase();
+      last_contacts = backend->count_contacts(*state, nullptr);
+    }
+  }
+
+  // ---- contacts: slots reordered by the broad phase ---------------------------------
+  void run_broad_phase() {
+    backend->broad_phase(*state);
+    live_end = layout.declared + static_cast<std::int64_t>(emitted_of.size());
+    slots_changed();
+  }
+  void slots_changed() {
+    slots_stale = true;
+    stepper->invalidate_cache();
+    if (external) external->mark_slots_changed();
+  }
+  // Re-reads slot ids from the device and rebuilds the per-slot mirrors.
+  void sync_slots() {
+    if (!contacts || !slots_stale) return;
+    backend->download_ids(slot_id);
+    for (std::int64_t s = 0; s < n; ++s) {
+      const auto k = static_cast<std::size_t>(s);
+      const std::int64_t id = slot_id[k];
+      double mass = 0.0, inv = 0.0, radius = 0.0;
+      if (id >= 0 && id < layout.declared) {
+        mass = id_mass[static_cast<std::size_t>(id)];
+        inv = id_inv_mass[static_cast<std::size_t>(id)];
+        radius = id_radius[static_cast<std::size_t>(id)];
+      } else if (id >= 0) {
+        const Emitter& em = scene.emitters[static_cast<std::size_t>(emitted_of.at(id))];
+        mass = em.mass;
+        inv = 1.0 / em.mass;
+        radius = em.radius;
+      }
+      layout.slot_mass[k] = mass;
+      layout.slot_inv_mass[k] = inv;
+      layout.desc.radius[k] = radius;
+    }
+    slots_stale = false;
+  }
+  // Emission once slots are reordered: deaths by id; births into [live_end, ...), after a
+  // compaction (a sort moves the dead to the end) when the free tail is too short.
+  void emit_reordered(const EmissionSchedule::Update& up) {
+    if (!up.killed_ids.empty()) {
+      backend->kill_ids(*state, up.killed_ids);
+      for (auto id : up.killed_ids) emitted_of.erase(id);
+    }
+    if (!up.spawned.empty()) {
+      const auto births = static_cast<std::int64_t>(up.spawned.size());
+      if (live_end + births > n) run_broad_phase();
+      if (live_end + births > n) throw std::logic_error("emission: no free slot after compaction");
+      std::vector<SpawnRecord> records = up.spawned;
+      for (auto& r : records) {
+        r.slot = static_cast<std::int32_t>(live_end++);
+        emitted_of[r.id] = r.emitter;
+      }
+      backend->spawn(*state, records);
+    }
+    slots_changed();
+  }
+  // Whether the step just taken ends on a frame (update_frame_schedule's rule, no update).
+  bool frame_due_now() const {
+    if ((step_limit && step >= *step_limit) || (end_time && t >= *end_time)) return true;
+    if (scene.time.frame_dt) return t >= frame_time(frames_written) * (1.0 - 1e-12);
+    return steps_since_frame >= scene.time.output_every;
   }
 
   double frame_time(std::int64_t frame) const { return static_cast<double>(frame) * *scene.time.frame_dt; }
@@ -184,6 +274,7 @@ struct Simulation::Impl {
     bool lands = false;
     double target = 0.0;
     double h = choose_step(lands, target);
+    if (contacts && external && external->active()) sync_slots();  // its refresh reads slot ids
     {
       auto scope = timer.time(stage_integrate);
       for (;;) {
@@ -234,7 +325,9 @@ struct Simulation::Impl {
     if (has_emitters) {
       auto scope = timer.time(stage_emit);
       const auto up = emission->advance(t0, t);
-      if (!up.empty()) {
+      if (contacts && !up.empty()) {
+        emit_reordered(up);
+      } else if (!up.empty()) {
         if (!up.killed.empty()) backend->kill(*state, up.killed);
         if (!up.spawned.empty()) backend->spawn(*state, up.spawned);
         for (auto s : up.killed) slot_id[static_cast<std::size_t>(s)] = -1;
@@ -242,15 +335,28 @@ struct Simulation::Impl {
           slot_id[static_cast<std::size_t>(up.spawned[k].slot)] = up.spawned_ids[k];
           const Emitter& em = scene.emitters[static_cast<std::size_t>(up.spawned[k].emitter)];
           layout.slot_mass[static_cast<std::size_t>(up.spawned[k].slot)] = em.mass;
+          layout.slot_inv_mass[static_cast<std::size_t>(up.spawned[k].slot)] = 1.0 / em.mass;
           layout.desc.radius[static_cast<std::size_t>(up.spawned[k].slot)] = em.radius;
         }
         stepper->invalidate_cache();
         if (external) external->mark_slots_changed();
       }
     }
+    if (contacts) {
+      {
+        auto scope = timer.time(stage_broad);
+        run_broad_phase();
+        if (frame_due_now()) last_contacts = backend->count_contacts(*state, nullptr);  // before projection
+      }
+      if (scene.contacts.model == ContactModel::Impulse) {
+        auto scope = timer.time(stage_contacts);
+        backend->resolve_contacts(*state);
+      }
+    }
     if (stop_when_unstable) {
       auto scope = timer.time(stage_check);
       const InstabilityReport bad = backend->find_unstable(*state, box_center, runaway_distance);
+      if (bad.slot >= 0) sync_slots();
       if (bad.slot >= 0)
         throw UnstableError(unstable_message(
             slot_id[static_cast<std::size_t>(bad.slot)], bad.non_finite,
@@ -309,11 +415,29 @@ std::vector<std::string> Simulation::stage_list() const {
   if (!s.planes.empty() || !s.spheres.empty())
     stages.push_back(fmt::format("collide: {} plane(s), {} sphere(s), backtracking to the time of impact",
                                  s.planes.size(), s.spheres.size()));
+  if (s.contacts.enabled) {
+    const ContactDesc& c = impl_->layout.desc.contacts;
+    const std::int64_t m = impl_->n - c.sortable_begin;
+    if (c.broad_phase == BroadPhase::BruteForce)
+      stages.push_back(fmt::format("broad phase: brute force over {} slot(s), all pairs (O(N²))", m));
+    else
+      stages.push_back(fmt::format("broad phase: {} of {} key(s), cell {:g} m, over {} slot(s): cell keys, sort, "
+                                   "cell ranges, reorder into cell order",
+                                   to_string(c.broad_phase), c.key_count(), c.cell_size, m));
+    if (c.model == ContactModel::Impulse)
+      stages.push_back(fmt::format("contacts: impulse, restitution {:g}, friction {:g}, {} Jacobi iteration(s)",
+                                   c.restitution, c.friction, c.iterations));
+    else
+      stages.push_back(fmt::format("contacts: dem (in every force evaluation), stiffness {:g} N/m, damping {:g} N·s/m, "
+                                   "friction {:g}",
+                                   c.stiffness, c.damping, c.friction));
+  }
   stages.push_back("check: non-finite or runaway particles");
   return stages;
 }
 
 ParticleSnapshot Simulation::particles() const {
+  impl_->sync_slots();
   const auto host = impl_->download_state();
   const std::int64_t n = impl_->n;
   std::vector<std::pair<std::int64_t, std::int64_t>> order;  // (id, slot)
@@ -336,12 +460,14 @@ ParticleSnapshot Simulation::particles() const {
 
 SimulationStats Simulation::stats() {
   Impl& m = *impl_;
+  m.sync_slots();
   const auto host = m.download_state();
   const std::int64_t n = m.n;
   SimulationStats st;
   st.step = m.step;
   st.time = m.t;
   st.dt = m.last_dt;
+  st.contacts = m.last_contacts;
   const Vec3 g = m.scene.gravity;
   for (std::int64_t s = 0; s < n; ++s) {
     if (m.slot_id[static_cast<std::size_t>(s)] < 0) continue;
@@ -407,16 +533,19 @@ std::vector<std::int64_t> slots_of(const char* call, const std::vector<std::int6
 
 void Simulation::set_positions(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& positions) {
   Impl& m = *impl_;
+  m.sync_slots();
   const auto slots = slots_of("set_positions", m.slot_id, ids, positions);
   auto host = m.download_state();
   for (std::size_t k = 0; k < slots.size(); ++k)
     for (std::size_t c = 0; c < 3; ++c) host[static_cast<std::size_t>(slots[k])][c] = positions[k][c];
   m.backend->upload(*m.state, host);
   m.stepper->invalidate_cache();
+  if (m.contacts) m.run_broad_phase();  // the grid must match the moved particles
 }
 
 void Simulation::set_velocities(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& velocities) {
   Impl& m = *impl_;
+  m.sync_slots();
   const auto slots = slots_of("set_velocities", m.slot_id, ids, velocities);
   auto host = m.download_state();
   for (std::size_t k = 0; k < slots.size(); ++k) {
@@ -430,6 +559,7 @@ void Simulation::set_velocities(const std::vector<std::int64_t>& ids, const std:
 
 void Simulation::set_external_forces(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& forces) {
   Impl& m = *impl_;
+  m.sync_slots();
   slots_of("set_external_forces", m.slot_id, ids, forces);
   if (!m.external) m.external = std::make_unique<ExternalForces>(*m.backend, m.layout, m.slot_id);
   m.external->set(ids, forces);

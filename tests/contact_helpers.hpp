@@ -1,0 +1,44 @@
+// Shared pieces of the contact and grid tests: scenes of spheres, and skipping on a
+// backend whose contact ops are not implemented yet.
+#pragma once
+
+#include <memory>
+#include <random>
+#include <string>
+
+#include "backend_matrix.hpp"
+#include "drape/error.hpp"
+
+namespace drape::testing {
+
+inline bool is_not_implemented(const std::exception& e) {
+  return std::string(e.what()).find("not implemented on the") != std::string::npos;
+}
+
+// Runs `stmt`; a not-implemented op skips the test.
+#define DRAPE_OR_SKIP(stmt)                                  \
+  try {                                                      \
+    stmt;                                                    \
+  } catch (const ::drape::Error& e_) {                       \
+    if (::drape::testing::is_not_implemented(e_)) GTEST_SKIP() << e_.what(); \
+    throw;                                                   \
+  }
+
+inline Scene contact_scene(ContactModel model, double dt, std::int64_t steps) {
+  Scene s = empty_scene(dt, steps, Integrator::SymplecticEuler);
+  s.gravity = {0, 0, 0};
+  s.contacts.enabled = true;
+  s.contacts.model = model;
+  return s;
+}
+
+inline double kinetic(const ParticleSnapshot& p, const std::vector<double>& mass) {
+  double k = 0;
+  for (std::size_t i = 0; i < p.ids.size(); ++i) {
+    const auto& v = p.velocities[i];
+    k += 0.5 * mass[i] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  }
+  return k;
+}
+
+}  // namespace drape::testing
