@@ -1,0 +1,132 @@
+// Broad phase and contacts (issue 3), per backend × precision, at 10^3 .. 10^6 spheres:
+// hash (cell keys), sort, cell ranges, reorder, collide (one DEM force evaluation over
+// the grid), and the whole step (Simulation::advance: integrate + broad phase, DEM,
+// symplectic Euler). Reports particles per second. CI runs the 10^3 size only:
+//   drape_bench --benchmark_filter='grid/.*/1000$'
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <memory>
+#include <random>
+#include <string>
+
+#include "backends/registry.hpp"
+#include "drape/simulation.hpp"
+#include "pipeline/system_builder.hpp"
+
+namespace {
+
+using namespace drape;
+
+// n spheres of radius 1 cm on a jittered cubic lattice at about 50% packing, in a box of
+// five planes; DEM contacts.
+Scene lattice_scene(std::int64_t n) {
+  Scene s;
+  s.name = "bench_grid";
+  s.time.dt = 1e-4;
+  s.time.steps = 1'000'000'000;
+  s.time.output_every = 1'000'000'000;
+  s.contacts.enabled = true;
+  s.contacts.model = ContactModel::Dem;
+  s.contacts.stiffness = 1e4;
+  s.contacts.damping = 1.0;
+  const double r = 0.01, a = 2.0 * r * std::cbrt(3.14159265358979 / 3.0);  // packing π/6 (2r/a)³ = 0.5
+  const auto side = static_cast<std::int64_t>(std::ceil(std::cbrt(static_cast<double>(n))));
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> jitter(-0.03 * r, 0.03 * r);
+  ParticleGroup g;
+  g.mass = 0.004;
+  g.radius = r;
+  for (std::int64_t k = 0; k < n; ++k) {
+    const std::int64_t i = k % side, j = (k / side) % side, l = k / (side * side);
+    g.positions.push_back({a * i + jitter(rng), r + a * l + jitter(rng), a * j + jitter(rng)});
+  }
+  s.particles.push_back(g);
+  const double w = a * side;
+  s.planes.push_back({{0, 0, 0}, {0, 1, 0}, 0.3, 0.2});
+  s.planes.push_back({{-r, 0, 0}, {1, 0, 0}, 0.3, 0.2});
+  s.planes.push_back({{w, 0, 0}, {-1, 0, 0}, 0.3, 0.2});
+  s.planes.push_back({{0, 0, -r}, {0, 0, 1}, 0.3, 0.2});
+  s.planes.push_back({{0, 0, w}, {0, 0, -1}, 0.3, 0.2});
+  return s;
+}
+
+struct Rig {
+  std::unique_ptr<Backend> backend;
+  SystemLayout layout;
+  std::unique_ptr<DeviceVector> state, deriv;
+};
+
+std::unique_ptr<Rig> make_rig(BackendKind kind, Precision p, std::int64_t n) {
+  auto rig = std::make_unique<Rig>();
+  rig->backend = create_backend(kind, p);
+  rig->layout = build_system(lattice_scene(n), rig->backend->precision());
+  rig->backend->initialize(rig->layout.desc);
+  rig->state = rig->backend->allocate(2 * rig->layout.capacity);
+  rig->deriv = rig->backend->allocate(2 * rig->layout.capacity);
+  rig->backend->upload(*rig->state, rig->layout.initial_state);
+  rig->backend->broad_phase(*rig->state);
+  rig->backend->synchronize();
+  return rig;
+}
+
+enum class Stage { Hash, Sort, Cells, Reorder, Collide, Step };
+
+void run_stage(benchmark::State& st, BackendKind kind, Precision p, Stage stage) {
+  const std::int64_t n = st.range(0);
+  try {
+    if (stage == Stage::Step) {
+      RunOptions o;
+      o.backend = kind;
+      o.precision = p;
+      Simulation sim(lattice_scene(n), o);
+      for (auto _ : st) sim.advance();
+    } else {
+      auto rig = make_rig(kind, p, n);
+      Backend& b = *rig->backend;
+      for (auto _ : st) {
+        switch (stage) {
+          case Stage::Hash: b.grid_keys(*rig->state); break;
+          case Stage::Sort: b.grid_keys(*rig->state); b.grid_sort(); break;  // keys again: sort needs unsorted input
+          case Stage::Cells: b.grid_cells(); break;
+          case Stage::Reorder: b.grid_reorder(*rig->state); break;
+          case Stage::Collide: b.derivative(*rig->state, *rig->deriv); break;
+          case Stage::Step: break;
+        }
+        b.synchronize();
+      }
+    }
+  } catch (const std::exception& e) {
+    st.SkipWithError(e.what());
+    return;
+  }
+  st.counters["particles/s"] = benchmark::Counter(static_cast<double>(n) * static_cast<double>(st.iterations()),
+                                                  benchmark::Counter::kIsRate);
+}
+
+int register_all() {
+  const std::pair<const char*, Stage> stages[] = {{"hash", Stage::Hash},       {"sort", Stage::Sort},
+                                                  {"cells", Stage::Cells},     {"reorder", Stage::Reorder},
+                                                  {"collide", Stage::Collide}, {"step", Stage::Step}};
+  for (const auto& probe : probe_backends()) {
+    if (!probe.available) continue;
+    BackendKind kind = BackendKind::Cpu;
+    if (probe.name == "opencl") kind = BackendKind::OpenCL;
+    else if (probe.name == "cuda") kind = BackendKind::Cuda;
+    else if (probe.name != "cpu") continue;
+    for (Precision p : {Precision::Float32, Precision::Float64})
+      for (const auto& [name, stage] : stages) {
+        const std::string label = std::string("grid/") + name + "/" + probe.name + "_" + to_string(p);
+        auto* bm = benchmark::RegisterBenchmark(label.c_str(), [kind, p, stage = stage](benchmark::State& st) {
+          run_stage(st, kind, p, stage);
+        });
+        bm->Arg(1000)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMicrosecond)->UseRealTime();
+        if (stage == Stage::Step) bm->MinTime(0.5);
+      }
+  }
+  return 0;
+}
+
+const int registered = register_all();
+
+}  // namespace
