@@ -70,6 +70,80 @@ void sphere_impact(const Sphere& sp, const V3<Real>& x0, const V3<Real>& x1, Rea
   best.friction = Real(sp.friction);
 }
 
+// The box inflated by r: [lo, hi] per axis.
+template <typename Real>
+void inflated_box(const Box& bx, Real r, V3<Real>& lo, V3<Real>& hi) {
+  for (int k = 0; k < 3; ++k) {
+    lo[k] = Real(bx.center[k]) - Real(bx.half_extents[k]) - r;
+    hi[k] = Real(bx.center[k]) + Real(bx.half_extents[k]) + r;
+  }
+}
+
+// The face of the inflated box nearest to a point inside it: axis and side (+1 / -1).
+template <typename Real>
+void nearest_face(const V3<Real>& x, const V3<Real>& lo, const V3<Real>& hi, int& axis, Real& side) {
+  Real best = std::numeric_limits<Real>::infinity();
+  axis = 1;
+  side = Real(1);
+  for (int k = 0; k < 3; ++k) {
+    if (hi[k] - x[k] < best) { best = hi[k] - x[k]; axis = k; side = Real(1); }
+    if (x[k] - lo[k] < best) { best = x[k] - lo[k]; axis = k; side = Real(-1); }
+  }
+}
+
+template <typename Real>
+bool strictly_inside(const V3<Real>& x, const V3<Real>& lo, const V3<Real>& hi) {
+  for (int k = 0; k < 3; ++k)
+    if (!(x[k] > lo[k] && x[k] < hi[k])) return false;
+  return true;
+}
+
+// Segment against the inflated box by slabs: the entering face is the last slab entered.
+// A segment may pass through a box within one step, so both ends outside is no proof of
+// a miss (unlike a plane).
+template <typename Real>
+void box_impact(const Box& bx, const V3<Real>& x0, const V3<Real>& x1, Real r, Impact<Real>& best) {
+  V3<Real> lo, hi;
+  inflated_box(bx, r, lo, hi);
+  V3<Real> n = V3<Real>::Zero();
+  Real s;
+  V3<Real> point;
+  if (strictly_inside(x0, lo, hi)) {  // started inside: contact at s = 0 on the nearest face
+    int axis;
+    Real side;
+    nearest_face(x0, lo, hi, axis, side);
+    s = 0;
+    point = x0;
+    point[axis] = side > 0 ? hi[axis] : lo[axis];
+    n[axis] = side;
+  } else {
+    const V3<Real> d = x1 - x0;
+    Real enter = -std::numeric_limits<Real>::infinity(), exit = std::numeric_limits<Real>::infinity();
+    int axis = -1;
+    for (int k = 0; k < 3; ++k) {
+      if (d[k] == 0) {
+        if (!(x0[k] > lo[k] && x0[k] < hi[k])) return;  // parallel to this slab, outside it
+        continue;
+      }
+      Real t_near = ((d[k] > 0 ? lo[k] : hi[k]) - x0[k]) / d[k];
+      Real t_far = ((d[k] > 0 ? hi[k] : lo[k]) - x0[k]) / d[k];
+      if (t_near > enter) { enter = t_near; axis = k; }
+      exit = std::min(exit, t_far);
+    }
+    if (axis < 0 || enter > exit || enter > 1 || !(exit > 0)) return;
+    s = std::max(Real(0), enter);
+    point = x0 + s * d;
+    point[axis] = d[axis] > 0 ? lo[axis] : hi[axis];
+    n[axis] = d[axis] > 0 ? Real(-1) : Real(1);
+  }
+  if (s >= best.s) return;
+  best.s = s;
+  best.point = point;
+  best.normal = n;
+  best.restitution = Real(bx.restitution);
+  best.friction = Real(bx.friction);
+}
+
 // Reflects the velocity at impact: normal part scaled by -e, tangential part shortened by
 // Coulomb friction mu * (normal impulse per mass), never reversed.
 template <typename Real>
@@ -87,8 +161,8 @@ V3<Real> reflect(const V3<Real>& v, const Impact<Real>& hit) {
 
 template <typename Real>
 void resolve_collider_impacts(ParticleMotion<Real>& mo, Real r, Real dt, const std::vector<Plane>& planes,
-                              const std::vector<Sphere>& spheres) {
-  if (planes.empty() && spheres.empty()) return;
+                              const std::vector<Sphere>& spheres, const std::vector<Box>& boxes) {
+  if (planes.empty() && spheres.empty() && boxes.empty()) return;
   const V3<Real> accel = (mo.v1 - mo.v0) / dt;  // the step's mean acceleration
   V3<Real> x0 = mo.x0, v0 = mo.v0, x1 = mo.x1, v1 = mo.v1;
   Real remaining = dt;
@@ -97,6 +171,7 @@ void resolve_collider_impacts(ParticleMotion<Real>& mo, Real r, Real dt, const s
     Impact<Real> hit;
     for (const auto& pl : planes) plane_impact(pl, x0, x1, r, hit);
     for (const auto& sp : spheres) sphere_impact(sp, x0, x1, r, hit);
+    for (const auto& bx : boxes) box_impact(bx, x0, x1, r, hit);
     if (hit.s > 1) break;
     const V3<Real> v_hit = reflect<Real>(v0 + hit.s * (v1 - v0), hit);
     remaining *= (Real(1) - hit.s);
@@ -128,13 +203,23 @@ void resolve_collider_impacts(ParticleMotion<Real>& mo, Real r, Real dt, const s
       if (vn < 0) v1 -= vn * n;
     }
   }
+  for (const auto& bx : boxes) {
+    V3<Real> lo, hi;
+    inflated_box(bx, r, lo, hi);
+    if (!strictly_inside(x1, lo, hi)) continue;
+    int axis;
+    Real side;
+    nearest_face(x1, lo, hi, axis, side);
+    x1[axis] = side > 0 ? hi[axis] : lo[axis];
+    if (v1[axis] * side < 0) v1[axis] = 0;
+  }
   mo.x1 = x1;
   mo.v1 = v1;
 }
 
 template void resolve_collider_impacts<float>(ParticleMotion<float>&, float, float, const std::vector<Plane>&,
-                                              const std::vector<Sphere>&);
+                                              const std::vector<Sphere>&, const std::vector<Box>&);
 template void resolve_collider_impacts<double>(ParticleMotion<double>&, double, double, const std::vector<Plane>&,
-                                               const std::vector<Sphere>&);
+                                               const std::vector<Sphere>&, const std::vector<Box>&);
 
 }  // namespace drape::reference

@@ -20,9 +20,10 @@ struct ParticleMotion {
 };
 
 // Resolves up to a few successive impacts within one step of length dt for a particle of
-// radius r; writes the corrected end state into motion.x1 / motion.v1.
+// radius r; writes the corrected end state into motion.x1 / motion.v1. Boxes are solid
+// axis-aligned boxes, inflated by r (square edges: the normal is that of the face hit).
 template <typename Real>
 void resolve_collider_impacts(ParticleMotion<Real>& motion, Real r, Real dt, const std::vector<Plane>& planes,
-                              const std::vector<Sphere>& spheres);
+                              const std::vector<Sphere>& spheres, const std::vector<Box>& boxes = {});
 
 }  // namespace drape::reference

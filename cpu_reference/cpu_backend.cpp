@@ -49,7 +49,39 @@ double chunked_sum(std::int64_t n, Fn&& term) {
   return total;
 }
 
+// Aerodynamic force on one surface triangle, its share for each vertex (a third):
+// f = −drag · area · ((v_rel·n̂) n̂), v_rel = mean vertex velocity − wind. Only the normal
+// component of the relative air flow pushes (the Provot / "cloth in the wind" model): a
+// sheet moving edge-on through still air, or lying in a wind parallel to it, feels none.
+template <typename Real>
+V3<Real> triangle_aero_share(const std::vector<Vec4Of<Real>>& s, std::int64_t n, const SurfaceTriangle& t) {
+  const V3<Real> x0 = xyz(s[t.v[0]]), x1 = xyz(s[t.v[1]]), x2 = xyz(s[t.v[2]]);
+  const V3<Real> cross = (x1 - x0).cross(x2 - x0);
+  const Real twice_area = cross.norm();
+  if (!(twice_area > Real(0))) return V3<Real>::Zero();
+  const V3<Real> normal = cross / twice_area;
+  const V3<Real> wind(Real(t.wind[0]), Real(t.wind[1]), Real(t.wind[2]));
+  const V3<Real> v_rel = (xyz(s[n + t.v[0]]) + xyz(s[n + t.v[1]]) + xyz(s[n + t.v[2]])) / Real(3) - wind;
+  // drag · (twice_area / 2) / 3 per vertex
+  return (-Real(t.drag) * twice_area / Real(6) * v_rel.dot(normal)) * normal;
+}
+
+// The aerodynamic force on slot i: a gather over the triangles it belongs to.
+template <typename Real>
+V3<Real> aero_force(const SystemDesc& desc, const std::vector<Vec4Of<Real>>& s, std::int64_t n, std::int64_t i) {
+  V3<Real> f = V3<Real>::Zero();
+  if (desc.triangle_offsets.empty()) return f;
+  for (std::int64_t k = desc.triangle_offsets[i]; k < desc.triangle_offsets[i + 1]; ++k)
+    f += triangle_aero_share<Real>(s, n, desc.triangles[static_cast<std::size_t>(desc.vertex_triangles[k])]);
+  return f;
+}
+
 }  // namespace
+
+template <typename Real>
+bool CpuBackend<Real>::supports(const std::string& feature) const {
+  return feature == kFeatureBoxes || feature == kFeatureTriangleAero || Backend::supports(feature);
+}
 
 template <typename Real>
 std::string CpuBackend<Real>::device() const {
@@ -187,6 +219,7 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
       const SpringLink& L = desc_.links[static_cast<std::size_t>(k)];
       force += spring_force<Real>(xyz(xi), v, xyz(s[L.other]), xyz(s[n + L.other]), L);
     }
+    force += aero_force<Real>(desc_, s, n, i);
     if (dem_ && i >= desc_.contacts.sortable_begin)
       force += dem_force<Real>({s.data(), n, radius_.data(), &grid_, &desc_.contacts}, i);
     const V3<Real> a = g - drag * v + xi[3] * force;
@@ -197,7 +230,7 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
 
 template <typename Real>
 void CpuBackend<Real>::collide(const DeviceVector& before_vec, DeviceVector& after_vec, double dt) {
-  if (desc_.planes.empty() && desc_.spheres.empty()) return;
+  if (desc_.planes.empty() && desc_.spheres.empty() && desc_.boxes.empty()) return;
   const auto& b = as_cpu<Real>(before_vec).data;
   auto& a = as_cpu<Real>(after_vec).data;
   const std::int64_t n = desc_.capacity;
@@ -205,7 +238,7 @@ void CpuBackend<Real>::collide(const DeviceVector& before_vec, DeviceVector& aft
   for (std::int64_t i = 0; i < n; ++i) {
     if (a[i][3] == Real(0) || a[n + i][3] == Real(0)) continue;  // pinned or dead
     ParticleMotion<Real> mo{xyz(b[i]), xyz(b[n + i]), xyz(a[i]), xyz(a[n + i])};
-    resolve_collider_impacts<Real>(mo, radius_[i], Real(dt), desc_.planes, desc_.spheres);
+    resolve_collider_impacts<Real>(mo, radius_[i], Real(dt), desc_.planes, desc_.spheres, desc_.boxes);
     set_xyz(a[i], mo.x1);
     set_xyz(a[n + i], mo.v1);
   }
@@ -305,7 +338,7 @@ void CpuBackend<Real>::implicit_rhs(const DeviceVector& state_vec, double h, Dev
     if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;
     const Real m = Real(1) / s[i][3];
     const V3<Real> v = xyz(s[n + i]);
-    V3<Real> f = m * (g - drag * v);
+    V3<Real> f = m * (g - drag * v) + aero_force<Real>(desc_, s, n, i);  // aerodynamics: explicit
     for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
       const SpringLink& L = desc_.links[static_cast<std::size_t>(k)];
       const V3<Real> xj = xyz(s[L.other]), vj = xyz(s[n + L.other]);

@@ -16,6 +16,7 @@ class CpuBackend final : public Backend {
   std::string name() const override { return "cpu"; }
   std::string device() const override;
   Precision precision() const override;
+  bool supports(const std::string& feature) const override;
   void initialize(const SystemDesc& desc) override;
 
   std::unique_ptr<DeviceVector> allocate(std::int64_t size) override;

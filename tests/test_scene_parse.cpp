@@ -144,7 +144,7 @@ std::vector<Malformed> malformed_scenes() {
       {"cg iterations zero", with_time(R"("dt": 0.01, "steps": 10, "cg_max_iterations": 0)"),
        "time.cg_max_iterations", "got 0"},
       // top-level values
-      {"unknown top-level key", with(R"("cloth": {})"), "cloth", "unknown key"},
+      {"unknown top-level key", with(R"("metaballs": {})"), "metaballs", "unknown key"},
       {"top-level typo", scene_of({time, R"("partcles": [])"}), "partcles", "did you mean \"particles\"?"},
       {"backend unknown", with(R"("backend": "gpu")"), "backend", "\"gpu\""},
       {"backend wrong case", with(R"("backend": "CPU")"), "backend", "did you mean \"cpu\"?"},

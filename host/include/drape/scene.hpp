@@ -80,6 +80,46 @@ struct Sphere {
   double friction = 0.0;
 };
 
+// An axis-aligned solid box: an obstacle for particles and cloth (backtracking to the
+// time of impact against the box inflated by the particle's radius).
+struct Box {
+  Vec3 center{0, 0, 0};
+  Vec3 half_extents{0.5, 0.5, 0.5};  // > 0
+  double restitution = 0.0;
+  double friction = 0.0;
+};
+
+// Spring parameters of one family of cloth springs (N/m, N·s/m); stiffness 0: none.
+struct ClothSprings {
+  double stiffness = 0.0;
+  double damping = 0.0;
+};
+
+// A cloth: a grid or an OBJ mesh of vertices joined by springs. It is expanded into
+// particles (ids after the declared particles, cloth by cloth, in vertex order: row-major
+// r · cols + c for a grid) and springs before the system is built (pipeline/cloth_builder).
+struct Cloth {
+  // Grid: vertex (r, c) at origin + c·spacing·u + r·spacing·v.
+  std::int64_t rows = 0, cols = 0;  // >= 2 each (grid); 0 for a mesh
+  double spacing = 0.0;
+  Vec3 origin{0, 0, 0}, u{1, 0, 0}, v{0, 0, 1};
+  // Mesh (instead of the grid): vertices and triangles as read from the OBJ file.
+  std::string mesh_path;                             // as written in the scene (for messages)
+  std::vector<Vec3> mesh_vertices;                   // filled by the parser
+  std::vector<std::array<std::int64_t, 3>> mesh_triangles;
+  double total_mass = 0.0;  // kg, spread evenly over the vertices
+  ClothSprings structural, shear, bend;
+  bool bend_diagonal = false;  // also bend springs two apart along the diagonals (grid)
+  std::vector<std::int64_t> pins;  // vertex indices (row-major for a grid)
+  double thickness = 0.0;          // collision radius of each vertex, m
+  Vec3 wind{0, 0, 0};              // m/s, the air's velocity
+  double drag = 0.0;               // aerodynamic coefficient on triangles, kg/(m²·s)
+
+  std::int64_t vertex_count() const {
+    return mesh_path.empty() ? rows * cols : static_cast<std::int64_t>(mesh_vertices.size());
+  }
+};
+
 struct Emitter {
   Vec3 position{0, 0, 0};
   Vec3 direction{0, 1, 0};  // normalised by the parser
@@ -125,8 +165,10 @@ struct Scene {
   std::vector<Spring> springs;
   std::vector<Plane> planes;
   std::vector<Sphere> spheres;
+  std::vector<Box> boxes;
   std::vector<Emitter> emitters;
   ContactSettings contacts;
+  std::vector<Cloth> cloths;  // expanded into particles and springs by the pipeline
 
   // Number of declared (non-emitted) particles.
   std::int64_t declared_particle_count() const {

@@ -34,6 +34,8 @@ struct ParticleSnapshot {
   std::vector<Vec3> positions;
   std::vector<Vec3> velocities;
   std::vector<double> radii;
+  // Cloth surfaces: triangles as triples of indices into the arrays above.
+  std::vector<std::array<std::int64_t, 3>> triangles;
 };
 
 struct SimulationStats {
@@ -52,6 +54,8 @@ struct SimulationStats {
   std::vector<std::pair<std::string, double>> stage_seconds;  // since the last stats() call
   std::int64_t cg_iterations = 0;        // since the last stats() call (implicit Euler)
   double cg_residual = 0.0;              // largest final relative residual since then
+  std::int64_t cg_failures = 0;          // solves since then that stopped at cg_max_iterations
+                                         // above cg_tolerance
 };
 
 class Simulation {

@@ -41,6 +41,20 @@ struct SpringLink {
   double damping = 0.0;
 };
 
+// A surface triangle (cloth) for aerodynamics: vertex slots, the air's velocity and the
+// drag coefficient. Force on the triangle f = −drag · area · ((v_rel·n̂) n̂) with
+// v_rel = (mean vertex velocity) − wind and n̂ its unit normal; a third to each vertex.
+struct SurfaceTriangle {
+  std::array<std::int32_t, 3> v{0, 0, 0};
+  Vec3 wind{0, 0, 0};
+  double drag = 0.0;
+};
+
+// Device features beyond the foundation's (see Backend::supports).
+inline constexpr const char* kFeatureBoxes = "boxes";                  // SystemDesc::boxes in collide()
+inline constexpr const char* kFeatureTriangleAero = "triangle_aero";  // SystemDesc::triangles in derivative()
+                                                                       // and implicit_rhs()
+
 // Sphere–sphere contacts and their broad phase (issue 3), resolved for the device.
 //
 // Slots are laid out [spring/cloth particles][free declared particles][emitter slots].
@@ -102,6 +116,13 @@ struct SystemDesc {
   // per-slot id array on the device from it: spawn() sets a record's id, kill() and
   // kill_ids() set −1, grid_reorder() permutes it with the state; download_ids() reads it.
   std::vector<std::int64_t> slot_id;  // size capacity
+  std::vector<Box> boxes;  // feature "boxes"
+  // Feature "triangle_aero": triangles with drag > 0, and per slot the triangles it is a
+  // vertex of (CSR: triangle_offsets[i] .. triangle_offsets[i+1] into vertex_triangles;
+  // both empty when there are no triangles), so each vertex gathers its share: no atomics.
+  std::vector<SurfaceTriangle> triangles;
+  std::vector<std::int64_t> triangle_offsets;  // size capacity + 1, or empty
+  std::vector<std::int32_t> vertex_triangles;
 };
 
 // A particle to (re)initialise in a slot from emitter `emitter`'s `index`-th emission.
@@ -125,6 +146,21 @@ class Backend {
   virtual std::string name() const = 0;    // "cpu" | "opencl" | "cuda"
   virtual std::string device() const = 0;  // human-readable device name
   virtual Precision precision() const = 0;
+
+  // Whether this backend implements a device feature. The foundation's features
+  // (foundation_features(): every backend has them) default to true, anything newer to
+  // false until the backend says otherwise; the pipeline refuses a scene that needs a
+  // feature its backend lacks (Error BadInput) before initialize().
+  static const std::vector<std::string>& foundation_features() {
+    static const std::vector<std::string> features = {"gravity", "drag",     "springs",        "planes",
+                                                      "spheres", "emitters", "implicit_euler", "adaptive"};
+    return features;
+  }
+  virtual bool supports(const std::string& feature) const {
+    for (const auto& f : foundation_features())
+      if (f == feature) return true;
+    return false;
+  }
 
   // Uploads the static description. Called once before anything else.
   virtual void initialize(const SystemDesc& desc) = 0;
@@ -157,12 +193,14 @@ class Backend {
 
   // ---- physics ---------------------------------------------------------------------
   // deriv = d(state)/dt: positions part = v, velocities part = a(x, v) (gravity, drag,
-  // springs). Zero for pinned and dead slots. deriv.w is unspecified.
+  // springs, triangle aerodynamics with feature "triangle_aero"). Zero for pinned and
+  // dead slots. deriv.w is unspecified.
   virtual void derivative(const DeviceVector& state, DeviceVector& deriv) = 0;
 
   // Resolves collider crossings of each live particle moving from `before` to `after`
   // over one step of length dt, by backtracking to the time of impact (planes, static
-  // spheres; restitution, Coulomb friction). Updates `after` in place.
+  // spheres, boxes with feature "boxes"; restitution, Coulomb friction). Updates `after`
+  // in place.
   virtual void collide(const DeviceVector& before, DeviceVector& after, double dt) = 0;
 
   // Initialise spawned slots from their emitter (counter-based random direction) and
@@ -180,7 +218,8 @@ class Backend {
   // identity (filtered CG). out = A · in.
   virtual void implicit_matvec(const DeviceVector& state, double h, const DeviceVector& in,
                                DeviceVector& out) = 0;
-  // rhs = h (f(x, v) + h K̃ v), zero on pinned and dead slots.
+  // rhs = h (f(x, v) + h K̃ v), zero on pinned and dead slots. f includes the triangle
+  // aerodynamics (explicit: the matrix does not, ERRATA item 7).
   virtual void implicit_rhs(const DeviceVector& state, double h, DeviceVector& rhs) = 0;
   // out = (diagonal 3×3 blocks of A)^-1 · in (block-Jacobi preconditioner); zero on
   // pinned and dead slots.

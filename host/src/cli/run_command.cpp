@@ -74,6 +74,7 @@ FrameData frame_from(const ParticleSnapshot& p, std::int64_t index, std::int64_t
   f.positions = p.positions;
   f.velocities = p.velocities;
   f.radii = p.radii;
+  f.triangles = p.triangles;
   return f;
 }
 
@@ -90,9 +91,19 @@ FrameStats frame_stats_from(const SimulationStats& s, const Scene& scene) {
   f.force_evaluations = s.force_evaluations;
   f.stage_seconds = s.stage_seconds;
   if (scene.time.integrator == Integrator::ImplicitEuler)
-    f.extra = {{"cg_iterations", s.cg_iterations}, {"cg_residual", s.cg_residual}};
+    f.extra = {{"cg_iterations", s.cg_iterations}, {"cg_residual", s.cg_residual}, {"cg_failures", s.cg_failures}};
   if (scene.contacts.enabled) f.extra["contacts"] = s.contacts;  // pairs found by the last broad phase
   return f;
+}
+
+// Once per frame: conjugate gradients that stopped at the iteration limit.
+void warn_cg_failures(const SimulationStats& s, const Scene& scene) {
+  if (s.cg_failures <= 0) return;
+  fmt::print(stderr,
+             "drape: warning: implicit Euler: conjugate gradients did not reach time.cg_tolerance = {:g} within "
+             "time.cg_max_iterations = {} in {} step(s) before t = {:g} s (largest relative residual {:.3g}); "
+             "raise cg_max_iterations or lower time.dt\n",
+             scene.time.cg_tolerance, scene.time.cg_max_iterations, s.cg_failures, s.time, s.cg_residual);
 }
 
 Scene load(const RunArguments& args) {
@@ -132,7 +143,9 @@ class Run {
         if (format != FrameFormat::None) frames.write(frame);
         if (preview) preview->write(frame);
       }
-      stats.add(frame_stats_from(sim.stats(), scene));
+      const SimulationStats st = sim.stats();
+      warn_cg_failures(st, scene);
+      stats.add(frame_stats_from(st, scene));
       stats.flush();
       ++frame_index;
     };

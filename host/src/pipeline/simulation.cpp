@@ -11,6 +11,7 @@
 
 #include "backends/registry.hpp"
 #include "integrators/stepper.hpp"
+#include "pipeline/cloth_builder.hpp"
 #include "pipeline/emission_schedule.hpp"
 #include "pipeline/external_forces.hpp"
 #include "pipeline/stage_timer.hpp"
@@ -22,6 +23,7 @@ struct Simulation::Impl {
   Scene scene;
   std::unique_ptr<Backend> backend;
   SystemLayout layout;
+  ClothSurfaces cloth;  // the cloths, expanded into scene.particles / scene.springs
   std::int64_t n = 0;  // slots
   std::unique_ptr<DeviceVector> state, next, error, half, scratch;
   std::unique_ptr<Stepper> stepper;
@@ -61,6 +63,7 @@ struct Simulation::Impl {
   // Counters.
   StepCounters counters;
   std::int64_t cg_iterations_reported = 0;
+  std::int64_t cg_failures_reported = 0;
   double cg_residual_since_frame = 0.0;
 
   Vec3 box_center{0, 0, 0};
@@ -71,8 +74,15 @@ struct Simulation::Impl {
         backend(create_backend(opts.backend.value_or(s.backend), opts.precision.value_or(s.precision))),
         timer(*backend) {
     stop_when_unstable = opts.stop_when_unstable;
+    cloth = expand_cloths(scene);
     layout = build_system(scene, backend->precision());
     n = layout.capacity;
+    if (!cloth.empty()) {
+      // Slots of the declared ids (cloth vertices among them): = id without contacts;
+      // with contacts spring ends come first (system_builder.hpp).
+      attach_cloth_aerodynamics(cloth, layout.slot_of_id, layout.desc);
+    }
+    refuse_unsupported_features();
     backend->initialize(layout.desc);
     state = backend->allocate(2 * n);
     next = backend->allocate(2 * n);
@@ -89,7 +99,7 @@ struct Simulation::Impl {
     StepperOptions so;
     so.integrator = scene.time.integrator;
     so.size = 2 * n;
-    so.velocity_dependent_forces = has_velocity_dependent_forces(scene);
+    so.velocity_dependent_forces = has_velocity_dependent_forces(scene) || !layout.desc.triangles.empty();
     so.cg_tolerance = scene.time.cg_tolerance;
     so.cg_max_iterations = scene.time.cg_max_iterations;
     stepper = std::make_unique<Stepper>(*backend, so);
@@ -104,7 +114,7 @@ struct Simulation::Impl {
       id_radius.push_back(layout.desc.radius[slot]);
     }
     has_emitters = !scene.emitters.empty();
-    has_colliders = !scene.planes.empty() || !scene.spheres.empty();
+    has_colliders = !scene.planes.empty() || !scene.spheres.empty() || !scene.boxes.empty();
     if (has_emitters)
       emission = std::make_unique<EmissionSchedule>(scene.emitters, layout.declared, layout.declared, !contacts);
 
@@ -136,6 +146,17 @@ struct Simulation::Impl {
       run_broad_phase();
       last_contacts = backend->count_contacts(*state, nullptr);
     }
+  }
+
+  // Device features beyond the foundation's that this scene needs (Backend::supports).
+  void refuse_unsupported_features() const {
+    std::vector<const char*> needed;
+    if (!layout.desc.boxes.empty()) needed.push_back(kFeatureBoxes);
+    if (!layout.desc.triangles.empty()) needed.push_back(kFeatureTriangleAero);
+    for (const char* feature : needed)
+      if (!backend->supports(feature))
+        throw Error(ExitCode::BadInput, fmt::format("backend {} does not support {} yet; use --backend cpu",
+                                                    backend->name(), feature));
   }
 
   // ---- contacts: slots reordered by the broad phase ---------------------------------
@@ -409,12 +430,18 @@ std::vector<std::string> Simulation::stage_list() const {
   std::string forces = "gravity";
   if (s.drag != 0.0) forces += ", drag";
   if (!s.springs.empty()) forces += fmt::format(", {} spring(s) (per-vertex gather)", s.springs.size());
+  if (!impl_->cloth.empty())
+    forces += fmt::format(" of which {} cloth(s) with {} vertices, {} triangle(s)", impl_->cloth.cloths.size(),
+                          impl_->cloth.vertex_count, impl_->cloth.triangles.size());
+  if (!impl_->layout.desc.triangles.empty())
+    forces += fmt::format(", aerodynamic drag and wind on {} triangle(s) (per-vertex gather)",
+                          impl_->layout.desc.triangles.size());
   std::string scheme = to_string(s.time.integrator);
   if (s.time.adaptive.enabled) scheme += fmt::format(", adaptive {} tol {:g}", to_string(s.time.adaptive.method), s.time.adaptive.tolerance);
   stages.push_back(fmt::format("integrate: {} (forces: {})", scheme, forces));
-  if (!s.planes.empty() || !s.spheres.empty())
-    stages.push_back(fmt::format("collide: {} plane(s), {} sphere(s), backtracking to the time of impact",
-                                 s.planes.size(), s.spheres.size()));
+  if (!s.planes.empty() || !s.spheres.empty() || !s.boxes.empty())
+    stages.push_back(fmt::format("collide: {} plane(s), {} sphere(s), {} box(es), backtracking to the time of impact",
+                                 s.planes.size(), s.spheres.size(), s.boxes.size()));
   if (s.contacts.enabled) {
     const ContactDesc& c = impl_->layout.desc.contacts;
     const std::int64_t m = impl_->n - c.sortable_begin;
@@ -454,6 +481,14 @@ ParticleSnapshot Simulation::particles() const {
     snap.positions.push_back({x[0], x[1], x[2]});
     snap.velocities.push_back({v[0], v[1], v[2]});
     snap.radii.push_back(impl_->layout.desc.radius[static_cast<std::size_t>(s)]);
+  }
+  // Cloth surfaces: vertex ids -> indices into the arrays above (cloth vertices never die).
+  snap.triangles.reserve(impl_->cloth.triangles.size());
+  for (const auto& tri : impl_->cloth.triangles) {
+    std::array<std::int64_t, 3> t{};
+    for (int k = 0; k < 3; ++k)
+      t[k] = std::lower_bound(snap.ids.begin(), snap.ids.end(), tri[k]) - snap.ids.begin();
+    snap.triangles.push_back(t);
   }
   return snap;
 }
@@ -496,6 +531,8 @@ SimulationStats Simulation::stats() {
   m.cg_iterations_reported = m.counters.cg_iterations;
   st.cg_residual = m.counters.cg_residual;
   m.counters.cg_residual = 0.0;
+  st.cg_failures = m.counters.cg_failures - m.cg_failures_reported;
+  m.cg_failures_reported = m.counters.cg_failures;
   return st;
 }
 

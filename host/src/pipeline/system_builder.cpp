@@ -85,6 +85,7 @@ SystemLayout build_system(const Scene& scene, Precision precision) {
   d.drag = scene.drag;
   d.planes = scene.planes;
   d.spheres = scene.spheres;
+  d.boxes = scene.boxes;
   d.emitters = scene.emitters;
   d.radius.assign(n, 0.0);
   out.slot_mass.assign(n, 0.0);

@@ -68,6 +68,8 @@ constexpr TopLevelKey kTopLevelKeys[] = {
     {"spheres", false, scene_sections::parse_spheres},
     {"emitters", false, scene_sections::parse_emitters},
     {"contacts", false, scene_sections::parse_contacts},
+    {"boxes", false, scene_sections::parse_boxes},
+    {"cloth", false, scene_sections::parse_cloth},
 };
 
 std::vector<std::string> top_level_key_names() {
@@ -79,20 +81,21 @@ std::vector<std::string> top_level_key_names() {
 // ---- checks across sections -----------------------------------------------------------
 
 void check_whole_scene(const Scene& scene) {
-  if (scene.particles.empty() && scene.emitters.empty()) {
+  if (scene.particles.empty() && scene.emitters.empty() && scene.cloths.empty()) {
     scene_json::fail("particles", "the scene has no particles and no emitters");
   }
   std::int64_t emitted = 0;  // each emitter is <= kMaxParticles and there are <= kMaxEmitters: no overflow
   for (const Emitter& emitter : scene.emitters) emitted += emitter.max_particles;
-  const std::int64_t declared = scene.declared_particle_count();
+  std::int64_t declared = scene.declared_particle_count();
+  for (const Cloth& cloth : scene.cloths) declared += cloth.vertex_count();  // <= kMaxParticles (parse_cloth)
   if (declared + emitted > kMaxParticles) {
     scene_json::fail("emitters", fmt::format("the scene would hold up to {} particles ({} declared + {} from "
                                              "emitters' max_particles), over the limit of {}",
                                              declared + emitted, declared, emitted, kMaxParticles));
   }
-  const auto colliders = static_cast<std::int64_t>(scene.planes.size() + scene.spheres.size());
+  const auto colliders = static_cast<std::int64_t>(scene.planes.size() + scene.spheres.size() + scene.boxes.size());
   if (colliders > kMaxColliders) {
-    scene_json::fail("spheres", fmt::format("the scene has {} colliders (planes and spheres), over the limit of {}",
+    scene_json::fail("spheres", fmt::format("the scene has {} colliders (planes, spheres and boxes), over the limit of {}",
                                             colliders, kMaxColliders));
   }
 }

@@ -26,5 +26,8 @@ void parse_planes(const scene_json::Node& value, const SceneContext& context, Sc
 void parse_spheres(const scene_json::Node& value, const SceneContext& context, Scene& scene);
 void parse_emitters(const scene_json::Node& value, const SceneContext& context, Scene& scene);
 void parse_contacts(const scene_json::Node& value, const SceneContext& context, Scene& scene);
+void parse_boxes(const scene_json::Node& value, const SceneContext& context, Scene& scene);
+// Cloth vertices take the ids after the declared particles: call after parse_particles.
+void parse_cloth(const scene_json::Node& value, const SceneContext& context, Scene& scene);
 
 }  // namespace drape::scene_sections

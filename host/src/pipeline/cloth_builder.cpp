@@ -1,0 +1,198 @@
+#include "pipeline/cloth_builder.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <utility>
+
+#include "drape/error.hpp"
+
+namespace drape {
+namespace {
+
+[[noreturn]] void bad_cloth(std::size_t k, const std::string& what) {
+  throw Error(ExitCode::BadInput, fmt::format("cloth[{}]: {}", k, what));
+}
+
+void check_cloth(const Cloth& c, std::size_t k) {
+  const bool grid = c.mesh_path.empty() && c.mesh_vertices.empty();
+  if (grid) {
+    if (c.rows < 2 || c.cols < 2) bad_cloth(k, fmt::format("a grid needs rows, cols >= 2, got {} x {}", c.rows, c.cols));
+    if (!(c.spacing > 0.0)) bad_cloth(k, "grid spacing must be > 0");
+  } else if (c.mesh_triangles.empty()) {
+    bad_cloth(k, "a mesh needs triangles");
+  }
+  const std::int64_t count = grid ? c.rows * c.cols : static_cast<std::int64_t>(c.mesh_vertices.size());
+  if (!(c.total_mass > 0.0)) bad_cloth(k, "total_mass must be > 0");
+  for (auto p : c.pins)
+    if (p < 0 || p >= count) bad_cloth(k, fmt::format("pin {} is not a vertex (the cloth has {})", p, count));
+  for (const auto& t : c.mesh_triangles)
+    for (auto v : t)
+      if (v < 0 || v >= count) bad_cloth(k, fmt::format("a triangle refers to vertex {} (the cloth has {})", v, count));
+}
+
+// Vertex positions of one cloth, in vertex order.
+std::vector<Vec3> cloth_positions(const Cloth& c) {
+  if (!c.mesh_vertices.empty() || !c.mesh_path.empty()) return c.mesh_vertices;
+  std::vector<Vec3> x;
+  x.reserve(static_cast<std::size_t>(c.rows * c.cols));
+  for (std::int64_t r = 0; r < c.rows; ++r)
+    for (std::int64_t col = 0; col < c.cols; ++col) {
+      Vec3 p;
+      for (int d = 0; d < 3; ++d)
+        p[d] = c.origin[d] + double(col) * c.spacing * c.u[d] + double(r) * c.spacing * c.v[d];
+      x.push_back(p);
+    }
+  return x;
+}
+
+void add_spring(Scene& scene, std::int64_t a, std::int64_t b, const ClothSprings& s) {
+  Spring sp;
+  sp.a = a;
+  sp.b = b;
+  sp.stiffness = s.stiffness;
+  sp.damping = s.damping;
+  scene.springs.push_back(sp);
+}
+
+bool has_family(const ClothSprings& s) { return s.stiffness > 0.0 || s.damping > 0.0; }
+
+void grid_springs(const Cloth& c, std::int64_t base, Scene& scene) {
+  const std::int64_t R = c.rows, C = c.cols;
+  auto id = [&](std::int64_t r, std::int64_t col) { return base + r * C + col; };
+  // Ordered by the first end (row-major), so the CSR lists come out in a regular order.
+  for (std::int64_t r = 0; r < R; ++r)
+    for (std::int64_t col = 0; col < C; ++col) {
+      if (has_family(c.structural)) {
+        if (col + 1 < C) add_spring(scene, id(r, col), id(r, col + 1), c.structural);
+        if (r + 1 < R) add_spring(scene, id(r, col), id(r + 1, col), c.structural);
+      }
+      if (has_family(c.shear) && r + 1 < R && col + 1 < C) {
+        add_spring(scene, id(r, col), id(r + 1, col + 1), c.shear);
+        add_spring(scene, id(r, col + 1), id(r + 1, col), c.shear);
+      }
+      if (has_family(c.bend)) {
+        if (col + 2 < C) add_spring(scene, id(r, col), id(r, col + 2), c.bend);
+        if (r + 2 < R) add_spring(scene, id(r, col), id(r + 2, col), c.bend);
+        if (c.bend_diagonal && r + 2 < R && col + 2 < C) {
+          add_spring(scene, id(r, col), id(r + 2, col + 2), c.bend);
+          add_spring(scene, id(r, col + 2), id(r + 2, col), c.bend);
+        }
+      }
+    }
+}
+
+void grid_triangles(const Cloth& c, std::int64_t base, std::int32_t cloth_index, ClothSurfaces& out) {
+  for (std::int64_t r = 0; r + 1 < c.rows; ++r)
+    for (std::int64_t col = 0; col + 1 < c.cols; ++col) {
+      const std::int64_t a = base + r * c.cols + col, b = a + 1, d = a + c.cols, e = d + 1;
+      out.triangles.push_back({a, b, e});
+      out.triangles.push_back({a, e, d});
+      out.cloth_of_triangle.push_back(cloth_index);
+      out.cloth_of_triangle.push_back(cloth_index);
+    }
+}
+
+void mesh_springs(const Cloth& c, std::int64_t base, Scene& scene) {
+  // Edge (lo, hi) -> opposite vertices of the triangles that share it.
+  std::map<std::pair<std::int64_t, std::int64_t>, std::vector<std::int64_t>> edges;
+  for (const auto& t : c.mesh_triangles)
+    for (int e = 0; e < 3; ++e) {
+      const std::int64_t a = t[e], b = t[(e + 1) % 3], opposite = t[(e + 2) % 3];
+      edges[{std::min(a, b), std::max(a, b)}].push_back(opposite);
+    }
+  if (has_family(c.structural))
+    for (const auto& [edge, opposite] : edges) add_spring(scene, base + edge.first, base + edge.second, c.structural);
+  if (has_family(c.bend)) {
+    std::map<std::pair<std::int64_t, std::int64_t>, bool> bends;
+    for (const auto& [edge, opposite] : edges) {
+      if (opposite.size() != 2 || opposite[0] == opposite[1]) continue;  // boundary or non-manifold edge
+      const auto key = std::make_pair(std::min(opposite[0], opposite[1]), std::max(opposite[0], opposite[1]));
+      if (edges.count(key) || bends.count(key)) continue;  // already joined
+      bends[key] = true;
+      add_spring(scene, base + key.first, base + key.second, c.bend);
+    }
+  }
+}
+
+}  // namespace
+
+ClothSurfaces expand_cloths(Scene& scene) {
+  ClothSurfaces out;
+  if (scene.cloths.empty()) return out;
+  out.cloths = scene.cloths;
+  out.first_id = scene.declared_particle_count();
+  std::int64_t base = out.first_id;
+  for (std::size_t k = 0; k < scene.cloths.size(); ++k) {
+    const Cloth& c = scene.cloths[k];
+    check_cloth(c, k);
+    const std::vector<Vec3> x = cloth_positions(c);
+    const auto count = static_cast<std::int64_t>(x.size());
+    if (base + count > kMaxParticles)
+      bad_cloth(k, fmt::format("the scene would hold {} particles, over the limit of {}", base + count, kMaxParticles));
+    const double mass = c.total_mass / double(count);
+    // Vertices as particle groups: runs of pinned and free vertices, in vertex order.
+    std::vector<bool> pinned(static_cast<std::size_t>(count), false);
+    for (auto p : c.pins) pinned[static_cast<std::size_t>(p)] = true;
+    for (std::int64_t i = 0; i < count;) {
+      std::int64_t j = i;
+      while (j < count && pinned[static_cast<std::size_t>(j)] == pinned[static_cast<std::size_t>(i)]) ++j;
+      ParticleGroup g;
+      g.positions.assign(x.begin() + i, x.begin() + j);
+      g.mass = mass;
+      g.radius = c.thickness;
+      g.pinned = pinned[static_cast<std::size_t>(i)];
+      scene.particles.push_back(std::move(g));
+      i = j;
+    }
+    if (c.mesh_path.empty() && c.mesh_vertices.empty()) {
+      grid_springs(c, base, scene);
+      grid_triangles(c, base, static_cast<std::int32_t>(k), out);
+    } else {
+      mesh_springs(c, base, scene);
+      for (const auto& t : c.mesh_triangles) {
+        out.triangles.push_back({base + t[0], base + t[1], base + t[2]});
+        out.cloth_of_triangle.push_back(static_cast<std::int32_t>(k));
+      }
+    }
+    base += count;
+  }
+  if (static_cast<std::int64_t>(scene.springs.size()) > kMaxSprings)
+    throw Error(ExitCode::BadInput, fmt::format("cloth: {} springs, over the limit of {}", scene.springs.size(), kMaxSprings));
+  out.vertex_count = base - out.first_id;
+  scene.cloths.clear();
+  return out;
+}
+
+void attach_cloth_aerodynamics(const ClothSurfaces& surfaces, const std::vector<std::int64_t>& slot_of_id,
+                               SystemDesc& desc) {
+  desc.triangles.clear();
+  desc.triangle_offsets.clear();
+  desc.vertex_triangles.clear();
+  for (std::size_t t = 0; t < surfaces.triangles.size(); ++t) {
+    const Cloth& c = surfaces.cloths[static_cast<std::size_t>(surfaces.cloth_of_triangle[t])];
+    if (!(c.drag > 0.0)) continue;
+    SurfaceTriangle tri;
+    for (int k = 0; k < 3; ++k)
+      tri.v[k] = static_cast<std::int32_t>(slot_of_id[static_cast<std::size_t>(surfaces.triangles[t][k])]);
+    tri.wind = c.wind;
+    tri.drag = c.drag;
+    desc.triangles.push_back(tri);
+  }
+  if (desc.triangles.empty()) return;
+  const auto n = static_cast<std::size_t>(desc.capacity);
+  std::vector<std::int64_t> count(n + 1, 0);
+  for (const auto& tri : desc.triangles)
+    for (auto v : tri.v) ++count[static_cast<std::size_t>(v) + 1];
+  for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
+  desc.triangle_offsets = count;
+  desc.vertex_triangles.resize(static_cast<std::size_t>(count[n]));
+  std::vector<std::int64_t> fill(count.begin(), count.end() - 1);
+  for (std::size_t t = 0; t < desc.triangles.size(); ++t)
+    for (auto v : desc.triangles[t].v)
+      desc.vertex_triangles[static_cast<std::size_t>(fill[static_cast<std::size_t>(v)]++)] = static_cast<std::int32_t>(t);
+}
+
+}  // namespace drape

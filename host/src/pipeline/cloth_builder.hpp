@@ -1,0 +1,48 @@
+// Cloth becomes particles and springs: each Cloth of a scene is expanded into its vertices
+// (particle ids after the declared particles, cloth by cloth, row-major r · cols + c for
+// a grid, the file's order for a mesh), its springs and its surface triangles.
+//
+// Grid springs (the slides' model): structural to the 4 direct neighbours, shear to the
+// 4 diagonal ones, bend to the 4 vertices two apart along rows and columns (and with
+// "diagonal": true also the 4 two apart along the diagonals: the slides' 8). Mesh
+// springs: structural on every edge, bend across every interior edge (shared by exactly
+// two triangles) between the two opposite vertices. Rest lengths are the initial
+// distances. Each vertex weighs total_mass / vertex count; pinned vertices get inverse
+// mass 0; the collision radius of a vertex is the cloth's thickness.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "backends/backend.hpp"
+#include "drape/scene.hpp"
+
+namespace drape {
+
+struct ClothSurfaces {
+  // Every cloth triangle as particle ids (two per grid quad, oriented along u × v; a
+  // mesh's faces as in the file), and the cloth it belongs to.
+  std::vector<std::array<std::int64_t, 3>> triangles;
+  std::vector<std::int32_t> cloth_of_triangle;
+  std::vector<Cloth> cloths;  // the cloths as given (wind, drag, thickness ...)
+  std::int64_t first_id = 0;  // id of the first cloth vertex
+  std::int64_t vertex_count = 0;
+  bool empty() const { return cloths.empty(); }
+};
+
+// Appends the cloths' vertices (as particle groups) and springs to `scene` and clears
+// scene.cloths, so that a scene built from it does not expand them twice. Throws
+// Error(BadInput) on a cloth a host program built inconsistently (the parser checks the
+// same things for JSON scenes).
+ClothSurfaces expand_cloths(Scene& scene);
+
+// Fills the aerodynamic triangles (those of cloths with drag > 0) and the per-vertex
+// triangle lists (CSR) of `desc`, mapping particle ids to slots by `slot_of_id`.
+void attach_cloth_aerodynamics(const ClothSurfaces& surfaces, const std::vector<std::int64_t>& slot_of_id,
+                               SystemDesc& desc);
+
+// Grid vertex index of (r, c).
+inline std::int64_t grid_vertex(const Cloth& cloth, std::int64_t r, std::int64_t c) { return r * cloth.cols + c; }
+
+}  // namespace drape
