@@ -1,8 +1,11 @@
 // Every Backend operation of the device backends (opencl, cuda), in each precision,
 // against the cpu reference of the same precision on random states: a few thousand
 // slots with pinned (x.w = 0) and dead (v.w = 0) ones, random springs (CSR, some
-// compressed, one with coincident ends), planes and spheres crossed at high speed, and
-// emitters. Tolerances (per component, relative to max(|a|, |b|, 1e-6 · max|reference|)):
+// compressed, one with coincident ends), planes, spheres and boxes crossed at high speed,
+// emitters, per-slot ids and aerodynamic triangles; then the broad phase and contacts
+// (grid, hashed grid, brute force; dem and impulse) on random piles: all in one cell,
+// negative coordinates, 1e4 offsets, a tiny hash table (collisions), clamped grid borders.
+// Tolerances (per component, relative to max(|a|, |b|, 1e-6 · max|reference|)):
 //   float64: 1e-10   (the kernels evaluate the oracle's formulas in its order; measured
 //                     differences are a few ulp)
 //   float32: 1e-4
@@ -10,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -163,6 +167,39 @@ SystemDesc random_system(Precision p) {
   e2.radius = 0.1;
   e2.seed = 0xDEADBEEFCAFEull;
   d.emitters = {e1, e2};
+  Box b1;
+  b1.center = {-0.6, -0.4, 0.5};
+  b1.half_extents = {0.5, 0.3, 0.4};
+  b1.restitution = 0.7;
+  b1.friction = 0.2;
+  Box b2;
+  b2.center = {0.9, 1.1, -0.9};
+  b2.half_extents = {0.2, 0.6, 0.25};
+  b2.restitution = 0.0;
+  b2.friction = 0.6;
+  d.boxes = {b1, b2};
+  // Ids: most slots i -> 3 i + 7, some unused (-1).
+  d.slot_id.resize(kSlots);
+  for (std::int64_t i = 0; i < kSlots; ++i) d.slot_id[i] = i % 11 == 5 ? -1 : 3 * i + 7;
+  // Aerodynamic triangles over nearby slots (some degenerate: the coincident slots 0, 1).
+  d.triangles.push_back({{0, 1, 2}, {1.0, 0.0, 0.0}, 0.5});
+  for (std::int32_t t = 0; t < 600; ++t) {
+    const std::int32_t a = static_cast<std::int32_t>(u(rng) * (kSlots - 40));
+    SurfaceTriangle tri;
+    tri.v = {a, a + 1 + static_cast<std::int32_t>(u(rng) * 19), a + 20 + static_cast<std::int32_t>(u(rng) * 19)};
+    tri.wind = {3.0 * u(rng), -1.0, 2.0 * u(rng) - 1.0};
+    tri.drag = 0.1 + 2.0 * u(rng);
+    d.triangles.push_back(tri);
+  }
+  std::vector<std::int64_t> toff(kSlots + 1, 0);
+  for (const auto& t : d.triangles)
+    for (int k = 0; k < 3; ++k) ++toff[t.v[k] + 1];
+  for (std::int64_t i = 0; i < kSlots; ++i) toff[i + 1] += toff[i];
+  d.triangle_offsets = toff;
+  d.vertex_triangles.resize(static_cast<std::size_t>(toff[kSlots]));
+  std::vector<std::int64_t> tfill(toff.begin(), toff.end() - 1);
+  for (std::size_t t = 0; t < d.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) d.vertex_triangles[static_cast<std::size_t>(tfill[d.triangles[t].v[k]]++)] = static_cast<std::int32_t>(t);
   return d;
 }
 
@@ -264,6 +301,10 @@ class BackendOps : public ::testing::TestWithParam<OpsCase> {
 
 TEST_P(BackendOps, ReportsItself) {
   EXPECT_EQ(dev_->name(), GetParam().kind == BackendKind::Cuda ? "cuda" : "opencl");
+  EXPECT_TRUE(dev_->supports(kFeatureBoxes));
+  EXPECT_TRUE(dev_->supports(kFeatureTriangleAero));
+  EXPECT_TRUE(dev_->supports("springs"));
+  EXPECT_FALSE(dev_->supports("no_such_feature"));
   EXPECT_EQ(dev_->precision(), GetParam().precision);
   EXPECT_FALSE(dev_->device().empty());
   std::printf("    device: %s\n", dev_->device().c_str());
@@ -392,8 +433,9 @@ TEST_P(BackendOps, SpawnKillThenCollideWithNewRadii) {
   Both s = make(init);
   std::vector<SpawnRecord> rec;
   for (std::int32_t k = 0; k < 300; ++k)
-    rec.push_back({static_cast<std::int32_t>((k * 7 + 3) % kSlots), k % 2, static_cast<std::uint64_t>(k) * 977u + (k % 3 == 0 ? (1ull << 33) : 0)});
-  rec.push_back({10, 0, 5});  // slot 10 again: the last record wins
+    rec.push_back({static_cast<std::int32_t>((k * 7 + 3) % kSlots), k % 2, static_cast<std::uint64_t>(k) * 977u + (k % 3 == 0 ? (1ull << 33) : 0),
+                   100000 + k});
+  rec.push_back({10, 0, 5, 777777});  // slot 10 again: the last record wins
   dev_->spawn(*s.dev, rec);
   ref_->spawn(*s.ref, rec);
   diff(s, "spawn");
@@ -401,14 +443,22 @@ TEST_P(BackendOps, SpawnKillThenCollideWithNewRadii) {
   dev_->kill(*s.dev, dead);
   ref_->kill(*s.ref, dead);
   diff(s, "kill");
+  std::vector<std::int64_t> ids_dev, ids_ref;
+  dev_->download_ids(ids_dev);
+  ref_->download_ids(ids_ref);
+  EXPECT_EQ(ids_dev, ids_ref) << "ids after spawn and kill";
+  EXPECT_EQ(ids_dev[10], -1);
+  EXPECT_EQ(ids_dev[24], 100003);
   // Spawn also sets the slot's radius: check it through a collision with the floor.
   std::vector<Real4> st;
   ref_->download(*s.ref, st);
   std::vector<Real4> after = st;
   for (std::int64_t i = 0; i < kSlots; ++i) after[i][1] -= 3.0;  // everything drops through the floor
-  Both a = make(after);
-  dev_->collide(*s.dev, *a.dev, 0.1);
-  ref_->collide(*s.ref, *a.ref, 0.1);
+  // The same `before` on both (the reference's spawn result): the device's own spawn
+  // differs by float32 trig ulps, which a box face choice can amplify past the tolerance.
+  Both a = make(after), b = make(st);
+  dev_->collide(*b.dev, *a.dev, 0.1);
+  ref_->collide(*b.ref, *a.ref, 0.1);
   diff(a, "collide_after_spawn");
 }
 
@@ -464,6 +514,79 @@ TEST_P(BackendOps, ImplicitOperators) {
   diff(s2, "implicit_update");
 }
 
+TEST_P(BackendOps, IdsDownloadAndKillIds) {
+  std::vector<std::int64_t> a, b;
+  dev_->download_ids(a);
+  ref_->download_ids(b);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a, desc_.slot_id);
+  Both s = make(random_state(81));
+  // ids of live, dead and unused slots, one that no slot has, ascending
+  std::vector<std::int64_t> kill = {7, 3 * 5 + 7, 3 * 16 + 7, 3 * 100 + 7, 3 * 2499 + 7, 8, 1000000};
+  for (std::int64_t i = 200; i < 900; i += 7) kill.push_back(3 * i + 7);
+  std::sort(kill.begin(), kill.end());
+  kill.erase(std::unique(kill.begin(), kill.end()), kill.end());
+  dev_->kill_ids(*s.dev, kill);
+  ref_->kill_ids(*s.ref, kill);
+  diff(s, "kill_ids");
+  dev_->download_ids(a);
+  ref_->download_ids(b);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a[0], -1);
+  dev_->kill_ids(*s.dev, {});  // nothing to do
+  dev_->download_ids(a);
+  EXPECT_EQ(a, b);
+}
+
+TEST_P(BackendOps, BoxesAlone) {
+  // Only boxes (the early exit must not skip them), particles aimed into them fast.
+  SystemDesc d = desc_;
+  d.planes.clear();
+  d.spheres.clear();
+  dev_->initialize(d);
+  ref_->initialize(d);
+  const double dt = 0.05;
+  std::vector<Real4> before = random_state(91);
+  std::vector<Real4> after = before;
+  for (std::int64_t i = 0; i < kSlots; ++i) {
+    // aim at box 1's centre: from anywhere, straight through within the step
+    const double target[3] = {-0.6, -0.4, 0.5};
+    for (int k = 0; k < 3; ++k) {
+      const double v = (target[k] - before[i][k]) / dt * (i % 3 == 0 ? 2.0 : 0.7);
+      before[kSlots + i][k] = v;
+      after[kSlots + i][k] = v + dt * d.gravity[k];
+      after[i][k] = before[i][k] + dt * after[kSlots + i][k];
+    }
+  }
+  Both b = make(before), a = make(after);
+  dev_->collide(*b.dev, *a.dev, dt);
+  ref_->collide(*b.ref, *a.ref, dt);
+  diff(a, "collide_boxes");
+  std::vector<Real4> got;
+  dev_->download(*a.dev, got);
+  int moved = 0;
+  for (std::int64_t i = 0; i < 2 * kSlots; ++i) moved += got[i] != after[i];
+  EXPECT_GT(moved, 1000);
+}
+
+TEST_P(BackendOps, TriangleAerodynamicsAlone) {
+  // Springs off: the derivative's force is the aerodynamic gather only.
+  SystemDesc d = desc_;
+  d.link_offsets.assign(kSlots + 1, 0);
+  d.links.clear();
+  dev_->initialize(d);
+  ref_->initialize(d);
+  Both s = make(random_state(92));
+  Both dd = make_empty(2 * kSlots);
+  dev_->derivative(*s.dev, *dd.dev);
+  ref_->derivative(*s.ref, *dd.ref);
+  diff(dd, "derivative_aero", 3);
+  Both rhs = make_empty(kSlots);
+  dev_->implicit_rhs(*s.dev, 0.01, *rhs.dev);
+  ref_->implicit_rhs(*s.ref, 0.01, *rhs.ref);
+  diff(rhs, "implicit_rhs_aero");
+}
+
 TEST_P(BackendOps, ElementwiseRepeatBitwise) {
   Both s = make(random_state(71));
   Both d1 = make_empty(2 * kSlots), d2 = make_empty(2 * kSlots);
@@ -477,6 +600,285 @@ TEST_P(BackendOps, ElementwiseRepeatBitwise) {
 
 INSTANTIATE_TEST_SUITE_P(Devices, BackendOps, ::testing::ValuesIn(ops_cases()), ops_case_name);
 GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(BackendOps);
+
+// ---- broad phase and contacts ---------------------------------------------------------
+
+// Where the sortable particles are.
+enum class Pile { Random, OneCell, Negative, FarOffset };
+const char* pile_name(Pile p) {
+  switch (p) {
+    case Pile::Random: return "random";
+    case Pile::OneCell: return "one_cell";
+    case Pile::Negative: return "negative";
+    case Pile::FarOffset: return "offset_1e4";
+  }
+  return "?";
+}
+
+constexpr std::int64_t kChain = 64;   // spring slots [0, kChain): not sortable
+constexpr std::int64_t kPile = 1500;  // sortable slots
+constexpr std::int64_t kContactSlots = kChain + kPile;
+
+struct ContactCase {
+  const char* name;
+  BroadPhase broad;
+  ContactModel model;
+  Pile pile;
+  std::int64_t hash_table = 0;          // 0: next_pow2(2 m)
+  std::array<std::int64_t, 3> dims{0, 0, 0};  // Grid: 0 = cover the pile
+};
+
+std::int64_t next_pow2(std::int64_t v) {
+  std::int64_t p = 1;
+  while (p < v) p <<= 1;
+  return p;
+}
+
+// A chain of springs and a pile of spheres of radius 0.02..0.05 (cell 0.1001), ~8% dead and
+// ~5% pinned, ids 5 k + 1. Returns the state too.
+SystemDesc contact_system(Precision p, const ContactCase& cc, std::vector<Real4>& state) {
+  std::mt19937_64 rng(777 + static_cast<int>(cc.pile) * 13 + static_cast<int>(cc.broad));
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  SystemDesc d;
+  d.precision = p;
+  d.capacity = kContactSlots;
+  d.gravity = {0.0, -9.81, 0.0};
+  d.drag = 0.05;
+  d.radius.resize(kContactSlots);
+  d.slot_id.resize(kContactSlots);
+  for (std::int64_t i = 0; i < kContactSlots; ++i) {
+    d.radius[i] = i < kChain ? 0.03 : 0.02 + 0.03 * u01(rng);
+    d.slot_id[i] = 5 * i + 1;
+  }
+  d.link_offsets.assign(kContactSlots + 1, 0);
+  for (std::int64_t i = 0; i < kChain; ++i) {
+    d.link_offsets[i + 1] = d.link_offsets[i];
+    if (i > 0) d.links.push_back({static_cast<std::int32_t>(i - 1), 0.05, 500.0, 0.5}), ++d.link_offsets[i + 1];
+    if (i + 1 < kChain) d.links.push_back({static_cast<std::int32_t>(i + 1), 0.05, 500.0, 0.5}), ++d.link_offsets[i + 1];
+  }
+  for (std::int64_t i = kChain; i < kContactSlots; ++i) d.link_offsets[i + 1] = d.link_offsets[i];
+  ContactDesc& c = d.contacts;
+  c.enabled = true;
+  c.model = cc.model;
+  c.broad_phase = cc.broad;
+  c.restitution = 0.6;
+  c.friction = 0.3;
+  c.stiffness = 2e4;
+  c.damping = 5.0;
+  c.iterations = 4;
+  c.cell_size = 0.1001;
+  c.sortable_begin = kChain;
+  // The pile.
+  Vec3 center{0.31, 0.52, -0.17};
+  double side = 0.85;
+  if (cc.pile == Pile::OneCell) center = {0.05, 0.05, 0.05}, side = 0.09;  // inside cell (0, 0, 0)
+  if (cc.pile == Pile::Negative) center = {-5.3, -2.7, -9.1};
+  if (cc.pile == Pile::FarOffset) center = {1e4, -1e4, 1e4 + 0.37};
+  state.assign(2 * kContactSlots, Real4{0, 0, 0, 0});
+  for (std::int64_t i = 0; i < kContactSlots; ++i) {
+    const double r = u01(rng);
+    const bool sortable = i >= kChain;
+    const bool dead = sortable && r < 0.08, pinned = sortable && r >= 0.08 && r < 0.13;
+    for (int k = 0; k < 3; ++k) state[i][k] = sortable ? center[k] + side * (u01(rng) - 0.5) : 0.05 * i * (k == 0);
+    state[i][3] = pinned ? 0.0 : 0.5 + 2.0 * u01(rng);
+    for (int k = 0; k < 3; ++k) state[kContactSlots + i][k] = 0.8 * (u01(rng) - 0.5);
+    state[kContactSlots + i][3] = dead ? 0.0 : 1.0;
+  }
+  // Two coincident live spheres (no DEM force; the impulse model's fallback normal).
+  state[kChain + 10] = state[kChain + 11];
+  state[kChain + 10][3] = state[kChain + 11][3] = 1.0;
+  state[kContactSlots + kChain + 10][3] = state[kContactSlots + kChain + 11][3] = 1.0;
+  const std::int64_t m = kPile;
+  c.hash_table_size = cc.hash_table ? cc.hash_table : next_pow2(2 * m);
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (std::int64_t i = kChain; i < kContactSlots; ++i)
+    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], state[i][k]), hi[k] = std::max(hi[k], state[i][k]);
+  if (cc.broad == BroadPhase::Grid) {
+    for (int k = 0; k < 3; ++k) {
+      c.grid_origin[k] = lo[k];
+      c.grid_dims[k] = cc.dims[k] ? cc.dims[k] : static_cast<std::int64_t>((hi[k] - lo[k]) / c.cell_size) + 1;
+    }
+  } else {
+    c.grid_origin = {0.0, 0.0, 0.0};
+  }
+  return d;
+}
+
+class BackendContacts : public ::testing::TestWithParam<OpsCase> {
+ protected:
+  void SetUp() override {
+    const std::string why = unavailable(GetParam().kind);
+    if (!why.empty()) GTEST_SKIP() << "not available here: " << why;
+    try {
+      dev_ = make_device_backend(GetParam().kind, GetParam().precision);
+    } catch (const Error& e) {
+      if (std::string(e.what()).find("float64") != std::string::npos) GTEST_SKIP() << e.what();
+      throw;
+    }
+    ref_ = make_cpu_backend(GetParam().precision);
+    brute_ = make_cpu_backend(GetParam().precision);
+    tol_ = GetParam().precision == Precision::Float64 ? 1e-10 : 1e-4;
+  }
+
+  struct Both {
+    std::unique_ptr<DeviceVector> dev, ref;
+  };
+  Both make(const std::vector<Real4>& v) {
+    Both b{dev_->allocate(static_cast<std::int64_t>(v.size())), ref_->allocate(static_cast<std::int64_t>(v.size()))};
+    dev_->upload(*b.dev, v);
+    ref_->upload(*b.ref, v);
+    return b;
+  }
+  double diff(const Both& b, const std::string& what, int comps = 4, double tol = -1) {
+    std::vector<Real4> g, r;
+    dev_->download(*b.dev, g);
+    ref_->download(*b.ref, r);
+    const double d = max_rel_diff(g, r, comps);
+    EXPECT_LE(d, tol < 0 ? tol_ : tol) << what << ": device differs from the cpu reference";
+    std::printf("    %-40s max rel diff %.3g\n", what.c_str(), d);
+    return d;
+  }
+  void expect_same_ids(const std::string& what) {
+    std::vector<std::int64_t> a, b;
+    dev_->download_ids(a);
+    ref_->download_ids(b);
+    EXPECT_EQ(a, b) << what << ": ids differ";
+  }
+
+  // The whole pipeline of ops for one case, device against the cpu reference.
+  void run_case(const ContactCase& cc) {
+    SCOPED_TRACE(cc.name);
+    std::vector<Real4> st;
+    const SystemDesc d = contact_system(GetParam().precision, cc, st);
+    dev_->initialize(d);
+    ref_->initialize(d);
+    SystemDesc db = d;
+    db.contacts.broad_phase = BroadPhase::BruteForce;
+    brute_->initialize(db);
+    const std::string tag = std::string(cc.name) + ": ";
+
+    Both s = make(st);
+    // The op-by-op broad phase (as broad_phase() runs it), then the state, ids, counts.
+    dev_->grid_keys(*s.dev);
+    ref_->grid_keys(*s.ref);
+    dev_->grid_sort();
+    ref_->grid_sort();
+    dev_->grid_cells();
+    ref_->grid_cells();
+    dev_->grid_reorder(*s.dev);
+    ref_->grid_reorder(*s.ref);
+    diff(s, tag + "broad_phase (reordered state)", 4, 0.0);
+    expect_same_ids(tag + "broad_phase");
+
+    std::vector<std::array<std::int64_t, 2>> pd, pr, pb;
+    const std::int64_t nd = dev_->count_contacts(*s.dev, &pd);
+    const std::int64_t nr = ref_->count_contacts(*s.ref, &pr);
+    EXPECT_EQ(nd, nr) << tag << "contact count";
+    EXPECT_EQ(pd, pr) << tag << "contact pairs";
+    EXPECT_EQ(dev_->count_contacts(*s.dev, nullptr), nd);
+    EXPECT_GT(nd, 50) << tag << "the pile should have contacts";
+    // The grid against brute force (on the original slot order: pairs are ids).
+    Both sb{nullptr, brute_->allocate(2 * kContactSlots)};
+    brute_->upload(*sb.ref, st);
+    brute_->count_contacts(*sb.ref, &pb);
+    EXPECT_EQ(pd, pb) << tag << "grid contacts differ from brute force";
+    std::printf("    %-40s %lld contacts\n", (tag + "count_contacts").c_str(), static_cast<long long>(nd));
+
+    // Stage states move a little after the broad phase: the build-time cells still hold.
+    std::vector<Real4> moved;
+    ref_->download(*s.ref, moved);
+    std::mt19937_64 rng(99);
+    std::uniform_real_distribution<double> du(-0.004, 0.004);
+    for (std::int64_t i = 0; i < kContactSlots; ++i)
+      for (int k = 0; k < 3; ++k) moved[i][k] += du(rng);
+    Both sm = make(moved);
+    if (cc.model == ContactModel::Dem) {
+      Both dd{dev_->allocate(2 * kContactSlots), ref_->allocate(2 * kContactSlots)};
+      dev_->derivative(*sm.dev, *dd.dev);
+      ref_->derivative(*sm.ref, *dd.ref);
+      diff(dd, tag + "derivative (dem)", 3);
+      std::vector<Real4> again, first;
+      dev_->download(*dd.dev, first);
+      dev_->derivative(*sm.dev, *dd.dev);
+      dev_->download(*dd.dev, again);
+      EXPECT_EQ(first, again) << tag << "derivative repeats bitwise";
+      Both rhs{dev_->allocate(kContactSlots), ref_->allocate(kContactSlots)};
+      dev_->implicit_rhs(*sm.dev, 0.002, *rhs.dev);
+      ref_->implicit_rhs(*sm.ref, 0.002, *rhs.ref);
+      diff(rhs, tag + "implicit_rhs (dem)");
+    } else {
+      dev_->resolve_contacts(*sm.dev);
+      ref_->resolve_contacts(*sm.ref);
+      diff(sm, tag + "resolve_contacts (impulse)");
+    }
+
+    // A second broad phase on the reordered (and moved) state, as the next step does.
+    dev_->broad_phase(*sm.dev);
+    ref_->broad_phase(*sm.ref);
+    diff(sm, tag + "second broad_phase", 4, 0.0);
+    expect_same_ids(tag + "second broad_phase");
+    EXPECT_EQ(dev_->count_contacts(*sm.dev, &pd), ref_->count_contacts(*sm.ref, &pr));
+    EXPECT_EQ(pd, pr) << tag << "contact pairs after the second broad phase";
+    // Ids still name particles after reordering: kill some by id.
+    std::vector<std::int64_t> kill;
+    for (std::int64_t i = kChain; i < kContactSlots; i += 9) kill.push_back(5 * i + 1);
+    dev_->kill_ids(*sm.dev, kill);
+    ref_->kill_ids(*sm.ref, kill);
+    diff(sm, tag + "kill_ids after reorder", 4, 0.0);
+    expect_same_ids(tag + "kill_ids after reorder");
+  }
+
+  std::unique_ptr<Backend> dev_, ref_, brute_;
+  double tol_ = 0.0;
+};
+
+TEST_P(BackendContacts, DemOnEveryBroadPhase) {
+  run_case({"hashed", BroadPhase::HashedGrid, ContactModel::Dem, Pile::Random});
+  run_case({"grid", BroadPhase::Grid, ContactModel::Dem, Pile::Random});
+  run_case({"brute_force", BroadPhase::BruteForce, ContactModel::Dem, Pile::Random});
+}
+
+TEST_P(BackendContacts, ImpulseOnEveryBroadPhase) {
+  run_case({"hashed", BroadPhase::HashedGrid, ContactModel::Impulse, Pile::Random});
+  run_case({"grid", BroadPhase::Grid, ContactModel::Impulse, Pile::Random});
+  run_case({"brute_force", BroadPhase::BruteForce, ContactModel::Impulse, Pile::Random});
+}
+
+TEST_P(BackendContacts, AllInOneCell) {
+  run_case({"hashed_one_cell", BroadPhase::HashedGrid, ContactModel::Dem, Pile::OneCell});
+  run_case({"grid_one_cell", BroadPhase::Grid, ContactModel::Impulse, Pile::OneCell});
+}
+
+TEST_P(BackendContacts, NegativeCoordinatesAndFarOffsets) {
+  run_case({"hashed_negative", BroadPhase::HashedGrid, ContactModel::Dem, Pile::Negative});
+  run_case({"grid_negative", BroadPhase::Grid, ContactModel::Impulse, Pile::Negative});
+  run_case({"hashed_1e4", BroadPhase::HashedGrid, ContactModel::Impulse, Pile::FarOffset});
+  run_case({"grid_1e4", BroadPhase::Grid, ContactModel::Dem, Pile::FarOffset});
+}
+
+TEST_P(BackendContacts, HashCollisionsAndClampedGrid) {
+  // A 16-entry table: many cells share a key (and one key appears several times among a
+  // particle's 27 neighbours); a grid far smaller than the pile clamps into its borders.
+  run_case({"hashed_16", BroadPhase::HashedGrid, ContactModel::Dem, Pile::Random, 16});
+  run_case({"hashed_1", BroadPhase::HashedGrid, ContactModel::Impulse, Pile::Random, 1});
+  run_case({"grid_clamped", BroadPhase::Grid, ContactModel::Dem, Pile::Random, 0, {3, 1, 4}});
+}
+
+TEST_P(BackendContacts, OpsNeedTheGridFirst) {
+  std::vector<Real4> st;
+  const SystemDesc d = contact_system(GetParam().precision, {"x", BroadPhase::HashedGrid, ContactModel::Dem, Pile::Random}, st);
+  dev_->initialize(d);
+  Both s{dev_->allocate(2 * kContactSlots), nullptr};
+  dev_->upload(*s.dev, st);
+  EXPECT_THROW(dev_->count_contacts(*s.dev, nullptr), Error);
+  std::unique_ptr<DeviceVector> dd = dev_->allocate(2 * kContactSlots);
+  EXPECT_THROW(dev_->derivative(*s.dev, *dd), Error);
+  dev_->broad_phase(*s.dev);
+  EXPECT_NO_THROW(dev_->derivative(*s.dev, *dd));
+}
+
+INSTANTIATE_TEST_SUITE_P(Devices, BackendContacts, ::testing::ValuesIn(ops_cases()), ops_case_name);
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(BackendContacts);
 
 }  // namespace
 }  // namespace drape

@@ -106,7 +106,7 @@ DR_INLINE void dr_grid_cells_entry(DR_GLOBAL const dr_uint* keys, dr_long m, dr_
 
 /* grid_reorder, first half: gathers what goes to sorted position k into scratch, and
  * makes index the identity (the slots are then in sorted order). */
-DR_INLINE void dr_reorder_gather(DR_GLOBAL const dr_real4* state, dr_long n, dr_grid g, dr_long k,
+DR_INLINE void dr_reorder_gather_entry(DR_GLOBAL const dr_real4* state, dr_long n, dr_grid g, dr_long k,
                                  DR_GLOBAL dr_int* index, DR_GLOBAL const dr_real* radius,
                                  DR_GLOBAL const dr_long* ids, DR_GLOBAL const dr_int* cells,
                                  DR_GLOBAL dr_real4* tmp_state, DR_GLOBAL dr_real* tmp_radius,
@@ -121,7 +121,7 @@ DR_INLINE void dr_reorder_gather(DR_GLOBAL const dr_real4* state, dr_long n, dr_
 }
 
 /* grid_reorder, second half: scratch -> slots b + k. */
-DR_INLINE void dr_reorder_scatter(DR_GLOBAL dr_real4* state, dr_long n, dr_grid g, dr_long k, DR_GLOBAL dr_real* radius,
+DR_INLINE void dr_reorder_scatter_entry(DR_GLOBAL dr_real4* state, dr_long n, dr_grid g, dr_long k, DR_GLOBAL dr_real* radius,
                                   DR_GLOBAL dr_long* ids, DR_GLOBAL dr_int* cells,
                                   DR_GLOBAL const dr_real4* tmp_state, DR_GLOBAL const dr_real* tmp_radius,
                                   DR_GLOBAL const dr_long* tmp_ids, DR_GLOBAL const dr_int* tmp_cells) {
@@ -162,7 +162,7 @@ DR_INLINE int dr_in_contact(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBA
 }
 
 /* Contacts of live sortable slot i: with every candidate (all = 1) or only with j > i. */
-DR_INLINE dr_int dr_contact_count(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBAL const dr_real* radius,
+DR_INLINE dr_int dr_contact_count_slot(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBAL const dr_real* radius,
                                   DR_GLOBAL const dr_int* cells, DR_GLOBAL const dr_int* start,
                                   DR_GLOBAL const dr_int* end, dr_grid g, dr_long i, int all) {
   if (state[n + i].w == DR_R(0.0)) return 0;
@@ -182,7 +182,7 @@ DR_INLINE dr_int dr_contact_count(DR_GLOBAL const dr_real4* state, dr_long n, DR
 }
 
 /* The pairs (i, j > i) of live sortable slot i, written from out[2 * offset]. */
-DR_INLINE void dr_contact_pairs(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBAL const dr_real* radius,
+DR_INLINE void dr_contact_pairs_slot(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBAL const dr_real* radius,
                                 DR_GLOBAL const dr_int* cells, DR_GLOBAL const dr_int* start,
                                 DR_GLOBAL const dr_int* end, dr_grid g, dr_long i, dr_long offset,
                                 DR_GLOBAL dr_int* out) {
@@ -201,6 +201,41 @@ DR_INLINE void dr_contact_pairs(DR_GLOBAL const dr_real4* state, dr_long n, DR_G
         out[2 * w + 1] = (dr_int)j;
         ++w;
       }
+    }
+  }
+}
+
+/* Whether contact (i, j) approaches: <vi - vj, n> > 0, n from i to j (coincident: +-x by
+ * slot order), computed exactly as the sweep computes un. */
+DR_INLINE int dr_approaching_pair(DR_GLOBAL const dr_real4* state, dr_long n, dr_long i, dr_long j) {
+  const dr_real4 a = state[i], c = state[j];
+  const dr_vec3 d = dr_v3(c.x - a.x, c.y - a.y, c.z - a.z);
+  const dr_real dist = dr_norm3(d);
+  const dr_vec3 nrm =
+      dist > DR_R(0.0) ? dr_div(d, dist) : dr_v3(j > i ? DR_R(1.0) : DR_R(-1.0), DR_R(0.0), DR_R(0.0));
+  const dr_real4 va = state[n + i], vb = state[n + j];
+  const dr_vec3 u = dr_v3(va.x - vb.x, va.y - vb.y, va.z - vb.z);
+  return dr_dot3(u, nrm) > DR_R(0.0);
+}
+
+/* The impulse sweep's counts of sortable slot i at the sweep start: all its contacts
+ * (*c) and the approaching ones (*a); zero for a dead slot. */
+DR_INLINE void dr_impulse_counts_slot(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBAL const dr_real* radius,
+                                      DR_GLOBAL const dr_int* cells, DR_GLOBAL const dr_int* start,
+                                      DR_GLOBAL const dr_int* end, dr_grid g, dr_long i, dr_int* c, dr_int* a) {
+  *c = 0;
+  *a = 0;
+  if (state[n + i].w == DR_R(0.0)) return;
+  dr_uint keys[27];
+  const int nk = dr_candidate_keys(g, cells, i, keys);
+  for (int kk = 0; kk < nk; ++kk) {
+    dr_long s, e;
+    dr_candidate_range(g, keys, kk, start, end, &s, &e);
+    for (dr_long p = s; p < e; ++p) {
+      const dr_long j = g.b + p;
+      if (j == i || !dr_in_contact(state, n, radius, i, j)) continue;
+      ++*c;
+      if (dr_approaching_pair(state, n, i, j)) ++*a;
     }
   }
 }
@@ -244,12 +279,14 @@ DR_INLINE dr_vec3 dr_dem_force(DR_GLOBAL const dr_real4* state, dr_long n, DR_GL
 }
 
 /* One Jacobi sweep of the impulse model for sortable slot i: reads `old` (the state at
- * the sweep's start) and count (contacts per sortable slot at the start), writes slot i
- * of `state` (cp = restitution, friction, -, -). */
+ * the sweep's start), count and approach (contacts and approaching contacts per sortable
+ * slot at the start), writes slot i of `state` (cp = restitution, friction, -, -).
+ * Impulses are averaged by 1 / max(ai, aj), position pushes by 1 / max(ci, cj). */
 DR_INLINE void dr_impulse_slot(DR_GLOBAL const dr_real4* old, DR_GLOBAL dr_real4* state, dr_long n,
                                DR_GLOBAL const dr_real* radius, DR_GLOBAL const dr_int* cells,
                                DR_GLOBAL const dr_int* start, DR_GLOBAL const dr_int* end,
-                               DR_GLOBAL const dr_int* count, dr_grid g, dr_real4 cp, dr_long i) {
+                               DR_GLOBAL const dr_int* count, DR_GLOBAL const dr_int* approach, dr_grid g,
+                               dr_real4 cp, dr_long i) {
   const dr_real4 xi = old[i], vi = old[n + i];
   const dr_real wi = xi.w;
   const dr_int ci = count[i - g.b];
@@ -271,18 +308,20 @@ DR_INLINE void dr_impulse_slot(DR_GLOBAL const dr_real4* old, DR_GLOBAL dr_real4
       const dr_real dist = dr_norm3(d);
       const dr_vec3 nrm =
           dist > DR_R(0.0) ? dr_div(d, dist) : dr_v3(j > i ? DR_R(1.0) : DR_R(-1.0), DR_R(0.0), DR_R(0.0));
-      const dr_int cj = count[j - g.b];
-      const dr_real s = DR_R(1.0) / (dr_real)(ci < cj ? cj : ci);
       const dr_vec3 u = dr_v3(vi.x - vj.x, vi.y - vj.y, vi.z - vj.z);
       const dr_real un = dr_dot3(u, nrm);
       if (un > DR_R(0.0)) {
+        const dr_int ai = approach[i - g.b], aj = approach[j - g.b];
+        const dr_real sv = DR_R(1.0) / (dr_real)(ai < aj ? aj : ai);
         const dr_real jn = (DR_R(1.0) + e) * un / wsum;
         dr_vec3 imp = dr_scale(jn, nrm);
         const dr_vec3 ut = dr_sub(u, dr_scale(un, nrm));
         const dr_real utn = dr_norm3(ut);
         if (utn > DR_R(0.0)) imp = dr_add_scaled(imp, dr_min_r(mu * jn, utn / wsum) / utn, ut);
-        dv = dr_sub(dv, dr_scale(s * wi, imp));
+        dv = dr_sub(dv, dr_scale(sv * wi, imp));
       }
+      const dr_int cj = count[j - g.b];
+      const dr_real s = DR_R(1.0) / (dr_real)(ci < cj ? cj : ci);
       const dr_real pen = radius[i] + radius[j] - dist;
       dxs = dr_sub(dxs, dr_scale(s * pen * wi / wsum, nrm));
     }

@@ -90,7 +90,9 @@ struct Kernels {
                                    long long* partial);
   cudaError_t (*contact_pairs)(const SystemArgs& s, const void* state, const std::int64_t* offsets,
                                std::int32_t* out);
-  cudaError_t (*impulse_sweep)(const SystemArgs& s, const void* old, void* state, const std::int32_t* count);
+  cudaError_t (*impulse_counts)(const SystemArgs& s, const void* state, std::int32_t* count, std::int32_t* approach);
+  cudaError_t (*impulse_sweep)(const SystemArgs& s, const void* old, void* state, const std::int32_t* count,
+                               const std::int32_t* approach);
 };
 
 const Kernels& kernels_f32();

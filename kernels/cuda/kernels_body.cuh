@@ -191,7 +191,7 @@ __global__ void k_reorder_gather(DevSystem s, const dr_real4* state, dr_int* ind
                                  dr_real* tmp_radius, dr_long* tmp_ids, dr_int* tmp_cells) {
   const dr_long k = thread_index();
   if (k < s.grid.m)
-    dr_reorder_gather(state, s.n, s.grid, k, index, s.radius, s.ids, s.cells, tmp_state, tmp_radius, tmp_ids,
+    dr_reorder_gather_entry(state, s.n, s.grid, k, index, s.radius, s.ids, s.cells, tmp_state, tmp_radius, tmp_ids,
                       tmp_cells);
 }
 
@@ -199,13 +199,13 @@ __global__ void k_reorder_scatter(DevSystem s, dr_real4* state, const dr_real4* 
                                   const dr_long* tmp_ids, const dr_int* tmp_cells) {
   const dr_long k = thread_index();
   if (k < s.grid.m)
-    dr_reorder_scatter(state, s.n, s.grid, k, s.radius, s.ids, s.cells, tmp_state, tmp_radius, tmp_ids, tmp_cells);
+    dr_reorder_scatter_entry(state, s.n, s.grid, k, s.radius, s.ids, s.cells, tmp_state, tmp_radius, tmp_ids, tmp_cells);
 }
 
 __global__ void k_contact_count(DevSystem s, const dr_real4* state, int all, dr_int* count) {
   const dr_long k = thread_index();
   if (k < s.grid.m)
-    count[k] = dr_contact_count(state, s.n, s.radius, s.cells, s.cell_start, s.cell_end, s.grid, s.grid.b + k, all);
+    count[k] = dr_contact_count_slot(state, s.n, s.radius, s.cells, s.cell_start, s.cell_end, s.grid, s.grid.b + k, all);
 }
 
 __global__ void __launch_bounds__(DR_REDUCE_WG) k_count_sum_partial(dr_long m, const dr_int* count,
@@ -217,14 +217,24 @@ __global__ void __launch_bounds__(DR_REDUCE_WG) k_count_sum_partial(dr_long m, c
 __global__ void k_contact_pairs(DevSystem s, const dr_real4* state, const dr_long* offsets, dr_int* out) {
   const dr_long k = thread_index();
   if (k < s.grid.m)
-    dr_contact_pairs(state, s.n, s.radius, s.cells, s.cell_start, s.cell_end, s.grid, s.grid.b + k, offsets[k], out);
+    dr_contact_pairs_slot(state, s.n, s.radius, s.cells, s.cell_start, s.cell_end, s.grid, s.grid.b + k, offsets[k], out);
 }
 
-__global__ void k_impulse_sweep(DevSystem s, const dr_real4* old, dr_real4* state, const dr_int* count) {
+__global__ void k_impulse_counts(DevSystem s, const dr_real4* state, dr_int* count, dr_int* approach) {
+  const dr_long k = thread_index();
+  if (k >= s.grid.m) return;
+  dr_int c, a;
+  dr_impulse_counts_slot(state, s.n, s.radius, s.cells, s.cell_start, s.cell_end, s.grid, s.grid.b + k, &c, &a);
+  count[k] = c;
+  approach[k] = a;
+}
+
+__global__ void k_impulse_sweep(DevSystem s, const dr_real4* old, dr_real4* state, const dr_int* count,
+                                const dr_int* approach) {
   const dr_long k = thread_index();
   if (k < s.grid.m)
-    dr_impulse_slot(old, state, s.n, s.radius, s.cells, s.cell_start, s.cell_end, count, s.grid, s.contact_param,
-                    s.grid.b + k);
+    dr_impulse_slot(old, state, s.n, s.radius, s.cells, s.cell_start, s.cell_end, count, approach, s.grid,
+                    s.contact_param, s.grid.b + k);
 }
 
 __global__ void k_implicit_matvec(DevSystem s, const dr_real4* state, dr_real h, const dr_real4* in, dr_real4* out) {
@@ -413,11 +423,22 @@ static cudaError_t contact_pairs(const SystemArgs& s, const void* state, const s
   return cudaGetLastError();
 }
 
-static cudaError_t impulse_sweep(const SystemArgs& s, const void* old, void* state, const std::int32_t* count) {
+static cudaError_t impulse_counts(const SystemArgs& s, const void* state, std::int32_t* count,
+                                  std::int32_t* approach) {
+  if (s.m <= 0) return cudaSuccess;
+  k_impulse_counts<<<blocks_for(s.m), kElementBlock>>>(dev_system(s), static_cast<const dr_real4*>(state),
+                                                       reinterpret_cast<dr_int*>(count),
+                                                       reinterpret_cast<dr_int*>(approach));
+  return cudaGetLastError();
+}
+
+static cudaError_t impulse_sweep(const SystemArgs& s, const void* old, void* state, const std::int32_t* count,
+                                 const std::int32_t* approach) {
   if (s.m <= 0) return cudaSuccess;
   k_impulse_sweep<<<blocks_for(s.m), kElementBlock>>>(dev_system(s), static_cast<const dr_real4*>(old),
                                                       static_cast<dr_real4*>(state),
-                                                      reinterpret_cast<const dr_int*>(count));
+                                                      reinterpret_cast<const dr_int*>(count),
+                                                      reinterpret_cast<const dr_int*>(approach));
   return cudaGetLastError();
 }
 
@@ -425,6 +446,7 @@ static const Kernels& table() {
   static const Kernels k = {sizeof(dr_real), &combine, &dot_partial, &scaled_error_partial, &unstable_partial,
                             &kick_drift, &derivative, &collide, &spawn, &kill, &implicit_matvec, &implicit_rhs,
                             &implicit_precondition, &implicit_update, &kill_ids, &grid_keys, &grid_cells,
-                            &grid_reorder, &contact_count, &count_sum_partial, &contact_pairs, &impulse_sweep};
+                            &grid_reorder, &contact_count, &count_sum_partial, &contact_pairs, &impulse_counts,
+                            &impulse_sweep};
   return k;
 }

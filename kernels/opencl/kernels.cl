@@ -148,7 +148,7 @@ __kernel void dr_reorder_gather(long n, __global const dr_real4* state, DR_GRID_
                                 __global int* tmp_cells) {
   const long k = get_global_id(0);
   if (k >= g_m) return;
-  dr_reorder_gather(state, n, DR_GRID, k, index, radius, ids, cells, tmp_state, tmp_radius, tmp_ids, tmp_cells);
+  dr_reorder_gather_entry(state, n, DR_GRID, k, index, radius, ids, cells, tmp_state, tmp_radius, tmp_ids, tmp_cells);
 }
 
 __kernel void dr_reorder_scatter(long n, __global dr_real4* state, DR_GRID_ARGS, __global dr_real* radius,
@@ -157,7 +157,7 @@ __kernel void dr_reorder_scatter(long n, __global dr_real4* state, DR_GRID_ARGS,
                                  __global const int* tmp_cells) {
   const long k = get_global_id(0);
   if (k >= g_m) return;
-  dr_reorder_scatter(state, n, DR_GRID, k, radius, ids, cells, tmp_state, tmp_radius, tmp_ids, tmp_cells);
+  dr_reorder_scatter_entry(state, n, DR_GRID, k, radius, ids, cells, tmp_state, tmp_radius, tmp_ids, tmp_cells);
 }
 
 /* count[k] = contacts of slot b + k (all != 0: with every candidate; else only j > i). */
@@ -166,7 +166,7 @@ __kernel void dr_contact_count(long n, __global const dr_real4* state, __global 
                                __global const int* cell_end, DR_GRID_ARGS, int all, __global int* count) {
   const long k = get_global_id(0);
   if (k >= g_m) return;
-  count[k] = dr_contact_count(state, n, radius, cells, cell_start, cell_end, DR_GRID, g_b + k, all);
+  count[k] = dr_contact_count_slot(state, n, radius, cells, cell_start, cell_end, DR_GRID, g_b + k, all);
 }
 
 __kernel __attribute__((reqd_work_group_size(DR_REDUCE_WG, 1, 1))) void dr_count_sum_partial(
@@ -181,14 +181,29 @@ __kernel void dr_contact_pairs(long n, __global const dr_real4* state, __global 
                                __global int* out) {
   const long k = get_global_id(0);
   if (k >= g_m) return;
-  dr_contact_pairs(state, n, radius, cells, cell_start, cell_end, DR_GRID, g_b + k, offsets[k], out);
+  dr_contact_pairs_slot(state, n, radius, cells, cell_start, cell_end, DR_GRID, g_b + k, offsets[k], out);
+}
+
+/* The impulse sweep's counts at the sweep start: contacts and approaching contacts. */
+__kernel void dr_impulse_counts(long n, __global const dr_real4* state, __global const dr_real* radius,
+                                __global const int* cells, __global const int* cell_start,
+                                __global const int* cell_end, DR_GRID_ARGS, __global int* count,
+                                __global int* approach) {
+  const long k = get_global_id(0);
+  if (k >= g_m) return;
+  int c, a;
+  dr_impulse_counts_slot(state, n, radius, cells, cell_start, cell_end, DR_GRID, g_b + k, &c, &a);
+  count[k] = c;
+  approach[k] = a;
 }
 
 __kernel void dr_impulse_sweep(long n, __global const dr_real4* old, __global dr_real4* state,
                                __global const dr_real* radius, __global const int* cells,
                                __global const int* cell_start, __global const int* cell_end,
-                               __global const int* count, DR_GRID_ARGS, dr_real4 contact_param) {
+                               __global const int* count, __global const int* approach, DR_GRID_ARGS,
+                               dr_real4 contact_param) {
   const long k = get_global_id(0);
   if (k >= g_m) return;
-  dr_impulse_slot(old, state, n, radius, cells, cell_start, cell_end, count, DR_GRID, contact_param, g_b + k);
+  dr_impulse_slot(old, state, n, radius, cells, cell_start, cell_end, count, approach, DR_GRID, contact_param,
+                  g_b + k);
 }

@@ -159,7 +159,7 @@ class CudaBackend final : public Backend {
     cur_ = 0;
     sort_temp_bytes_ = 0;
     for (auto* b : {&keys_buf_[0], &keys_buf_[1], &index_buf_[0], &index_buf_[1], &cells_, &tmp_cells_, &start_, &end_,
-                    &tmp_state_, &tmp_radius_, &tmp_ids_, &counts_, &old_state_, &sort_temp_})
+                    &tmp_state_, &tmp_radius_, &tmp_ids_, &counts_, &approach_, &old_state_, &sort_temp_})
       *b = DeviceBuffer();
     sys_.mode = c_.mode;
     for (int a = 0; a < 3; ++a) sys_.dims[a] = c_.dims[a], sys_.origin[a] = c_.origin[a];
@@ -174,6 +174,7 @@ class CudaBackend final : public Backend {
     if (c_.enabled) {
       const auto m1 = static_cast<std::size_t>(std::max<std::int64_t>(1, c_.m));
       counts_ = DeviceBuffer(nullptr, m1 * sizeof(std::int32_t), "contact counts");
+      approach_ = DeviceBuffer(nullptr, m1 * sizeof(std::int32_t), "approaching contact counts");
       old_state_ = DeviceBuffer(nullptr, bytes_of(std::max<std::int64_t>(1, 2 * sys_.n)), "contact sweep state");
       if (c_.mode != kBrute) {
         for (int q = 0; q < 2; ++q) {
@@ -457,12 +458,13 @@ class CudaBackend final : public Backend {
     CudaVector& s = state_of(state);
     if (c_.m == 0) return;
     std::int32_t* counts = static_cast<std::int32_t*>(counts_.ptr);
+    std::int32_t* approach = static_cast<std::int32_t*>(approach_.ptr);
     for (int it = 0; it < c_.iterations; ++it) {
       // Jacobi: the sweep reads the state as it was at its start.
       check(cudaMemcpyAsync(old_state_.ptr, s.buf.ptr, bytes_of(2 * sys_.n), cudaMemcpyDeviceToDevice, nullptr),
             "cudaMemcpyAsync (contact sweep)");
-      check(k_.contact_count(sys_, old_state_.ptr, 1, counts), "contact_count kernel");
-      check(k_.impulse_sweep(sys_, old_state_.ptr, s.buf.ptr, counts), "impulse_sweep kernel");
+      check(k_.impulse_counts(sys_, old_state_.ptr, counts, approach), "impulse_counts kernel");
+      check(k_.impulse_sweep(sys_, old_state_.ptr, s.buf.ptr, counts, approach), "impulse_sweep kernel");
     }
   }
 
@@ -537,7 +539,7 @@ class CudaBackend final : public Backend {
   int cur_ = 0;
   std::size_t sort_temp_bytes_ = 0;
   DeviceBuffer keys_buf_[2], index_buf_[2], cells_, tmp_cells_, start_, end_, tmp_state_, tmp_radius_, tmp_ids_,
-      counts_, old_state_, sort_temp_;
+      counts_, approach_, old_state_, sort_temp_;
 };
 
 }  // namespace

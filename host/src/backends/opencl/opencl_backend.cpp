@@ -232,6 +232,7 @@ enum Kernel {
   kCountSumPartial,
   kContactPairs,
   kImpulseSweep,
+  kImpulseCounts,
   kRsHistogram,
   kRsScan,
   kRsScatter,
@@ -242,7 +243,7 @@ const char* const kKernelNames[kKernelCount] = {
     "dr_derivative", "dr_collide", "dr_spawn", "dr_kill",
     "dr_implicit_matvec", "dr_implicit_rhs", "dr_implicit_precondition", "dr_implicit_update", "dr_kick_drift",
     "dr_kill_ids", "dr_grid_keys", "dr_grid_cells", "dr_reorder_gather", "dr_reorder_scatter",
-    "dr_contact_count", "dr_count_sum_partial", "dr_contact_pairs", "dr_impulse_sweep",
+    "dr_contact_count", "dr_count_sum_partial", "dr_contact_pairs", "dr_impulse_sweep", "dr_impulse_counts",
     "dr_rs_histogram", "dr_rs_scan", "dr_rs_scatter"};
 
 // The radix sort's launch shape (kernels/opencl/radix_sort.cl).
@@ -321,6 +322,7 @@ class OpenClBackend final : public Backend {
       const auto m1 = static_cast<std::size_t>(std::max<std::int64_t>(1, c_.m));
       inv_cell_ = dbl_ ? 1.0 / c_.cell_size : static_cast<double>(1.0f / static_cast<float>(c_.cell_size));
       counts_ = make_buffer(nullptr, m1 * sizeof(cl_int), "contact counts");
+      approach_ = make_buffer(nullptr, m1 * sizeof(cl_int), "approaching contact counts");
       old_state_ = make_buffer(nullptr, bytes_of(std::max<std::int64_t>(1, 2 * n_)), "contact sweep state");
       if (c_.mode != kBrute) {
         for (int q = 0; q < 2; ++q) {
@@ -654,10 +656,10 @@ class OpenClBackend final : public Backend {
       // Jacobi: the sweep reads the state as it was at its start.
       check(clEnqueueCopyBuffer(queue_, s.mem, old_state_, 0, 0, bytes_of(2 * n_), 0, nullptr, nullptr),
             "clEnqueueCopyBuffer (contact sweep)");
-      launch(kContactCount, c_.m, n_, old_state_, radius_, grid_buf(cells_), grid_buf(start_), grid_buf(end_),
-             grid_args(), static_cast<cl_int>(1), counts_);
+      launch(kImpulseCounts, c_.m, n_, old_state_, radius_, grid_buf(cells_), grid_buf(start_), grid_buf(end_),
+             grid_args(), counts_, approach_);
       launch(kImpulseSweep, c_.m, n_, old_state_, s.mem, radius_, grid_buf(cells_), grid_buf(start_), grid_buf(end_),
-             counts_, grid_args(), param);
+             counts_, approach_, grid_args(), param);
     }
   }
 
@@ -704,7 +706,7 @@ class OpenClBackend final : public Backend {
     for (cl_mem* m : {&offsets_, &other_, &params_, &planes_, &spheres_, &emitters_, &seeds_, &radius_, &partial_,
                       &boxes_, &ids_, &tri_v_, &tri_param_, &tri_offsets_, &vertex_tris_, &dummy_, &keys_[0],
                       &keys_[1], &index_[0], &index_[1], &cells_, &tmp_cells_, &start_, &end_, &tmp_state_,
-                      &tmp_radius_, &tmp_ids_, &counts_, &old_state_, &hist_})
+                      &tmp_radius_, &tmp_ids_, &counts_, &approach_, &old_state_, &hist_})
       if (*m) clReleaseMemObject(*m), *m = nullptr;
   }
 
@@ -952,7 +954,8 @@ class OpenClBackend final : public Backend {
   int cur_ = 0;
   cl_mem keys_[2] = {nullptr, nullptr}, index_[2] = {nullptr, nullptr};
   cl_mem cells_ = nullptr, tmp_cells_ = nullptr, start_ = nullptr, end_ = nullptr, tmp_state_ = nullptr,
-         tmp_radius_ = nullptr, tmp_ids_ = nullptr, counts_ = nullptr, old_state_ = nullptr, hist_ = nullptr;
+         tmp_radius_ = nullptr, tmp_ids_ = nullptr, counts_ = nullptr, approach_ = nullptr, old_state_ = nullptr,
+         hist_ = nullptr;
 };
 
 }  // namespace
