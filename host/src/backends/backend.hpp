@@ -231,13 +231,10 @@ class Backend {
   // ---- particle ids (per slot, on the device) ---------------------------------------
   // ids[s] = id of slot s, or −1 (unused or dead). Size capacity. The pipeline reads it
   // only after slots were reordered (contacts on); without contacts it mirrors ids itself.
-  virtual void download_ids(std::vector<std::int64_t>& ids) { not_implemented("download_ids"); (void)ids; }
+  virtual void download_ids(std::vector<std::int64_t>& ids) = 0;
   // Marks dead every live slot whose id is in `sorted_ids` (ascending): velocity = 0,
   // velocity.w = 0, id = −1. For when only ids are known (slots reordered).
-  virtual void kill_ids(DeviceVector& state, const std::vector<std::int64_t>& sorted_ids) {
-    not_implemented("kill_ids");
-    (void)state, (void)sorted_ids;
-  }
+  virtual void kill_ids(DeviceVector& state, const std::vector<std::int64_t>& sorted_ids) = 0;
 
   // ---- broad phase: uniform grid by sorted cell keys (desc.contacts, see ContactDesc) --
   // Only called when desc.contacts.enabled. Four ops, so that each can be timed; the
@@ -249,22 +246,22 @@ class Backend {
   //   key_count for a dead slot), index[k] = k, and cell[k] = its cell coordinates q
   //   (before the Grid clamp to dims is fine either way: they are only used to name the
   //   27 neighbour cells, whose keys are computed exactly as the particle's own).
-  virtual void grid_keys(const DeviceVector& state) { not_implemented("grid_keys"); (void)state; }
+  virtual void grid_keys(const DeviceVector& state) = 0;
   // grid_sort: sorts the (key, index) pairs by key, stably (equal keys keep ascending
   //   index), so the result is a pure function of the keys: radix / counting sort over
   //   only the bits key_count needs.
-  virtual void grid_sort() { not_implemented("grid_sort"); }
+  virtual void grid_sort() = 0;
   // grid_cells: in one pass over the sorted keys, for each key c in [0, key_count):
   //   cell c = sorted positions [start[c], end[c]) (start = end = 0 when empty). The
   //   sentinel (dead slots) has no cell.
-  virtual void grid_cells() { not_implemented("grid_cells"); }
+  virtual void grid_cells() = 0;
   // grid_reorder: permutes slots [b, capacity) of `state` (positions [0, N) and velocities
   //   [N, 2N)), the per-slot radius, id and cell coordinates into sorted order: slot b+k
   //   receives what was at slot b + index[k]. Afterwards cells are slot ranges
   //   (b + start[c], b + end[c]), live slots are [b, b + live) and dead ones follow, and
   //   the slot order stays so until the next broad_phase() (DESIGN: sorted order is the
   //   master copy). Other DeviceVectors are not permuted: the caller treats them as stale.
-  virtual void grid_reorder(DeviceVector& state) { not_implemented("grid_reorder"); (void)state; }
+  virtual void grid_reorder(DeviceVector& state) = 0;
   virtual void broad_phase(DeviceVector& state) {
     grid_keys(state);
     grid_sort();
@@ -283,11 +280,8 @@ class Backend {
   //
   // count_contacts: the number of contacts (each pair once). When `id_pairs` is not null
   //   it receives them as particle ids {lower, higher}, sorted ascending.
-  virtual std::int64_t count_contacts(const DeviceVector& state, std::vector<std::array<std::int64_t, 2>>* id_pairs) {
-    not_implemented("count_contacts");
-    (void)state, (void)id_pairs;
-    return 0;
-  }
+  virtual std::int64_t count_contacts(const DeviceVector& state,
+                                      std::vector<std::array<std::int64_t, 2>>* id_pairs) = 0;
   // resolve_contacts (model impulse; the pipeline calls it after each step, after the
   //   broad phase): `iterations` Jacobi sweeps. A sweep reads the state as it was at its
   //   start and writes the new one (no atomics: each slot gathers over its contacts in
@@ -311,7 +305,7 @@ class Backend {
   //   (piles behave more inelastically than e says) and overlaps shrink geometrically
   //   rather than vanish; more iterations help, the order never matters.
   //   Pinned slots and pairs of two pinned slots do not move.
-  virtual void resolve_contacts(DeviceVector& state) { not_implemented("resolve_contacts"); (void)state; }
+  virtual void resolve_contacts(DeviceVector& state) = 0;
   // Model dem (no separate op): derivative() and implicit_rhs() add, for each live
   // unpinned slot i of the sortable range, the sum over its contacts j (ascending slot
   // order) of the force on i, with n = (xj − xi)/d, overlap p = ri + rj − d,
@@ -322,10 +316,6 @@ class Backend {
   // and a_i += w_i F_i. Coincident centres (d = 0) give no force. Contacts stay explicit
   // in implicit Euler (ERRATA item 7): the matrix does not include them.
 
- protected:
-  [[noreturn]] void not_implemented(const char* op) const {
-    throw Error(ExitCode::Failure, std::string(op) + ": not implemented on the " + name() + " backend yet");
-  }
 };
 
 }  // namespace drape
