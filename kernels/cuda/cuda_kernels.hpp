@@ -1,8 +1,11 @@
 // The interface between the CUDA host side (host/src/backends/cuda) and the kernels
 // (kernels/cuda/*.cu): one table of launchers per precision. Device arrays travel as
 // untyped pointers and scalars as double; each table casts them to its dr_real. All
-// launches go to the legacy default stream, so they run in order; each launcher returns
-// cudaGetLastError() after its launch.
+// launches go to the backend's stream (SystemArgs::stream, or the `stream` argument), so
+// they run in order; it is a blocking stream, so the host side's synchronous cudaMemcpy
+// calls (legacy default stream) are ordered with it too, and the step's kernels can be
+// captured into a CUDA graph from it. Each launcher returns cudaGetLastError() after its
+// launch.
 #pragma once
 
 #include <cuda_runtime_api.h>
@@ -15,6 +18,7 @@ inline constexpr int kElementBlock = 128;  // threads per block of the element-w
 
 // Device pointers to the static arrays, in the layout of kernels/common/dr_pack.hpp.
 struct SystemArgs {
+  cudaStream_t stream = nullptr;  // every launch of the step goes here
   std::int64_t n = 0;  // capacity
   const std::int64_t* link_offsets = nullptr;
   const std::int32_t* link_other = nullptr;
@@ -62,11 +66,11 @@ struct ReorderScratch {
 
 struct Kernels {
   std::size_t real_size;  // sizeof(dr_real)
-  cudaError_t (*combine)(std::int64_t count, void* out, const void* base, int nterms, const void* const* terms,
+  cudaError_t (*combine)(cudaStream_t stream, std::int64_t count, void* out, const void* base, int nterms, const void* const* terms,
                          const double* coef);
   // Reductions: `groups` blocks of DR_REDUCE_WG threads, one partial per block.
-  cudaError_t (*dot_partial)(std::int64_t count, const void* a, const void* b, std::int64_t groups, double* partial);
-  cudaError_t (*scaled_error_partial)(std::int64_t count, const void* e, const void* y0, const void* y1,
+  cudaError_t (*dot_partial)(cudaStream_t stream, std::int64_t count, const void* a, const void* b, std::int64_t groups, double* partial);
+  cudaError_t (*scaled_error_partial)(cudaStream_t stream, std::int64_t count, const void* e, const void* y0, const void* y1,
                                       std::int64_t groups, double* partial);
   cudaError_t (*unstable_partial)(const SystemArgs& s, const void* state, const double center[3], double limit,
                                   std::int64_t groups, long long* partial);
@@ -86,7 +90,7 @@ struct Kernels {
   cudaError_t (*grid_cells)(const SystemArgs& s, const std::uint32_t* keys);
   cudaError_t (*grid_reorder)(const SystemArgs& s, void* state, std::int32_t* index, const ReorderScratch& tmp);
   cudaError_t (*contact_count)(const SystemArgs& s, const void* state, int all, std::int32_t* count);
-  cudaError_t (*count_sum_partial)(std::int64_t m, const std::int32_t* count, std::int64_t groups,
+  cudaError_t (*count_sum_partial)(cudaStream_t stream, std::int64_t m, const std::int32_t* count, std::int64_t groups,
                                    long long* partial);
   cudaError_t (*contact_pairs)(const SystemArgs& s, const void* state, const std::int64_t* offsets,
                                std::int32_t* out);
@@ -99,12 +103,12 @@ const Kernels& kernels_f32();
 const Kernels& kernels_f64();
 
 // The stable (key, value) radix sort of the broad phase (kernels_sort.cu, CUB
-// DeviceRadixSort::SortPairs over bits [0, end_bit)), on the legacy default stream.
+// DeviceRadixSort::SortPairs over bits [0, end_bit)), on `stream`.
 // keys[2] / values[2] are ping-pong buffers of m entries; *current (0 or 1) names the
 // input on entry and the sorted output on return (decided on the host: no sync).
 // temp_bytes: the scratch size for m entries, queried once (sort_pairs_temp_bytes).
 cudaError_t sort_pairs_temp_bytes(std::int64_t m, int end_bit, std::size_t* temp_bytes);
-cudaError_t sort_pairs(void* temp, std::size_t temp_bytes, std::uint32_t* keys[2], std::int32_t* values[2],
+cudaError_t sort_pairs(cudaStream_t stream, void* temp, std::size_t temp_bytes, std::uint32_t* keys[2], std::int32_t* values[2],
                        int* current, std::int64_t m, int end_bit);
 
 }  // namespace drape::cuda

@@ -268,7 +268,7 @@ static unsigned blocks_for(dr_long items) {
   return static_cast<unsigned>((items + kElementBlock - 1) / kElementBlock);
 }
 
-static cudaError_t combine(std::int64_t count, void* out, const void* base, int nterms, const void* const* terms,
+static cudaError_t combine(cudaStream_t stream, std::int64_t count, void* out, const void* base, int nterms, const void* const* terms,
                            const double* coef) {
   CombineTerms t;
   for (int k = 0; k < DR_MAX_COMBINE_TERMS; ++k) {
@@ -276,21 +276,21 @@ static cudaError_t combine(std::int64_t count, void* out, const void* base, int 
     t.terms[k] = static_cast<const dr_real4*>(used ? terms[k] : base);
     t.coef[k] = static_cast<dr_real>(used ? coef[k] : 0.0);
   }
-  k_combine<<<blocks_for(count), kElementBlock>>>(count, static_cast<dr_real4*>(out),
+  k_combine<<<blocks_for(count), kElementBlock, 0, stream>>>(count, static_cast<dr_real4*>(out),
                                                   static_cast<const dr_real4*>(base), nterms, t);
   return cudaGetLastError();
 }
 
-static cudaError_t dot_partial(std::int64_t count, const void* a, const void* b, std::int64_t groups,
+static cudaError_t dot_partial(cudaStream_t stream, std::int64_t count, const void* a, const void* b, std::int64_t groups,
                                double* partial) {
-  k_dot_partial<<<static_cast<unsigned>(groups), DR_REDUCE_WG>>>(count, static_cast<const dr_real4*>(a),
+  k_dot_partial<<<static_cast<unsigned>(groups), DR_REDUCE_WG, 0, stream>>>(count, static_cast<const dr_real4*>(a),
                                                                  static_cast<const dr_real4*>(b), partial);
   return cudaGetLastError();
 }
 
-static cudaError_t scaled_error_partial(std::int64_t count, const void* e, const void* y0, const void* y1,
+static cudaError_t scaled_error_partial(cudaStream_t stream, std::int64_t count, const void* e, const void* y0, const void* y1,
                                         std::int64_t groups, double* partial) {
-  k_scaled_error_partial<<<static_cast<unsigned>(groups), DR_REDUCE_WG>>>(
+  k_scaled_error_partial<<<static_cast<unsigned>(groups), DR_REDUCE_WG, 0, stream>>>(
       count, static_cast<const dr_real4*>(e), static_cast<const dr_real4*>(y0), static_cast<const dr_real4*>(y1),
       partial);
   return cudaGetLastError();
@@ -298,58 +298,58 @@ static cudaError_t scaled_error_partial(std::int64_t count, const void* e, const
 
 static cudaError_t unstable_partial(const SystemArgs& s, const void* state, const double center[3], double limit,
                                     std::int64_t groups, long long* partial) {
-  k_unstable_partial<<<static_cast<unsigned>(groups), DR_REDUCE_WG>>>(
+  k_unstable_partial<<<static_cast<unsigned>(groups), DR_REDUCE_WG, 0, s.stream>>>(
       s.n, static_cast<const dr_real4*>(state), center[0], center[1], center[2], limit, partial);
   return cudaGetLastError();
 }
 
 static cudaError_t kick_drift(const SystemArgs& s, void* state, const void* deriv, double h_kick, double h_drift) {
-  k_kick_drift<<<blocks_for(s.n), kElementBlock>>>(dev_system(s), static_cast<dr_real4*>(state),
+  k_kick_drift<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<dr_real4*>(state),
                                                    static_cast<const dr_real4*>(deriv), static_cast<dr_real>(h_kick),
                                                    static_cast<dr_real>(h_drift));
   return cudaGetLastError();
 }
 
 static cudaError_t derivative(const SystemArgs& s, const void* state, void* deriv) {
-  k_derivative<<<blocks_for(s.n), kElementBlock>>>(dev_system(s), static_cast<const dr_real4*>(state),
+  k_derivative<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
                                                    static_cast<dr_real4*>(deriv));
   return cudaGetLastError();
 }
 
 static cudaError_t collide(const SystemArgs& s, const void* before, void* after, double dt) {
-  k_collide<<<blocks_for(s.n), kElementBlock>>>(dev_system(s), static_cast<const dr_real4*>(before),
+  k_collide<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(before),
                                                 static_cast<dr_real4*>(after), static_cast<dr_real>(dt));
   return cudaGetLastError();
 }
 
 static cudaError_t spawn(const SystemArgs& s, std::int64_t count, const std::uint64_t* records, void* state) {
-  k_spawn<<<blocks_for(count), kElementBlock>>>(dev_system(s), count, reinterpret_cast<const dr_ulong*>(records),
+  k_spawn<<<blocks_for(count), kElementBlock, 0, s.stream>>>(dev_system(s), count, reinterpret_cast<const dr_ulong*>(records),
                                                 static_cast<dr_real4*>(state));
   return cudaGetLastError();
 }
 
 static cudaError_t kill(const SystemArgs& s, std::int64_t count, const std::int32_t* slots, void* state) {
-  k_kill<<<blocks_for(count), kElementBlock>>>(dev_system(s), count, reinterpret_cast<const dr_int*>(slots),
+  k_kill<<<blocks_for(count), kElementBlock, 0, s.stream>>>(dev_system(s), count, reinterpret_cast<const dr_int*>(slots),
                                                static_cast<dr_real4*>(state));
   return cudaGetLastError();
 }
 
 static cudaError_t implicit_matvec(const SystemArgs& s, const void* state, double h, const void* in, void* out) {
-  k_implicit_matvec<<<blocks_for(s.n), kElementBlock>>>(dev_system(s), static_cast<const dr_real4*>(state),
+  k_implicit_matvec<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
                                                         static_cast<dr_real>(h), static_cast<const dr_real4*>(in),
                                                         static_cast<dr_real4*>(out));
   return cudaGetLastError();
 }
 
 static cudaError_t implicit_rhs(const SystemArgs& s, const void* state, double h, void* rhs) {
-  k_implicit_rhs<<<blocks_for(s.n), kElementBlock>>>(dev_system(s), static_cast<const dr_real4*>(state),
+  k_implicit_rhs<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
                                                      static_cast<dr_real>(h), static_cast<dr_real4*>(rhs));
   return cudaGetLastError();
 }
 
 static cudaError_t implicit_precondition(const SystemArgs& s, const void* state, double h, const void* in,
                                          void* out) {
-  k_implicit_precondition<<<blocks_for(s.n), kElementBlock>>>(dev_system(s), static_cast<const dr_real4*>(state),
+  k_implicit_precondition<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
                                                               static_cast<dr_real>(h),
                                                               static_cast<const dr_real4*>(in),
                                                               static_cast<dr_real4*>(out));
@@ -357,34 +357,34 @@ static cudaError_t implicit_precondition(const SystemArgs& s, const void* state,
 }
 
 static cudaError_t implicit_update(const SystemArgs& s, void* state, const void* dv, double h) {
-  k_implicit_update<<<blocks_for(s.n), kElementBlock>>>(dev_system(s), static_cast<dr_real4*>(state),
+  k_implicit_update<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<dr_real4*>(state),
                                                         static_cast<const dr_real4*>(dv), static_cast<dr_real>(h));
   return cudaGetLastError();
 }
 
 static cudaError_t kill_ids(const SystemArgs& s, void* state, const std::int64_t* sorted_ids, std::int64_t count) {
-  k_kill_ids<<<blocks_for(s.n), kElementBlock>>>(dev_system(s), static_cast<dr_real4*>(state),
+  k_kill_ids<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<dr_real4*>(state),
                                                  reinterpret_cast<const dr_long*>(sorted_ids), count);
   return cudaGetLastError();
 }
 
 static cudaError_t grid_keys(const SystemArgs& s, const void* state, std::uint32_t* keys, std::int32_t* index) {
   if (s.m <= 0) return cudaSuccess;
-  k_grid_keys<<<blocks_for(s.m), kElementBlock>>>(dev_system(s), static_cast<const dr_real4*>(state),
+  k_grid_keys<<<blocks_for(s.m), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
                                                   reinterpret_cast<dr_uint*>(keys), reinterpret_cast<dr_int*>(index));
   return cudaGetLastError();
 }
 
 static cudaError_t grid_cells(const SystemArgs& s, const std::uint32_t* keys) {
   if (s.m <= 0) return cudaSuccess;
-  k_grid_cells<<<blocks_for(s.m), kElementBlock>>>(dev_system(s), reinterpret_cast<const dr_uint*>(keys));
+  k_grid_cells<<<blocks_for(s.m), kElementBlock, 0, s.stream>>>(dev_system(s), reinterpret_cast<const dr_uint*>(keys));
   return cudaGetLastError();
 }
 
 static cudaError_t grid_reorder(const SystemArgs& s, void* state, std::int32_t* index, const ReorderScratch& tmp) {
   if (s.m <= 0) return cudaSuccess;
   const DevSystem d = dev_system(s);
-  k_reorder_gather<<<blocks_for(s.m), kElementBlock>>>(d, static_cast<const dr_real4*>(state),
+  k_reorder_gather<<<blocks_for(s.m), kElementBlock, 0, s.stream>>>(d, static_cast<const dr_real4*>(state),
                                                        reinterpret_cast<dr_int*>(index),
                                                        static_cast<dr_real4*>(tmp.state),
                                                        static_cast<dr_real*>(tmp.radius),
@@ -392,7 +392,7 @@ static cudaError_t grid_reorder(const SystemArgs& s, void* state, std::int32_t* 
                                                        reinterpret_cast<dr_int*>(tmp.cells));
   const cudaError_t e = cudaGetLastError();
   if (e != cudaSuccess) return e;
-  k_reorder_scatter<<<blocks_for(s.m), kElementBlock>>>(d, static_cast<dr_real4*>(state),
+  k_reorder_scatter<<<blocks_for(s.m), kElementBlock, 0, s.stream>>>(d, static_cast<dr_real4*>(state),
                                                         static_cast<const dr_real4*>(tmp.state),
                                                         static_cast<const dr_real*>(tmp.radius),
                                                         reinterpret_cast<const dr_long*>(tmp.ids),
@@ -402,14 +402,14 @@ static cudaError_t grid_reorder(const SystemArgs& s, void* state, std::int32_t* 
 
 static cudaError_t contact_count(const SystemArgs& s, const void* state, int all, std::int32_t* count) {
   if (s.m <= 0) return cudaSuccess;
-  k_contact_count<<<blocks_for(s.m), kElementBlock>>>(dev_system(s), static_cast<const dr_real4*>(state), all,
+  k_contact_count<<<blocks_for(s.m), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state), all,
                                                       reinterpret_cast<dr_int*>(count));
   return cudaGetLastError();
 }
 
-static cudaError_t count_sum_partial(std::int64_t m, const std::int32_t* count, std::int64_t groups,
+static cudaError_t count_sum_partial(cudaStream_t stream, std::int64_t m, const std::int32_t* count, std::int64_t groups,
                                      long long* partial) {
-  k_count_sum_partial<<<static_cast<unsigned>(groups), DR_REDUCE_WG>>>(m, reinterpret_cast<const dr_int*>(count),
+  k_count_sum_partial<<<static_cast<unsigned>(groups), DR_REDUCE_WG, 0, stream>>>(m, reinterpret_cast<const dr_int*>(count),
                                                                        reinterpret_cast<dr_long*>(partial));
   return cudaGetLastError();
 }
@@ -417,7 +417,7 @@ static cudaError_t count_sum_partial(std::int64_t m, const std::int32_t* count, 
 static cudaError_t contact_pairs(const SystemArgs& s, const void* state, const std::int64_t* offsets,
                                  std::int32_t* out) {
   if (s.m <= 0) return cudaSuccess;
-  k_contact_pairs<<<blocks_for(s.m), kElementBlock>>>(dev_system(s), static_cast<const dr_real4*>(state),
+  k_contact_pairs<<<blocks_for(s.m), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
                                                       reinterpret_cast<const dr_long*>(offsets),
                                                       reinterpret_cast<dr_int*>(out));
   return cudaGetLastError();
@@ -426,7 +426,7 @@ static cudaError_t contact_pairs(const SystemArgs& s, const void* state, const s
 static cudaError_t impulse_counts(const SystemArgs& s, const void* state, std::int32_t* count,
                                   std::int32_t* approach) {
   if (s.m <= 0) return cudaSuccess;
-  k_impulse_counts<<<blocks_for(s.m), kElementBlock>>>(dev_system(s), static_cast<const dr_real4*>(state),
+  k_impulse_counts<<<blocks_for(s.m), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
                                                        reinterpret_cast<dr_int*>(count),
                                                        reinterpret_cast<dr_int*>(approach));
   return cudaGetLastError();
@@ -435,7 +435,7 @@ static cudaError_t impulse_counts(const SystemArgs& s, const void* state, std::i
 static cudaError_t impulse_sweep(const SystemArgs& s, const void* old, void* state, const std::int32_t* count,
                                  const std::int32_t* approach) {
   if (s.m <= 0) return cudaSuccess;
-  k_impulse_sweep<<<blocks_for(s.m), kElementBlock>>>(dev_system(s), static_cast<const dr_real4*>(old),
+  k_impulse_sweep<<<blocks_for(s.m), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(old),
                                                       static_cast<dr_real4*>(state),
                                                       reinterpret_cast<const dr_int*>(count),
                                                       reinterpret_cast<const dr_int*>(approach));

@@ -18,13 +18,13 @@ cudaError_t sort_pairs_temp_bytes(std::int64_t m, int end_bit, std::size_t* temp
                                          cudaStream_t(0));
 }
 
-cudaError_t sort_pairs(void* temp, std::size_t temp_bytes, std::uint32_t* keys[2], std::int32_t* values[2],
+cudaError_t sort_pairs(cudaStream_t stream, void* temp, std::size_t temp_bytes, std::uint32_t* keys[2], std::int32_t* values[2],
                        int* current, std::int64_t m, int end_bit) {
   if (m <= 0 || end_bit <= 0) return cudaSuccess;
   cub::DoubleBuffer<std::uint32_t> k(keys[*current], keys[1 - *current]);
   cub::DoubleBuffer<std::int32_t> v(values[*current], values[1 - *current]);
   const cudaError_t e =
-      cub::DeviceRadixSort::SortPairs(temp, temp_bytes, k, v, static_cast<int>(m), 0, end_bit, cudaStream_t(0));
+      cub::DeviceRadixSort::SortPairs(temp, temp_bytes, k, v, static_cast<int>(m), 0, end_bit, stream);
   if (e != cudaSuccess) return e;
   // k.selector: 0 -> the result is in the buffer that was current, 1 -> in the other one.
   if (k.selector != 0) *current = 1 - *current;

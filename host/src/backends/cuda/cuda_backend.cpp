@@ -101,7 +101,16 @@ class CudaBackend final : public Backend {
     check(cudaGetDeviceProperties(&prop, device_), "cudaGetDeviceProperties");
     device_name_ = std::string(prop.name) + " (sm_" + std::to_string(prop.major) + std::to_string(prop.minor) + ", " +
                    std::to_string(prop.totalGlobalMem >> 20) + " MiB)";
+    // A blocking stream of our own: capturable into a CUDA graph (the legacy default
+    // stream is not), and still ordered with the synchronous cudaMemcpy calls below.
+    check(cudaStreamCreate(&stream_), "cudaStreamCreate");
+    sys_.stream = stream_;
   }
+  ~CudaBackend() override {
+    if (stream_) cudaStreamDestroy(stream_);
+  }
+  CudaBackend(const CudaBackend&) = delete;
+  CudaBackend& operator=(const CudaBackend&) = delete;
 
   std::string name() const override { return "cuda"; }
   std::string device() const override { return device_name_; }
@@ -114,6 +123,7 @@ class CudaBackend final : public Backend {
     const devpack::PackedSystem p = devpack::pack_system(desc);
     const devpack::PackedContacts c = devpack::pack_contacts(desc);
     sys_ = cuda::SystemArgs{};
+    sys_.stream = stream_;
     c_ = c;
     n_emitters_ = desc.emitters.size();
     offsets_ = DeviceBuffer(p.link_offsets.data(), p.link_offsets.size() * sizeof(std::int64_t), "spring offsets");
@@ -228,7 +238,7 @@ class CudaBackend final : public Backend {
     if (&s == &d) return;
     ensure_size(d, s.count);
     if (s.count > 0)
-      check(cudaMemcpyAsync(d.buf.ptr, s.buf.ptr, bytes_of(s.count), cudaMemcpyDeviceToDevice, nullptr),
+      check(cudaMemcpyAsync(d.buf.ptr, s.buf.ptr, bytes_of(s.count), cudaMemcpyDeviceToDevice, stream_),
             "cudaMemcpyAsync (copy)");
   }
 
@@ -242,14 +252,14 @@ class CudaBackend final : public Backend {
     if (b.count == 0) return;
     const void* t[devpack::kMaxCombineTerms] = {};
     for (std::size_t k = 0; k < terms.size(); ++k) t[k] = cu_vec(*terms[k]).buf.ptr;
-    check(k_.combine(b.count, o.buf.ptr, b.buf.ptr, static_cast<int>(terms.size()), t, coef.data()), "combine kernel");
+    check(k_.combine(stream_, b.count, o.buf.ptr, b.buf.ptr, static_cast<int>(terms.size()), t, coef.data()), "combine kernel");
   }
 
   double dot(const DeviceVector& a, const DeviceVector& b) override {
     const std::int64_t count = std::min(a.size(), b.size());
     if (count == 0) return 0.0;
     const std::int64_t groups = devpack::reduce_groups(count, devpack::kReduceWg);
-    check(k_.dot_partial(count, cu_vec(a).buf.ptr, cu_vec(b).buf.ptr, groups, partials()), "dot kernel");
+    check(k_.dot_partial(stream_, count, cu_vec(a).buf.ptr, cu_vec(b).buf.ptr, groups, partials()), "dot kernel");
     double total = 0.0;
     for (double p : read_partials<double>(groups)) total += p;  // fixed order
     return total;
@@ -261,7 +271,7 @@ class CudaBackend final : public Backend {
       throw Error(ExitCode::Failure, "cuda: scaled_max_error: vectors of different sizes");
     if (count == 0) return 0.0;
     const std::int64_t groups = devpack::reduce_groups(count, devpack::kReduceWg);
-    check(k_.scaled_error_partial(count, cu_vec(err).buf.ptr, cu_vec(y0).buf.ptr, cu_vec(y1).buf.ptr, groups,
+    check(k_.scaled_error_partial(stream_, count, cu_vec(err).buf.ptr, cu_vec(y0).buf.ptr, cu_vec(y1).buf.ptr, groups,
                                   partials()),
           "scaled_max_error kernel");
     double m = 0.0;
@@ -388,7 +398,7 @@ class CudaBackend final : public Backend {
     if (c_.mode == kBrute || c_.m == 0 || !keys_done_) return;
     std::uint32_t* k[2] = {keys(0), keys(1)};
     std::int32_t* v[2] = {index(0), index(1)};
-    check(cuda::sort_pairs(sort_temp_.ptr, sort_temp_bytes_, k, v, &cur_, c_.m, c_.end_bit),
+    check(cuda::sort_pairs(stream_, sort_temp_.ptr, sort_temp_bytes_, k, v, &cur_, c_.m, c_.end_bit),
           "cub::DeviceRadixSort::SortPairs");
   }
 
@@ -396,8 +406,8 @@ class CudaBackend final : public Backend {
     require_contacts("grid_cells");
     if (c_.mode == kBrute) return;
     const std::size_t bytes = static_cast<std::size_t>(c_.key_count) * sizeof(std::int32_t);
-    check(cudaMemsetAsync(start_.ptr, 0, bytes, nullptr), "cudaMemsetAsync (cell starts)");
-    check(cudaMemsetAsync(end_.ptr, 0, bytes, nullptr), "cudaMemsetAsync (cell ends)");
+    check(cudaMemsetAsync(start_.ptr, 0, bytes, stream_), "cudaMemsetAsync (cell starts)");
+    check(cudaMemsetAsync(end_.ptr, 0, bytes, stream_), "cudaMemsetAsync (cell ends)");
     if (keys_done_) check(k_.grid_cells(sys_, keys(cur_)), "grid_cells kernel");
     built_ = true;
   }
@@ -423,7 +433,7 @@ class CudaBackend final : public Backend {
     std::int32_t* counts = static_cast<std::int32_t*>(counts_.ptr);
     check(k_.contact_count(sys_, s.buf.ptr, 0, counts), "contact_count kernel");
     const std::int64_t groups = devpack::reduce_groups(c_.m, devpack::kReduceWg);
-    check(k_.count_sum_partial(c_.m, counts, groups, static_cast<long long*>(partial_.ptr)), "count_sum kernel");
+    check(k_.count_sum_partial(stream_, c_.m, counts, groups, static_cast<long long*>(partial_.ptr)), "count_sum kernel");
     std::int64_t total = 0;
     for (long long v : read_partials<long long>(groups)) total += v;
     if (id_pairs && total > 0) {
@@ -461,7 +471,7 @@ class CudaBackend final : public Backend {
     std::int32_t* approach = static_cast<std::int32_t*>(approach_.ptr);
     for (int it = 0; it < c_.iterations; ++it) {
       // Jacobi: the sweep reads the state as it was at its start.
-      check(cudaMemcpyAsync(old_state_.ptr, s.buf.ptr, bytes_of(2 * sys_.n), cudaMemcpyDeviceToDevice, nullptr),
+      check(cudaMemcpyAsync(old_state_.ptr, s.buf.ptr, bytes_of(2 * sys_.n), cudaMemcpyDeviceToDevice, stream_),
             "cudaMemcpyAsync (contact sweep)");
       check(k_.impulse_counts(sys_, old_state_.ptr, counts, approach), "impulse_counts kernel");
       check(k_.impulse_sweep(sys_, old_state_.ptr, s.buf.ptr, counts, approach), "impulse_sweep kernel");
@@ -489,7 +499,7 @@ class CudaBackend final : public Backend {
   DeviceBuffer zeroed(std::int64_t count) {
     if (count < 0) throw Error(ExitCode::Failure, "cuda: negative vector size");
     DeviceBuffer b(nullptr, bytes_of(count), "a state vector");
-    if (b.ptr) check(cudaMemsetAsync(b.ptr, 0, bytes_of(count), nullptr), "cudaMemsetAsync");
+    if (b.ptr) check(cudaMemsetAsync(b.ptr, 0, bytes_of(count), stream_), "cudaMemsetAsync");
     return b;
   }
   void ensure_size(CudaVector& v, std::int64_t count) {
@@ -526,6 +536,7 @@ class CudaBackend final : public Backend {
   Precision precision_;
   bool dbl_;
   const cuda::Kernels& k_;
+  cudaStream_t stream_ = nullptr;
   int device_ = 0;
   std::string device_name_;
   std::size_t n_emitters_ = 0;
