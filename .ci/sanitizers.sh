@@ -10,7 +10,10 @@
 #   - label `long`: minutes each even unsanitised (CI leaves them out everywhere);
 #   - label `consumer`: those build a separate, uninstrumented program against the
 #     installed libdrape.so, which cannot load an ASan-instrumented library (ASan's
-#     runtime must come first); the C API they use runs in-tree in CApi.* instead.
+#     runtime must come first); the C API they use runs in-tree in CApi.* instead;
+#   - Stability.ExplicitLimitsMatchTheory: bisects each scheme's stability limit over
+#     thousands of short runs of the same few code paths the other tests cover; under
+#     ASan it runs past its 300 s timeout (DRAPE_SANITIZER_SKIP: a ctest -E regex).
 # Any sanitizer report fails the test it occurs in (halt_on_error, no recovery).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -33,6 +36,9 @@ built=$(date +%s)
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0"
-ctest --test-dir "$build" -LE 'long|consumer' --output-on-failure -j "$jobs" --timeout 900
+skip=${DRAPE_SANITIZER_SKIP:-'Stability\.ExplicitLimitsMatchTheory'}
+status=0
+ctest --test-dir "$build" -LE 'long|consumer' -E "$skip" --output-on-failure -j "$jobs" --timeout 900 || status=$?
 end=$(date +%s)
-echo "sanitizers: build $((built - start)) s, tests $((end - built)) s"
+echo "sanitizers: build $((built - start)) s, tests $((end - built)) s, exit $status"
+exit "$status"
