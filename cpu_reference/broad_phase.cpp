@@ -19,36 +19,6 @@ CellCoord cell_of(const Vec4Of<Real>& x, const ContactDesc& c) {
   return q;
 }
 
-std::uint32_t cell_key(const CellCoord& q, const ContactDesc& c) {
-  if (c.broad_phase == BroadPhase::Grid) {
-    std::int64_t k[3];
-    for (int a = 0; a < 3; ++a)
-      k[a] = std::min<std::int64_t>(c.grid_dims[static_cast<std::size_t>(a)] - 1, std::max<std::int64_t>(0, q[static_cast<std::size_t>(a)]));
-    return static_cast<std::uint32_t>(k[0] + c.grid_dims[0] * (k[1] + c.grid_dims[1] * k[2]));
-  }
-  const std::uint32_t h = (static_cast<std::uint32_t>(q[0]) * 73856093u) ^ (static_cast<std::uint32_t>(q[1]) * 19349663u) ^
-                          (static_cast<std::uint32_t>(q[2]) * 83492791u);
-  return h & static_cast<std::uint32_t>(c.hash_table_size - 1);
-}
-
-int neighbour_keys(const CellCoord& q, const ContactDesc& c, std::uint32_t out[27]) {
-  int n = 0;
-  for (int dz = -1; dz <= 1; ++dz)
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        // q is within ±2^30: q ± 1 cannot overflow.
-        const std::uint32_t k = cell_key({q[0] + dx, q[1] + dy, q[2] + dz}, c);
-        // Insertion into the ascending list, skipping a key already there.
-        int p = n;
-        while (p > 0 && out[p - 1] > k) --p;
-        if (p > 0 && out[p - 1] == k) continue;
-        for (int r = n; r > p; --r) out[r] = out[r - 1];
-        out[p] = k;
-        ++n;
-      }
-  return n;
-}
-
 template <typename Real>
 void grid_compute_keys(CpuGrid& g, const ContactDesc& c, const std::vector<Vec4Of<Real>>& s, std::int64_t capacity) {
   const std::int64_t b = c.sortable_begin, m = capacity - b;
@@ -71,14 +41,19 @@ void grid_counting_sort(CpuGrid& g, const ContactDesc& c) {
   const auto m = g.keys.size();
   const auto buckets = static_cast<std::size_t>(c.key_count()) + 1;  // + the sentinel
   g.counts.assign(buckets + 1, 0);
-  for (std::size_t k = 0; k < m; ++k) ++g.counts[g.keys[k] + 1];
-  for (std::size_t k = 0; k < buckets; ++k) g.counts[k + 1] += g.counts[k];
+  std::int32_t* counts = g.counts.data();
+  const std::uint32_t* keys = g.keys.data();
+  for (std::size_t k = 0; k < m; ++k) ++counts[keys[k] + 1];
+  for (std::size_t k = 0; k < buckets; ++k) counts[k + 1] += counts[k];
   g.sort_keys.resize(m);
   g.sort_index.resize(m);
+  std::uint32_t* sk = g.sort_keys.data();
+  std::int32_t* si = g.sort_index.data();
+  const std::int32_t* index = g.index.data();
   for (std::size_t k = 0; k < m; ++k) {  // in ascending k: stable
-    const auto dst = static_cast<std::size_t>(g.counts[g.keys[k]]++);
-    g.sort_keys[dst] = g.keys[k];
-    g.sort_index[dst] = g.index[k];
+    const auto dst = static_cast<std::size_t>(counts[keys[k]]++);
+    sk[dst] = keys[k];
+    si[dst] = index[k];
   }
   g.keys.swap(g.sort_keys);
   g.index.swap(g.sort_index);
@@ -87,15 +62,16 @@ void grid_counting_sort(CpuGrid& g, const ContactDesc& c) {
 void grid_cell_ranges(CpuGrid& g, const ContactDesc& c) {
   const auto kc = static_cast<std::size_t>(c.key_count());
   const auto sentinel = static_cast<std::uint32_t>(kc);
-  g.start.assign(kc, 0);
-  g.end.assign(kc, 0);
+  g.range.assign(kc, {0, 0});
   const auto m = static_cast<std::int64_t>(g.keys.size());
+  const std::uint32_t* keys = g.keys.data();
+  std::array<std::int32_t, 2>* range = g.range.data();
 #pragma omp parallel for schedule(static) if (m >= 4096)
   for (std::int64_t k = 0; k < m; ++k) {
-    const std::uint32_t key = g.keys[static_cast<std::size_t>(k)];
+    const std::uint32_t key = keys[k];
     if (key == sentinel) continue;
-    if (k == 0 || g.keys[static_cast<std::size_t>(k - 1)] != key) g.start[key] = static_cast<std::int32_t>(k);
-    if (k + 1 == m || g.keys[static_cast<std::size_t>(k + 1)] != key) g.end[key] = static_cast<std::int32_t>(k + 1);
+    if (k == 0 || keys[k - 1] != key) range[key][0] = static_cast<std::int32_t>(k);
+    if (k + 1 == m || keys[k + 1] != key) range[key][1] = static_cast<std::int32_t>(k + 1);
   }
   g.built = true;
 }

@@ -26,6 +26,23 @@ struct ContactView {
   const ContactDesc* desc = nullptr;
 };
 
+// The DEM force of one contact (i, j) added to f: dx = xj − xi, rr = ri + rj,
+// d2 = |dx|² with 0 < d2 < rr².
+template <typename Real>
+inline void dem_pair_force(Eigen::Matrix<Real, 3, 1>& f, const Eigen::Matrix<Real, 3, 1>& dx, Real rr, Real d2,
+                           const Vec4Of<Real>& vi, const Vec4Of<Real>& vj, Real k, Real damp, Real mu) {
+  using V3 = Eigen::Matrix<Real, 3, 1>;
+  const Real d = std::sqrt(d2);
+  const V3 nrm = dx / d;
+  const V3 u(vj[0] - vi[0], vj[1] - vi[1], vj[2] - vi[2]);
+  const Real un = u.dot(nrm);
+  const Real fn = std::max(Real(0), k * (rr - d) - damp * un);
+  f -= fn * nrm;
+  const V3 ut = u - un * nrm;
+  const Real utn = ut.norm();
+  if (utn > Real(0)) f += (std::min(damp * utn, mu * fn) / utn) * ut;
+}
+
 // DEM force on live sortable slot i from all its contacts.
 template <typename Real>
 Eigen::Matrix<Real, 3, 1> dem_force(const ContactView<Real>& cv, std::int64_t i) {
@@ -44,18 +61,18 @@ Eigen::Matrix<Real, 3, 1> dem_force(const ContactView<Real>& cv, std::int64_t i)
     const Real rr = ri + cv.radius[j];
     const Real d2 = dx.squaredNorm();
     if (!(d2 < rr * rr) || d2 == Real(0)) return;
-    const Real d = std::sqrt(d2);
-    const V3 nrm = dx / d;
-    const V3 u(vj[0] - vi[0], vj[1] - vi[1], vj[2] - vi[2]);
-    const Real un = u.dot(nrm);
-    const Real fn = std::max(Real(0), k * (rr - d) - damp * un);
-    f -= fn * nrm;
-    const V3 ut = u - un * nrm;
-    const Real utn = ut.norm();
-    if (utn > Real(0)) f += (std::min(damp * utn, mu * fn) / utn) * ut;
+    dem_pair_force<Real>(f, dx, rr, d2, vi, vj, k, damp, mu);
   });
   return f;
 }
+
+// dem_force of every free (live, unpinned) sortable slot, at once: force[i − b] (other
+// entries are left as they are). Bit for bit the same sums as dem_force, but each cell's
+// candidate ranges are found once per run of slots in that cell, and candidates are
+// tested on a packed copy {x, y, z, r} of the sortable range. Returns force.data().
+template <typename Real>
+const Vec4Of<Real>* dem_forces(const ContactView<Real>& cv, std::vector<Vec4Of<Real>>& pack,
+                               std::vector<Vec4Of<Real>>& force);
 
 template <typename Real>
 std::int64_t count_contacts(const ContactView<Real>& cv, const std::vector<std::int64_t>& ids,

@@ -204,6 +204,10 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
   const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
   const Real drag = Real(desc_.drag);
   if (dem_) require_grid("derivative (dem contacts)");
+  const Vec4Of<Real>* dem_f =
+      dem_ ? dem_forces<Real>({s.data(), n, radius_.data(), &grid_, &desc_.contacts}, grid_.dem_pack<Real>(),
+                              grid_.dem_force<Real>())
+           : nullptr;
 #pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i) {
     const auto& xi = s[i];
@@ -220,8 +224,10 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
       force += spring_force<Real>(xyz(xi), v, xyz(s[L.other]), xyz(s[n + L.other]), L);
     }
     force += aero_force<Real>(desc_, s, n, i);
-    if (dem_ && i >= desc_.contacts.sortable_begin)
-      force += dem_force<Real>({s.data(), n, radius_.data(), &grid_, &desc_.contacts}, i);
+    if (dem_ && i >= desc_.contacts.sortable_begin) {
+      const Vec4Of<Real>& fc = dem_f[i - desc_.contacts.sortable_begin];
+      force += V3<Real>(fc[0], fc[1], fc[2]);
+    }
     const V3<Real> a = g - drag * v + xi[3] * force;
     d[i] = {vi[0], vi[1], vi[2], 0};
     d[n + i] = {a[0], a[1], a[2], 0};
@@ -333,6 +339,10 @@ void CpuBackend<Real>::implicit_rhs(const DeviceVector& state_vec, double h, Dev
   o.assign(static_cast<std::size_t>(n), {0, 0, 0, 0});
   const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
   const Real hr = Real(h), drag = Real(desc_.drag);
+  const Vec4Of<Real>* dem_f =
+      dem_ ? dem_forces<Real>({s.data(), n, radius_.data(), &grid_, &desc_.contacts}, grid_.dem_pack<Real>(),
+                              grid_.dem_force<Real>())
+           : nullptr;
 #pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i) {
     if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;
@@ -346,8 +356,10 @@ void CpuBackend<Real>::implicit_rhs(const DeviceVector& state_vec, double h, Dev
       // h ∂f/∂x v: the filtered stiffness block acts on the relative velocity.
       f -= hr * spring_stiffness_block<Real>(xyz(s[i]), xj, L) * (v - vj);
     }
-    if (dem_ && i >= desc_.contacts.sortable_begin)  // contacts: explicit (ERRATA item 7)
-      f += dem_force<Real>({s.data(), n, radius_.data(), &grid_, &desc_.contacts}, i);
+    if (dem_ && i >= desc_.contacts.sortable_begin) {  // contacts: explicit (ERRATA item 7)
+      const Vec4Of<Real>& fc = dem_f[i - desc_.contacts.sortable_begin];
+      f += V3<Real>(fc[0], fc[1], fc[2]);
+    }
     const V3<Real> r = hr * f;
     o[i] = {r[0], r[1], r[2], 0};
   }
@@ -446,14 +458,14 @@ void CpuBackend<Real>::grid_reorder(DeviceVector& state_vec) {
   if (desc_.contacts.broad_phase == BroadPhase::BruteForce) return;
   auto& s = as_cpu<Real>(state_vec).data;
   const std::int64_t b = desc_.contacts.sortable_begin, n = desc_.capacity;
-  permute_range(s, b, grid_.index);
-  permute_range(s, n + b, grid_.index);
-  permute_range(radius_, b, grid_.index);
-  permute_range(ids_, b, grid_.index);
-  permute_range(grid_.cells, 0, grid_.index);
+  permute_ranges(s, grid_.scratch<Vec4Of<Real>>(), {b, n + b}, grid_.index);
+  permute_ranges(radius_, grid_.scratch<Real>(), {b}, grid_.index);
+  permute_ranges(ids_, grid_.scratch<std::int64_t>(), {b}, grid_.index);
+  permute_ranges(grid_.cells, grid_.scratch<CellCoord>(), {0}, grid_.index);
   // The slots now are in sorted order: sorted position k is slot b + k.
   const auto m = static_cast<std::int64_t>(grid_.index.size());
-  for (std::int64_t k = 0; k < m; ++k) grid_.index[static_cast<std::size_t>(k)] = static_cast<std::int32_t>(k);
+  std::int32_t* index = grid_.index.data();
+  for (std::int64_t k = 0; k < m; ++k) index[k] = static_cast<std::int32_t>(k);
 }
 
 template <typename Real>
