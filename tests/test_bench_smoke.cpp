@@ -71,7 +71,8 @@ TEST(BenchSmoke, StabilityLimitsMatchTheoryAndTablesParse) {
   EXPECT_EQ(with_theory, 11 * 2);
 
   // Explicit Euler gains and implicit Euler loses exactly √(1 + (hω)²) per step.
-  for (const auto& r : read_json(dir / "amplification.json")["rows"])
+  const auto amplification = read_json(dir / "amplification.json");  // keep it alive over the loop
+  for (const auto& r : amplification["rows"])
     EXPECT_NEAR(r["amplification"].get<double>() / r["theory"].get<double>(), 1.0, 1e-6) << r.dump();
 
   EXPECT_TRUE(std::filesystem::exists(dir / "stability.gp"));

@@ -14,6 +14,11 @@ std::optional<std::string> read_file_bytes(const std::filesystem::path& path, st
     reason = std::strerror(EISDIR);
     return std::nullopt;
   }
+  // A device or pipe ("/dev/zero", a FIFO) could be read forever: only regular files.
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec)) {
+    reason = "not a regular file";
+    return std::nullopt;
+  }
   // stdio rather than iostreams: errno after fopen/fread says why it failed.
   errno = 0;
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"), &std::fclose);
