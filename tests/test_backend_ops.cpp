@@ -605,15 +605,6 @@ GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(BackendOps);
 
 // Where the sortable particles are.
 enum class Pile { Random, OneCell, Negative, FarOffset };
-const char* pile_name(Pile p) {
-  switch (p) {
-    case Pile::Random: return "random";
-    case Pile::OneCell: return "one_cell";
-    case Pile::Negative: return "negative";
-    case Pile::FarOffset: return "offset_1e4";
-  }
-  return "?";
-}
 
 constexpr std::int64_t kChain = 64;   // spring slots [0, kChain): not sortable
 constexpr std::int64_t kPile = 1500;  // sortable slots
@@ -626,6 +617,7 @@ struct ContactCase {
   Pile pile;
   std::int64_t hash_table = 0;          // 0: next_pow2(2 m)
   std::array<std::int64_t, 3> dims{0, 0, 0};  // Grid: 0 = cover the pile
+  std::int64_t sortable = kPile;              // sortable slots
 };
 
 std::int64_t next_pow2(std::int64_t v) {
@@ -639,24 +631,25 @@ std::int64_t next_pow2(std::int64_t v) {
 SystemDesc contact_system(Precision p, const ContactCase& cc, std::vector<Real4>& state) {
   std::mt19937_64 rng(777 + static_cast<int>(cc.pile) * 13 + static_cast<int>(cc.broad));
   std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const std::int64_t slots = kChain + cc.sortable;
   SystemDesc d;
   d.precision = p;
-  d.capacity = kContactSlots;
+  d.capacity = slots;
   d.gravity = {0.0, -9.81, 0.0};
   d.drag = 0.05;
-  d.radius.resize(kContactSlots);
-  d.slot_id.resize(kContactSlots);
-  for (std::int64_t i = 0; i < kContactSlots; ++i) {
+  d.radius.resize(slots);
+  d.slot_id.resize(slots);
+  for (std::int64_t i = 0; i < slots; ++i) {
     d.radius[i] = i < kChain ? 0.03 : 0.02 + 0.03 * u01(rng);
     d.slot_id[i] = 5 * i + 1;
   }
-  d.link_offsets.assign(kContactSlots + 1, 0);
+  d.link_offsets.assign(slots + 1, 0);
   for (std::int64_t i = 0; i < kChain; ++i) {
     d.link_offsets[i + 1] = d.link_offsets[i];
     if (i > 0) d.links.push_back({static_cast<std::int32_t>(i - 1), 0.05, 500.0, 0.5}), ++d.link_offsets[i + 1];
     if (i + 1 < kChain) d.links.push_back({static_cast<std::int32_t>(i + 1), 0.05, 500.0, 0.5}), ++d.link_offsets[i + 1];
   }
-  for (std::int64_t i = kChain; i < kContactSlots; ++i) d.link_offsets[i + 1] = d.link_offsets[i];
+  for (std::int64_t i = kChain; i < slots; ++i) d.link_offsets[i + 1] = d.link_offsets[i];
   ContactDesc& c = d.contacts;
   c.enabled = true;
   c.model = cc.model;
@@ -670,28 +663,28 @@ SystemDesc contact_system(Precision p, const ContactCase& cc, std::vector<Real4>
   c.sortable_begin = kChain;
   // The pile.
   Vec3 center{0.31, 0.52, -0.17};
-  double side = 0.85;
+  double side = 0.85 * std::cbrt(static_cast<double>(cc.sortable) / static_cast<double>(kPile));
   if (cc.pile == Pile::OneCell) center = {0.05, 0.05, 0.05}, side = 0.09;  // inside cell (0, 0, 0)
   if (cc.pile == Pile::Negative) center = {-5.3, -2.7, -9.1};
   if (cc.pile == Pile::FarOffset) center = {1e4, -1e4, 1e4 + 0.37};
-  state.assign(2 * kContactSlots, Real4{0, 0, 0, 0});
-  for (std::int64_t i = 0; i < kContactSlots; ++i) {
+  state.assign(2 * slots, Real4{0, 0, 0, 0});
+  for (std::int64_t i = 0; i < slots; ++i) {
     const double r = u01(rng);
     const bool sortable = i >= kChain;
     const bool dead = sortable && r < 0.08, pinned = sortable && r >= 0.08 && r < 0.13;
     for (int k = 0; k < 3; ++k) state[i][k] = sortable ? center[k] + side * (u01(rng) - 0.5) : 0.05 * i * (k == 0);
     state[i][3] = pinned ? 0.0 : 0.5 + 2.0 * u01(rng);
-    for (int k = 0; k < 3; ++k) state[kContactSlots + i][k] = 0.8 * (u01(rng) - 0.5);
-    state[kContactSlots + i][3] = dead ? 0.0 : 1.0;
+    for (int k = 0; k < 3; ++k) state[slots + i][k] = 0.8 * (u01(rng) - 0.5);
+    state[slots + i][3] = dead ? 0.0 : 1.0;
   }
   // Two coincident live spheres (no DEM force; the impulse model's fallback normal).
   state[kChain + 10] = state[kChain + 11];
   state[kChain + 10][3] = state[kChain + 11][3] = 1.0;
-  state[kContactSlots + kChain + 10][3] = state[kContactSlots + kChain + 11][3] = 1.0;
-  const std::int64_t m = kPile;
+  state[slots + kChain + 10][3] = state[slots + kChain + 11][3] = 1.0;
+  const std::int64_t m = cc.sortable;
   c.hash_table_size = cc.hash_table ? cc.hash_table : next_pow2(2 * m);
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
-  for (std::int64_t i = kChain; i < kContactSlots; ++i)
+  for (std::int64_t i = kChain; i < slots; ++i)
     for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], state[i][k]), hi[k] = std::max(hi[k], state[i][k]);
   if (cc.broad == BroadPhase::Grid) {
     for (int k = 0; k < 3; ++k) {
@@ -750,6 +743,7 @@ class BackendContacts : public ::testing::TestWithParam<OpsCase> {
     SCOPED_TRACE(cc.name);
     std::vector<Real4> st;
     const SystemDesc d = contact_system(GetParam().precision, cc, st);
+    const std::int64_t slots = d.capacity;
     dev_->initialize(d);
     ref_->initialize(d);
     SystemDesc db = d;
@@ -777,11 +771,14 @@ class BackendContacts : public ::testing::TestWithParam<OpsCase> {
     EXPECT_EQ(pd, pr) << tag << "contact pairs";
     EXPECT_EQ(dev_->count_contacts(*s.dev, nullptr), nd);
     EXPECT_GT(nd, 50) << tag << "the pile should have contacts";
-    // The grid against brute force (on the original slot order: pairs are ids).
-    Both sb{nullptr, brute_->allocate(2 * kContactSlots)};
-    brute_->upload(*sb.ref, st);
-    brute_->count_contacts(*sb.ref, &pb);
-    EXPECT_EQ(pd, pb) << tag << "grid contacts differ from brute force";
+    // The grid against brute force (on the original slot order: pairs are ids); O(N²),
+    // so only for the small piles.
+    if (cc.sortable <= 5000) {
+      Both sb{nullptr, brute_->allocate(2 * slots)};
+      brute_->upload(*sb.ref, st);
+      brute_->count_contacts(*sb.ref, &pb);
+      EXPECT_EQ(pd, pb) << tag << "grid contacts differ from brute force";
+    }
     std::printf("    %-40s %lld contacts\n", (tag + "count_contacts").c_str(), static_cast<long long>(nd));
 
     // Stage states move a little after the broad phase: the build-time cells still hold.
@@ -789,11 +786,11 @@ class BackendContacts : public ::testing::TestWithParam<OpsCase> {
     ref_->download(*s.ref, moved);
     std::mt19937_64 rng(99);
     std::uniform_real_distribution<double> du(-0.004, 0.004);
-    for (std::int64_t i = 0; i < kContactSlots; ++i)
+    for (std::int64_t i = 0; i < slots; ++i)
       for (int k = 0; k < 3; ++k) moved[i][k] += du(rng);
     Both sm = make(moved);
     if (cc.model == ContactModel::Dem) {
-      Both dd{dev_->allocate(2 * kContactSlots), ref_->allocate(2 * kContactSlots)};
+      Both dd{dev_->allocate(2 * slots), ref_->allocate(2 * slots)};
       dev_->derivative(*sm.dev, *dd.dev);
       ref_->derivative(*sm.ref, *dd.ref);
       diff(dd, tag + "derivative (dem)", 3);
@@ -802,7 +799,7 @@ class BackendContacts : public ::testing::TestWithParam<OpsCase> {
       dev_->derivative(*sm.dev, *dd.dev);
       dev_->download(*dd.dev, again);
       EXPECT_EQ(first, again) << tag << "derivative repeats bitwise";
-      Both rhs{dev_->allocate(kContactSlots), ref_->allocate(kContactSlots)};
+      Both rhs{dev_->allocate(slots), ref_->allocate(slots)};
       dev_->implicit_rhs(*sm.dev, 0.002, *rhs.dev);
       ref_->implicit_rhs(*sm.ref, 0.002, *rhs.ref);
       diff(rhs, tag + "implicit_rhs (dem)");
@@ -821,7 +818,7 @@ class BackendContacts : public ::testing::TestWithParam<OpsCase> {
     EXPECT_EQ(pd, pr) << tag << "contact pairs after the second broad phase";
     // Ids still name particles after reordering: kill some by id.
     std::vector<std::int64_t> kill;
-    for (std::int64_t i = kChain; i < kContactSlots; i += 9) kill.push_back(5 * i + 1);
+    for (std::int64_t i = kChain; i < slots; i += 9) kill.push_back(5 * i + 1);
     dev_->kill_ids(*sm.dev, kill);
     ref_->kill_ids(*sm.ref, kill);
     diff(sm, tag + "kill_ids after reorder", 4, 0.0);
@@ -862,6 +859,17 @@ TEST_P(BackendContacts, HashCollisionsAndClampedGrid) {
   run_case({"hashed_16", BroadPhase::HashedGrid, ContactModel::Dem, Pile::Random, 16});
   run_case({"hashed_1", BroadPhase::HashedGrid, ContactModel::Impulse, Pile::Random, 1});
   run_case({"grid_clamped", BroadPhase::Grid, ContactModel::Dem, Pile::Random, 0, {3, 1, 4}});
+}
+
+TEST_P(BackendContacts, LargePileManyRadixGroups) {
+  // 40000 sortable slots: 40 work-groups of the OpenCL radix sort, 18 key bits (5 passes
+  // of 4 bits), CUB's multi-block path.
+  ContactCase big{"hashed_40k", BroadPhase::HashedGrid, ContactModel::Dem, Pile::Negative};
+  big.sortable = 40000;
+  run_case(big);
+  ContactCase grid{"grid_40k", BroadPhase::Grid, ContactModel::Impulse, Pile::Random};
+  grid.sortable = 40000;
+  run_case(grid);
 }
 
 TEST_P(BackendContacts, OpsNeedTheGridFirst) {
