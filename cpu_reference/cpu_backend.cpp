@@ -98,6 +98,7 @@ void CpuBackend<Real>::initialize(const SystemDesc& desc) {
   desc_ = desc;
   radius_.assign(desc.radius.begin(), desc.radius.end());
   radius_.resize(static_cast<std::size_t>(desc.capacity), Real(0));
+  pack_links<Real>(desc, packed_links_, link_params_);
   ids_ = desc.slot_id;
   ids_.resize(static_cast<std::size_t>(desc.capacity), -1);
   grid_ = CpuGrid{};
@@ -220,7 +221,7 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
     const V3<Real> v = xyz(vi);
     V3<Real> force = V3<Real>::Zero();
     for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
-      const SpringLink& L = desc_.links[static_cast<std::size_t>(k)];
+      const SpringLink L = link(k);  // from the packed lists (packed_links.hpp)
       force += spring_force<Real>(xyz(xi), v, xyz(s[L.other]), xyz(s[n + L.other]), L);
     }
     force += aero_force<Real>(desc_, s, n, i);
@@ -323,7 +324,7 @@ void CpuBackend<Real>::implicit_matvec(const DeviceVector& state_vec, double h, 
     const V3<Real> pi = xyz(p[i]);
     V3<Real> r = (Real(1) + hr * drag) / s[i][3] * pi;
     for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
-      const SpringLink& L = desc_.links[static_cast<std::size_t>(k)];
+      const SpringLink L = link(k);
       const V3<Real> pj = is_free(L.other) ? xyz(p[L.other]) : V3<Real>::Zero();
       r += spring_system_block<Real>(xyz(s[i]), xyz(s[L.other]), L, hr) * (pi - pj);
     }
@@ -350,7 +351,7 @@ void CpuBackend<Real>::implicit_rhs(const DeviceVector& state_vec, double h, Dev
     const V3<Real> v = xyz(s[n + i]);
     V3<Real> f = m * (g - drag * v) + aero_force<Real>(desc_, s, n, i);  // aerodynamics: explicit
     for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
-      const SpringLink& L = desc_.links[static_cast<std::size_t>(k)];
+      const SpringLink L = link(k);
       const V3<Real> xj = xyz(s[L.other]), vj = xyz(s[n + L.other]);
       f += spring_force<Real>(xyz(s[i]), v, xj, vj, L);
       // h ∂f/∂x v: the filtered stiffness block acts on the relative velocity.
@@ -382,7 +383,7 @@ void CpuBackend<Real>::implicit_precondition(const DeviceVector& state_vec, doub
     }
     Eigen::Matrix<Real, 3, 3> block = (Real(1) + hr * drag) / s[i][3] * Eigen::Matrix<Real, 3, 3>::Identity();
     for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
-      const SpringLink& L = desc_.links[static_cast<std::size_t>(k)];
+      const SpringLink L = link(k);
       block += spring_system_block<Real>(xyz(s[i]), xyz(s[L.other]), L, hr);
     }
     const V3<Real> r = block.inverse() * xyz(p[i]);

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "backends/backend.hpp"
+#include "cpu_reference/packed_links.hpp"
 #include "cpu_reference/broad_phase.hpp"
 
 namespace drape::reference {
@@ -54,6 +55,12 @@ class CpuBackend final : public Backend {
  private:
   SystemDesc desc_;
   std::vector<Real> radius_;
+  std::vector<PackedLink> packed_links_;     // desc_.links, 8 bytes a link end (packed_links.hpp)
+  std::vector<LinkParams<Real>> link_params_;
+  SpringLink link(std::int64_t k) const {
+    const PackedLink& p = packed_links_[static_cast<std::size_t>(k)];
+    return unpack_link(p, link_params_[static_cast<std::size_t>(p.param)]);
+  }
   std::vector<std::int64_t> ids_;  // per slot, -1: unused or dead
   CpuGrid grid_;
   bool dem_ = false;  // contacts on with the dem model: derivative() adds contact forces

@@ -92,9 +92,7 @@ BuiltSystem build_on(BackendKind kind, Precision p, Scene scene) {
   b.scene = std::move(scene);
   b.surfaces = expand_cloths(b.scene);
   b.layout = build_system(b.scene, p);
-  std::vector<std::int64_t> ids(static_cast<std::size_t>(b.layout.declared));
-  for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = static_cast<std::int64_t>(i);
-  attach_cloth_aerodynamics(b.surfaces, ids, b.layout.desc);
+  attach_cloth_aerodynamics(b.surfaces, b.layout.slot_of_id, b.layout.desc);
   b.backend = create_backend(kind, p);
   b.backend->initialize(b.layout.desc);
   return b;

@@ -1,0 +1,58 @@
+// The cpu backend's compact copy of the spring gather lists: SystemDesc::links holds a
+// 32-byte SpringLink per link end (three doubles); a cloth of 10^6 vertices has 2.4·10^7
+// of them, and reading 770 MB per force evaluation made the gather memory bound. Here a
+// link end is 8 bytes (the other slot and an index into a table of distinct
+// (rest length, stiffness, damping) triples, in the backend's precision): a grid cloth
+// has a handful of distinct triples, a mesh at most one per spring.
+//
+// The forces and Jacobian blocks stay spring_terms.hpp's (bit for bit: a hand-written
+// scalar version rounded differently from Eigen's in float32, 3e-4 relative in net forces
+// that are sums of large opposing spring forces, and the device kernels follow the
+// oracle's order).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <tuple>
+#include <vector>
+
+#include "backends/backend.hpp"
+#include "cpu_reference/cpu_vector.hpp"
+
+namespace drape::reference {
+
+struct PackedLink {
+  std::int32_t other = 0;
+  std::int32_t param = 0;
+};
+
+template <typename Real>
+struct LinkParams {
+  Real rest_length, stiffness, damping;
+};
+
+template <typename Real>
+void pack_links(const SystemDesc& desc, std::vector<PackedLink>& packed, std::vector<LinkParams<Real>>& params) {
+  packed.resize(desc.links.size());
+  params.clear();
+  std::map<std::tuple<double, double, double>, std::int32_t> index;
+  for (std::size_t k = 0; k < desc.links.size(); ++k) {
+    const SpringLink& L = desc.links[k];
+    const auto key = std::make_tuple(L.rest_length, L.stiffness, L.damping);
+    auto it = index.find(key);
+    if (it == index.end()) {
+      it = index.emplace(key, static_cast<std::int32_t>(params.size())).first;
+      params.push_back({Real(L.rest_length), Real(L.stiffness), Real(L.damping)});
+    }
+    packed[k] = {L.other, it->second};
+  }
+}
+
+// The link as SpringLink (for the Jacobian blocks of spring_terms.hpp): the same values
+// the backend's precision sees.
+template <typename Real>
+SpringLink unpack_link(const PackedLink& p, const LinkParams<Real>& q) {
+  return {p.other, double(q.rest_length), double(q.stiffness), double(q.damping)};
+}
+
+}  // namespace drape::reference
