@@ -45,7 +45,7 @@ Scene cloth_scene(std::int64_t side, Integrator integrator) {
   c.rows = c.cols = side;
   c.spacing = 2.0 / double(side);
   c.origin = {-1, 2, -1};
-  c.total_mass = 1.0;
+  c.total_mass = 1e-3 * double(side * side);  // 1 g a vertex: the explicit step stays stable at every size
   c.structural = {2000, 0.01};
   c.shear = {500, 0.005};
   c.bend = {50, 0.001};
