@@ -105,6 +105,18 @@ class Simulation {
   // device; without external forces nothing changes.
   void set_external_forces(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& forces);
 
+  // ---- checkpoints (drape run --checkpoint-every / --resume) ----------------------
+  // The whole run state between advance() calls as an opaque byte string: the state
+  // vector in the backend's slot order, the per-slot ids and host tables, the adaptive
+  // step proposal, the stepper's cached derivative (FSAL / verlet), the emission
+  // schedule, the step/frame counters, time and the force-evaluation and CG counters.
+  // restore_state() on a Simulation freshly built from the same scene and options
+  // continues the run so that it produces the same bytes as the uninterrupted one (same
+  // backend and build). Scenes with contacts and runs with external forces are refused
+  // (Error(BadInput)): the broad phase's device grid and the forces are not captured.
+  std::string save_state() const;
+  void restore_state(const std::string& bytes);  // throws Error(BadInput) on a mismatch
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <optional>
 #include <string>
 #include <tuple>
@@ -13,6 +15,7 @@
 #include "cli/progress.hpp"
 #include "drape/scene_io.hpp"
 #include "drape/simulation.hpp"
+#include "output/checkpoint_file.hpp"
 #include "output/frame_sink.hpp"
 #include "output/output_dir.hpp"
 #include "output/stats_writer.hpp"
@@ -37,7 +40,97 @@ struct RunArguments {
   bool video = false;
   int trails = 0;
   std::string preview_size = "640x480";
+  // --checkpoint-every N: DIR/checkpoint.bin every N steps (the one before it kept as
+  // DIR/checkpoint.prev.bin); --resume DIR continues from DIR/checkpoint.bin.
+  std::int64_t checkpoint_every = 0;
+  std::string resume_dir;
 };
+
+// ---- checkpoints: the CLI's part of the payload (the simulation's is save_state) -----
+constexpr std::uint32_t kRunTag = 0x52554e31;  // "RUN1"
+const char* const kCheckpointName = "checkpoint.bin";
+const char* const kPreviousCheckpointName = "checkpoint.prev.bin";
+
+void put_arguments(ByteWriter& w, const RunArguments& a) {
+  w.put_string(a.scene_path);
+  w.put_string(a.backend);
+  w.put_string(a.precision);
+  w.put_string(a.out_dir);
+  w.put_string(a.format);
+  w.put<std::uint8_t>(a.steps.has_value());
+  w.put<std::int64_t>(a.steps.value_or(0));
+  for (bool b : {a.overwrite, a.quiet, a.verbose, a.preview, a.video}) w.put<std::uint8_t>(b);
+  w.put<std::int32_t>(a.trails);
+  w.put_string(a.preview_size);
+  w.put<std::int64_t>(a.checkpoint_every);
+}
+
+RunArguments get_arguments(ByteReader& r) {
+  RunArguments a;
+  a.scene_path = r.get_string();
+  a.backend = r.get_string();
+  a.precision = r.get_string();
+  a.out_dir = r.get_string();
+  a.format = r.get_string();
+  const bool has_steps = r.get<std::uint8_t>() != 0;
+  const auto steps = r.get<std::int64_t>();
+  if (has_steps) a.steps = steps;
+  for (bool* b : {&a.overwrite, &a.quiet, &a.verbose, &a.preview, &a.video}) *b = r.get<std::uint8_t>() != 0;
+  a.trails = r.get<std::int32_t>();
+  a.preview_size = r.get_string();
+  a.checkpoint_every = r.get<std::int64_t>();
+  return a;
+}
+
+// The scene as parsed: its text, source name and the folder relative files resolve in.
+struct SceneSource {
+  std::string text, name, base_dir;
+};
+
+SceneSource scene_source(const RunArguments& args) {
+  if (args.scene_path.empty()) return {default_scene_text(), "fountain", "."};
+  std::ifstream in(args.scene_path, std::ios::binary);
+  if (!in) throw Error(ExitCode::BadInput, fmt::format("cannot read scene {}", args.scene_path));
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::filesystem::path path(args.scene_path);
+  const std::filesystem::path base = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  return {text.str(), path.stem().string(), std::filesystem::absolute(base).string()};
+}
+
+// What --resume reads back.
+struct ResumePoint {
+  RunArguments args;
+  SceneSource scene;
+  std::int64_t frame_index = 0;
+  std::vector<double> frame_times;
+  std::vector<std::string> stats_records;
+  std::string simulation;
+};
+
+ResumePoint read_resume_point(const std::string& dir) {
+  std::filesystem::path path = std::filesystem::path(dir) / kCheckpointName;
+  const std::filesystem::path previous = std::filesystem::path(dir) / kPreviousCheckpointName;
+  std::error_code ec;
+  // Killed between keeping the previous checkpoint and committing the new one.
+  if (!std::filesystem::exists(path, ec) && std::filesystem::exists(previous, ec)) path = previous;
+  const std::string payload = read_checkpoint_file(path);
+  ByteReader r(payload, path.string());
+  if (r.get<std::uint32_t>() != kRunTag) r.fail("not a drape run checkpoint");
+  ResumePoint p;
+  p.args = get_arguments(r);
+  p.args.out_dir = dir;
+  p.scene.text = r.get_string();
+  p.scene.name = r.get_string();
+  p.scene.base_dir = r.get_string();
+  p.frame_index = r.get<std::int64_t>();
+  p.frame_times = r.get_vector<double>();
+  const auto records = r.get<std::uint64_t>();
+  for (std::uint64_t k = 0; k < records; ++k) p.stats_records.push_back(r.get_string());
+  p.simulation = r.get_string();
+  if (!r.at_end()) r.fail("unexpected bytes after the payload");
+  return p;
+}
 
 // The preview writer when one was asked for; checks its options (and that ffmpeg is
 // there for --video) so that a bad request fails before the run starts.
@@ -116,7 +209,19 @@ class Run {
   explicit Run(const RunArguments& args) : args_(args) {}
 
   int execute() {
-    const Scene scene = load(args_);
+    std::optional<ResumePoint> resume;
+    if (!args_.resume_dir.empty()) {
+      resume = read_resume_point(args_.resume_dir);
+      args_ = resume->args;
+    }
+    const SceneSource source =
+        resume ? resume->scene : (args_.checkpoint_every > 0 ? scene_source(args_) : SceneSource{});
+    const Scene scene = args_.checkpoint_every > 0 || resume ? parse_scene(source.text, source.name, source.base_dir)
+                                                             : load(args_);
+    if (args_.checkpoint_every > 0 && (args_.preview || args_.video))
+      throw Error(ExitCode::BadInput, "--checkpoint-every does not combine with --preview/--video yet");
+    if (args_.checkpoint_every > 0 && scene.contacts.enabled)
+      throw Error(ExitCode::BadInput, "--checkpoint-every does not support scenes with \"contacts\" yet");
     RunOptions options;
     if (!args_.backend.empty()) options.backend = backend_from(args_.backend);
     if (args_.precision == "float32") options.precision = Precision::Float32;
@@ -124,9 +229,10 @@ class Run {
     options.steps = args_.steps;
     const FrameFormat format = parse_frame_format(args_.format);
     const auto preview_opts = preview_options(args_, scene);
-    prepare_output_dir(args_.out_dir, args_.overwrite);
+    if (!resume) prepare_output_dir(args_.out_dir, args_.overwrite);
 
     Simulation sim(scene, options);
+    if (resume) sim.restore_state(resume->simulation);
     if (args_.verbose) {
       fmt::print("scene {}: backend {} ({}), precision {}\nstages:\n", scene.name, sim.backend_name(), sim.device(),
                  to_string(sim.precision()));
@@ -137,6 +243,28 @@ class Run {
     std::optional<preview::PreviewWriter> preview;
     if (preview_opts) preview.emplace(args_.out_dir, scene, *preview_opts);
     std::int64_t frame_index = 0;
+    std::vector<double> frame_times;
+    if (resume) {
+      frame_index = resume->frame_index;
+      frame_times = resume->frame_times;
+      for (std::size_t k = 0; k < frame_times.size(); ++k) frames.note_existing(static_cast<std::int64_t>(k), frame_times[k]);
+      stats.restore_records(resume->stats_records);
+    }
+    auto write_checkpoint = [&] {
+      ByteWriter w;
+      w.put(kRunTag);
+      put_arguments(w, args_);
+      w.put_string(source.text);
+      w.put_string(source.name);
+      w.put_string(source.base_dir);
+      w.put<std::int64_t>(frame_index);
+      w.put_vector(frame_times);
+      w.put<std::uint64_t>(stats.records().size());
+      for (const auto& rec : stats.records()) w.put_string(rec);
+      w.put_string(sim.save_state());
+      const std::filesystem::path dir(args_.out_dir);
+      write_checkpoint_file(dir / kCheckpointName, w.bytes(), dir / kPreviousCheckpointName);
+    };
     auto write_frame = [&] {
       if (format != FrameFormat::None || preview) {
         const FrameData frame = frame_from(sim.particles(), frame_index, sim.step_index(), sim.time());
@@ -147,6 +275,7 @@ class Run {
       warn_cg_failures(st, scene);
       stats.add(frame_stats_from(st, scene));
       stats.flush();
+      frame_times.push_back(sim.time());
       ++frame_index;
     };
 
@@ -154,7 +283,7 @@ class Run {
     ProgressBar progress(!args_.quiet);
     const double end = scene.time.duration.value_or(0.0);
     const std::int64_t total_steps = args_.steps.value_or(scene.time.steps.value_or(0));
-    write_frame();
+    if (!resume) write_frame();
     try {
       while (!sim.done()) {
         if (g_interrupted.load()) {
@@ -166,6 +295,8 @@ class Run {
         }
         sim.advance();
         if (sim.frame_due()) write_frame();
+        if (args_.checkpoint_every > 0 && !sim.done() && sim.step_index() % args_.checkpoint_every == 0)
+          write_checkpoint();
         const double fraction = total_steps > 0 ? double(sim.step_index()) / double(total_steps)
                                                 : (end > 0 ? sim.time() / end : 0.0);
         progress.update(fraction, fmt::format("step {}, t = {:.4g} s", sim.step_index(), sim.time()));
@@ -184,7 +315,7 @@ class Run {
   }
 
  private:
-  const RunArguments& args_;
+  RunArguments args_;  // from the checkpoint when resuming
 };
 
 int run_command(const RunArguments& args) {
@@ -226,7 +357,23 @@ Subcommand add_run_command(CLI::App& app) {
   cmd->add_option("--trails", args->trails, "Preview: draw each particle's last N frame positions as a line")
       ->check(CLI::Range(0, 1000));
   cmd->add_option("--preview-size", args->preview_size, "Preview image size WIDTHxHEIGHT")->capture_default_str();
-  return {cmd, [args] { return run_command(*args); }};
+  cmd->add_option("--checkpoint-every", args->checkpoint_every,
+                  "Write OUT/checkpoint.bin every N steps (durably; the previous one is kept as OUT/checkpoint.prev.bin)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--resume", args->resume_dir,
+                  "Continue the run whose checkpoint is in DIR (takes no other argument: the checkpoint holds the scene "
+                  "and every option)");
+  return {cmd, [args, cmd] {
+            if (!args->resume_dir.empty())
+              for (const CLI::Option* opt : cmd->get_options())
+                if (opt->count() > 0 && opt->get_name() != "--resume" && opt->get_name() != "--help") {
+                  fmt::print(stderr, "drape: error: --resume DIR takes no other argument (got {}): the checkpoint "
+                                     "holds the scene and every run option\n",
+                             opt->get_name());
+                  return static_cast<int>(ExitCode::BadInput);
+                }
+            return run_command(*args);
+          }};
 }
 
 }  // namespace drape::cli

@@ -51,6 +51,15 @@ class Stepper {
   // Marks `u1` of the last step() as the new u0 (accepting it).
   void accept();
 
+  // Checkpoints: the cached derivative (valid or not) and its restoration.
+  bool cache_valid() const { return cache_valid_; }
+  const DeviceVector& cached_derivative() const { return *cached_derivative_; }
+  void restore_cache(const std::vector<Real4>& derivative) {
+    backend_.upload(*cached_derivative_, derivative);
+    cache_valid_ = true;
+    pending_cache_ = false;
+  }
+
  private:
   void explicit_euler(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c);
   void symplectic_euler(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c);

@@ -29,6 +29,11 @@ class FrameSink {
   // Writes DIR/frame_<frame.index>.<ext> atomically (and, for VTK, rewrites frames.pvd)
   // and returns its path; with FrameFormat::None writes nothing and returns "".
   std::filesystem::path write(const FrameData& frame);
+  // Resuming from a checkpoint: a frame written by the interrupted run (VTK: listed in
+  // frames.pvd again; other formats: nothing to do).
+  void note_existing(std::int64_t index, double time) {
+    if (pvd_) pvd_->add(frame_file_name(format_, index), time);
+  }
 
   FrameFormat format() const { return format_; }
   const std::filesystem::path& dir() const { return dir_; }

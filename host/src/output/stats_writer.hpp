@@ -28,6 +28,10 @@ class StatsWriter {
   const std::filesystem::path& path() const { return path_; }
   std::size_t frame_count() const { return records_.size(); }
 
+  // Checkpoints: the serialised records so far, and putting them back on resume.
+  const std::vector<std::string>& records() const { return records_; }
+  void restore_records(std::vector<std::string> records) { records_ = std::move(records); }
+
  private:
   std::filesystem::path path_;
   std::string header_;                // everything before the frame records

@@ -32,6 +32,39 @@ std::int64_t EmissionSchedule::live_count() const {
   return n;
 }
 
+void EmissionSchedule::save(ByteWriter& out) const {
+  out.put<std::uint64_t>(states_.size());
+  for (const auto& s : states_) {
+    out.put<std::uint64_t>(s.next_index);
+    out.put<std::uint64_t>(s.live.size());
+    for (const Live& l : s.live) {
+      out.put<std::int32_t>(l.slot);
+      out.put<std::int64_t>(l.id);
+      out.put<double>(l.death);
+    }
+    out.put_vector(s.free_slots);
+  }
+  out.put<std::int64_t>(next_id_);
+}
+
+void EmissionSchedule::restore(ByteReader& in) {
+  if (in.get<std::uint64_t>() != states_.size()) in.fail("the emitters do not match the scene");
+  for (auto& s : states_) {
+    s.next_index = in.get<std::uint64_t>();
+    const auto live = in.get<std::uint64_t>();
+    s.live.clear();
+    for (std::uint64_t k = 0; k < live; ++k) {
+      Live l{};
+      l.slot = in.get<std::int32_t>();
+      l.id = in.get<std::int64_t>();
+      l.death = in.get<double>();
+      s.live.push_back(l);
+    }
+    s.free_slots = in.get_vector<std::int32_t>();
+  }
+  next_id_ = in.get<std::int64_t>();
+}
+
 EmissionSchedule::Update EmissionSchedule::advance(double /*t0*/, double t1) {
   Update up;
   for (auto& s : states_)

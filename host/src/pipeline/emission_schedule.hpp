@@ -10,6 +10,7 @@
 
 #include "backends/backend.hpp"
 #include "drape/scene.hpp"
+#include "output/checkpoint_file.hpp"
 
 namespace drape {
 
@@ -34,6 +35,10 @@ class EmissionSchedule {
 
   std::int64_t slot_count() const { return slot_count_; }
   std::int64_t live_count() const;
+
+  // Checkpoints: next emission index per emitter, live queues, free slots, next id.
+  void save(ByteWriter& out) const;
+  void restore(ByteReader& in);  // on a schedule built from the same emitters
 
  private:
   struct Live {

@@ -1,0 +1,143 @@
+// Simulation::save_state / restore_state: see drape/simulation.hpp and
+// host/src/output/checkpoint_file.hpp.
+#include <fmt/format.h>
+
+#include "output/checkpoint_file.hpp"
+#include "pipeline/simulation_impl.hpp"
+
+namespace drape {
+namespace {
+
+constexpr std::uint32_t kStateTag = 0x53494d31;  // "SIM1"
+
+void refuse_unsupported(bool contacts, bool external_forces) {
+  if (contacts)
+    throw Error(ExitCode::BadInput,
+                "checkpoints do not support scenes with \"contacts\" yet (the broad phase's device grid is not captured)");
+  if (external_forces)
+    throw Error(ExitCode::BadInput, "checkpoints do not capture external forces (set_external_forces)");
+}
+
+}  // namespace
+
+std::string Simulation::save_state() const {
+  const Impl& m = *impl_;
+  refuse_unsupported(m.contacts, m.external && m.external->active());
+  ByteWriter w;
+  w.put(kStateTag);
+  w.put_string(m.backend->name());
+  w.put<std::int32_t>(static_cast<std::int32_t>(m.backend->precision()));
+  w.put<std::int64_t>(m.n);
+  w.put_vector(m.download_state());
+  w.put_vector(m.slot_id);
+  w.put_vector(m.layout.slot_mass);
+  w.put_vector(m.layout.slot_inv_mass);
+  w.put_vector(m.layout.desc.radius);
+  w.put<std::int64_t>(m.live_end);
+  w.put<std::int64_t>(m.last_contacts);
+  w.put<double>(m.dt_nominal);
+  w.put<double>(m.last_dt);
+  w.put<std::int64_t>(m.step);
+  w.put<double>(m.t);
+  w.put<std::int64_t>(m.frames_written);
+  w.put<std::int64_t>(m.steps_since_frame);
+  w.put<std::uint8_t>(m.frame_is_due);
+  w.put<std::uint8_t>(m.finished);
+  w.put<std::int64_t>(m.counters.force_evaluations);
+  w.put<std::int64_t>(m.counters.cg_iterations);
+  w.put<double>(m.counters.cg_residual);
+  w.put<std::int64_t>(m.counters.cg_failures);
+  w.put<std::int64_t>(m.cg_iterations_reported);
+  w.put<std::int64_t>(m.cg_failures_reported);
+  w.put<double>(m.cg_residual_since_frame);
+  w.put<std::uint8_t>(m.stepper->cache_valid());
+  if (m.stepper->cache_valid()) {
+    std::vector<Real4> k;
+    m.backend->download(m.stepper->cached_derivative(), k);
+    w.put_vector(k);
+  }
+  w.put<std::uint8_t>(m.emission != nullptr);
+  if (m.emission) m.emission->save(w);
+  return w.bytes();
+}
+
+void Simulation::restore_state(const std::string& bytes) {
+  Impl& m = *impl_;
+  refuse_unsupported(m.contacts, m.external && m.external->active());
+  ByteReader r(bytes, "state");
+  if (r.get<std::uint32_t>() != kStateTag) r.fail("not a simulation state");
+  const std::string backend = r.get_string();
+  const auto precision = static_cast<Precision>(r.get<std::int32_t>());
+  if (backend != m.backend->name() || precision != m.backend->precision())
+    r.fail(fmt::format("saved on backend {} ({}), resumed on {} ({})", backend, to_string(precision),
+                       m.backend->name(), to_string(m.backend->precision())));
+  if (r.get<std::int64_t>() != m.n) r.fail("the slot count does not match the scene");
+  const auto n = static_cast<std::size_t>(m.n);
+  auto host = r.get_vector<Real4>();
+  auto slot_id = r.get_vector<std::int64_t>();
+  auto mass = r.get_vector<double>();
+  auto inv_mass = r.get_vector<double>();
+  auto radius = r.get_vector<double>();
+  if (host.size() != 2 * n || slot_id.size() != n || mass.size() != m.layout.slot_mass.size() ||
+      inv_mass.size() != m.layout.slot_inv_mass.size() || radius.size() != m.layout.desc.radius.size())
+    r.fail("the per-slot arrays do not match the scene");
+
+  // The device keeps a per-slot radius and id for emitted particles: replay a spawn into
+  // every emitter slot that was ever used (its radius changed or it is live), then kill
+  // the dead ones; the state upload below overwrites what spawn wrote.
+  if (m.emission) {
+    std::vector<SpawnRecord> records;
+    std::vector<std::int32_t> dead;
+    std::int64_t base = m.layout.declared;
+    for (std::size_t e = 0; e < m.scene.emitters.size(); ++e) {
+      const std::int64_t count = m.scene.emitters[e].max_particles;
+      for (std::int64_t s = base; s < base + count && s < m.n; ++s) {
+        const auto k = static_cast<std::size_t>(s);
+        if (slot_id[k] < 0 && radius[k] == m.layout.desc.radius[k]) continue;
+        SpawnRecord rec;
+        rec.slot = static_cast<std::int32_t>(s);
+        rec.emitter = static_cast<std::int32_t>(e);
+        rec.id = slot_id[k];
+        records.push_back(rec);
+        if (slot_id[k] < 0) dead.push_back(rec.slot);
+      }
+      base += count;
+    }
+    if (!records.empty()) m.backend->spawn(*m.state, records);
+    if (!dead.empty()) m.backend->kill(*m.state, dead);
+  }
+  m.backend->upload(*m.state, host);
+  m.slot_id = std::move(slot_id);
+  m.layout.slot_mass = std::move(mass);
+  m.layout.slot_inv_mass = std::move(inv_mass);
+  m.layout.desc.radius = std::move(radius);
+  m.live_end = r.get<std::int64_t>();
+  m.last_contacts = r.get<std::int64_t>();
+  m.dt_nominal = r.get<double>();
+  m.last_dt = r.get<double>();
+  m.step = r.get<std::int64_t>();
+  m.t = r.get<double>();
+  m.frames_written = r.get<std::int64_t>();
+  m.steps_since_frame = r.get<std::int64_t>();
+  m.frame_is_due = r.get<std::uint8_t>() != 0;
+  m.finished = r.get<std::uint8_t>() != 0;
+  m.counters.force_evaluations = r.get<std::int64_t>();
+  m.counters.cg_iterations = r.get<std::int64_t>();
+  m.counters.cg_residual = r.get<double>();
+  m.counters.cg_failures = r.get<std::int64_t>();
+  m.cg_iterations_reported = r.get<std::int64_t>();
+  m.cg_failures_reported = r.get<std::int64_t>();
+  m.cg_residual_since_frame = r.get<double>();
+  m.stepper->invalidate_cache();
+  if (r.get<std::uint8_t>()) {
+    const auto k = r.get_vector<Real4>();
+    if (k.size() != 2 * n) r.fail("the cached derivative does not match the scene");
+    m.stepper->restore_cache(k);
+  }
+  const bool has_emission = r.get<std::uint8_t>() != 0;
+  if (has_emission != (m.emission != nullptr)) r.fail("the emitters do not match the scene");
+  if (m.emission) m.emission->restore(r);
+  if (!r.at_end()) r.fail("unexpected bytes after the simulation state");
+}
+
+}  // namespace drape

@@ -1,0 +1,245 @@
+// Checkpoints: drape run --checkpoint-every N / --resume DIR (issue 6, "Faults and bad
+// input"): a resumed run writes the same bytes as an uninterrupted one, also after the
+// writer was killed with SIGKILL; corrupt checkpoints are refused with exit 2.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fcntl.h>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "drape/scene_io.hpp"
+#include "drape/simulation.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string read_all(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+void write_all(const fs::path& p, const std::string& bytes) {
+  std::ofstream out(p, std::ios::binary | std::ios::trunc);
+  out << bytes;
+}
+
+// Springs, a floor and a sphere, an emitter, adaptive dopri5 (FSAL), frames by time.
+const char* kScene = R"({
+  "name": "ckpt",
+  "time": { "dt": 0.002, "duration": 0.5, "frame_dt": 0.025, "integrator": "dopri5",
+            "adaptive": { "tolerance": 1e-8 } },
+  "gravity": [0, -9.81, 0],
+  "drag": 0.05,
+  "particles": [ { "positions": [[0, 0.5, 0], [0.3, 0.5, 0], [0.1, 0.7, 0.1], [0.2, 0.3, -0.1]], "mass": 0.1,
+                   "radius": 0.02 } ],
+  "springs": [ { "a": 0, "b": 1, "stiffness": 80, "damping": 0.1 }, { "a": 1, "b": 2, "stiffness": 60 },
+               { "a": 2, "b": 3, "stiffness": 40, "damping": 0.05 } ],
+  "planes": [ { "point": [0, 0, 0], "normal": [0, 1, 0], "restitution": 0.5, "friction": 0.2 } ],
+  "spheres": [ { "center": [0.6, 0.2, 0], "radius": 0.15, "restitution": 0.6, "friction": 0.05 } ],
+  "emitters": [ { "position": [0, 0.1, 0], "direction": [0.3, 1, 0], "speed": 2, "spread_deg": 30,
+                  "rate": 300, "lifetime": 0.2, "max_particles": 40, "mass": 0.001, "radius": 0.005, "seed": 3 } ]
+})";
+
+struct Result {
+  int code = -1;
+  std::string output;
+};
+
+// fork/exec of the CLI, stdout+stderr into a file; returns the pid (not waited for).
+pid_t spawn_cli(const std::vector<std::string>& args, const fs::path& log) {
+  std::vector<std::string> argv{DRAPE_CLI_PATH};
+  argv.insert(argv.end(), args.begin(), args.end());
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    std::vector<char*> raw;
+    for (auto& a : argv) raw.push_back(a.data());
+    raw.push_back(nullptr);
+    execv(raw[0], raw.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+Result run_cli(const std::vector<std::string>& args, const fs::path& log) {
+  const pid_t pid = spawn_cli(args, log);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_all(log)};
+}
+
+// Frame files by name, and stats.json's frame records without the timings.
+std::map<std::string, std::string> frames_of(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("frame", 0) == 0) files[name] = read_all(e.path());
+  }
+  auto stats = nlohmann::json::parse(read_all(dir / "stats.json"));
+  for (auto& f : stats["frames"]) f.erase("stage_seconds");
+  files["stats.json(frames)"] = stats["frames"].dump();
+  return files;
+}
+
+void expect_same(const fs::path& a, const fs::path& b) {
+  const auto fa = frames_of(a), fb = frames_of(b);
+  ASSERT_EQ(fa.size(), fb.size());
+  for (const auto& [name, bytes] : fa) {
+    ASSERT_TRUE(fb.count(name)) << name;
+    EXPECT_TRUE(fb.at(name) == bytes) << name << " differs after resume";
+  }
+}
+
+class Checkpoint : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = fs::temp_directory_path() / ("drape_ckpt_" + std::to_string(getpid()) + "_" +
+                                          ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(root_);
+    fs::create_directories(root_);
+    scene_ = root_ / "scene.json";
+    write_all(scene_, kScene);
+  }
+  void TearDown() override { fs::remove_all(root_); }
+  // An uninterrupted reference run and a checkpointed run stopped partway by hand:
+  // its checkpoint is copied aside, the run completed, then frames after it are deleted
+  // and the run resumed from the copy.
+  fs::path reference(const std::string& format) {
+    const fs::path ref = root_ / ("ref_" + format);
+    const auto r = run_cli({"run", scene_.string(), "--backend", "cpu", "--format", format, "--quiet", "--out", ref.string()},
+                           root_ / "ref.log");
+    EXPECT_EQ(r.code, 0) << r.output;
+    return ref;
+  }
+  fs::path root_, scene_;
+};
+
+TEST_F(Checkpoint, ResumeGivesByteIdenticalFrames) {
+  for (const std::string format : {"ply", "vtk"}) {
+    const fs::path ref = reference(format);
+    const fs::path run = root_ / ("run_" + format);
+    auto r = run_cli({"run", scene_.string(), "--backend", "cpu", "--format", format, "--quiet", "--out", run.string(),
+                      "--checkpoint-every", "37"},
+                     root_ / "run.log");
+    ASSERT_EQ(r.code, 0) << r.output;
+    ASSERT_TRUE(fs::exists(run / "checkpoint.bin"));
+    ASSERT_TRUE(fs::exists(run / "checkpoint.prev.bin"));
+    expect_same(ref, run);  // checkpointing changes nothing
+    // Resume from the older checkpoint with every later output removed.
+    const fs::path res = root_ / ("res_" + format);
+    fs::create_directories(res);
+    fs::copy_file(run / "checkpoint.prev.bin", res / "checkpoint.bin");
+    r = run_cli({"run", "--resume", res.string()}, root_ / "res.log");
+    ASSERT_EQ(r.code, 0) << r.output;
+    // Frames before the checkpoint came from the first run: take them from there.
+    for (const auto& e : fs::directory_iterator(run))
+      if (!fs::exists(res / e.path().filename())) fs::copy_file(e.path(), res / e.path().filename());
+    expect_same(ref, res);
+    if (format == "vtk") {
+      EXPECT_EQ(read_all(ref / "frames.pvd"), read_all(res / "frames.pvd"));
+    }
+  }
+}
+
+TEST_F(Checkpoint, SimulationStateRoundTripInProcess) {
+  const drape::Scene scene = drape::parse_scene(kScene, "ckpt");
+  drape::RunOptions options;
+  options.backend = drape::BackendKind::Cpu;
+  drape::Simulation a(scene, options);
+  for (int k = 0; k < 40; ++k) a.advance();
+  const std::string saved = a.save_state();
+  drape::Simulation b(scene, options);
+  b.restore_state(saved);
+  EXPECT_EQ(b.save_state(), saved);
+  while (!a.done()) {
+    a.advance();
+    b.advance();
+    const auto pa = a.particles(), pb = b.particles();
+    ASSERT_EQ(pa.ids, pb.ids);
+    for (std::size_t i = 0; i < pa.positions.size(); ++i) ASSERT_EQ(pa.positions[i], pb.positions[i]);
+    ASSERT_EQ(a.stats().force_evaluations, b.stats().force_evaluations);
+  }
+  EXPECT_TRUE(b.done());
+}
+
+TEST_F(Checkpoint, SigkillMidRunThenResume) {
+  std::string longer = kScene;
+  longer.replace(longer.find("\"duration\": 0.5"), 15, "\"duration\": 2.0");
+  write_all(scene_, longer);
+  const fs::path ref = reference("ply");
+  const fs::path run = root_ / "killed";
+  // A checkpoint every step (fsync each) keeps the run busy long enough to be killed.
+  const pid_t pid = spawn_cli({"run", scene_.string(), "--backend", "cpu", "--quiet", "--out", run.string(),
+                               "--checkpoint-every", "1"},
+                              root_ / "killed.log");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!fs::exists(run / "checkpoint.prev.bin") && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  EXPECT_TRUE(WIFSIGNALED(status)) << "the run ended before it could be killed";
+  ASSERT_TRUE(fs::exists(run / "checkpoint.bin") || fs::exists(run / "checkpoint.prev.bin"));
+  const auto r = run_cli({"run", "--resume", run.string()}, root_ / "resume.log");
+  ASSERT_EQ(r.code, 0) << r.output;
+  expect_same(ref, run);
+}
+
+TEST_F(Checkpoint, CorruptTruncatedOrForeignCheckpointsAreRefused) {
+  const fs::path run = root_ / "run";
+  auto r = run_cli({"run", scene_.string(), "--backend", "cpu", "--quiet", "--out", run.string(), "--checkpoint-every",
+                    "50"},
+                   root_ / "run.log");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::string good = read_all(run / "checkpoint.bin");
+  ASSERT_GT(good.size(), 64u);
+  struct Case {
+    const char* name;
+    std::string bytes;
+    const char* expect;
+  };
+  std::string flipped = good, magic = good, version = good;
+  flipped[good.size() / 2] = static_cast<char>(flipped[good.size() / 2] ^ 0x10);
+  magic[0] = 'X';
+  version[8] = 99;
+  const std::vector<Case> cases{{"flipped", flipped, "checksum mismatch"},
+                                {"truncated", good.substr(0, good.size() - 100), "truncated"},
+                                {"header", good.substr(0, 20), "truncated"},
+                                {"magic", magic, "bad magic"},
+                                {"version", version, "version 99"},
+                                {"empty", "", "bad magic"}};
+  for (const auto& c : cases) {
+    const fs::path dir = root_ / c.name;
+    fs::create_directories(dir);
+    write_all(dir / "checkpoint.bin", c.bytes);
+    r = run_cli({"run", "--resume", dir.string()}, root_ / "bad.log");
+    EXPECT_EQ(r.code, 2) << c.name << ": " << r.output;
+    EXPECT_NE(r.output.find((dir / "checkpoint.bin").string()), std::string::npos) << c.name << ": " << r.output;
+    EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.name << ": " << r.output;
+  }
+  // A missing checkpoint, and --resume with anything else.
+  r = run_cli({"run", "--resume", (root_ / "nothing").string()}, root_ / "bad.log");
+  EXPECT_EQ(r.code, 2) << r.output;
+  r = run_cli({"run", "--resume", run.string(), scene_.string()}, root_ / "bad.log");
+  EXPECT_EQ(r.code, 2) << r.output;
+  r = run_cli({"run", "--resume", run.string(), "--backend", "cpu"}, root_ / "bad.log");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--backend"), std::string::npos) << r.output;
+}
+
+}  // namespace
