@@ -80,7 +80,8 @@ V3<Real> aero_force(const SystemDesc& desc, const std::vector<Vec4Of<Real>>& s, 
 
 template <typename Real>
 bool CpuBackend<Real>::supports(const std::string& feature) const {
-  return feature == kFeatureBoxes || feature == kFeatureTriangleAero || Backend::supports(feature);
+  return feature == kFeatureBoxes || feature == kFeatureTriangleAero || feature == kFeatureClothSelfCollision ||
+         Backend::supports(feature);
 }
 
 template <typename Real>
@@ -102,6 +103,7 @@ void CpuBackend<Real>::initialize(const SystemDesc& desc) {
   ids_ = desc.slot_id;
   ids_.resize(static_cast<std::size_t>(desc.capacity), -1);
   grid_ = CpuGrid{};
+  self_collision_setup(self_grid_, desc);
   dem_ = desc.contacts.enabled && desc.contacts.model == ContactModel::Dem;
 }
 
@@ -482,6 +484,11 @@ template <typename Real>
 void CpuBackend<Real>::resolve_contacts(DeviceVector& state_vec) {
   require_grid("resolve_contacts");
   impulse_sweeps<Real>(grid_, desc_.contacts, as_cpu<Real>(state_vec).data, desc_.capacity, radius_);
+}
+
+template <typename Real>
+void CpuBackend<Real>::resolve_self_collisions(DeviceVector& state_vec) {
+  self_collision_sweeps<Real>(self_grid_, as_cpu<Real>(state_vec).data, desc_.capacity, radius_);
 }
 
 template class CpuBackend<float>;

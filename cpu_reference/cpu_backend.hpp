@@ -8,6 +8,7 @@
 #include "backends/backend.hpp"
 #include "cpu_reference/packed_links.hpp"
 #include "cpu_reference/broad_phase.hpp"
+#include "cpu_reference/cloth_self_collision.hpp"
 
 namespace drape::reference {
 
@@ -51,6 +52,7 @@ class CpuBackend final : public Backend {
   void grid_reorder(DeviceVector& state) override;
   std::int64_t count_contacts(const DeviceVector& state, std::vector<std::array<std::int64_t, 2>>* id_pairs) override;
   void resolve_contacts(DeviceVector& state) override;
+  void resolve_self_collisions(DeviceVector& state) override;
 
  private:
   SystemDesc desc_;
@@ -63,6 +65,7 @@ class CpuBackend final : public Backend {
   }
   std::vector<std::int64_t> ids_;  // per slot, -1: unused or dead
   CpuGrid grid_;
+  SelfCollisionGrid self_grid_;  // cloth self-collision: its own grid over the cloth vertices
   bool dem_ = false;  // contacts on with the dem model: derivative() adds contact forces
   void require_grid(const char* op) const;
 };

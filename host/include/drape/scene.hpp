@@ -114,6 +114,9 @@ struct Cloth {
   double thickness = 0.0;          // collision radius of each vertex, m
   Vec3 wind{0, 0, 0};              // m/s, the air's velocity
   double drag = 0.0;               // aerodynamic coefficient on triangles, kg/(m²·s)
+  // Vertex–vertex self-collision within the thickness (and against the other cloths that
+  // have it on); off by default so that existing scenes keep their results.
+  bool self_collision = false;
 
   std::int64_t vertex_count() const {
     return mesh_path.empty() ? rows * cols : static_cast<std::int64_t>(mesh_vertices.size());

@@ -54,6 +54,7 @@ struct SurfaceTriangle {
 inline constexpr const char* kFeatureBoxes = "boxes";                  // SystemDesc::boxes in collide()
 inline constexpr const char* kFeatureTriangleAero = "triangle_aero";  // SystemDesc::triangles in derivative()
                                                                        // and implicit_rhs()
+inline constexpr const char* kFeatureClothSelfCollision = "cloth_self_collision";  // resolve_self_collisions()
 
 // Sphere–sphere contacts and their broad phase (issue 3), resolved for the device.
 //
@@ -123,6 +124,16 @@ struct SystemDesc {
   std::vector<SurfaceTriangle> triangles;
   std::vector<std::int64_t> triangle_offsets;  // size capacity + 1, or empty
   std::vector<std::int32_t> vertex_triangles;
+  // Feature "cloth_self_collision" (resolve_self_collisions): the cloth vertex slots that
+  // repel one another (ascending; they are spring ends, so they never move slots), and
+  // per such vertex k the slots it must not repel, ascending (CSR: self_exclusion_offsets[k]
+  // .. [k+1] into self_exclusions; symmetric: j excludes i iff i excludes j). All empty:
+  // no self-collision. The pair distance is the mean of the two vertices' radii (the
+  // cloths' thickness); self_collision_iterations Jacobi sweeps per call.
+  std::vector<std::int32_t> self_slots;
+  std::vector<std::int64_t> self_exclusion_offsets;  // size self_slots.size() + 1, or empty
+  std::vector<std::int32_t> self_exclusions;
+  std::int32_t self_collision_iterations = 4;
 };
 
 // A particle to (re)initialise in a slot from emitter `emitter`'s `index`-th emission.
@@ -306,6 +317,25 @@ class Backend {
   //   rather than vanish; more iterations help, the order never matters.
   //   Pinned slots and pairs of two pinned slots do not move.
   virtual void resolve_contacts(DeviceVector& state) = 0;
+
+  // ---- cloth self-collision (feature "cloth_self_collision") -------------------------
+  // Called after each step (after the contacts) when desc.self_slots is not empty. Pairs
+  // (i, j) of self_slots, i != j, j not in i's exclusions, with |xi − xj| < d = (ri + rj)/2
+  // (strict, squared distance), found through a uniform hashed grid over the self slots
+  // only (cell size ≥ the largest d; 27 neighbour cells), rebuilt at every sweep.
+  // self_collision_iterations Jacobi sweeps; a sweep reads the state as it was at its
+  // start and each vertex gathers over its pairs (deterministic, no atomics). Per pair,
+  // n = (xj − xi)/|xj − xi| (coincident: ±(1, 0, 0), from the lower slot to the higher),
+  // w = inverse masses (pairs with wi + wj = 0 skipped), un = <vi − vj, n>, a / c = the
+  // numbers of approaching / all pairs of a vertex at the sweep start, sv = 1/max(ai, aj),
+  // sp = 1/max(ci, cj):
+  //   if un > 0: vi −= sv wi un/(wi + wj) n, vj += sv wj un/(wi + wj) n   (inelastic: the
+  //              approaching normal velocity is removed, no friction);
+  //   p = d − |xi − xj|: xi −= sp p wi/(wi + wj) n, xj += sp p wj/(wi + wj) n.
+  // Momentum is conserved (symmetric factors); pinned vertices do not move.
+  virtual void resolve_self_collisions(DeviceVector& /*state*/) {
+    throw Error(ExitCode::BadInput, "backend " + name() + " does not support cloth_self_collision yet");
+  }
   // Model dem (no separate op): derivative() and implicit_rhs() add, for each live
   // unpinned slot i of the sortable range, the sum over its contacts j (ascending slot
   // order) of the force on i, with n = (xj − xi)/d, overlap p = ri + rj − d,

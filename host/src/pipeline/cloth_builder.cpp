@@ -195,4 +195,71 @@ void attach_cloth_aerodynamics(const ClothSurfaces& surfaces, const std::vector<
       desc.vertex_triangles[static_cast<std::size_t>(fill[static_cast<std::size_t>(v)]++)] = static_cast<std::int32_t>(t);
 }
 
+void attach_cloth_self_collision(const ClothSurfaces& surfaces, const std::vector<std::int64_t>& slot_of_id,
+                                 SystemDesc& desc) {
+  desc.self_slots.clear();
+  desc.self_exclusion_offsets.clear();
+  desc.self_exclusions.clear();
+  // Cloth of each vertex id (relative to first_id), and which cloths take part.
+  std::vector<std::int32_t> cloth_of(static_cast<std::size_t>(surfaces.vertex_count), -1);
+  {
+    std::int64_t base = 0;
+    for (std::size_t k = 0; k < surfaces.cloths.size(); ++k) {
+      const std::int64_t count = surfaces.cloths[k].vertex_count();
+      if (surfaces.cloths[k].self_collision)
+        for (std::int64_t v = base; v < base + count; ++v) cloth_of[static_cast<std::size_t>(v)] = static_cast<std::int32_t>(k);
+      base += count;
+    }
+  }
+  // Mesh adjacency (triangle edges) of the vertices taking part, by local id.
+  std::vector<std::vector<std::int64_t>> adjacent(cloth_of.size());
+  for (const auto& t : surfaces.triangles)
+    for (int e = 0; e < 3; ++e) {
+      const std::int64_t a = t[e] - surfaces.first_id, b = t[(e + 1) % 3] - surfaces.first_id;
+      if (cloth_of[static_cast<std::size_t>(a)] < 0) continue;
+      adjacent[static_cast<std::size_t>(a)].push_back(b);
+      adjacent[static_cast<std::size_t>(b)].push_back(a);
+    }
+  for (auto& a : adjacent) {
+    std::sort(a.begin(), a.end());
+    a.erase(std::unique(a.begin(), a.end()), a.end());
+  }
+  std::vector<std::pair<std::int32_t, std::int64_t>> members;  // (slot, local id), ascending slot
+  for (std::size_t v = 0; v < cloth_of.size(); ++v) {
+    if (cloth_of[v] < 0) continue;
+    const std::int64_t slot = slot_of_id[static_cast<std::size_t>(surfaces.first_id) + v];
+    if (desc.contacts.enabled && slot >= desc.contacts.sortable_begin)
+      throw Error(ExitCode::BadInput,
+                  fmt::format("cloth[{}]: self_collision needs every vertex in a spring (vertex {} is in none)",
+                              cloth_of[v], static_cast<std::int64_t>(v)));
+    members.emplace_back(static_cast<std::int32_t>(slot), static_cast<std::int64_t>(v));
+  }
+  if (members.empty()) return;
+  std::sort(members.begin(), members.end());
+  desc.self_exclusion_offsets.push_back(0);
+  std::vector<std::int64_t> ring, next, seen;
+  for (const auto& [slot, v] : members) {
+    desc.self_slots.push_back(slot);
+    // Breadth-first over kSelfExclusionRings rings (symmetric: graph distance).
+    seen.assign(1, v);
+    ring.assign(1, v);
+    for (int r = 0; r < kSelfExclusionRings; ++r) {
+      next.clear();
+      for (auto u : ring)
+        for (auto w : adjacent[static_cast<std::size_t>(u)])
+          if (std::find(seen.begin(), seen.end(), w) == seen.end()) {
+            seen.push_back(w);
+            next.push_back(w);
+          }
+      ring.swap(next);
+    }
+    std::vector<std::int32_t> excl;
+    for (auto w : seen)
+      if (w != v) excl.push_back(static_cast<std::int32_t>(slot_of_id[static_cast<std::size_t>(surfaces.first_id + w)]));
+    std::sort(excl.begin(), excl.end());
+    desc.self_exclusions.insert(desc.self_exclusions.end(), excl.begin(), excl.end());
+    desc.self_exclusion_offsets.push_back(static_cast<std::int64_t>(desc.self_exclusions.size()));
+  }
+}
+
 }  // namespace drape

@@ -42,6 +42,18 @@ ClothSurfaces expand_cloths(Scene& scene);
 void attach_cloth_aerodynamics(const ClothSurfaces& surfaces, const std::vector<std::int64_t>& slot_of_id,
                                SystemDesc& desc);
 
+// Fills the self-collision data of `desc` (feature "cloth_self_collision", see SystemDesc):
+// the slots of the vertices of every cloth with self_collision on and, per vertex, the
+// vertices of its own cloth it must not repel: those at most kSelfExclusionRings edges
+// away in the cloth's triangle mesh (its direct neighbours and theirs), which the
+// springs keep near at rest and which may legitimately come closer than the thickness
+// where the cloth bends. Vertices of different cloths are never excluded. Throws
+// Error(BadInput) if such a vertex sits in the range of slots the contacts reorder (a
+// vertex in no spring).
+inline constexpr int kSelfExclusionRings = 2;
+void attach_cloth_self_collision(const ClothSurfaces& surfaces, const std::vector<std::int64_t>& slot_of_id,
+                                 SystemDesc& desc);
+
 // Grid vertex index of (r, c).
 inline std::int64_t grid_vertex(const Cloth& cloth, std::int64_t r, std::int64_t c) { return r * cloth.cols + c; }
 

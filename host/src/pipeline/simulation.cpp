@@ -70,6 +70,11 @@ std::vector<std::string> Simulation::stage_list() const {
                                    "friction {:g}",
                                    c.stiffness, c.damping, c.friction));
   }
+  if (!impl_->layout.desc.self_slots.empty())
+    stages.push_back(fmt::format("self-collision: {} cloth vertices, vertex–vertex within the thickness through their own "
+                                 "hashed grid, {} Jacobi iteration(s), pairs within {} rings of the rest mesh skipped",
+                                 impl_->layout.desc.self_slots.size(), impl_->layout.desc.self_collision_iterations,
+                                 kSelfExclusionRings));
   stages.push_back("check: non-finite or runaway particles");
   return stages;
 }

@@ -43,6 +43,8 @@ struct Simulation::Impl {
   std::vector<double> id_mass, id_inv_mass, id_radius;        // declared ids
   std::unordered_map<std::int64_t, std::int32_t> emitted_of;  // live emitted id -> emitter
   std::size_t stage_broad = 0, stage_contacts = 0;
+  bool self_collision = false;  // cloth self-collision (desc.self_slots), after each step
+  std::size_t stage_self = 0;
   std::unique_ptr<ExternalForces> external;  // set_external_forces; null until first used
   StageTimer timer;
   std::size_t stage_integrate = 0, stage_collide = 0, stage_emit = 0, stage_check = 0;
@@ -83,6 +85,7 @@ struct Simulation::Impl {
       // Slots of the declared ids (cloth vertices among them): = id without contacts;
       // with contacts spring ends come first (system_builder.hpp).
       attach_cloth_aerodynamics(cloth, layout.slot_of_id, layout.desc);
+      attach_cloth_self_collision(cloth, layout.slot_of_id, layout.desc);
     }
     refuse_unsupported_features();
     backend->initialize(layout.desc);
@@ -125,6 +128,8 @@ struct Simulation::Impl {
     if (has_colliders) stage_collide = timer.add("collide");
     if (contacts) stage_broad = timer.add("broad phase");
     if (contacts && scene.contacts.model == ContactModel::Impulse) stage_contacts = timer.add("contacts");
+    self_collision = !layout.desc.self_slots.empty();
+    if (self_collision) stage_self = timer.add("self-collision");
     if (stop_when_unstable) stage_check = timer.add("check");
 
     dt_nominal = scene.time.dt;
@@ -155,6 +160,7 @@ struct Simulation::Impl {
     std::vector<const char*> needed;
     if (!layout.desc.boxes.empty()) needed.push_back(kFeatureBoxes);
     if (!layout.desc.triangles.empty()) needed.push_back(kFeatureTriangleAero);
+    if (!layout.desc.self_slots.empty()) needed.push_back(kFeatureClothSelfCollision);
     for (const char* feature : needed)
       if (!backend->supports(feature))
         throw Error(ExitCode::BadInput, fmt::format("backend {} does not support {} yet; use --backend cpu",
@@ -375,6 +381,11 @@ struct Simulation::Impl {
         auto scope = timer.time(stage_contacts);
         backend->resolve_contacts(*state);
       }
+    }
+    if (self_collision) {
+      auto scope = timer.time(stage_self);
+      backend->resolve_self_collisions(*state);
+      stepper->invalidate_cache();
     }
     if (stop_when_unstable) {
       auto scope = timer.time(stage_check);

@@ -144,7 +144,7 @@ void read_pins(const Node& node, Cloth& cloth) {
 
 Cloth parse_one_cloth(const Node& node, const SceneContext& context, std::int64_t room) {
   const ObjectReader cloth(node, {"grid", "mesh", "total_mass", "structural", "shear", "bend", "pins", "thickness",
-                                  "wind", "drag"});
+                                  "wind", "drag", "self_collision"});
   Cloth result;
   const std::string source = cloth.require_one_of({"grid", "mesh"});
   if (source == "grid") {
@@ -165,6 +165,7 @@ Cloth parse_one_cloth(const Node& node, const SceneContext& context, std::int64_
   result.thickness = cloth.non_negative_or("thickness", 0.0);
   result.wind = cloth.vec3_or("wind", result.wind);
   result.drag = cloth.non_negative_or("drag", 0.0);
+  result.self_collision = cloth.boolean_or("self_collision", false);
   return result;
 }
 

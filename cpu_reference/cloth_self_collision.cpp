@@ -1,0 +1,222 @@
+#include "cpu_reference/cloth_self_collision.hpp"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+
+namespace drape::reference {
+namespace {
+
+constexpr std::int64_t kParallelThreshold = 2048;
+
+std::uint32_t hash_cell(std::int32_t x, std::int32_t y, std::int32_t z, std::uint32_t mask) {
+  return ((static_cast<std::uint32_t>(x) * 73856093u) ^ (static_cast<std::uint32_t>(y) * 19349663u) ^
+          (static_cast<std::uint32_t>(z) * 83492791u)) &
+         mask;
+}
+
+template <typename Real>
+std::int32_t coord(Real x, Real cell) {
+  const Real q = std::floor(x / cell);
+  if (!std::isfinite(q)) return 0;
+  const Real lim = Real(1 << 30);
+  return static_cast<std::int32_t>(std::min(lim, std::max(-lim, q)));
+}
+
+// The distinct keys of the 27 cells around q, ascending.
+int neighbour_keys(const std::array<std::int32_t, 3>& q, std::uint32_t mask, std::uint32_t out[27]) {
+  int n = 0;
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const std::uint32_t k = hash_cell(q[0] + dx, q[1] + dy, q[2] + dz, mask);
+        int p = n;
+        while (p > 0 && out[p - 1] > k) --p;
+        if (p > 0 && out[p - 1] == k) continue;
+        for (int r = n; r > p; --r) out[r] = out[r - 1];
+        out[p] = k;
+        ++n;
+      }
+  return n;
+}
+
+bool excluded(const SelfCollisionGrid& g, std::int64_t k, std::int32_t slot) {
+  if (g.exclusion_offsets.empty()) return false;
+  const auto b = g.exclusions.begin() + g.exclusion_offsets[static_cast<std::size_t>(k)];
+  const auto e = g.exclusions.begin() + g.exclusion_offsets[static_cast<std::size_t>(k) + 1];
+  return std::binary_search(b, e, slot);
+}
+
+// Calls fn(k2) for each candidate partner k2 != k (vertex indices into g.slots), in a
+// fixed order: ascending key, then the sorted order within a key.
+template <typename Fn>
+void for_each_candidate(const SelfCollisionGrid& g, std::int64_t k, Fn&& fn) {
+  std::uint32_t keys[27];
+  const int nk = neighbour_keys(g.cells[static_cast<std::size_t>(k)], g.mask, keys);
+  for (int t = 0; t < nk; ++t) {
+    const std::int32_t b = g.start[keys[t]], e = b + g.count[keys[t]];
+    for (std::int32_t p = b; p < e; ++p) {
+      const std::int32_t k2 = g.order[static_cast<std::size_t>(p)];
+      if (k2 != k) fn(k2);
+    }
+  }
+}
+
+template <typename Real>
+using V3 = Eigen::Matrix<Real, 3, 1>;
+
+// A pair (k, k2) seen from k: whether it is in contact, its normal (towards k2), the
+// overlap and the approaching normal speed (> 0: approaching). Computed identically
+// (up to the normal's sign) from both sides.
+template <typename Real>
+struct PairView {
+  bool contact = false;
+  V3<Real> n;
+  Real overlap = 0, un = 0, wi = 0, wj = 0;
+};
+
+template <typename Real>
+PairView<Real> view_pair(const SelfCollisionGrid& g, const std::vector<Vec4Of<Real>>& s, std::int64_t n,
+                         const std::vector<Real>& radius, std::int64_t k, std::int32_t k2) {
+  PairView<Real> pv;
+  const std::int32_t i = g.slots[static_cast<std::size_t>(k)], j = g.slots[static_cast<std::size_t>(k2)];
+  if (s[n + j][3] == Real(0)) return pv;  // dead
+  const Real wi = s[i][3], wj = s[j][3];
+  if (wi + wj == Real(0)) return pv;  // both pinned
+  const V3<Real> dx(s[j][0] - s[i][0], s[j][1] - s[i][1], s[j][2] - s[i][2]);
+  const Real d = (radius[static_cast<std::size_t>(i)] + radius[static_cast<std::size_t>(j)]) / Real(2);
+  const Real d2 = dx.squaredNorm();
+  if (!(d2 < d * d)) return pv;
+  if (excluded(g, k, j)) return pv;
+  pv.contact = true;
+  Real dist = 0;
+  if (d2 > Real(0)) {
+    dist = std::sqrt(d2);
+    pv.n = dx / dist;
+  } else {
+    pv.n = V3<Real>(i < j ? Real(1) : Real(-1), 0, 0);
+  }
+  pv.overlap = d - dist;
+  const V3<Real> u(s[n + i][0] - s[n + j][0], s[n + i][1] - s[n + j][1], s[n + i][2] - s[n + j][2]);
+  pv.un = u.dot(pv.n);
+  pv.wi = wi;
+  pv.wj = wj;
+  return pv;
+}
+
+template <typename Real>
+void build_grid(SelfCollisionGrid& g, const std::vector<Vec4Of<Real>>& s) {
+  const auto m = static_cast<std::int64_t>(g.slots.size());
+  const Real cell = Real(g.cell_size);
+  const std::size_t table = static_cast<std::size_t>(g.mask) + 1;
+  g.cells.resize(static_cast<std::size_t>(m));
+  g.keys.resize(static_cast<std::size_t>(m));
+  g.order.resize(static_cast<std::size_t>(m));
+  g.start.assign(table, 0);
+  g.count.assign(table, 0);
+#pragma omp parallel for schedule(static) if (m >= kParallelThreshold)
+  for (std::int64_t k = 0; k < m; ++k) {
+    const auto& x = s[static_cast<std::size_t>(g.slots[static_cast<std::size_t>(k)])];
+    const std::array<std::int32_t, 3> q{coord(x[0], cell), coord(x[1], cell), coord(x[2], cell)};
+    g.cells[static_cast<std::size_t>(k)] = q;
+    g.keys[static_cast<std::size_t>(k)] = hash_cell(q[0], q[1], q[2], g.mask);
+  }
+  for (std::int64_t k = 0; k < m; ++k) ++g.count[g.keys[static_cast<std::size_t>(k)]];
+  std::int32_t sum = 0;
+  for (std::size_t c = 0; c < table; ++c) {
+    g.start[c] = sum;
+    sum += g.count[c];
+  }
+  std::vector<std::int32_t> fill(g.start);  // stable: ascending k within a key
+  for (std::int64_t k = 0; k < m; ++k)
+    g.order[static_cast<std::size_t>(fill[g.keys[static_cast<std::size_t>(k)]]++)] = static_cast<std::int32_t>(k);
+}
+
+}  // namespace
+
+void self_collision_setup(SelfCollisionGrid& g, const SystemDesc& desc) {
+  g = SelfCollisionGrid{};
+  g.slots = desc.self_slots;
+  g.exclusion_offsets = desc.self_exclusion_offsets;
+  g.exclusions = desc.self_exclusions;
+  g.iterations = desc.self_collision_iterations;
+  double r_max = 0.0;
+  for (auto s : g.slots) r_max = std::max(r_max, desc.radius[static_cast<std::size_t>(s)]);
+  if (!(r_max > 0.0)) {  // zero thickness: nothing ever touches
+    g.slots.clear();
+    return;
+  }
+  g.cell_size = 1.001 * r_max;
+  std::uint64_t table = 1;
+  while (table < 2 * g.slots.size()) table <<= 1;
+  g.mask = static_cast<std::uint32_t>(table - 1);
+}
+
+template <typename Real>
+void self_collision_sweeps(SelfCollisionGrid& g, std::vector<Vec4Of<Real>>& s, std::int64_t n,
+                           const std::vector<Real>& radius) {
+  if (!g.enabled()) return;
+  const auto m = static_cast<std::int64_t>(g.slots.size());
+  std::vector<Vec4Of<Real>> x_new(static_cast<std::size_t>(m)), v_new(static_cast<std::size_t>(m));
+  for (std::int32_t it = 0; it < g.iterations; ++it) {
+    build_grid(g, s);
+    g.approaching.assign(static_cast<std::size_t>(m), 0);
+    g.contacts.assign(static_cast<std::size_t>(m), 0);
+    bool any = false;
+#pragma omp parallel for schedule(static) reduction(|| : any) if (m >= kParallelThreshold)
+    for (std::int64_t k = 0; k < m; ++k) {
+      const std::int32_t i = g.slots[static_cast<std::size_t>(k)];
+      if (s[static_cast<std::size_t>(n + i)][3] == Real(0)) continue;
+      std::int32_t a = 0, c = 0;
+      for_each_candidate(g, k, [&](std::int32_t k2) {
+        const PairView<Real> pv = view_pair(g, s, n, radius, k, k2);
+        if (!pv.contact) return;
+        ++c;
+        if (pv.un > Real(0)) ++a;
+      });
+      g.approaching[static_cast<std::size_t>(k)] = a;
+      g.contacts[static_cast<std::size_t>(k)] = c;
+      any = any || c > 0;
+    }
+    if (!any) break;
+#pragma omp parallel for schedule(static) if (m >= kParallelThreshold)
+    for (std::int64_t k = 0; k < m; ++k) {
+      const std::int32_t i = g.slots[static_cast<std::size_t>(k)];
+      Vec4Of<Real> xi = s[static_cast<std::size_t>(i)], vi = s[static_cast<std::size_t>(n + i)];
+      if (xi[3] != Real(0) && vi[3] != Real(0) && g.contacts[static_cast<std::size_t>(k)] > 0) {
+        V3<Real> dxi = V3<Real>::Zero(), dvi = V3<Real>::Zero();
+        for_each_candidate(g, k, [&](std::int32_t k2) {
+          const PairView<Real> pv = view_pair(g, s, n, radius, k, k2);
+          if (!pv.contact) return;
+          const Real wsum = pv.wi + pv.wj;
+          if (pv.un > Real(0)) {
+            const Real sv = Real(1) / Real(std::max(g.approaching[static_cast<std::size_t>(k)],
+                                                    g.approaching[static_cast<std::size_t>(k2)]));
+            dvi -= (sv * pv.wi * pv.un / wsum) * pv.n;
+          }
+          const Real sp = Real(1) / Real(std::max(g.contacts[static_cast<std::size_t>(k)],
+                                                  g.contacts[static_cast<std::size_t>(k2)]));
+          dxi -= (sp * pv.overlap * pv.wi / wsum) * pv.n;
+        });
+        for (int d = 0; d < 3; ++d) {
+          xi[d] += dxi[d];
+          vi[d] += dvi[d];
+        }
+      }
+      x_new[static_cast<std::size_t>(k)] = xi;
+      v_new[static_cast<std::size_t>(k)] = vi;
+    }
+    for (std::int64_t k = 0; k < m; ++k) {
+      const std::int32_t i = g.slots[static_cast<std::size_t>(k)];
+      s[static_cast<std::size_t>(i)] = x_new[static_cast<std::size_t>(k)];
+      s[static_cast<std::size_t>(n + i)] = v_new[static_cast<std::size_t>(k)];
+    }
+  }
+}
+
+template void self_collision_sweeps<float>(SelfCollisionGrid&, std::vector<Vec4Of<float>>&, std::int64_t,
+                                           const std::vector<float>&);
+template void self_collision_sweeps<double>(SelfCollisionGrid&, std::vector<Vec4Of<double>>&, std::int64_t,
+                                            const std::vector<double>&);
+
+}  // namespace drape::reference
