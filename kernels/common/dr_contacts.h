@@ -154,10 +154,12 @@ DR_INLINE void dr_candidate_range(dr_grid g, const dr_uint* keys, int kk, DR_GLO
  * oracle's in_contact). */
 DR_INLINE int dr_in_contact(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBAL const dr_real* radius, dr_long i,
                             dr_long j) {
-  if (state[n + j].w == DR_R(0.0)) return 0;
+  /* every load first, then the tests: one memory round trip per candidate, not two */
   const dr_real4 a = state[i], c = state[j];
+  const dr_real wj = state[n + j].w, ri = radius[i], rj = radius[j];
+  if (wj == DR_R(0.0)) return 0;
   const dr_real dx = c.x - a.x, dy = c.y - a.y, dz = c.z - a.z;
-  const dr_real rr = radius[i] + radius[j];
+  const dr_real rr = ri + rj;
   return dx * dx + dy * dy + dz * dz < rr * rr;
 }
 
@@ -257,11 +259,12 @@ DR_INLINE dr_vec3 dr_dem_force(DR_GLOBAL const dr_real4* state, dr_long n, DR_GL
     for (dr_long p = s; p < e; ++p) {
       const dr_long j = g.b + p;
       if (j == i) continue;
-      const dr_real4 vj = state[n + j];
+      /* every load first, then the tests: one memory round trip per candidate */
+      const dr_real4 vj = state[n + j], xj = state[j];
+      const dr_real rj = radius[j];
       if (vj.w == DR_R(0.0)) continue;
-      const dr_real4 xj = state[j];
       const dr_vec3 dx = dr_v3(xj.x - xi.x, xj.y - xi.y, xj.z - xi.z);
-      const dr_real rr = ri + radius[j];
+      const dr_real rr = ri + rj;
       const dr_real d2 = dr_dot3(dx, dx);
       if (!(d2 < rr * rr) || d2 == DR_R(0.0)) continue;
       const dr_real d = dr_sqrt(d2);
