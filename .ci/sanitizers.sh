@@ -22,7 +22,8 @@ build=${DRAPE_SANITIZER_BUILD_DIR:-build-asan}
 jobs=${JOBS:-$(nproc)}
 start=$(date +%s)
 
-flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g -O1"
+# -g1: line tables for the reports, without the full debug info that doubles compile time.
+flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g1 -O1"
 # shellcheck disable=SC2086  # DRAPE_SANITIZER_CMAKE_ARGS is a list of arguments
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
   -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" \
