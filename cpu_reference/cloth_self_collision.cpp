@@ -1,5 +1,7 @@
 #include "cpu_reference/cloth_self_collision.hpp"
 
+#include "cpu_reference/broad_phase.hpp"
+
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
@@ -9,10 +11,14 @@ namespace {
 
 constexpr std::int64_t kParallelThreshold = 2048;
 
-std::uint32_t hash_cell(std::int32_t x, std::int32_t y, std::int32_t z, std::uint32_t mask) {
-  return ((static_cast<std::uint32_t>(x) * 73856093u) ^ (static_cast<std::uint32_t>(y) * 19349663u) ^
-          (static_cast<std::uint32_t>(z) * 83492791u)) &
-         mask;
+// The self-collision grid is a hashed grid of the broad phase's kind (same hash, same
+// sorted distinct 27-key neighbourhoods: cpu_reference/broad_phase.hpp), over the cloth
+// vertices only, which never change slots.
+ContactDesc hashed_table(std::uint32_t mask) {
+  ContactDesc c;
+  c.broad_phase = BroadPhase::HashedGrid;
+  c.hash_table_size = static_cast<std::int64_t>(mask) + 1;
+  return c;
 }
 
 template <typename Real>
@@ -21,23 +27,6 @@ std::int32_t coord(Real x, Real cell) {
   if (!std::isfinite(q)) return 0;
   const Real lim = Real(1 << 30);
   return static_cast<std::int32_t>(std::min(lim, std::max(-lim, q)));
-}
-
-// The distinct keys of the 27 cells around q, ascending.
-int neighbour_keys(const std::array<std::int32_t, 3>& q, std::uint32_t mask, std::uint32_t out[27]) {
-  int n = 0;
-  for (int dz = -1; dz <= 1; ++dz)
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        const std::uint32_t k = hash_cell(q[0] + dx, q[1] + dy, q[2] + dz, mask);
-        int p = n;
-        while (p > 0 && out[p - 1] > k) --p;
-        if (p > 0 && out[p - 1] == k) continue;
-        for (int r = n; r > p; --r) out[r] = out[r - 1];
-        out[p] = k;
-        ++n;
-      }
-  return n;
 }
 
 bool excluded(const SelfCollisionGrid& g, std::int64_t k, std::int32_t slot) {
@@ -52,7 +41,7 @@ bool excluded(const SelfCollisionGrid& g, std::int64_t k, std::int32_t slot) {
 template <typename Fn>
 void for_each_candidate(const SelfCollisionGrid& g, std::int64_t k, Fn&& fn) {
   std::uint32_t keys[27];
-  const int nk = neighbour_keys(g.cells[static_cast<std::size_t>(k)], g.mask, keys);
+  const int nk = neighbour_keys(g.cells[static_cast<std::size_t>(k)], hashed_table(g.mask), keys);
   for (int t = 0; t < nk; ++t) {
     const std::int32_t b = g.start[keys[t]], e = b + g.count[keys[t]];
     for (std::int32_t p = b; p < e; ++p) {
@@ -114,12 +103,13 @@ void build_grid(SelfCollisionGrid& g, const std::vector<Vec4Of<Real>>& s) {
   g.order.resize(static_cast<std::size_t>(m));
   g.start.assign(table, 0);
   g.count.assign(table, 0);
+  const ContactDesc table_desc = hashed_table(g.mask);
 #pragma omp parallel for schedule(static) if (m >= kParallelThreshold)
   for (std::int64_t k = 0; k < m; ++k) {
     const auto& x = s[static_cast<std::size_t>(g.slots[static_cast<std::size_t>(k)])];
     const std::array<std::int32_t, 3> q{coord(x[0], cell), coord(x[1], cell), coord(x[2], cell)};
     g.cells[static_cast<std::size_t>(k)] = q;
-    g.keys[static_cast<std::size_t>(k)] = hash_cell(q[0], q[1], q[2], g.mask);
+    g.keys[static_cast<std::size_t>(k)] = cell_key(q, table_desc);
   }
   for (std::int64_t k = 0; k < m; ++k) ++g.count[g.keys[static_cast<std::size_t>(k)]];
   std::int32_t sum = 0;

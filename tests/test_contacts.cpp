@@ -44,7 +44,9 @@ TEST_P(ContactTest, HeadOnImpactConservesMomentumAndScalesNormalEnergyByESquared
     // Energy of the relative normal motion scales by e².
     const double mu = m1 * m2 / (m1 + m2);
     EXPECT_NEAR(0.5 * mu * rel1 * rel1, e * e * 0.5 * mu * rel0 * rel0, tol * 10);
-    if (e == 1.0) EXPECT_NEAR(kinetic(p, {m1, m2}), 0.5 * m1 * 4.0 + 0.5 * m2 * 0.25, tol * 10);
+    if (e == 1.0) {
+      EXPECT_NEAR(kinetic(p, {m1, m2}), 0.5 * m1 * 4.0 + 0.5 * m2 * 0.25, tol * 10);
+    }
     // The overlap was pushed apart.
     EXPECT_GE(p.positions[1][0] - p.positions[0][0], 0.2 * (1 - 1e-6));
   }

@@ -103,7 +103,9 @@ TEST_P(GridTest, GridPairsEqualBruteForcePairs) {
     EXPECT_EQ(hashed.pairs, brute.pairs);
     EXPECT_EQ(grid.count, brute.count);
     EXPECT_EQ(hashed.count, brute.count);
-    if (c.points.size() > 100) EXPECT_GT(brute.count, 0) << "the cloud should have contacts";
+    if (c.points.size() > 100) {
+      EXPECT_GT(brute.count, 0) << "the cloud should have contacts";
+    }
     // The test's own double-precision brute force agrees (float64).
     if (!is_float32()) {
       Pairs mine;

@@ -77,9 +77,9 @@ TEST_P(Stability, EulerEnergyGrowsExplicitAndDecaysImplicit) {
   for (double hw : {0.01, 0.1, 1.0, 10.0}) specs.push_back({hw * hw, 0.0, 1.0, 1.0, 0.1, 0.0});
   for (Integrator integrator : {Integrator::ExplicitEuler, Integrator::ImplicitEuler}) {
     SCOPED_TRACE(to_string(integrator));
-    RunOptions o = options();
-    o.stop_when_unstable = false;  // explicit Euler at hω = 10 grows by design
-    Simulation sim(oscillator_scene(specs, 1.0, 20, integrator), o);
+    RunOptions run = options();
+    run.stop_when_unstable = false;  // explicit Euler at hω = 10 grows by design
+    Simulation sim(oscillator_scene(specs, 1.0, 20, integrator), run);
     const ParticleSnapshot p = run_to_end(sim);
     const std::size_t n = specs.size();
     for (std::size_t i = 0; i < n; ++i) {
