@@ -30,8 +30,11 @@ void set_xyz(Vec4Of<Real>& a, const V3<Real>& v) { a[0] = v[0]; a[1] = v[1]; a[2
 // is the same bit for bit whatever the number of threads.
 constexpr std::int64_t kReductionChunk = 4096;
 
-// Below this many entries a parallel region costs more than it saves.
-constexpr std::int64_t kParallelThreshold = 2048;
+// Below this many entries a parallel region costs more than it saves: waking the other
+// thread takes ~10 µs on a quiet machine and far more on a loaded one, while a combine of
+// 16k entries is ~30 µs of work. (Results do not depend on it: reductions are chunked
+// independently of the thread count.)
+constexpr std::int64_t kParallelThreshold = 16384;
 
 template <typename Fn>
 double chunked_sum(std::int64_t n, Fn&& term) {
