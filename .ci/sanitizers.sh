@@ -14,9 +14,10 @@
 #   - Stability.ExplicitLimitsMatchTheory: bisects each scheme's stability limit over
 #     thousands of short runs of the same few code paths the other tests cover; under
 #     ASan it runs past its 300 s timeout (DRAPE_SANITIZER_SKIP: a ctest -E regex);
-#   - three cloth runs of thousands of steps (hanging cloth at rest, no vertex into a box /
-#     through a plane or sphere): 20–100 s each under ASan, and the code they run is the
-#     same gather and collide the faster cloth tests already cover under ASan.
+#   - five cloth runs of thousands of steps (hanging cloth at rest, no vertex into a box /
+#     through a plane or sphere, the crumpling sheet and its rerun with self-collision):
+#     20–150 s each under ASan, and the code they run is the same gather, collide and
+#     self-collision pass the faster cloth tests already cover under ASan.
 # Any sanitizer report fails the test it occurs in (halt_on_error, no recovery).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -40,7 +41,7 @@ built=$(date +%s)
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0"
-skip=${DRAPE_SANITIZER_SKIP:-'Stability\.ExplicitLimitsMatchTheory|ClothBackend\.(HangingClothComesToRest|NoVertexEntersABox|NoVertexCrossesAPlaneOrSphere)'}
+skip=${DRAPE_SANITIZER_SKIP:-'Stability\.ExplicitLimitsMatchTheory|ClothBackend\.(HangingClothComesToRest|NoVertexEntersABox|NoVertexCrossesAPlaneOrSphere)|ClothSelfCollision\.(FoldingCloth.*|RerunIsBitwiseIdentical)'}
 status=0
 ctest --test-dir "$build" -LE 'long|consumer' -E "$skip" --output-on-failure -j "$jobs" --timeout 900 || status=$?
 end=$(date +%s)
