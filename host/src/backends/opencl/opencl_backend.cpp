@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "backends/contact_pairs.hpp"
 #include "backends/backend.hpp"
 #include "backends/registry.hpp"
 #include "drape/error.hpp"
@@ -637,12 +638,7 @@ class OpenClBackend final : public Backend {
             "clEnqueueReadBuffer (contact pairs)");
       std::vector<std::int64_t> ids;
       download_ids(ids);
-      id_pairs->reserve(static_cast<std::size_t>(total));
-      for (std::size_t k = 0; k < pairs.size(); k += 2) {
-        const std::int64_t a = ids[static_cast<std::size_t>(pairs[k])], b = ids[static_cast<std::size_t>(pairs[k + 1])];
-        id_pairs->push_back({std::min(a, b), std::max(a, b)});
-      }
-      std::sort(id_pairs->begin(), id_pairs->end());
+      slot_pairs_to_sorted_id_pairs(pairs, ids, *id_pairs);
     }
     return total;
   }
