@@ -82,12 +82,14 @@ if(DRAPE_HAVE_OPENCL)
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_vec.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_cloth.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_contacts.h
+    ${PROJECT_SOURCE_DIR}/kernels/common/dr_self_collision.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_springs.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_particles.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_colliders.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_reduce.h
     ${PROJECT_SOURCE_DIR}/kernels/opencl/kernels.cl
-    ${PROJECT_SOURCE_DIR}/kernels/opencl/radix_sort.cl)
+    ${PROJECT_SOURCE_DIR}/kernels/opencl/radix_sort.cl
+    ${PROJECT_SOURCE_DIR}/kernels/opencl/self_collision.cl)
   set(DRAPE_EMBEDDED_CL ${CMAKE_CURRENT_BINARY_DIR}/generated/drape_opencl_source.inc)
   add_custom_command(OUTPUT ${DRAPE_EMBEDDED_CL}
     COMMAND ${CMAKE_COMMAND} -DOUTPUT=${DRAPE_EMBEDDED_CL} -DLABEL_FILES=ON "-DINPUTS=${DRAPE_OPENCL_KERNEL_FILES}"

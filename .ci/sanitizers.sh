@@ -41,7 +41,7 @@ built=$(date +%s)
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0"
-skip=${DRAPE_SANITIZER_SKIP:-'Stability\.ExplicitLimitsMatchTheory|ClothBackend\.(HangingClothComesToRest|NoVertexEntersABox|NoVertexCrossesAPlaneOrSphere)|ClothSelfCollision\.(FoldingCloth.*|RerunIsBitwiseIdentical)'}
+skip=${DRAPE_SANITIZER_SKIP:-'Stability\.ExplicitLimitsMatchTheory|ClothBackend\.(HangingClothComesToRest|NoVertexEntersABox|NoVertexCrossesAPlaneOrSphere)|ClothSelfCollision\.(FoldedCloth.*|RerunIsBitwiseIdentical)'}
 status=0
 ctest --test-dir "$build" -LE 'long|consumer' -E "$skip" --output-on-failure -j "$jobs" --timeout 900 || status=$?
 end=$(date +%s)

@@ -1,6 +1,7 @@
 #include "cpu_reference/cloth_self_collision.hpp"
 
 #include "cpu_reference/broad_phase.hpp"
+#include "backends/self_collision_grid.hpp"
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -10,24 +11,6 @@ namespace drape::reference {
 namespace {
 
 constexpr std::int64_t kParallelThreshold = 2048;
-
-// The self-collision grid is a hashed grid of the broad phase's kind (same hash, same
-// sorted distinct 27-key neighbourhoods: cpu_reference/broad_phase.hpp), over the cloth
-// vertices only, which never change slots.
-ContactDesc hashed_table(std::uint32_t mask) {
-  ContactDesc c;
-  c.broad_phase = BroadPhase::HashedGrid;
-  c.hash_table_size = static_cast<std::int64_t>(mask) + 1;
-  return c;
-}
-
-template <typename Real>
-std::int32_t coord(Real x, Real cell) {
-  const Real q = std::floor(x / cell);
-  if (!std::isfinite(q)) return 0;
-  const Real lim = Real(1 << 30);
-  return static_cast<std::int32_t>(std::min(lim, std::max(-lim, q)));
-}
 
 bool excluded(const SelfCollisionGrid& g, std::int64_t k, std::int32_t slot) {
   if (g.exclusion_offsets.empty()) return false;
@@ -41,7 +24,7 @@ bool excluded(const SelfCollisionGrid& g, std::int64_t k, std::int32_t slot) {
 template <typename Fn>
 void for_each_candidate(const SelfCollisionGrid& g, std::int64_t k, Fn&& fn) {
   std::uint32_t keys[27];
-  const int nk = neighbour_keys(g.cells[static_cast<std::size_t>(k)], hashed_table(g.mask), keys);
+  const int nk = neighbour_keys(g.cells[static_cast<std::size_t>(k)], g.table, keys);
   for (int t = 0; t < nk; ++t) {
     const std::int32_t b = g.start[keys[t]], e = b + g.count[keys[t]];
     for (std::int32_t p = b; p < e; ++p) {
@@ -96,20 +79,17 @@ PairView<Real> view_pair(const SelfCollisionGrid& g, const std::vector<Vec4Of<Re
 template <typename Real>
 void build_grid(SelfCollisionGrid& g, const std::vector<Vec4Of<Real>>& s) {
   const auto m = static_cast<std::int64_t>(g.slots.size());
-  const Real cell = Real(g.cell_size);
-  const std::size_t table = static_cast<std::size_t>(g.mask) + 1;
+  const auto table = static_cast<std::size_t>(g.table.hash_table_size);
   g.cells.resize(static_cast<std::size_t>(m));
   g.keys.resize(static_cast<std::size_t>(m));
   g.order.resize(static_cast<std::size_t>(m));
   g.start.assign(table, 0);
   g.count.assign(table, 0);
-  const ContactDesc table_desc = hashed_table(g.mask);
 #pragma omp parallel for schedule(static) if (m >= kParallelThreshold)
   for (std::int64_t k = 0; k < m; ++k) {
-    const auto& x = s[static_cast<std::size_t>(g.slots[static_cast<std::size_t>(k)])];
-    const std::array<std::int32_t, 3> q{coord(x[0], cell), coord(x[1], cell), coord(x[2], cell)};
+    const CellCoord q = cell_of<Real>(s[static_cast<std::size_t>(g.slots[static_cast<std::size_t>(k)])], g.table);
     g.cells[static_cast<std::size_t>(k)] = q;
-    g.keys[static_cast<std::size_t>(k)] = cell_key(q, table_desc);
+    g.keys[static_cast<std::size_t>(k)] = cell_key(q, g.table);
   }
   for (std::int64_t k = 0; k < m; ++k) ++g.count[g.keys[static_cast<std::size_t>(k)]];
   std::int32_t sum = 0;
@@ -126,20 +106,15 @@ void build_grid(SelfCollisionGrid& g, const std::vector<Vec4Of<Real>>& s) {
 
 void self_collision_setup(SelfCollisionGrid& g, const SystemDesc& desc) {
   g = SelfCollisionGrid{};
+  const SelfCollisionGridParams p = self_collision_grid_params(desc);
+  if (!p.enabled) return;  // no thickness: nothing ever touches
   g.slots = desc.self_slots;
   g.exclusion_offsets = desc.self_exclusion_offsets;
   g.exclusions = desc.self_exclusions;
   g.iterations = desc.self_collision_iterations;
-  double r_max = 0.0;
-  for (auto s : g.slots) r_max = std::max(r_max, desc.radius[static_cast<std::size_t>(s)]);
-  if (!(r_max > 0.0)) {  // zero thickness: nothing ever touches
-    g.slots.clear();
-    return;
-  }
-  g.cell_size = 1.001 * r_max;
-  std::uint64_t table = 1;
-  while (table < 2 * g.slots.size()) table <<= 1;
-  g.mask = static_cast<std::uint32_t>(table - 1);
+  // A hashed grid of the broad phase's kind (same cells, hash and sorted distinct 27-key
+  // neighbourhoods: cpu_reference/broad_phase.hpp), over the cloth vertices only.
+  g.table = self_collision_table(p);
 }
 
 template <typename Real>

@@ -3,14 +3,13 @@
 // thickness. Cloth vertices never change slots (their CSR spring lists hold slots), so
 // this does not use the sphere–sphere broad phase (which reorders the sortable range):
 // it keeps its own uniform hashed grid over the cloth vertices only, rebuilt at every
-// Jacobi sweep from the positions at the sweep start:
-//   cell size = 1.001 × the largest pair distance (the largest cloth thickness), so two
-//   vertices that interact have cell coordinates differing by at most 1 per axis and the
-//   27 cells around a vertex hold every partner; q = floor(x / cell) (clamped to ±2^30,
-//   non-finite: 0), key = the spatial hash of ContactDesc's HashedGrid over a table of
-//   next_pow2(2 m) keys (m cloth vertices); keys are counting-sorted stably.
+// Jacobi sweep from the positions at the sweep start, with the constants of
+// backends/self_collision_grid.hpp (cell, hash table) and the broad phase's cell_of /
+// cell_key / neighbour_keys; keys are counting-sorted stably.
 // Each sweep is two per-vertex gathers (counts, then corrections), each reading only the
-// sweep's start state: the result does not depend on thread order or count.
+// sweep's start state: the result does not depend on thread order or count. The device
+// backends run the same gathers (kernels/common/dr_self_collision.h) in the same order of
+// summation.
 #pragma once
 
 #include <array>
@@ -28,8 +27,7 @@ struct SelfCollisionGrid {
   std::vector<std::int64_t> exclusion_offsets;  // desc.self_exclusion_offsets
   std::vector<std::int32_t> exclusions;       // desc.self_exclusions
   std::int32_t iterations = 0;
-  double cell_size = 1.0;
-  std::uint32_t mask = 0;  // hash table size − 1
+  ContactDesc table;  // the hashed grid: cell size, hash table (backends/self_collision_grid.hpp)
   // Per sweep: per vertex k its cell and key; sorted vertex order; per key its range.
   std::vector<std::array<std::int32_t, 3>> cells;
   std::vector<std::uint32_t> keys;

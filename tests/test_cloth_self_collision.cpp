@@ -1,15 +1,21 @@
 // Cloth self-collision (issue 4, "Collisions"): vertex–vertex repulsion within the
 // thickness through the cloth vertices' own grid, skipping pairs within two rings of the
-// rest mesh. Every backend × precision; a backend without the feature skips with the
-// refusal reason (and is checked to refuse such scenes cleanly).
+// rest mesh. Every backend × precision (cuda skips where there is no GPU): the physics
+// on each, and the device backends against the cpu reference (one call of the sweeps on
+// a crumpled state: float64 1e-10, float32 1e-4 relative, the tolerances of
+// test_backend_ops.cpp; and a whole run).
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "backend_matrix.hpp"
+#include "fold_check.hpp"
 #include "backends/registry.hpp"
 #include "drape/error.hpp"
 #include "drape/scene_io.hpp"
@@ -23,6 +29,9 @@ using testing::BackendTest;
 using testing::all_backend_cases;
 using testing::case_name;
 using testing::empty_scene;
+using testing::exclusions_of;
+using testing::close_pairs;
+using testing::ClosePairs;
 
 Cloth sheet(std::int64_t rows, std::int64_t cols, double spacing, Vec3 origin, Vec3 u, Vec3 v, double mass,
             double thickness, bool self_collision) {
@@ -42,15 +51,44 @@ Cloth sheet(std::int64_t rows, std::int64_t cols, double spacing, Vec3 origin, V
   return c;
 }
 
-// A 20 × 20 sheet standing nearly upright, dropped onto the floor: it crumples and folds
-// over itself. Thickness = spacing (vertex–vertex repulsion needs thickness above
-// spacing/√2 to keep a vertex from slipping between the vertices of another layer).
-Scene folding_scene(bool self_collision) {
-  Scene s = empty_scene(4e-3, 150, Integrator::ImplicitEuler);
+// A half-closed book (the mesh of scenes/fold.obj, smaller): a rows × cols sheet whose
+// columns 0 .. hinge lie flat just above the floor and whose columns past the hinge rise
+// back over them at `alpha_deg` (so the upper part is shorter and lands inside the lower
+// one). Under gravity the upper part falls onto the lower one: the sheet folds onto itself.
+// Thickness = spacing (vertex–vertex repulsion needs thickness above spacing/√2 to keep a
+// vertex from slipping between the vertices of another layer).
+Cloth folded_sheet(std::int64_t rows, std::int64_t cols, std::int64_t hinge, double alpha_deg, bool self_collision) {
+  const double sp = 0.02, thickness = 0.02, y0 = thickness + 0.002, a = alpha_deg * std::acos(-1.0) / 180.0;
+  Cloth c;
+  c.mesh_path = "folded_sheet (built in the test)";
+  for (std::int64_t r = 0; r < rows; ++r)
+    for (std::int64_t col = 0; col < cols; ++col) {
+      const double z = (static_cast<double>(r) - 0.5 * static_cast<double>(rows - 1)) * sp;
+      const double s = static_cast<double>(col - hinge) * sp;  // signed distance from the hinge
+      c.mesh_vertices.push_back(col <= hinge ? Vec3{s, y0, z} : Vec3{-s * std::cos(a), y0 + s * std::sin(a), z});
+    }
+  for (std::int64_t r = 0; r + 1 < rows; ++r)
+    for (std::int64_t col = 0; col + 1 < cols; ++col) {
+      const std::int64_t v = r * cols + col;
+      c.mesh_triangles.push_back({v, v + 1, v + cols + 1});
+      c.mesh_triangles.push_back({v, v + cols + 1, v + cols});
+    }
+  c.total_mass = 0.05;
+  c.structural = {1500, 0.1};
+  c.bend = {2, 0.01};
+  c.thickness = thickness;
+  c.self_collision = self_collision;
+  return c;
+}
+
+constexpr std::int64_t kFoldRows = 10, kFoldCols = 21, kFoldHinge = 11;
+
+Scene fold_scene(bool self_collision) {
+  Scene s = empty_scene(4e-3, 100, Integrator::ImplicitEuler);  // it lands within 40 steps
   s.time.cg_tolerance = 1e-6;
   s.time.cg_max_iterations = 200;
   s.planes.push_back({{0, 0, 0}, {0, 1, 0}, 0.0, 0.5});
-  s.cloths.push_back(sheet(20, 20, 0.02, {-0.19, 0.45, 0}, {1, 0, 0}, {0, -1, 0.35}, 0.05, 0.02, self_collision));
+  s.cloths.push_back(folded_sheet(kFoldRows, kFoldCols, kFoldHinge, 30, self_collision));
   return s;
 }
 
@@ -67,59 +105,13 @@ Scene two_sheets_scene(bool self_collision) {
   return s;
 }
 
-// Per vertex id (cloths only, no declared particles) the ids it must not repel.
-std::vector<std::vector<std::int64_t>> exclusions_of(Scene scene) {
-  const ClothSurfaces surfaces = expand_cloths(scene);
-  SystemLayout layout = build_system(scene, Precision::Float64);
-  attach_cloth_self_collision(surfaces, layout.slot_of_id, layout.desc);
-  std::vector<std::int64_t> id_of_slot(static_cast<std::size_t>(layout.capacity), -1);
-  for (std::size_t id = 0; id < layout.slot_of_id.size(); ++id)
-    id_of_slot[static_cast<std::size_t>(layout.slot_of_id[id])] = static_cast<std::int64_t>(id);
-  std::vector<std::vector<std::int64_t>> out(static_cast<std::size_t>(surfaces.vertex_count));
-  for (std::size_t k = 0; k < layout.desc.self_slots.size(); ++k) {
-    auto& e = out[static_cast<std::size_t>(id_of_slot[static_cast<std::size_t>(layout.desc.self_slots[k])])];
-    for (auto j = layout.desc.self_exclusion_offsets[k]; j < layout.desc.self_exclusion_offsets[k + 1]; ++j)
-      e.push_back(id_of_slot[static_cast<std::size_t>(layout.desc.self_exclusions[static_cast<std::size_t>(j)])]);
-    std::sort(e.begin(), e.end());
-  }
-  return out;
+std::string sci(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
 }
 
-// The closest vertex pair outside the exclusion sets, and how many pairs are closer than `limit`.
-struct ClosePairs {
-  double closest = 1e30;
-  std::int64_t below = 0;
-};
-ClosePairs close_pairs(const ParticleSnapshot& p, const std::vector<std::vector<std::int64_t>>& excl, double limit) {
-  ClosePairs r;
-  for (std::size_t a = 0; a < p.positions.size(); ++a)
-    for (std::size_t b = a + 1; b < p.positions.size(); ++b) {
-      const auto& e = excl[static_cast<std::size_t>(p.ids[a])];
-      if (std::binary_search(e.begin(), e.end(), p.ids[b])) continue;
-      double d2 = 0;
-      for (int k = 0; k < 3; ++k) d2 += (p.positions[a][k] - p.positions[b][k]) * (p.positions[a][k] - p.positions[b][k]);
-      const double d = std::sqrt(d2);
-      r.closest = std::min(r.closest, d);
-      if (d < limit) ++r.below;
-    }
-  return r;
-}
-
-std::string missing_self_collision(BackendKind kind, Precision p) {
-  const auto backend = create_backend(kind, p);
-  if (backend->supports(kFeatureClothSelfCollision)) return "";
-  return std::string(to_string(kind)) + " does not support " + kFeatureClothSelfCollision + " yet";
-}
-
-class ClothSelfCollision : public BackendTest {
- protected:
-  void SetUp() override {
-    BackendTest::SetUp();
-    if (IsSkipped()) return;
-    const std::string why = missing_self_collision(GetParam().backend, precision());
-    if (!why.empty()) GTEST_SKIP() << why;
-  }
-};
+class ClothSelfCollision : public BackendTest {};
 
 TEST(ClothSelfCollisionBuilder, ExclusionsAreTwoRingsOfTheMeshAndSymmetric) {
   Scene s = empty_scene(1e-3, 1, Integrator::SymplecticEuler);
@@ -150,28 +142,17 @@ TEST(ClothSelfCollisionScene, KeyParsesAndDefaultsToOff) {
   EXPECT_THROW(parse_scene(base + R"(, "self_collision": 1}]})"), SceneError);
 }
 
-TEST_P(ClothSelfCollision, FoldingClothKeepsNonNeighboursHalfAThicknessApart) {
-  const Scene s = folding_scene(true);
-  const auto excl = exclusions_of(s);
-  const double thickness = s.cloths[0].thickness;
-  Simulation sim(s, options());
+TEST_P(ClothSelfCollision, EveryBackendHasIt) {
+  EXPECT_TRUE(create_backend(GetParam().backend, precision())->supports(kFeatureClothSelfCollision));
+  Simulation sim(two_sheets_scene(true), options());
   bool listed = false;
   for (const auto& stage : sim.stage_list()) listed = listed || stage.rfind("self-collision", 0) == 0;
   EXPECT_TRUE(listed);
-  const ParticleSnapshot p = testing::run_to_end(sim);
-  const ClosePairs with = close_pairs(p, excl, 0.5 * thickness);
-  EXPECT_EQ(with.below, 0) << "closest non-neighbour pair " << with.closest;
-  double lowest = 1e9, highest = -1e9;
-  for (const auto& x : p.positions) lowest = std::min(lowest, x[1]), highest = std::max(highest, x[1]);
-  EXPECT_LT(highest, 0.4) << "the sheet fell";
-  (void)lowest;
+}
 
-  // Recorded, not asserted: this small sheet crumples but does not (yet) bring distant
-  // vertices together without self-collision either; the two-sheets test below is the
-  // one that fails without it.
-  Simulation off(folding_scene(false), options());
-  const ClosePairs without = close_pairs(testing::run_to_end(off), excl, 0.5 * thickness);
-  RecordProperty("closest_without_self_collision", std::to_string(without.closest));
+// The fold really folds (tests/fold_check.hpp; the full scenes/fold.json: tests/long).
+TEST_P(ClothSelfCollision, FoldedClothLandsOnItselfAndKeepsHalfAThicknessApart) {
+  testing::check_fold(fold_scene(true), fold_scene(false), options(), kFoldCols, kFoldHinge);
 }
 
 TEST_P(ClothSelfCollision, ParallelSheetsDroppedOntoEachOtherDoNotInterpenetrate) {
@@ -241,27 +222,101 @@ TEST_P(ClothSelfCollision, RerunIsBitwiseIdentical) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(AllBackends, ClothSelfCollision, ::testing::ValuesIn(all_backend_cases()), case_name);
-
-// A backend without the feature refuses a self-colliding scene up front (exit 2).
-class ClothSelfCollisionRefusal : public BackendTest {};
-TEST_P(ClothSelfCollisionRefusal, BackendsWithoutTheFeatureRefuseCleanly) {
-  const auto backend = create_backend(GetParam().backend, precision());
-  const Scene s = two_sheets_scene(true);
-  if (backend->supports(kFeatureClothSelfCollision)) {
-    EXPECT_NO_THROW(Simulation(s, options()));
-    return;
+// A crumpled state of the two-sheets system: the upper sheet squeezed onto the lower
+// one with jitter (many contacts, several per vertex), random velocities, a few pinned
+// vertices, one pair of coincident vertices (the ±x normal by slot order).
+std::vector<Real4> crumpled_state(const SystemLayout& layout, std::int64_t per_sheet) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Real4> s = layout.initial_state;
+  const std::int64_t n = layout.capacity;
+  for (std::int64_t id = 0; id < 2 * per_sheet; ++id) {
+    const auto slot = static_cast<std::size_t>(layout.slot_of_id[static_cast<std::size_t>(id)]);
+    Real4& x = s[slot];
+    if (id >= per_sheet) x[1] = 0.026;
+    x[0] += 0.004 * u(rng);
+    x[1] += 0.004 * u(rng);
+    x[2] += 0.004 * u(rng);
+    if (id % 37 == 5) x[3] = 0.0;  // pinned
+    Real4& v = s[static_cast<std::size_t>(n) + slot];
+    for (int k = 0; k < 3; ++k) v[static_cast<std::size_t>(k)] = u(rng);
   }
-  try {
-    Simulation sim(s, options());
-    FAIL() << "expected a refusal";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ExitCode::BadInput);
-    EXPECT_NE(std::string(e.what()).find("does not support cloth_self_collision"), std::string::npos) << e.what();
-  }
-  EXPECT_NO_THROW(Simulation(two_sheets_scene(false), options())) << "off: nothing to refuse";
+  const auto a = static_cast<std::size_t>(layout.slot_of_id[60]), b = static_cast<std::size_t>(layout.slot_of_id[per_sheet + 60]);
+  for (int k = 0; k < 3; ++k) s[b][static_cast<std::size_t>(k)] = s[a][static_cast<std::size_t>(k)];
+  return s;
 }
-INSTANTIATE_TEST_SUITE_P(AllBackends, ClothSelfCollisionRefusal, ::testing::ValuesIn(all_backend_cases()), case_name);
+
+// |a − b| / max(|a|, |b|, 1e-6 · max|reference|) over all components (test_backend_ops.cpp's measure).
+double largest_relative_difference(const std::vector<Real4>& got, const std::vector<Real4>& ref) {
+  double scale = 0.0;
+  for (const Real4& r : ref)
+    for (double c : r) scale = std::max(scale, std::abs(c));
+  const double floor = std::max(1e-6 * scale, std::numeric_limits<double>::min());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < ref.size(); ++i)
+    for (int k = 0; k < 4; ++k) {
+      const double a = got[i][static_cast<std::size_t>(k)], b = ref[i][static_cast<std::size_t>(k)];
+      if (a != b) worst = std::max(worst, std::abs(a - b) / std::max({std::abs(a), std::abs(b), floor}));
+    }
+  return worst;
+}
+
+// One resolve_self_collisions call (4 sweeps) against the cpu reference of the same
+// precision, and against itself (bitwise).
+TEST_P(ClothSelfCollision, SweepsAgreeWithCpu) {
+  if (GetParam().backend == BackendKind::Cpu) GTEST_SKIP() << "cpu is the reference";
+  Scene scene = two_sheets_scene(true);
+  const std::int64_t per_sheet = scene.cloths[0].vertex_count();
+  const ClothSurfaces surfaces = expand_cloths(scene);
+  SystemLayout layout = build_system(scene, precision());
+  attach_cloth_self_collision(surfaces, layout.slot_of_id, layout.desc);
+  const std::vector<Real4> start = crumpled_state(layout, per_sheet);
+  auto sweep = [&](Backend& b) {
+    b.initialize(layout.desc);
+    auto v = b.allocate(2 * layout.capacity);
+    b.upload(*v, start);
+    b.resolve_self_collisions(*v);
+    std::vector<Real4> out;
+    b.download(*v, out);
+    return out;
+  };
+  const auto dev = create_backend(GetParam().backend, precision());
+  const auto ref = make_cpu_backend(precision());
+  const std::vector<Real4> got = sweep(*dev), want = sweep(*ref), again = sweep(*dev);
+  ASSERT_EQ(got.size(), want.size());
+  std::int64_t moved = 0;
+  for (std::size_t i = 0; i < want.size(); ++i)
+    for (int k = 0; k < 3; ++k) moved += want[i][static_cast<std::size_t>(k)] != start[i][static_cast<std::size_t>(k)];
+  EXPECT_GT(moved, per_sheet) << "the state should be full of contacts";
+  const double d = largest_relative_difference(got, want);
+  RecordProperty("max_rel_diff", sci(d));
+  EXPECT_LE(d, is_float32() ? 1e-4 : 1e-10);
+  EXPECT_EQ(got, again) << "not bitwise reproducible";
+}
+
+// A whole run with self-collision acting (the sheets land on each other) against the cpu
+// (float64 reference; the cloth agreement tolerances of test_cloth.cpp).
+TEST_P(ClothSelfCollision, RunAgreesWithCpu) {
+  if (GetParam().backend == BackendKind::Cpu) GTEST_SKIP() << "cpu is the reference";
+  Scene s = two_sheets_scene(true);
+  s.time.steps = 120;
+  s.time.cg_tolerance = 1e-10;
+  RunOptions ref_opts;
+  ref_opts.backend = BackendKind::Cpu;
+  ref_opts.precision = Precision::Float64;
+  Simulation ref(s, ref_opts);
+  if (is_float32()) s.time.cg_tolerance = 1e-5;  // what float32 can reach
+  Simulation sim(s, options());
+  const ParticleSnapshot a = testing::run_to_end(sim), b = testing::run_to_end(ref);
+  ASSERT_EQ(a.positions.size(), b.positions.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < a.positions.size(); ++i)
+    for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(a.positions[i][k] - b.positions[i][k]));
+  RecordProperty("largest_position_difference", sci(worst));
+  EXPECT_LT(worst, is_float32() ? 1e-3 : 1e-8);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllBackends, ClothSelfCollision, ::testing::ValuesIn(all_backend_cases()), case_name);
 
 }  // namespace
 }  // namespace drape

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "backends/backend.hpp"
+#include "backends/self_collision_grid.hpp"
 #include "drape/error.hpp"
 
 namespace drape::devpack {
@@ -110,6 +111,55 @@ inline PackedContacts pack_contacts(const SystemDesc& d) {
     p.param[1] = c.friction;
   }
   p.iterations = c.iterations;
+  return p;
+}
+
+// 1 / cell size in the state's precision, as the cpu reference's cell_of computes it.
+inline double inverse_cell(double cell_size, bool dbl) {
+  return dbl ? 1.0 / cell_size : static_cast<double>(1.0f / static_cast<float>(cell_size));
+}
+
+// Cloth self-collision (dr_self_collision.h): per self-colliding vertex k its slot, its
+// radius and its exclusions (CSR, ascending slots), and the grid's constants
+// (backends/self_collision_grid.hpp). m == 0: off. Empty arrays get one dummy entry.
+struct PackedSelfCollision {
+  std::int64_t m = 0;
+  std::vector<std::int32_t> slots;
+  std::vector<double> radius;
+  std::vector<std::int64_t> exclusion_offsets;  // m + 1
+  std::vector<std::int32_t> exclusions;
+  std::uint32_t mask = 0;  // hash table size - 1
+  int end_bit = 0;         // bits of the key sort
+  double cell_size = 1.0;
+  int iterations = 0;
+};
+
+inline PackedSelfCollision pack_self_collision(const SystemDesc& d) {
+  PackedSelfCollision p;
+  const SelfCollisionGridParams g = self_collision_grid_params(d);
+  if (g.enabled) {
+    const auto m = d.self_slots.size();
+    const bool has_excl = !d.self_exclusion_offsets.empty();
+    if (has_excl && (d.self_exclusion_offsets.size() != m + 1 || d.self_exclusion_offsets.front() != 0 ||
+                     d.self_exclusion_offsets.back() != static_cast<std::int64_t>(d.self_exclusions.size())))
+      throw Error(ExitCode::Failure, "backend: self_exclusion_offsets must have self_slots.size() + 1 entries from 0 to self_exclusions.size()");
+    for (std::int32_t s : d.self_slots)
+      if (s < 0 || s >= d.capacity)
+        throw Error(ExitCode::Failure, "backend: self-collision slot " + std::to_string(s) + " out of range");
+    p.m = static_cast<std::int64_t>(m);
+    p.slots = d.self_slots;
+    for (std::int32_t s : d.self_slots) p.radius.push_back(d.radius[static_cast<std::size_t>(s)]);
+    p.exclusion_offsets = has_excl ? d.self_exclusion_offsets : std::vector<std::int64_t>(m + 1, 0);
+    p.exclusions = d.self_exclusions;
+    p.mask = g.mask;
+    p.end_bit = bit_width(g.mask);
+    p.cell_size = g.cell_size;
+    p.iterations = d.self_collision_iterations;
+  }
+  if (p.slots.empty()) p.slots.push_back(0);
+  if (p.radius.empty()) p.radius.push_back(0.0);
+  if (p.exclusion_offsets.empty()) p.exclusion_offsets.assign(2, 0);
+  if (p.exclusions.empty()) p.exclusions.push_back(0);
   return p;
 }
 

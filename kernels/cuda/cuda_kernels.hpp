@@ -64,6 +64,25 @@ struct ReorderScratch {
   std::int32_t* cells = nullptr;
 };
 
+// Cloth self-collision (dr_self_collision.h; values from devpack::PackedSelfCollision):
+// per self-colliding vertex k its slot, radius and exclusions, the compact sweep state
+// (2 m real4), the grid's cells (4 per vertex), start/end (per key) and the counts.
+struct SelfArgs {
+  std::int64_t m = 0;
+  std::uint32_t mask = 0;  // hash table size - 1
+  double inv_cell = 1.0;   // 1 / cell size in the state's precision
+  const std::int32_t* slots = nullptr;
+  const void* radius = nullptr;
+  const std::int64_t* exclusion_offsets = nullptr;
+  const std::int32_t* exclusions = nullptr;
+  void* old = nullptr;
+  std::int32_t* cells = nullptr;
+  std::int32_t* cell_start = nullptr;
+  std::int32_t* cell_end = nullptr;
+  std::int32_t* count = nullptr;
+  std::int32_t* approach = nullptr;
+};
+
 struct Kernels {
   std::size_t real_size;  // sizeof(dr_real)
   cudaError_t (*combine)(cudaStream_t stream, std::int64_t count, void* out, const void* base, int nterms, const void* const* terms,
@@ -97,6 +116,14 @@ struct Kernels {
   cudaError_t (*impulse_counts)(const SystemArgs& s, const void* state, std::int32_t* count, std::int32_t* approach);
   cudaError_t (*impulse_sweep)(const SystemArgs& s, const void* old, void* state, const std::int32_t* count,
                                const std::int32_t* approach);
+  // ---- cloth self-collision, one sweep: keys (and the compact start state), then after
+  // the sort of (keys, index): cell ranges (start/end zeroed before), counts, corrections
+  // (order: the sorted index).
+  cudaError_t (*self_keys)(const SystemArgs& s, const SelfArgs& a, const void* state, std::uint32_t* keys,
+                           std::int32_t* index);
+  cudaError_t (*self_cells)(const SystemArgs& s, const SelfArgs& a, const std::uint32_t* keys);
+  cudaError_t (*self_counts)(const SystemArgs& s, const SelfArgs& a, const std::int32_t* order);
+  cudaError_t (*self_sweep)(const SystemArgs& s, const SelfArgs& a, const std::int32_t* order, void* state);
 };
 
 const Kernels& kernels_f32();

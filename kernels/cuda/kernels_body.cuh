@@ -8,6 +8,7 @@
 #include "kernels/common/dr_vec.h"
 #include "kernels/common/dr_cloth.h"
 #include "kernels/common/dr_contacts.h"
+#include "kernels/common/dr_self_collision.h"
 #include "kernels/common/dr_springs.h"
 #include "kernels/common/dr_particles.h"
 #include "kernels/common/dr_colliders.h"
@@ -442,11 +443,13 @@ static cudaError_t impulse_sweep(const SystemArgs& s, const void* old, void* sta
   return cudaGetLastError();
 }
 
+#include "kernels/cuda/kernels_self_collision.cuh"
+
 static const Kernels& table() {
   static const Kernels k = {sizeof(dr_real), &combine, &dot_partial, &scaled_error_partial, &unstable_partial,
                             &kick_drift, &derivative, &collide, &spawn, &kill, &implicit_matvec, &implicit_rhs,
                             &implicit_precondition, &implicit_update, &kill_ids, &grid_keys, &grid_cells,
                             &grid_reorder, &contact_count, &count_sum_partial, &contact_pairs, &impulse_counts,
-                            &impulse_sweep};
+                            &impulse_sweep, &self_keys, &self_cells, &self_counts, &self_sweep};
   return k;
 }

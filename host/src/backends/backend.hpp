@@ -322,7 +322,8 @@ class Backend {
   // Called after each step (after the contacts) when desc.self_slots is not empty. Pairs
   // (i, j) of self_slots, i != j, j not in i's exclusions, with |xi − xj| < d = (ri + rj)/2
   // (strict, squared distance), found through a uniform hashed grid over the self slots
-  // only (cell size ≥ the largest d; 27 neighbour cells), rebuilt at every sweep.
+  // only (cell size ≥ the largest d; 27 neighbour cells; its constants:
+  // backends/self_collision_grid.hpp, the same on every backend), rebuilt at every sweep.
   // self_collision_iterations Jacobi sweeps; a sweep reads the state as it was at its
   // start and each vertex gathers over its pairs (deterministic, no atomics). Per pair,
   // n = (xj − xi)/|xj − xi| (coincident: ±(1, 0, 0), from the lower slot to the higher),

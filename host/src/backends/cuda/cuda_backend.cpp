@@ -117,7 +117,8 @@ class CudaBackend final : public Backend {
   std::string device() const override { return device_name_; }
   Precision precision() const override { return precision_; }
   bool supports(const std::string& feature) const override {
-    return feature == kFeatureBoxes || feature == kFeatureTriangleAero || Backend::supports(feature);
+    return feature == kFeatureBoxes || feature == kFeatureTriangleAero || feature == kFeatureClothSelfCollision ||
+           Backend::supports(feature);
   }
 
   void initialize(const SystemDesc& desc) override {
@@ -208,6 +209,7 @@ class CudaBackend final : public Backend {
     sys_.cells = static_cast<std::int32_t*>(grid_ptr(cells_));
     sys_.cell_start = static_cast<std::int32_t*>(grid_ptr(start_));
     sys_.cell_end = static_cast<std::int32_t*>(grid_ptr(end_));
+    init_self_collision(desc);
   }
 
   void synchronize() override { check(cudaDeviceSynchronize(), "cudaDeviceSynchronize"); }
@@ -474,8 +476,76 @@ class CudaBackend final : public Backend {
     }
   }
 
+  // ---- cloth self-collision ------------------------------------------------------------
+  // Per sweep, all on the stream (no host sync): compact start state + keys, CUB sort,
+  // cell ranges, counts, corrections (kernels/cuda/kernels_self_collision.cuh).
+  void resolve_self_collisions(DeviceVector& state) override {
+    CudaVector& s = state_of(state);
+    if (sc_.m == 0) return;
+    const std::size_t range_bytes = (static_cast<std::size_t>(sc_.mask) + 1) * sizeof(std::int32_t);
+    for (int it = 0; it < sc_.iterations; ++it) {
+      int cur = 0;
+      std::uint32_t* k[2] = {static_cast<std::uint32_t*>(sc_keys_[0].ptr), static_cast<std::uint32_t*>(sc_keys_[1].ptr)};
+      std::int32_t* v[2] = {static_cast<std::int32_t*>(sc_index_[0].ptr), static_cast<std::int32_t*>(sc_index_[1].ptr)};
+      check(k_.self_keys(sys_, sa_, s.buf.ptr, k[cur], v[cur]), "self_keys kernel");
+      check(cuda::sort_pairs(stream_, sc_sort_temp_.ptr, sc_sort_temp_bytes_, k, v, &cur, sc_.m, sc_.end_bit),
+            "cub::DeviceRadixSort::SortPairs (self-collision)");
+      check(cudaMemsetAsync(sa_.cell_start, 0, range_bytes, stream_), "cudaMemsetAsync (self-collision cell starts)");
+      check(cudaMemsetAsync(sa_.cell_end, 0, range_bytes, stream_), "cudaMemsetAsync (self-collision cell ends)");
+      check(k_.self_cells(sys_, sa_, k[cur]), "self_cells kernel");
+      check(k_.self_counts(sys_, sa_, v[cur]), "self_counts kernel");
+      check(k_.self_sweep(sys_, sa_, v[cur], s.buf.ptr), "self_sweep kernel");
+    }
+  }
+
  private:
   static constexpr int kBrute = 2;  // PackedContacts::mode of BroadPhase::BruteForce
+
+  // Self-collision buffers (CUB's scratch included), allocated once.
+  void init_self_collision(const SystemDesc& desc) {
+    sc_ = devpack::pack_self_collision(desc);
+    sa_ = cuda::SelfArgs{};
+    for (auto* b : {&sc_slots_, &sc_radius_, &sc_excl_offsets_, &sc_excl_, &sc_old_, &sc_keys_[0], &sc_keys_[1],
+                    &sc_index_[0], &sc_index_[1], &sc_cells_, &sc_start_, &sc_end_, &sc_counts_, &sc_approach_,
+                    &sc_sort_temp_})
+      *b = DeviceBuffer();
+    sc_sort_temp_bytes_ = 0;
+    if (sc_.m == 0) return;
+    const auto m = static_cast<std::size_t>(sc_.m);
+    sc_slots_ = DeviceBuffer(sc_.slots.data(), sc_.slots.size() * sizeof(std::int32_t), "self-collision slots");
+    sc_radius_ = reals(sc_.radius, "self-collision radii");
+    sc_excl_offsets_ = DeviceBuffer(sc_.exclusion_offsets.data(), sc_.exclusion_offsets.size() * sizeof(std::int64_t),
+                                    "self-collision exclusion offsets");
+    sc_excl_ = DeviceBuffer(sc_.exclusions.data(), sc_.exclusions.size() * sizeof(std::int32_t),
+                            "self-collision exclusions");
+    sc_old_ = DeviceBuffer(nullptr, bytes_of(2 * sc_.m), "self-collision sweep state");
+    for (int q = 0; q < 2; ++q) {
+      sc_keys_[q] = DeviceBuffer(nullptr, m * sizeof(std::uint32_t), "self-collision cell keys");
+      sc_index_[q] = DeviceBuffer(nullptr, m * sizeof(std::int32_t), "self-collision key indices");
+    }
+    sc_cells_ = DeviceBuffer(nullptr, m * 4 * sizeof(std::int32_t), "self-collision cell coordinates");
+    const std::size_t table = static_cast<std::size_t>(sc_.mask) + 1;
+    sc_start_ = DeviceBuffer(nullptr, table * sizeof(std::int32_t), "self-collision cell starts");
+    sc_end_ = DeviceBuffer(nullptr, table * sizeof(std::int32_t), "self-collision cell ends");
+    sc_counts_ = DeviceBuffer(nullptr, m * sizeof(std::int32_t), "self-collision contact counts");
+    sc_approach_ = DeviceBuffer(nullptr, m * sizeof(std::int32_t), "self-collision approaching counts");
+    check(cuda::sort_pairs_temp_bytes(sc_.m, sc_.end_bit, &sc_sort_temp_bytes_),
+          "cub::DeviceRadixSort::SortPairs (self-collision scratch size)");
+    sc_sort_temp_ = DeviceBuffer(nullptr, std::max<std::size_t>(1, sc_sort_temp_bytes_), "self-collision sort scratch");
+    sa_.m = sc_.m;
+    sa_.mask = sc_.mask;
+    sa_.inv_cell = devpack::inverse_cell(sc_.cell_size, dbl_);
+    sa_.slots = static_cast<const std::int32_t*>(sc_slots_.ptr);
+    sa_.radius = sc_radius_.ptr;
+    sa_.exclusion_offsets = static_cast<const std::int64_t*>(sc_excl_offsets_.ptr);
+    sa_.exclusions = static_cast<const std::int32_t*>(sc_excl_.ptr);
+    sa_.old = sc_old_.ptr;
+    sa_.cells = static_cast<std::int32_t*>(sc_cells_.ptr);
+    sa_.cell_start = static_cast<std::int32_t*>(sc_start_.ptr);
+    sa_.cell_end = static_cast<std::int32_t*>(sc_end_.ptr);
+    sa_.count = static_cast<std::int32_t*>(sc_counts_.ptr);
+    sa_.approach = static_cast<std::int32_t*>(sc_approach_.ptr);
+  }
 
   void require_contacts(const char* op) const {
     if (!c_.enabled) throw Error(ExitCode::Failure, std::string("cuda: ") + op + ": contacts are off in this system");
@@ -547,6 +617,13 @@ class CudaBackend final : public Backend {
   std::size_t sort_temp_bytes_ = 0;
   DeviceBuffer keys_buf_[2], index_buf_[2], cells_, tmp_cells_, start_, end_, tmp_state_, tmp_radius_, tmp_ids_,
       counts_, approach_, old_state_, sort_temp_;
+  // Cloth self-collision: static per-vertex data, the compact sweep state, the grid's
+  // (keys, index) ping-pong pairs for CUB, cells per vertex, start/end per key, counts.
+  devpack::PackedSelfCollision sc_;
+  cuda::SelfArgs sa_;
+  std::size_t sc_sort_temp_bytes_ = 0;
+  DeviceBuffer sc_slots_, sc_radius_, sc_excl_offsets_, sc_excl_, sc_old_, sc_keys_[2], sc_index_[2], sc_cells_,
+      sc_start_, sc_end_, sc_counts_, sc_approach_, sc_sort_temp_;
 };
 
 }  // namespace

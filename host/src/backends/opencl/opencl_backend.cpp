@@ -237,6 +237,9 @@ enum Kernel {
   kRsHistogram,
   kRsScan,
   kRsScatter,
+  kSelfKeys,
+  kSelfCounts,
+  kSelfSweep,
   kKernelCount
 };
 const char* const kKernelNames[kKernelCount] = {
@@ -245,7 +248,7 @@ const char* const kKernelNames[kKernelCount] = {
     "dr_implicit_matvec", "dr_implicit_rhs", "dr_implicit_precondition", "dr_implicit_update", "dr_kick_drift",
     "dr_kill_ids", "dr_grid_keys", "dr_grid_cells", "dr_reorder_gather", "dr_reorder_scatter",
     "dr_contact_count", "dr_count_sum_partial", "dr_contact_pairs", "dr_impulse_sweep", "dr_impulse_counts",
-    "dr_rs_histogram", "dr_rs_scan", "dr_rs_scatter"};
+    "dr_rs_histogram", "dr_rs_scan", "dr_rs_scatter", "dr_self_keys", "dr_self_counts", "dr_self_sweep"};
 
 // The radix sort's launch shape (kernels/opencl/radix_sort.cl).
 constexpr int kRsWg = 128;                  // DR_RS_WG
@@ -283,7 +286,8 @@ class OpenClBackend final : public Backend {
   std::string device() const override { return dev_.label() + ", " + dev_.version; }
   Precision precision() const override { return precision_; }
   bool supports(const std::string& feature) const override {
-    return feature == kFeatureBoxes || feature == kFeatureTriangleAero || Backend::supports(feature);
+    return feature == kFeatureBoxes || feature == kFeatureTriangleAero || feature == kFeatureClothSelfCollision ||
+           Backend::supports(feature);
   }
 
   void initialize(const SystemDesc& desc) override {
@@ -338,10 +342,10 @@ class OpenClBackend final : public Backend {
         tmp_state_ = make_buffer(nullptr, bytes_of(2 * static_cast<std::int64_t>(m1)), "reorder state");
         tmp_radius_ = make_buffer(nullptr, m1 * real_size_, "reorder radii");
         tmp_ids_ = make_buffer(nullptr, m1 * sizeof(cl_long), "reorder ids");
-        const std::size_t groups = (m1 + kRsBlock - 1) / kRsBlock;
-        hist_ = make_buffer(nullptr, groups * kRsBuckets * sizeof(cl_uint), "radix sort histogram");
+        hist_ = make_buffer(nullptr, radix_hist_bytes(m1), "radix sort histogram");
       }
     }
+    init_self_collision(desc);
   }
 
   void synchronize() override { check(clFinish(queue_), "clFinish"); }
@@ -565,28 +569,24 @@ class OpenClBackend final : public Backend {
   void grid_sort() override {
     require_contacts("grid_sort");
     if (c_.mode == kBrute || c_.m == 0 || !keys_done_) return;
-    const std::int64_t groups = (c_.m + kRsBlock - 1) / kRsBlock;
-    for (int shift = 0; shift < c_.end_bit; shift += kRsBits) {
-      const int nxt = 1 - cur_;
-      enqueue(kRsHistogram, static_cast<std::size_t>(groups) * kRsWg, kRsWg, c_.m, static_cast<cl_int>(shift),
-              keys_[cur_], hist_, groups);
-      enqueue(kRsScan, kRsWg, kRsWg, hist_, groups * kRsBuckets);
-      enqueue(kRsScatter, static_cast<std::size_t>(groups) * kRsWg, kRsWg, c_.m, static_cast<cl_int>(shift),
-              keys_[cur_], index_[cur_], keys_[nxt], index_[nxt], hist_, groups);
-      cur_ = nxt;
-    }
+    radix_sort(keys_, index_, cur_, c_.m, c_.end_bit, hist_);
+  }
+
+  // Zeroes the start/end of `key_count` keys, then fills those of the m sorted keys.
+  void cell_ranges(cl_mem keys, std::int64_t m, std::int64_t key_count, cl_mem start, cl_mem end) {
+    const cl_int zero = 0;
+    const std::size_t bytes = static_cast<std::size_t>(key_count) * sizeof(cl_int);
+    check(clEnqueueFillBuffer(queue_, start, &zero, sizeof(zero), 0, bytes, 0, nullptr, nullptr),
+          "clEnqueueFillBuffer (cell starts)");
+    check(clEnqueueFillBuffer(queue_, end, &zero, sizeof(zero), 0, bytes, 0, nullptr, nullptr),
+          "clEnqueueFillBuffer (cell ends)");
+    if (m > 0) launch(kGridCells, m, m, keys, UIntArg{static_cast<std::uint32_t>(key_count)}, start, end);
   }
 
   void grid_cells() override {
     require_contacts("grid_cells");
     if (c_.mode == kBrute) return;
-    const cl_int zero = 0;
-    const std::size_t bytes = static_cast<std::size_t>(c_.key_count) * sizeof(cl_int);
-    check(clEnqueueFillBuffer(queue_, start_, &zero, sizeof(zero), 0, bytes, 0, nullptr, nullptr),
-          "clEnqueueFillBuffer (cell starts)");
-    check(clEnqueueFillBuffer(queue_, end_, &zero, sizeof(zero), 0, bytes, 0, nullptr, nullptr),
-          "clEnqueueFillBuffer (cell ends)");
-    if (c_.m > 0 && keys_done_) launch(kGridCells, c_.m, c_.m, keys_[cur_], sentinel(), start_, end_);
+    cell_ranges(keys_[cur_], keys_done_ ? c_.m : 0, c_.key_count, start_, end_);
     built_ = true;
   }
 
@@ -659,8 +659,75 @@ class OpenClBackend final : public Backend {
     }
   }
 
+  // ---- cloth self-collision ------------------------------------------------------------
+  // Per sweep, all on the device: compact start state + keys, the radix sort, cell
+  // ranges, counts, corrections (kernels/opencl/self_collision.cl).
+  void resolve_self_collisions(DeviceVector& state) override {
+    OpenClVector& s = state_of(state);
+    if (sc_.m == 0) return;
+    const UIntArg mask{sc_.mask};
+    for (int it = 0; it < sc_.iterations; ++it) {
+      int cur = 0;
+      launch(kSelfKeys, sc_.m, n_, s.mem, sc_.m, mask, sc_slots_, RealArg{sc_inv_cell_}, sc_old_, sc_keys_[cur],
+             sc_index_[cur], sc_cells_);
+      radix_sort(sc_keys_, sc_index_, cur, sc_.m, sc_.end_bit, sc_hist_);
+      cell_ranges(sc_keys_[cur], sc_.m, static_cast<std::int64_t>(sc_.mask) + 1, sc_start_, sc_end_);
+      const cl_mem order = sc_index_[cur];
+      launch(kSelfCounts, sc_.m, sc_.m, mask, sc_old_, sc_slots_, sc_radius_, sc_excl_offsets_, sc_excl_, sc_cells_,
+             sc_start_, sc_end_, order, sc_counts_, sc_approach_);
+      launch(kSelfSweep, sc_.m, sc_.m, mask, sc_old_, sc_slots_, sc_radius_, sc_excl_offsets_, sc_excl_, sc_cells_,
+             sc_start_, sc_end_, order, sc_counts_, sc_approach_, n_, s.mem);
+    }
+  }
+
  private:
   static constexpr int kBrute = 2;  // PackedContacts::mode of BroadPhase::BruteForce
+
+  // Self-collision buffers, allocated once (sizes from the vertex count m).
+  void init_self_collision(const SystemDesc& desc) {
+    sc_ = devpack::pack_self_collision(desc);
+    if (sc_.m == 0) return;
+    const auto m = static_cast<std::size_t>(sc_.m);
+    sc_inv_cell_ = devpack::inverse_cell(sc_.cell_size, dbl_);
+    sc_slots_ = make_buffer(sc_.slots.data(), sc_.slots.size() * sizeof(std::int32_t), "self-collision slots");
+    sc_radius_ = make_reals(sc_.radius, "self-collision radii");
+    sc_excl_offsets_ = make_buffer(sc_.exclusion_offsets.data(), sc_.exclusion_offsets.size() * sizeof(std::int64_t),
+                                   "self-collision exclusion offsets");
+    sc_excl_ = make_buffer(sc_.exclusions.data(), sc_.exclusions.size() * sizeof(std::int32_t),
+                           "self-collision exclusions");
+    sc_old_ = make_buffer(nullptr, bytes_of(2 * sc_.m), "self-collision sweep state");
+    for (int q = 0; q < 2; ++q) {
+      sc_keys_[q] = make_buffer(nullptr, m * sizeof(cl_uint), "self-collision cell keys");
+      sc_index_[q] = make_buffer(nullptr, m * sizeof(cl_int), "self-collision key indices");
+    }
+    sc_cells_ = make_buffer(nullptr, m * 4 * sizeof(cl_int), "self-collision cell coordinates");
+    const std::size_t table = static_cast<std::size_t>(sc_.mask) + 1;
+    sc_start_ = make_buffer(nullptr, table * sizeof(cl_int), "self-collision cell starts");
+    sc_end_ = make_buffer(nullptr, table * sizeof(cl_int), "self-collision cell ends");
+    sc_counts_ = make_buffer(nullptr, m * sizeof(cl_int), "self-collision contact counts");
+    sc_approach_ = make_buffer(nullptr, m * sizeof(cl_int), "self-collision approaching counts");
+    sc_hist_ = make_buffer(nullptr, radix_hist_bytes(m), "self-collision radix sort histogram");
+  }
+
+  // The radix sort (radix_sort.cl) of m (key, index) pairs over bits [0, end_bit), between
+  // the ping-pong buffers keys[cur] / index[cur] (input) and keys[1 - cur]; cur names the
+  // sorted output on return (decided here, no device read).
+  static std::size_t radix_hist_bytes(std::size_t m) {
+    return (m + kRsBlock - 1) / kRsBlock * kRsBuckets * sizeof(cl_uint);
+  }
+  void radix_sort(cl_mem keys[2], cl_mem index[2], int& cur, std::int64_t m, int end_bit, cl_mem hist) {
+    if (m == 0) return;
+    const std::int64_t groups = (m + kRsBlock - 1) / kRsBlock;
+    for (int shift = 0; shift < end_bit; shift += kRsBits) {
+      const int nxt = 1 - cur;
+      enqueue(kRsHistogram, static_cast<std::size_t>(groups) * kRsWg, kRsWg, m, static_cast<cl_int>(shift), keys[cur],
+              hist, groups);
+      enqueue(kRsScan, kRsWg, kRsWg, hist, groups * kRsBuckets);
+      enqueue(kRsScatter, static_cast<std::size_t>(groups) * kRsWg, kRsWg, m, static_cast<cl_int>(shift), keys[cur],
+              index[cur], keys[nxt], index[nxt], hist, groups);
+      cur = nxt;
+    }
+  }
 
   // The grid and force arguments of the kernels (DR_GRID_ARGS / DR_FORCE_ARGS in kernels.cl).
   struct GridArgs {
@@ -702,7 +769,9 @@ class OpenClBackend final : public Backend {
     for (cl_mem* m : {&offsets_, &other_, &params_, &planes_, &spheres_, &emitters_, &seeds_, &radius_, &partial_,
                       &boxes_, &ids_, &tri_v_, &tri_param_, &tri_offsets_, &vertex_tris_, &dummy_, &keys_[0],
                       &keys_[1], &index_[0], &index_[1], &cells_, &tmp_cells_, &start_, &end_, &tmp_state_,
-                      &tmp_radius_, &tmp_ids_, &counts_, &approach_, &old_state_, &hist_})
+                      &tmp_radius_, &tmp_ids_, &counts_, &approach_, &old_state_, &hist_, &sc_slots_, &sc_radius_,
+                      &sc_excl_offsets_, &sc_excl_, &sc_old_, &sc_keys_[0], &sc_keys_[1], &sc_index_[0],
+                      &sc_index_[1], &sc_cells_, &sc_start_, &sc_end_, &sc_counts_, &sc_approach_, &sc_hist_})
       if (*m) clReleaseMemObject(*m), *m = nullptr;
   }
 
@@ -952,6 +1021,14 @@ class OpenClBackend final : public Backend {
   cl_mem cells_ = nullptr, tmp_cells_ = nullptr, start_ = nullptr, end_ = nullptr, tmp_state_ = nullptr,
          tmp_radius_ = nullptr, tmp_ids_ = nullptr, counts_ = nullptr, approach_ = nullptr, old_state_ = nullptr,
          hist_ = nullptr;
+  // Cloth self-collision: static per-vertex data, the compact sweep state, the grid's
+  // (keys, index) ping-pong pairs, cells per vertex, start/end per key, counts.
+  devpack::PackedSelfCollision sc_;
+  double sc_inv_cell_ = 1.0;
+  cl_mem sc_slots_ = nullptr, sc_radius_ = nullptr, sc_excl_offsets_ = nullptr, sc_excl_ = nullptr, sc_old_ = nullptr;
+  cl_mem sc_keys_[2] = {nullptr, nullptr}, sc_index_[2] = {nullptr, nullptr};
+  cl_mem sc_cells_ = nullptr, sc_start_ = nullptr, sc_end_ = nullptr, sc_counts_ = nullptr, sc_approach_ = nullptr,
+         sc_hist_ = nullptr;
 };
 
 }  // namespace
