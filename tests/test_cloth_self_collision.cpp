@@ -95,13 +95,13 @@ Scene fold_scene(bool self_collision) {
 // Two parallel 12 × 12 sheets, the upper one offset by half a spacing in x and z (its
 // vertices above the centres of the lower one's squares: the worst case for vertex–vertex
 // repulsion), dropped onto each other on the floor.
-Scene two_sheets_scene(bool self_collision) {
+Scene two_sheets_scene(bool self_collision, std::int64_t size = 12) {
   Scene s = empty_scene(2e-3, 300, Integrator::ImplicitEuler);
   s.time.cg_tolerance = 1e-6;
   s.time.cg_max_iterations = 200;
   s.planes.push_back({{0, 0, 0}, {0, 1, 0}, 0.0, 0.5});
-  s.cloths.push_back(sheet(12, 12, 0.01, {-0.055, 0.02, -0.055}, {1, 0, 0}, {0, 0, 1}, 0.02, 0.01, self_collision));
-  s.cloths.push_back(sheet(12, 12, 0.01, {-0.05, 0.1, -0.05}, {1, 0, 0}, {0, 0, 1}, 0.02, 0.01, self_collision));
+  s.cloths.push_back(sheet(size, size, 0.01, {-0.055, 0.02, -0.055}, {1, 0, 0}, {0, 0, 1}, 0.02, 0.01, self_collision));
+  s.cloths.push_back(sheet(size, size, 0.01, {-0.05, 0.1, -0.05}, {1, 0, 0}, {0, 0, 1}, 0.02, 0.01, self_collision));
   return s;
 }
 
@@ -262,36 +262,40 @@ double largest_relative_difference(const std::vector<Real4>& got, const std::vec
 }
 
 // One resolve_self_collisions call (4 sweeps) against the cpu reference of the same
-// precision, and against itself (bitwise).
+// precision, and against itself (bitwise). Two sizes: 2 × 12² vertices (1024 hash keys:
+// 3 radix passes, one radix block) and 2 × 40² (8192 keys: 4 passes, 4 blocks).
 TEST_P(ClothSelfCollision, SweepsAgreeWithCpu) {
   if (GetParam().backend == BackendKind::Cpu) GTEST_SKIP() << "cpu is the reference";
-  Scene scene = two_sheets_scene(true);
-  const std::int64_t per_sheet = scene.cloths[0].vertex_count();
-  const ClothSurfaces surfaces = expand_cloths(scene);
-  SystemLayout layout = build_system(scene, precision());
-  attach_cloth_self_collision(surfaces, layout.slot_of_id, layout.desc);
-  const std::vector<Real4> start = crumpled_state(layout, per_sheet);
-  auto sweep = [&](Backend& b) {
-    b.initialize(layout.desc);
-    auto v = b.allocate(2 * layout.capacity);
-    b.upload(*v, start);
-    b.resolve_self_collisions(*v);
-    std::vector<Real4> out;
-    b.download(*v, out);
-    return out;
-  };
-  const auto dev = create_backend(GetParam().backend, precision());
-  const auto ref = make_cpu_backend(precision());
-  const std::vector<Real4> got = sweep(*dev), want = sweep(*ref), again = sweep(*dev);
-  ASSERT_EQ(got.size(), want.size());
-  std::int64_t moved = 0;
-  for (std::size_t i = 0; i < want.size(); ++i)
-    for (int k = 0; k < 3; ++k) moved += want[i][static_cast<std::size_t>(k)] != start[i][static_cast<std::size_t>(k)];
-  EXPECT_GT(moved, per_sheet) << "the state should be full of contacts";
-  const double d = largest_relative_difference(got, want);
-  RecordProperty("max_rel_diff", sci(d));
-  EXPECT_LE(d, is_float32() ? 1e-4 : 1e-10);
-  EXPECT_EQ(got, again) << "not bitwise reproducible";
+  for (std::int64_t size : {12, 40}) {
+    SCOPED_TRACE(size);
+    Scene scene = two_sheets_scene(true, size);
+    const std::int64_t per_sheet = scene.cloths[0].vertex_count();
+    const ClothSurfaces surfaces = expand_cloths(scene);
+    SystemLayout layout = build_system(scene, precision());
+    attach_cloth_self_collision(surfaces, layout.slot_of_id, layout.desc);
+    const std::vector<Real4> start = crumpled_state(layout, per_sheet);
+    auto sweep = [&](Backend& b) {
+      b.initialize(layout.desc);
+      auto v = b.allocate(2 * layout.capacity);
+      b.upload(*v, start);
+      b.resolve_self_collisions(*v);
+      std::vector<Real4> out;
+      b.download(*v, out);
+      return out;
+    };
+    const auto dev = create_backend(GetParam().backend, precision());
+    const auto ref = make_cpu_backend(precision());
+    const std::vector<Real4> got = sweep(*dev), want = sweep(*ref), again = sweep(*dev);
+    ASSERT_EQ(got.size(), want.size());
+    std::int64_t moved = 0;
+    for (std::size_t i = 0; i < want.size(); ++i)
+      for (std::size_t k = 0; k < 3; ++k) moved += want[i][k] != start[i][k];
+    EXPECT_GT(moved, per_sheet) << "the state should be full of contacts";
+    const double d = largest_relative_difference(got, want);
+    RecordProperty("max_rel_diff_" + std::to_string(size), sci(d));
+    EXPECT_LE(d, is_float32() ? 1e-4 : 1e-10);
+    EXPECT_EQ(got, again) << "not bitwise reproducible";
+  }
 }
 
 // A whole run with self-collision acting (the sheets land on each other) against the cpu

@@ -15,8 +15,11 @@
  * change slots, so it is not the sphere broad phase's (that one reorders its range).
  * Candidates are visited in the oracle's order (keys ascending, each cell's vertices in
  * ascending k) and every vertex gathers its own corrections: no atomics, the result is
- * independent of thread order and equal to the oracle's sums. Radii are per vertex
- * (radius[k] = the slot's thickness); exclusions per vertex as ascending slots (CSR). */
+ * independent of thread order and equal to the oracle's sums. The device backends run
+ * every sweep (the oracle stops after one that finds no contact: such a sweep changes
+ * nothing, so the results are the same, and the device needs no read-back). Radii are
+ * per vertex (radius[k] = the slot's thickness); exclusions per vertex as ascending slots
+ * (CSR). */
 #ifndef DR_SELF_COLLISION_H
 #define DR_SELF_COLLISION_H
 
