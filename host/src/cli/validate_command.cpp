@@ -12,10 +12,13 @@ int validate_command(const std::string& scene_path) {
     const Scene scene = load_scene_file(scene_path);
     std::int64_t emitted = 0;
     for (const auto& e : scene.emitters) emitted += e.max_particles;
-    fmt::print("{}: valid scene \"{}\": {} particle(s), {} spring(s), {} plane(s), {} sphere(s), {} emitter(s) "
-               "(up to {} emitted), integrator {}, backend {}, precision {}\n",
-               scene_path, scene.name, scene.declared_particle_count(), scene.springs.size(), scene.planes.size(),
-               scene.spheres.size(), scene.emitters.size(), emitted, to_string(scene.time.integrator),
+    std::int64_t cloth_vertices = 0;  // cloths are expanded into vertices only when a run builds them
+    for (const auto& c : scene.cloths) cloth_vertices += c.vertex_count();
+    fmt::print("{}: valid scene \"{}\": {} particle(s), {} cloth(s) of {} vertices, {} spring(s), {} plane(s), "
+               "{} sphere(s), {} box(es), {} emitter(s) (up to {} emitted), integrator {}, backend {}, precision {}\n",
+               scene_path, scene.name, scene.declared_particle_count(), scene.cloths.size(), cloth_vertices,
+               scene.springs.size(), scene.planes.size(), scene.spheres.size(), scene.boxes.size(),
+               scene.emitters.size(), emitted, to_string(scene.time.integrator),
                to_string(scene.backend), to_string(scene.precision));
     return 0;
   } catch (const Error& e) {
