@@ -1,7 +1,9 @@
 // Broad phase and contacts (issue 3), per backend × precision, at 10^3 .. 10^6 spheres:
 // hash (cell keys), sort, cell ranges, reorder, collide (one DEM force evaluation over
 // the grid), and the whole step (Simulation::advance: integrate + broad phase, DEM,
-// symplectic Euler). Reports particles per second. CI runs the 10^3 size only:
+// symplectic Euler). Reports particles per second. grid/... uses the default hashed grid,
+// grid_bounded/... the bounded grid (BroadPhase::Grid: the lattice is in a box). CI runs
+// the 10^3 size only:
 //   drape_bench --benchmark_filter='grid/.*/1000$'
 #include <benchmark/benchmark.h>
 
@@ -19,8 +21,8 @@ namespace {
 using namespace drape;
 
 // n spheres of radius 1 cm on a jittered cubic lattice at about 50% packing, in a box of
-// five planes; DEM contacts.
-Scene lattice_scene(std::int64_t n) {
+// five planes; DEM contacts over the given broad phase.
+Scene lattice_scene(std::int64_t n, BroadPhase broad) {
   Scene s;
   s.name = "bench_grid";
   s.time.dt = 1e-4;
@@ -30,6 +32,7 @@ Scene lattice_scene(std::int64_t n) {
   s.contacts.model = ContactModel::Dem;
   s.contacts.stiffness = 1e4;
   s.contacts.damping = 1.0;
+  s.contacts.broad_phase = broad;
   const double r = 0.01, a = 2.0 * r * std::cbrt(3.14159265358979 / 3.0);  // packing π/6 (2r/a)³ = 0.5
   const auto side = static_cast<std::int64_t>(std::ceil(std::cbrt(static_cast<double>(n))));
   std::mt19937_64 rng(1);
@@ -57,10 +60,10 @@ struct Rig {
   std::unique_ptr<DeviceVector> state, deriv;
 };
 
-std::unique_ptr<Rig> make_rig(BackendKind kind, Precision p, std::int64_t n) {
+std::unique_ptr<Rig> make_rig(BackendKind kind, Precision p, std::int64_t n, BroadPhase broad) {
   auto rig = std::make_unique<Rig>();
   rig->backend = create_backend(kind, p);
-  rig->layout = build_system(lattice_scene(n), rig->backend->precision());
+  rig->layout = build_system(lattice_scene(n, broad), rig->backend->precision());
   rig->backend->initialize(rig->layout.desc);
   rig->state = rig->backend->allocate(2 * rig->layout.capacity);
   rig->deriv = rig->backend->allocate(2 * rig->layout.capacity);
@@ -72,17 +75,17 @@ std::unique_ptr<Rig> make_rig(BackendKind kind, Precision p, std::int64_t n) {
 
 enum class Stage { Hash, Sort, Cells, Reorder, Collide, Step };
 
-void run_stage(benchmark::State& st, BackendKind kind, Precision p, Stage stage) {
+void run_stage(benchmark::State& st, BackendKind kind, Precision p, Stage stage, BroadPhase broad) {
   const std::int64_t n = st.range(0);
   try {
     if (stage == Stage::Step) {
       RunOptions o;
       o.backend = kind;
       o.precision = p;
-      Simulation sim(lattice_scene(n), o);
+      Simulation sim(lattice_scene(n, broad), o);
       for (auto _ : st) sim.advance();
     } else {
-      auto rig = make_rig(kind, p, n);
+      auto rig = make_rig(kind, p, n, broad);
       Backend& b = *rig->backend;
       for (auto _ : st) {
         switch (stage) {
@@ -114,15 +117,18 @@ int register_all() {
     if (probe.name == "opencl") kind = BackendKind::OpenCL;
     else if (probe.name == "cuda") kind = BackendKind::Cuda;
     else if (probe.name != "cpu") continue;
-    for (Precision p : {Precision::Float32, Precision::Float64})
-      for (const auto& [name, stage] : stages) {
-        const std::string label = std::string("grid/") + name + "/" + probe.name + "_" + to_string(p);
-        auto* bm = benchmark::RegisterBenchmark(label.c_str(), [kind, p, stage = stage](benchmark::State& st) {
-          run_stage(st, kind, p, stage);
-        });
-        bm->Arg(1000)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMicrosecond)->UseRealTime();
-        if (stage == Stage::Step) bm->MinTime(0.5);
-      }
+    for (const auto& [prefix, broad] :
+         {std::pair{"grid/", BroadPhase::HashedGrid}, std::pair{"grid_bounded/", BroadPhase::Grid}})
+      for (Precision p : {Precision::Float32, Precision::Float64})
+        for (const auto& [name, stage] : stages) {
+          const std::string label = std::string(prefix) + name + "/" + probe.name + "_" + to_string(p);
+          auto* bm = benchmark::RegisterBenchmark(
+              label.c_str(), [kind, p, stage = stage, broad = broad](benchmark::State& st) {
+                run_stage(st, kind, p, stage, broad);
+              });
+          bm->Arg(1000)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMicrosecond)->UseRealTime();
+          if (stage == Stage::Step) bm->MinTime(0.5);
+        }
   }
   return 0;
 }

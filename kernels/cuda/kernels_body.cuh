@@ -46,6 +46,7 @@ struct DevSystem {
   dr_int* cells;
   dr_int* cell_start;
   dr_int* cell_end;
+  const dr_real4* dem_pre;  // DEM forces per sortable position (dem_gather.cuh), or null
 };
 
 struct CombineTerms {
@@ -97,17 +98,20 @@ static DevSystem dev_system(const SystemArgs& s) {
   d.cells = reinterpret_cast<dr_int*>(s.cells);
   d.cell_start = reinterpret_cast<dr_int*>(s.cell_start);
   d.cell_end = reinterpret_cast<dr_int*>(s.cell_end);
+  d.dem_pre = nullptr;  // set by the force launchers after the fast gather
   return d;
 }
 
 // The force arguments beyond the springs (DR_FORCE_PASS in kernels.cl).
 #define DR_FORCE_PASS(s)                                                                                        \
   (s).has_tris, (s).tri_offsets, (s).vertex_tris, (s).tri_v, (s).tri_param, (s).dem, (s).grid, (s).radius,      \
-      (s).cells, (s).cell_start, (s).cell_end, (s).contact_param
+      (s).cells, (s).cell_start, (s).cell_end, (s).contact_param, (s).dem_pre
 
 static __device__ __forceinline__ dr_long thread_index() {
   return static_cast<dr_long>(blockIdx.x) * blockDim.x + threadIdx.x;
 }
+
+#include "kernels/cuda/dem_gather.cuh"
 
 // ---- kernels -------------------------------------------------------------------------
 
@@ -188,19 +192,27 @@ __global__ void k_grid_cells(DevSystem s, const dr_uint* keys) {
   if (k < s.grid.m) dr_grid_cells_entry(keys, s.grid.m, k, s.sentinel, s.cell_start, s.cell_end);
 }
 
-__global__ void k_reorder_gather(DevSystem s, const dr_real4* state, dr_int* index, dr_real4* tmp_state,
-                                 dr_real* tmp_radius, dr_long* tmp_ids, dr_int* tmp_cells) {
-  const dr_long k = thread_index();
-  if (k < s.grid.m)
-    dr_reorder_gather_entry(state, s.n, s.grid, k, index, s.radius, s.ids, s.cells, tmp_state, tmp_radius, tmp_ids,
-                      tmp_cells);
-}
-
-__global__ void k_reorder_scatter(DevSystem s, dr_real4* state, const dr_real4* tmp_state, const dr_real* tmp_radius,
-                                  const dr_long* tmp_ids, const dr_int* tmp_cells) {
-  const dr_long k = thread_index();
-  if (k < s.grid.m)
-    dr_reorder_scatter_entry(state, s.n, s.grid, k, s.radius, s.ids, s.cells, tmp_state, tmp_radius, tmp_ids, tmp_cells);
+// The reorder into a second, full-size copy of the state, radii, ids and cells (slots
+// [0, b) as they are, the sortable range gathered into sorted order), which the host then
+// swaps with the originals: one pass over each array, not the gather + copy back of the
+// shared dr_reorder_gather_entry / dr_reorder_scatter_entry (OpenCL), whose scratch is
+// sortable-range sized.
+__global__ void k_reorder_swap(DevSystem s, const dr_real4* state, dr_int* index, dr_real4* to_state,
+                               dr_real* to_radius, dr_long* to_ids, int4* to_cells) {
+  const dr_long t = thread_index();
+  const dr_long n = s.n, b = s.grid.b;
+  if (t >= n) return;
+  dr_long from = t;
+  if (t >= b) {
+    const dr_long k = t - b, src = index[k];
+    from = b + src;
+    to_cells[k] = reinterpret_cast<const int4*>(s.cells)[src];
+    index[k] = static_cast<dr_int>(k);
+  }
+  to_state[t] = state[from];
+  to_state[n + t] = state[n + from];
+  to_radius[t] = s.radius[from];
+  to_ids[t] = s.ids[from];
 }
 
 __global__ void k_contact_count(DevSystem s, const dr_real4* state, int all, dr_int* count) {
@@ -311,8 +323,27 @@ static cudaError_t kick_drift(const SystemArgs& s, void* state, const void* deri
   return cudaGetLastError();
 }
 
+// The force kernels' system: with DEM over a grid, the DEM forces are gathered first by
+// the fast path (dem_gather.cuh) into s.dem_force, and the force kernel adds them.
+static cudaError_t force_system(const SystemArgs& s, const void* state, DevSystem& d) {
+  d = dev_system(s);
+  if (!s.dem || s.m <= 0 || s.mode == DR_BROAD_BRUTE || !s.dem_pack || !s.dem_force) return cudaSuccess;
+  auto* pack = static_cast<dr_real4*>(s.dem_pack);
+  auto* force = static_cast<dr_real4*>(s.dem_force);
+  k_dem_pack<<<blocks_for(s.m), kElementBlock, 0, s.stream>>>(d, static_cast<const dr_real4*>(state), pack);
+  cudaError_t e = cudaGetLastError();
+  if (e != cudaSuccess) return e;
+  dem_gather_launch(s.stream, s.m, d, static_cast<const dr_real4*>(state), pack, force);
+  e = cudaGetLastError();
+  d.dem_pre = force;
+  return e;
+}
+
 static cudaError_t derivative(const SystemArgs& s, const void* state, void* deriv) {
-  k_derivative<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
+  DevSystem d;
+  const cudaError_t e = force_system(s, state, d);
+  if (e != cudaSuccess) return e;
+  k_derivative<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(d, static_cast<const dr_real4*>(state),
                                                    static_cast<dr_real4*>(deriv));
   return cudaGetLastError();
 }
@@ -343,7 +374,10 @@ static cudaError_t implicit_matvec(const SystemArgs& s, const void* state, doubl
 }
 
 static cudaError_t implicit_rhs(const SystemArgs& s, const void* state, double h, void* rhs) {
-  k_implicit_rhs<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
+  DevSystem d;
+  const cudaError_t e = force_system(s, state, d);
+  if (e != cudaSuccess) return e;
+  k_implicit_rhs<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(d, static_cast<const dr_real4*>(state),
                                                      static_cast<dr_real>(h), static_cast<dr_real4*>(rhs));
   return cudaGetLastError();
 }
@@ -384,20 +418,10 @@ static cudaError_t grid_cells(const SystemArgs& s, const std::uint32_t* keys) {
 
 static cudaError_t grid_reorder(const SystemArgs& s, void* state, std::int32_t* index, const ReorderScratch& tmp) {
   if (s.m <= 0) return cudaSuccess;
-  const DevSystem d = dev_system(s);
-  k_reorder_gather<<<blocks_for(s.m), kElementBlock, 0, s.stream>>>(d, static_cast<const dr_real4*>(state),
-                                                       reinterpret_cast<dr_int*>(index),
-                                                       static_cast<dr_real4*>(tmp.state),
-                                                       static_cast<dr_real*>(tmp.radius),
-                                                       reinterpret_cast<dr_long*>(tmp.ids),
-                                                       reinterpret_cast<dr_int*>(tmp.cells));
-  const cudaError_t e = cudaGetLastError();
-  if (e != cudaSuccess) return e;
-  k_reorder_scatter<<<blocks_for(s.m), kElementBlock, 0, s.stream>>>(d, static_cast<dr_real4*>(state),
-                                                        static_cast<const dr_real4*>(tmp.state),
-                                                        static_cast<const dr_real*>(tmp.radius),
-                                                        reinterpret_cast<const dr_long*>(tmp.ids),
-                                                        reinterpret_cast<const dr_int*>(tmp.cells));
+  k_reorder_swap<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(
+      dev_system(s), static_cast<const dr_real4*>(state), reinterpret_cast<dr_int*>(index),
+      static_cast<dr_real4*>(tmp.state), static_cast<dr_real*>(tmp.radius), reinterpret_cast<dr_long*>(tmp.ids),
+      reinterpret_cast<int4*>(tmp.cells));
   return cudaGetLastError();
 }
 

@@ -5,7 +5,9 @@
 set -uo pipefail
 out="${OUT:-/tmp/drape-gpu}"
 mkdir -p "$out"
-carry=.device-carry
+# DRAPE_CARRY: another pack (e.g. .device-carry/base, a baseline build packed into the
+# carried folder) to run side by side with the current one in one call.
+carry="${DRAPE_CARRY:-.device-carry}"
 run() { "$carry/lib/ld-linux-x86-64.so.2" --library-path "$carry/lib" "$@"; }
 nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm,clocks.max.mem --format=csv | tee "$out/device.txt"
 run "$carry/bin/drape" info --json > "$out/info.json" 2>&1; cat "$out/info.json"
@@ -28,9 +30,9 @@ if command -v compute-sanitizer >/dev/null 2>&1 && [ "${DRAPE_SANITIZE:-1}" = 1 
 fi
 
 if [ -x "$carry/bin/drape_bench" ] && [ "${DRAPE_BENCH:-1}" = 1 ]; then
-  timeout "${DRAPE_BENCH_TIMEOUT:-150}" "$carry/lib/ld-linux-x86-64.so.2" --library-path "$carry/lib" "$carry/bin/drape_bench" --benchmark_filter="${DRAPE_BENCH_FILTER:-.}" --benchmark_min_time=0.2 \
+  timeout "${DRAPE_BENCH_TIMEOUT:-150}" "$carry/lib/ld-linux-x86-64.so.2" --library-path "$carry/lib" "$carry/bin/drape_bench" --benchmark_filter="${DRAPE_BENCH_FILTER:-.}" --benchmark_min_time="${DRAPE_BENCH_MIN_TIME:-0.2}" \
     --benchmark_format=console --benchmark_out="$out/bench.json" --benchmark_out_format=json > "$out/bench.log" 2>&1
-  tail -60 "$out/bench.log"
+  tail -"${DRAPE_BENCH_TAIL:-60}" "$out/bench.log"
 fi
 if [ -n "${DRAPE_SCALING:-}" ]; then
   timeout "${DRAPE_SCALING_TIMEOUT:-90}" "$carry/lib/ld-linux-x86-64.so.2" --library-path "$carry/lib" "$carry/bin/drape" bench scaling --backend cuda --out "$out/scaling" ${DRAPE_SCALING_ARGS:-} > "$out/scaling.log" 2>&1

@@ -171,7 +171,8 @@ class CudaBackend final : public Backend {
     cur_ = 0;
     sort_temp_bytes_ = 0;
     for (auto* b : {&keys_buf_[0], &keys_buf_[1], &index_buf_[0], &index_buf_[1], &cells_, &tmp_cells_, &start_, &end_,
-                    &tmp_state_, &tmp_radius_, &tmp_ids_, &counts_, &approach_, &old_state_, &sort_temp_})
+                    &tmp_state_, &tmp_radius_, &tmp_ids_, &counts_, &approach_, &old_state_, &sort_temp_, &dem_pack_,
+                    &dem_force_})
       *b = DeviceBuffer();
     sys_.mode = c_.mode;
     for (int a = 0; a < 3; ++a) sys_.dims[a] = c_.dims[a], sys_.origin[a] = c_.origin[a];
@@ -198,12 +199,20 @@ class CudaBackend final : public Backend {
         const auto kc = static_cast<std::size_t>(c_.key_count);
         start_ = DeviceBuffer(nullptr, kc * sizeof(std::int32_t), "cell starts");
         end_ = DeviceBuffer(nullptr, kc * sizeof(std::int32_t), "cell ends");
-        tmp_state_ = DeviceBuffer(nullptr, bytes_of(2 * static_cast<std::int64_t>(m1)), "reorder state");
-        tmp_radius_ = DeviceBuffer(nullptr, m1 * k_.real_size, "reorder radii");
-        tmp_ids_ = DeviceBuffer(nullptr, m1 * sizeof(std::int64_t), "reorder ids");
+        // Full-size second copies: grid_reorder writes into them and swaps (no copy back).
+        const auto n1 = static_cast<std::size_t>(std::max<std::int64_t>(1, sys_.n));
+        tmp_state_ = DeviceBuffer(nullptr, bytes_of(2 * static_cast<std::int64_t>(n1)), "reorder state");
+        tmp_radius_ = DeviceBuffer(nullptr, n1 * k_.real_size, "reorder radii");
+        tmp_ids_ = DeviceBuffer(nullptr, n1 * sizeof(std::int64_t), "reorder ids");
         check(cuda::sort_pairs_temp_bytes(static_cast<std::int64_t>(m1), c_.end_bit, &sort_temp_bytes_),
               "cub::DeviceRadixSort::SortPairs (scratch size)");
         sort_temp_ = DeviceBuffer(nullptr, std::max<std::size_t>(1, sort_temp_bytes_), "radix sort scratch");
+        if (sys_.dem) {  // the fast DEM gather (kernels/cuda/dem_gather.cuh)
+          dem_pack_ = DeviceBuffer(nullptr, bytes_of(static_cast<std::int64_t>(m1)), "DEM candidate pack");
+          dem_force_ = DeviceBuffer(nullptr, bytes_of(static_cast<std::int64_t>(m1)), "DEM forces");
+          sys_.dem_pack = dem_pack_.ptr;
+          sys_.dem_force = dem_force_.ptr;
+        }
       }
     }
     sys_.cells = static_cast<std::int32_t*>(grid_ptr(cells_));
@@ -424,7 +433,15 @@ class CudaBackend final : public Backend {
     tmp.radius = tmp_radius_.ptr;
     tmp.ids = static_cast<std::int64_t*>(tmp_ids_.ptr);
     tmp.cells = static_cast<std::int32_t*>(tmp_cells_.ptr);
-    check(k_.grid_reorder(sys_, s.buf.ptr, index(cur_), tmp), "grid_reorder kernels");
+    check(k_.grid_reorder(sys_, s.buf.ptr, index(cur_), tmp), "grid_reorder kernel");
+    // The reordered copies become the arrays; the old ones are the next reorder's scratch.
+    std::swap(s.buf, tmp_state_);
+    std::swap(radius_, tmp_radius_);
+    std::swap(ids_, tmp_ids_);
+    std::swap(cells_, tmp_cells_);
+    sys_.radius = radius_.ptr;
+    sys_.ids = static_cast<std::int64_t*>(ids_.ptr);
+    sys_.cells = static_cast<std::int32_t*>(cells_.ptr);
   }
 
   // ---- sphere-sphere contacts ----------------------------------------------------------
@@ -616,7 +633,7 @@ class CudaBackend final : public Backend {
   int cur_ = 0;
   std::size_t sort_temp_bytes_ = 0;
   DeviceBuffer keys_buf_[2], index_buf_[2], cells_, tmp_cells_, start_, end_, tmp_state_, tmp_radius_, tmp_ids_,
-      counts_, approach_, old_state_, sort_temp_;
+      counts_, approach_, old_state_, sort_temp_, dem_pack_, dem_force_;
   // Cloth self-collision: static per-vertex data, the compact sweep state, the grid's
   // (keys, index) ping-pong pairs for CUB, cells per vertex, start/end per key, counts.
   devpack::PackedSelfCollision sc_;
