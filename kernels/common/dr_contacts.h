@@ -242,36 +242,14 @@ DR_INLINE void dr_impulse_counts_slot(DR_GLOBAL const dr_real4* state, dr_long n
   }
 }
 
-/* The DEM force on i from candidate j (xj, vj, rj; xyz used) added to f, when they touch
- * (d2 < (ri + rj)^2, centres not coincident); f unchanged otherwise:
- *   fn = max(0, k p - c un), ft = min(c |ut|, mu fn) along ut, F_i = -fn n + ft ut/|ut|.
- * Shared by dr_dem_force and CUDA's candidate-list gather (kernels/cuda/dem_gather.cuh),
- * so both sum the very same terms. */
-DR_INLINE dr_vec3 dr_dem_pair_force(dr_vec3 f, dr_real4 xi, dr_real4 vi, dr_real ri, dr_real4 xj, dr_real4 vj,
-                                    dr_real rj, dr_real k, dr_real damp, dr_real mu) {
-  const dr_vec3 dx = dr_v3(xj.x - xi.x, xj.y - xi.y, xj.z - xi.z);
-  const dr_real rr = ri + rj;
-  const dr_real d2 = dr_dot3(dx, dx);
-  if (!(d2 < rr * rr) || d2 == DR_R(0.0)) return f;
-  const dr_real d = dr_sqrt(d2);
-  const dr_vec3 nrm = dr_div(dx, d);
-  const dr_vec3 u = dr_v3(vj.x - vi.x, vj.y - vi.y, vj.z - vi.z);
-  const dr_real un = dr_dot3(u, nrm);
-  const dr_real fn = dr_max_r(DR_R(0.0), k * (rr - d) - damp * un);
-  f = dr_sub(f, dr_scale(fn, nrm));
-  const dr_vec3 ut = dr_sub(u, dr_scale(un, nrm));
-  const dr_real utn = dr_norm3(ut);
-  if (utn > DR_R(0.0)) f = dr_add_scaled(f, dr_min_r(damp * utn, mu * fn) / utn, ut);
-  return f;
-}
-
-/* DEM force on live sortable slot i (cp = stiffness, damping, friction, -): the sum of
- * dr_dem_pair_force over the candidates in ascending slot order. */
+/* DEM force on live sortable slot i (cp = stiffness, damping, friction, -):
+ *   fn = max(0, k p - c un), ft = min(c |ut|, mu fn) along ut, F_i = -fn n + ft ut/|ut|. */
 DR_INLINE dr_vec3 dr_dem_force(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBAL const dr_real* radius,
                                DR_GLOBAL const dr_int* cells, DR_GLOBAL const dr_int* start,
                                DR_GLOBAL const dr_int* end, dr_grid g, dr_real4 cp, dr_long i) {
   const dr_real4 xi = state[i], vi = state[n + i];
   const dr_real ri = radius[i];
+  const dr_real k = cp.x, damp = cp.y, mu = cp.z;
   dr_vec3 f = dr_v3_zero();
   dr_uint keys[27];
   const int nk = dr_candidate_keys(g, cells, i, keys);
@@ -285,20 +263,22 @@ DR_INLINE dr_vec3 dr_dem_force(DR_GLOBAL const dr_real4* state, dr_long n, DR_GL
       const dr_real4 vj = state[n + j], xj = state[j];
       const dr_real rj = radius[j];
       if (vj.w == DR_R(0.0)) continue;
-      f = dr_dem_pair_force(f, xi, vi, ri, xj, vj, rj, cp.x, cp.y, cp.z);
+      const dr_vec3 dx = dr_v3(xj.x - xi.x, xj.y - xi.y, xj.z - xi.z);
+      const dr_real rr = ri + rj;
+      const dr_real d2 = dr_dot3(dx, dx);
+      if (!(d2 < rr * rr) || d2 == DR_R(0.0)) continue;
+      const dr_real d = dr_sqrt(d2);
+      const dr_vec3 nrm = dr_div(dx, d);
+      const dr_vec3 u = dr_v3(vj.x - vi.x, vj.y - vi.y, vj.z - vi.z);
+      const dr_real un = dr_dot3(u, nrm);
+      const dr_real fn = dr_max_r(DR_R(0.0), k * (rr - d) - damp * un);
+      f = dr_sub(f, dr_scale(fn, nrm));
+      const dr_vec3 ut = dr_sub(u, dr_scale(un, nrm));
+      const dr_real utn = dr_norm3(ut);
+      if (utn > DR_R(0.0)) f = dr_add_scaled(f, dr_min_r(damp * utn, mu * fn) / utn, ut);
     }
   }
   return f;
-}
-
-/* The DEM term of slot i's force: precomputed per sortable position (dem_pre, CUDA's fast
- * gather) or computed here (dem_pre null). */
-DR_INLINE dr_vec3 dr_dem_term(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBAL const dr_real* radius,
-                              DR_GLOBAL const dr_int* cells, DR_GLOBAL const dr_int* start,
-                              DR_GLOBAL const dr_int* end, dr_grid g, dr_real4 cp, DR_GLOBAL const dr_real4* dem_pre,
-                              dr_long i) {
-  if (dem_pre) return dr_xyz(dem_pre[i - g.b]);
-  return dr_dem_force(state, n, radius, cells, start, end, g, cp, i);
 }
 
 /* One Jacobi sweep of the impulse model for sortable slot i: reads `old` (the state at

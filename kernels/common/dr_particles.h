@@ -31,7 +31,7 @@ DR_INLINE void dr_derivative_slot(DR_GLOBAL const dr_real4* state, DR_GLOBAL dr_
                                   DR_GLOBAL const dr_real4* tri_param, int dem, dr_grid grid,
                                   DR_GLOBAL const dr_real* radius, DR_GLOBAL const dr_int* cells,
                                   DR_GLOBAL const dr_int* start, DR_GLOBAL const dr_int* end,
-                                  dr_real4 contact_param, DR_GLOBAL const dr_real4* dem_pre) {
+                                  dr_real4 contact_param) {
   const dr_real4 xi = state[i], vi = state[n + i];
   const dr_real4 zero = dr_make_real4(DR_R(0.0), DR_R(0.0), DR_R(0.0), DR_R(0.0));
   if (xi.w == DR_R(0.0) || vi.w == DR_R(0.0)) {
@@ -43,7 +43,7 @@ DR_INLINE void dr_derivative_slot(DR_GLOBAL const dr_real4* state, DR_GLOBAL dr_
   dr_vec3 force = dr_spring_force_sum(state, n, i, link_offsets, link_other, link_param);
   force = dr_add(force, dr_aero_force_sum(state, n, i, has_triangles, tri_offsets, vertex_tris, tri_v, tri_param));
   if (dem && i >= grid.b)
-    force = dr_add(force, dr_dem_term(state, n, radius, cells, start, end, grid, contact_param, dem_pre, i));
+    force = dr_add(force, dr_dem_force(state, n, radius, cells, start, end, grid, contact_param, i));
   const dr_vec3 a = dr_add(dr_sub(g, dr_scale(drag, v)), dr_scale(xi.w, force));
   deriv[i] = dr_make_real4(vi.x, vi.y, vi.z, DR_R(0.0));
   deriv[n + i] = dr_with_w(a, DR_R(0.0));

@@ -54,9 +54,6 @@ struct SystemArgs {
   std::int32_t* cells = nullptr;       // 4 per sortable position
   std::int32_t* cell_start = nullptr;  // per key
   std::int32_t* cell_end = nullptr;
-  // DEM fast gather's scratch (kernels/cuda/dem_gather.cuh), m real4 each; null: off.
-  void* dem_pack = nullptr;   // (x, y, z, live ? r : NaN) per sortable position
-  void* dem_force = nullptr;  // the DEM force per sortable position
 };
 
 // Where grid_reorder writes the reordered arrays: full size (2n state entries, n radii

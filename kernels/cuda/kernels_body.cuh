@@ -46,7 +46,6 @@ struct DevSystem {
   dr_int* cells;
   dr_int* cell_start;
   dr_int* cell_end;
-  const dr_real4* dem_pre;  // DEM forces per sortable position (dem_gather.cuh), or null
 };
 
 struct CombineTerms {
@@ -98,20 +97,17 @@ static DevSystem dev_system(const SystemArgs& s) {
   d.cells = reinterpret_cast<dr_int*>(s.cells);
   d.cell_start = reinterpret_cast<dr_int*>(s.cell_start);
   d.cell_end = reinterpret_cast<dr_int*>(s.cell_end);
-  d.dem_pre = nullptr;  // set by the force launchers after the fast gather
   return d;
 }
 
 // The force arguments beyond the springs (DR_FORCE_PASS in kernels.cl).
 #define DR_FORCE_PASS(s)                                                                                        \
   (s).has_tris, (s).tri_offsets, (s).vertex_tris, (s).tri_v, (s).tri_param, (s).dem, (s).grid, (s).radius,      \
-      (s).cells, (s).cell_start, (s).cell_end, (s).contact_param, (s).dem_pre
+      (s).cells, (s).cell_start, (s).cell_end, (s).contact_param
 
 static __device__ __forceinline__ dr_long thread_index() {
   return static_cast<dr_long>(blockIdx.x) * blockDim.x + threadIdx.x;
 }
-
-#include "kernels/cuda/dem_gather.cuh"
 
 // ---- kernels -------------------------------------------------------------------------
 
@@ -196,7 +192,7 @@ __global__ void k_grid_cells(DevSystem s, const dr_uint* keys) {
 // [0, b) as they are, the sortable range gathered into sorted order), which the host then
 // swaps with the originals: one pass over each array, not the gather + copy back of the
 // shared dr_reorder_gather_entry / dr_reorder_scatter_entry (OpenCL), whose scratch is
-// sortable-range sized.
+// sortable-range sized. Measured 1.9x faster at 10^6 spheres (kernels/cuda/PERFORMANCE.md).
 __global__ void k_reorder_swap(DevSystem s, const dr_real4* state, dr_int* index, dr_real4* to_state,
                                dr_real* to_radius, dr_long* to_ids, int4* to_cells) {
   const dr_long t = thread_index();
@@ -323,27 +319,8 @@ static cudaError_t kick_drift(const SystemArgs& s, void* state, const void* deri
   return cudaGetLastError();
 }
 
-// The force kernels' system: with DEM over a grid, the DEM forces are gathered first by
-// the fast path (dem_gather.cuh) into s.dem_force, and the force kernel adds them.
-static cudaError_t force_system(const SystemArgs& s, const void* state, DevSystem& d) {
-  d = dev_system(s);
-  if (!s.dem || s.m <= 0 || s.mode == DR_BROAD_BRUTE || !s.dem_pack || !s.dem_force) return cudaSuccess;
-  auto* pack = static_cast<dr_real4*>(s.dem_pack);
-  auto* force = static_cast<dr_real4*>(s.dem_force);
-  k_dem_pack<<<blocks_for(s.m), kElementBlock, 0, s.stream>>>(d, static_cast<const dr_real4*>(state), pack);
-  cudaError_t e = cudaGetLastError();
-  if (e != cudaSuccess) return e;
-  dem_gather_launch(s.stream, s.m, d, static_cast<const dr_real4*>(state), pack, force);
-  e = cudaGetLastError();
-  d.dem_pre = force;
-  return e;
-}
-
 static cudaError_t derivative(const SystemArgs& s, const void* state, void* deriv) {
-  DevSystem d;
-  const cudaError_t e = force_system(s, state, d);
-  if (e != cudaSuccess) return e;
-  k_derivative<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(d, static_cast<const dr_real4*>(state),
+  k_derivative<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
                                                    static_cast<dr_real4*>(deriv));
   return cudaGetLastError();
 }
@@ -374,10 +351,7 @@ static cudaError_t implicit_matvec(const SystemArgs& s, const void* state, doubl
 }
 
 static cudaError_t implicit_rhs(const SystemArgs& s, const void* state, double h, void* rhs) {
-  DevSystem d;
-  const cudaError_t e = force_system(s, state, d);
-  if (e != cudaSuccess) return e;
-  k_implicit_rhs<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(d, static_cast<const dr_real4*>(state),
+  k_implicit_rhs<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
                                                      static_cast<dr_real>(h), static_cast<dr_real4*>(rhs));
   return cudaGetLastError();
 }

@@ -1,6 +1,5 @@
 // The CUDA kernels in single precision (kernels_body.cuh with dr_real = float).
 #include <cuda_runtime.h>
-#include <cstdlib>  // std::getenv (dem_gather.cuh)
 #include <math_constants.h>
 
 #include "kernels/cuda/cuda_kernels.hpp"

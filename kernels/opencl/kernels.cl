@@ -49,9 +49,8 @@ __kernel void dr_kick_drift(long n, __global dr_real4* state, __global const dr_
   int has_tris, __global const long *tri_offsets, __global const int *vertex_tris, __global const int *tri_v,     \
       __global const dr_real4 *tri_param, int dem, DR_GRID_ARGS, __global const dr_real *radius,                 \
       __global const int *cells, __global const int *cell_start, __global const int *cell_end, dr_real4 contact_param
-/* dem_pre 0: the DEM term is computed inside the force kernel (CUDA may precompute it) */
 #define DR_FORCE_PASS \
-  has_tris, tri_offsets, vertex_tris, tri_v, tri_param, dem, DR_GRID, radius, cells, cell_start, cell_end, contact_param, 0
+  has_tris, tri_offsets, vertex_tris, tri_v, tri_param, dem, DR_GRID, radius, cells, cell_start, cell_end, contact_param
 
 __kernel void dr_derivative(long n, __global const dr_real4* state, __global dr_real4* deriv, dr_real4 gravity,
                             dr_real drag, __global const long* link_offsets, __global const int* link_other,

@@ -13,7 +13,7 @@ def load(path):
     for b in json.load(open(path))["benchmarks"]:
         if b.get("error_occurred"):
             continue
-        name = b["name"].replace("/real_time", "")
+        name = re.sub(r"/(real_time|min_time:[0-9.]+)", "", b["name"])
         unit = {"ns": 1e-3, "us": 1.0, "ms": 1e3, "s": 1e6}[b["time_unit"]]
         out[name] = (b["real_time"] * unit, b)
     return out

@@ -171,8 +171,7 @@ class CudaBackend final : public Backend {
     cur_ = 0;
     sort_temp_bytes_ = 0;
     for (auto* b : {&keys_buf_[0], &keys_buf_[1], &index_buf_[0], &index_buf_[1], &cells_, &tmp_cells_, &start_, &end_,
-                    &tmp_state_, &tmp_radius_, &tmp_ids_, &counts_, &approach_, &old_state_, &sort_temp_, &dem_pack_,
-                    &dem_force_})
+                    &tmp_state_, &tmp_radius_, &tmp_ids_, &counts_, &approach_, &old_state_, &sort_temp_})
       *b = DeviceBuffer();
     sys_.mode = c_.mode;
     for (int a = 0; a < 3; ++a) sys_.dims[a] = c_.dims[a], sys_.origin[a] = c_.origin[a];
@@ -207,12 +206,6 @@ class CudaBackend final : public Backend {
         check(cuda::sort_pairs_temp_bytes(static_cast<std::int64_t>(m1), c_.end_bit, &sort_temp_bytes_),
               "cub::DeviceRadixSort::SortPairs (scratch size)");
         sort_temp_ = DeviceBuffer(nullptr, std::max<std::size_t>(1, sort_temp_bytes_), "radix sort scratch");
-        if (sys_.dem) {  // the fast DEM gather (kernels/cuda/dem_gather.cuh)
-          dem_pack_ = DeviceBuffer(nullptr, bytes_of(static_cast<std::int64_t>(m1)), "DEM candidate pack");
-          dem_force_ = DeviceBuffer(nullptr, bytes_of(static_cast<std::int64_t>(m1)), "DEM forces");
-          sys_.dem_pack = dem_pack_.ptr;
-          sys_.dem_force = dem_force_.ptr;
-        }
       }
     }
     sys_.cells = static_cast<std::int32_t*>(grid_ptr(cells_));
@@ -633,7 +626,7 @@ class CudaBackend final : public Backend {
   int cur_ = 0;
   std::size_t sort_temp_bytes_ = 0;
   DeviceBuffer keys_buf_[2], index_buf_[2], cells_, tmp_cells_, start_, end_, tmp_state_, tmp_radius_, tmp_ids_,
-      counts_, approach_, old_state_, sort_temp_, dem_pack_, dem_force_;
+      counts_, approach_, old_state_, sort_temp_;
   // Cloth self-collision: static per-vertex data, the compact sweep state, the grid's
   // (keys, index) ping-pong pairs for CUB, cells per vertex, start/end per key, counts.
   devpack::PackedSelfCollision sc_;
