@@ -27,33 +27,13 @@
 #include "drape/simulation.hpp"
 #include "pipeline/cloth_builder.hpp"
 #include "pipeline/system_builder.hpp"
+#include "bench/bench_scenes.hpp"
 
 namespace {
 
 using namespace drape;
 
-Scene cloth_scene(std::int64_t side, Integrator integrator) {
-  Scene s;
-  s.name = "bench_cloth";
-  s.time.dt = integrator == Integrator::ImplicitEuler ? 1.0 / 240 : 2e-5;
-  s.time.steps = std::int64_t{1} << 40;  // never done
-  s.time.output_every = *s.time.steps;
-  s.time.integrator = integrator;
-  s.time.cg_tolerance = 1e-6;
-  s.time.cg_max_iterations = 200;
-  Cloth c;
-  c.rows = c.cols = side;
-  c.spacing = 2.0 / double(side);
-  c.origin = {-1, 2, -1};
-  c.total_mass = 1e-3 * double(side * side);  // 1 g a vertex: the explicit step stays stable at every size
-  c.structural = {2000, 0.01};
-  c.shear = {500, 0.005};
-  c.bend = {50, 0.001};
-  c.pins = {0, side - 1};
-  c.thickness = 0.001;
-  s.cloths.push_back(c);
-  return s;
-}
+using bench_scenes::cloth_scene;
 
 struct DeviceCloth {
   std::unique_ptr<Backend> backend;

@@ -15,44 +15,13 @@
 #include "backends/registry.hpp"
 #include "drape/simulation.hpp"
 #include "pipeline/system_builder.hpp"
+#include "bench/bench_scenes.hpp"
 
 namespace {
 
 using namespace drape;
 
-// n spheres of radius 1 cm on a jittered cubic lattice at about 50% packing, in a box of
-// five planes; DEM contacts over the given broad phase.
-Scene lattice_scene(std::int64_t n, BroadPhase broad) {
-  Scene s;
-  s.name = "bench_grid";
-  s.time.dt = 1e-4;
-  s.time.steps = 1'000'000'000;
-  s.time.output_every = 1'000'000'000;
-  s.contacts.enabled = true;
-  s.contacts.model = ContactModel::Dem;
-  s.contacts.stiffness = 1e4;
-  s.contacts.damping = 1.0;
-  s.contacts.broad_phase = broad;
-  const double r = 0.01, a = 2.0 * r * std::cbrt(3.14159265358979 / 3.0);  // packing π/6 (2r/a)³ = 0.5
-  const auto side = static_cast<std::int64_t>(std::ceil(std::cbrt(static_cast<double>(n))));
-  std::mt19937_64 rng(1);
-  std::uniform_real_distribution<double> jitter(-0.03 * r, 0.03 * r);
-  ParticleGroup g;
-  g.mass = 0.004;
-  g.radius = r;
-  for (std::int64_t k = 0; k < n; ++k) {
-    const std::int64_t i = k % side, j = (k / side) % side, l = k / (side * side);
-    g.positions.push_back({a * i + jitter(rng), r + a * l + jitter(rng), a * j + jitter(rng)});
-  }
-  s.particles.push_back(g);
-  const double w = a * side;
-  s.planes.push_back({{0, 0, 0}, {0, 1, 0}, 0.3, 0.2});
-  s.planes.push_back({{-r, 0, 0}, {1, 0, 0}, 0.3, 0.2});
-  s.planes.push_back({{w, 0, 0}, {-1, 0, 0}, 0.3, 0.2});
-  s.planes.push_back({{0, 0, -r}, {0, 0, 1}, 0.3, 0.2});
-  s.planes.push_back({{0, 0, w}, {0, 0, -1}, 0.3, 0.2});
-  return s;
-}
+using bench_scenes::lattice_scene;
 
 struct Rig {
   std::unique_ptr<Backend> backend;

@@ -12,6 +12,7 @@
 #include "cpu_reference/contacts.hpp"
 #include "cpu_reference/cpu_vector.hpp"
 #include "cpu_reference/rng.hpp"
+#include "cpu_reference/spring_gather.hpp"
 #include "cpu_reference/spring_terms.hpp"
 
 namespace drape::reference {
@@ -108,6 +109,7 @@ void CpuBackend<Real>::initialize(const SystemDesc& desc) {
   grid_ = CpuGrid{};
   self_collision_setup(self_grid_, desc);
   dem_ = desc.contacts.enabled && desc.contacts.model == ContactModel::Dem;
+  implicit_ = ImplicitBlocks<Real>{};
 }
 
 template <typename Real>
@@ -214,29 +216,34 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
       dem_ ? dem_forces<Real>({s.data(), n, radius_.data(), &grid_, &desc_.contacts}, grid_.dem_pack<Real>(),
                               grid_.dem_force<Real>())
            : nullptr;
+  const std::int64_t blocks = (n + 3) / 4;
 #pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
-  for (std::int64_t i = 0; i < n; ++i) {
-    const auto& xi = s[i];
-    const auto& vi = s[n + i];
-    if (xi[3] == Real(0) || vi[3] == Real(0)) {  // pinned or dead: no motion
-      d[i] = {0, 0, 0, 0};
-      d[n + i] = {0, 0, 0, 0};
-      continue;
+  for (std::int64_t blk = 0; blk < blocks; ++blk) {
+    const std::int64_t i0 = 4 * blk;
+    const int lanes = static_cast<int>(std::min<std::int64_t>(4, n - i0));
+    Real springs[3][4];  // the spring sums of slots i0 .. i0 + 3 (spring_gather.hpp)
+    spring_forces4<Real>(s.data(), n, desc_.link_offsets.data(), packed_links_.data(), link_params_.data(), i0,
+                         lanes, springs);
+    for (int l = 0; l < lanes; ++l) {
+      const std::int64_t i = i0 + l;
+      const auto& xi = s[i];
+      const auto& vi = s[n + i];
+      if (xi[3] == Real(0) || vi[3] == Real(0)) {  // pinned or dead: no motion
+        d[i] = {0, 0, 0, 0};
+        d[n + i] = {0, 0, 0, 0};
+        continue;
+      }
+      const V3<Real> v = xyz(vi);
+      V3<Real> force(springs[0][l], springs[1][l], springs[2][l]);
+      force += aero_force<Real>(desc_, s, n, i);
+      if (dem_ && i >= desc_.contacts.sortable_begin) {
+        const Vec4Of<Real>& fc = dem_f[i - desc_.contacts.sortable_begin];
+        force += V3<Real>(fc[0], fc[1], fc[2]);
+      }
+      const V3<Real> a = g - drag * v + xi[3] * force;
+      d[i] = {vi[0], vi[1], vi[2], 0};
+      d[n + i] = {a[0], a[1], a[2], 0};
     }
-    const V3<Real> v = xyz(vi);
-    V3<Real> force = V3<Real>::Zero();
-    for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
-      const SpringLink L = link(k);  // from the packed lists (packed_links.hpp)
-      force += spring_force<Real>(xyz(xi), v, xyz(s[L.other]), xyz(s[n + L.other]), L);
-    }
-    force += aero_force<Real>(desc_, s, n, i);
-    if (dem_ && i >= desc_.contacts.sortable_begin) {
-      const Vec4Of<Real>& fc = dem_f[i - desc_.contacts.sortable_begin];
-      force += V3<Real>(fc[0], fc[1], fc[2]);
-    }
-    const V3<Real> a = g - drag * v + xi[3] * force;
-    d[i] = {vi[0], vi[1], vi[2], 0};
-    d[n + i] = {a[0], a[1], a[2], 0};
   }
 }
 
@@ -311,8 +318,37 @@ InstabilityReport CpuBackend<Real>::find_unstable(const DeviceVector& state_vec,
 // ---- implicit Euler ------------------------------------------------------------------
 
 template <typename Real>
+const ImplicitBlocks<Real>& CpuBackend<Real>::implicit_blocks(const DeviceVector& state_vec, double h) {
+  const auto& state = as_cpu<Real>(state_vec);
+  ImplicitBlocks<Real>& c = implicit_;
+  if (c.holds(state.stamp, h)) return c;
+  const auto& s = state.data;
+  const std::int64_t n = desc_.capacity;
+  const Real hr = Real(h), drag = Real(desc_.drag);
+  c.link.resize(packed_links_.size());
+  c.diagonal_inverse.resize(static_cast<std::size_t>(n));
+#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const bool free = s[i][3] != Real(0) && s[n + i][3] != Real(0);
+    Eigen::Matrix<Real, 3, 3> block = Eigen::Matrix<Real, 3, 3>::Zero();
+    if (free) block = (Real(1) + hr * drag) / s[i][3] * Eigen::Matrix<Real, 3, 3>::Identity();
+    for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
+      const SpringLink L = link(k);
+      Eigen::Matrix<Real, 3, 3>& b = c.link[static_cast<std::size_t>(k)];
+      b = spring_system_block<Real>(xyz(s[i]), xyz(s[L.other]), L, hr);
+      if (free) block += b;
+    }
+    if (free) c.diagonal_inverse[static_cast<std::size_t>(i)] = block.inverse();
+  }
+  c.stamp = state.stamp;
+  c.h = h;
+  return c;
+}
+
+template <typename Real>
 void CpuBackend<Real>::implicit_matvec(const DeviceVector& state_vec, double h, const DeviceVector& in_vec,
                                        DeviceVector& out_vec) {
+  const ImplicitBlocks<Real>& blocks = implicit_blocks(state_vec, h);
   const auto& s = as_cpu<Real>(state_vec).data;
   const auto& p = as_cpu<Real>(in_vec).data;
   auto& o = as_cpu<Real>(out_vec).data;
@@ -329,9 +365,9 @@ void CpuBackend<Real>::implicit_matvec(const DeviceVector& state_vec, double h, 
     const V3<Real> pi = xyz(p[i]);
     V3<Real> r = (Real(1) + hr * drag) / s[i][3] * pi;
     for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
-      const SpringLink L = link(k);
-      const V3<Real> pj = is_free(L.other) ? xyz(p[L.other]) : V3<Real>::Zero();
-      r += spring_system_block<Real>(xyz(s[i]), xyz(s[L.other]), L, hr) * (pi - pj);
+      const std::int32_t j = packed_links_[static_cast<std::size_t>(k)].other;
+      const V3<Real> pj = is_free(j) ? xyz(p[j]) : V3<Real>::Zero();
+      r += blocks.link[static_cast<std::size_t>(k)] * (pi - pj);
     }
     o[i] = {r[0], r[1], r[2], 0};
   }
@@ -374,24 +410,19 @@ void CpuBackend<Real>::implicit_rhs(const DeviceVector& state_vec, double h, Dev
 template <typename Real>
 void CpuBackend<Real>::implicit_precondition(const DeviceVector& state_vec, double h, const DeviceVector& in_vec,
                                              DeviceVector& out_vec) {
+  const ImplicitBlocks<Real>& blocks = implicit_blocks(state_vec, h);
   const auto& s = as_cpu<Real>(state_vec).data;
   const auto& p = as_cpu<Real>(in_vec).data;
   auto& o = as_cpu<Real>(out_vec).data;
   const std::int64_t n = desc_.capacity;
   o.resize(p.size());
-  const Real hr = Real(h), drag = Real(desc_.drag);
 #pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i) {
     if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) {
       o[i] = {0, 0, 0, 0};
       continue;
     }
-    Eigen::Matrix<Real, 3, 3> block = (Real(1) + hr * drag) / s[i][3] * Eigen::Matrix<Real, 3, 3>::Identity();
-    for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
-      const SpringLink L = link(k);
-      block += spring_system_block<Real>(xyz(s[i]), xyz(s[L.other]), L, hr);
-    }
-    const V3<Real> r = block.inverse() * xyz(p[i]);
+    const V3<Real> r = blocks.diagonal_inverse[static_cast<std::size_t>(i)] * xyz(p[i]);
     o[i] = {r[0], r[1], r[2], 0};
   }
 }

@@ -9,6 +9,7 @@
 #include "cpu_reference/packed_links.hpp"
 #include "cpu_reference/broad_phase.hpp"
 #include "cpu_reference/cloth_self_collision.hpp"
+#include "cpu_reference/implicit_blocks.hpp"
 
 namespace drape::reference {
 
@@ -66,6 +67,8 @@ class CpuBackend final : public Backend {
   std::vector<std::int64_t> ids_;  // per slot, -1: unused or dead
   CpuGrid grid_;
   SelfCollisionGrid self_grid_;  // cloth self-collision: its own grid over the cloth vertices
+  ImplicitBlocks<Real> implicit_;  // implicit Euler's blocks for the last (state, h) (implicit_blocks.hpp)
+  const ImplicitBlocks<Real>& implicit_blocks(const DeviceVector& state, double h);
   bool dem_ = false;  // contacts on with the dem model: derivative() adds contact forces
   void require_grid(const char* op) const;
 };
