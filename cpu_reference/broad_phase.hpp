@@ -31,9 +31,35 @@ inline std::uint32_t cell_key(const CellCoord& q, const ContactDesc& c) {
       k[a] = std::min<std::int64_t>(c.grid_dims[static_cast<std::size_t>(a)] - 1, std::max<std::int64_t>(0, q[static_cast<std::size_t>(a)]));
     return static_cast<std::uint32_t>(k[0] + c.grid_dims[0] * (k[1] + c.grid_dims[1] * k[2]));
   }
-  const std::uint32_t h = (static_cast<std::uint32_t>(q[0]) * 73856093u) ^ (static_cast<std::uint32_t>(q[1]) * 19349663u) ^
-                          (static_cast<std::uint32_t>(q[2]) * 83492791u);
-  return h & static_cast<std::uint32_t>(c.hash_table_size - 1);
+  // Blocks of 8x8x8 cells: the block coordinates hashed, the cell's place in its block
+  // in the low 9 bits (x fastest), so that neighbouring cells stay near in slot order.
+  const std::uint32_t h = (static_cast<std::uint32_t>(q[0] >> 3) * 73856093u) ^
+                          (static_cast<std::uint32_t>(q[1] >> 3) * 19349663u) ^
+                          (static_cast<std::uint32_t>(q[2] >> 3) * 83492791u);
+  const std::uint32_t local = static_cast<std::uint32_t>(q[0] & 7) | (static_cast<std::uint32_t>(q[1] & 7) << 3) |
+                              (static_cast<std::uint32_t>(q[2] & 7) << 6);
+  return ((h << 9) | local) & static_cast<std::uint32_t>(c.hash_table_size - 1);
+}
+
+// HashedGrid: the keys of the 27 cells around q in (dz, dy, dx) order, unsorted, with
+// repeats (the per-axis parts of cell_key computed once per axis offset).
+inline void hashed_neighbour_keys_unsorted(const CellCoord& q, const ContactDesc& c, std::uint32_t out[27]) {
+  const auto mask = static_cast<std::uint32_t>(c.hash_table_size - 1);
+  std::uint32_t hx[3], hy[3], hz[3], lx[3], ly[3], lz[3];
+  for (int d = 0; d < 3; ++d) {
+    const std::int32_t a = q[0] + d - 1, b = q[1] + d - 1, e = q[2] + d - 1;
+    hx[d] = static_cast<std::uint32_t>(a >> 3) * 73856093u;
+    hy[d] = static_cast<std::uint32_t>(b >> 3) * 19349663u;
+    hz[d] = static_cast<std::uint32_t>(e >> 3) * 83492791u;
+    lx[d] = static_cast<std::uint32_t>(a & 7);
+    ly[d] = static_cast<std::uint32_t>(b & 7) << 3;
+    lz[d] = static_cast<std::uint32_t>(e & 7) << 6;
+  }
+  int t = 0;
+  for (int dz = 0; dz < 3; ++dz)
+    for (int dy = 0; dy < 3; ++dy)
+      for (int dx = 0; dx < 3; ++dx)
+        out[t++] = (((hx[dx] ^ hy[dy] ^ hz[dz]) << 9) | lx[dx] | ly[dy] | lz[dz]) & mask;
 }
 
 // The distinct keys of the 27 cells around q, ascending (so that the cells' slot ranges,
@@ -61,17 +87,7 @@ inline int neighbour_keys(const CellCoord& q, const ContactDesc& c, std::uint32_
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) k27[t++] = cell_key({q[0] + dx, q[1] + dy, q[2] + dz}, c);
   } else {
-    const auto mask = static_cast<std::uint32_t>(c.hash_table_size - 1);
-    std::uint32_t hx[3], hy[3], hz[3];
-    for (int d = 0; d < 3; ++d) {
-      hx[d] = static_cast<std::uint32_t>(q[0] + d - 1) * 73856093u;
-      hy[d] = static_cast<std::uint32_t>(q[1] + d - 1) * 19349663u;
-      hz[d] = static_cast<std::uint32_t>(q[2] + d - 1) * 83492791u;
-    }
-    int t = 0;
-    for (int dz = 0; dz < 3; ++dz)
-      for (int dy = 0; dy < 3; ++dy)
-        for (int dx = 0; dx < 3; ++dx) k27[t++] = (hx[dx] ^ hy[dy] ^ hz[dz]) & mask;
+    hashed_neighbour_keys_unsorted(q, c, k27);
   }
   // Sort (insertion) and drop repeats.
   int n = 0;

@@ -88,17 +88,8 @@ const Vec4Of<Real>* dem_forces(const ContactView<Real>& cv, std::vector<Vec4Of<R
       if (c.broad_phase == BroadPhase::Grid) {
         nk = neighbour_keys(q, c, keys);  // interior cells: no sort
       } else {
-        const auto mask = static_cast<std::uint32_t>(c.hash_table_size - 1);
-        std::uint32_t hx[3], hy[3], hz[3];
-        for (int d = 0; d < 3; ++d) {
-          hx[d] = static_cast<std::uint32_t>(q[0] + d - 1) * 73856093u;
-          hy[d] = static_cast<std::uint32_t>(q[1] + d - 1) * 19349663u;
-          hz[d] = static_cast<std::uint32_t>(q[2] + d - 1) * 83492791u;
-        }
-        nk = 0;
-        for (int dz = 0; dz < 3; ++dz)
-          for (int dy = 0; dy < 3; ++dy)
-            for (int dx = 0; dx < 3; ++dx) keys[nk++] = (hx[dx] ^ hy[dy] ^ hz[dz]) & mask;
+        hashed_neighbour_keys_unsorted(q, c, keys);
+        nk = 27;
       }
       const Vec4Of<Real> xi = pk[ki];
       const Real ri = xi[3];

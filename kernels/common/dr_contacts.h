@@ -53,11 +53,22 @@ DR_INLINE dr_long dr_clamp_dim(dr_int q, dr_long dim) {
   return k < dim - 1 ? k : dim - 1;
 }
 
+/* HashedGrid keys keep neighbouring cells together (ContactDesc in backend.hpp): cells
+ * are grouped into blocks of 8 x 8 x 8, the block's coordinates are hashed, and the
+ * cell's place in its block is the key's low 9 bits (x fastest). After the sort, the slots
+ * of a block are contiguous and in row order, so the 27-cell gathers read a few runs of
+ * nearby memory instead of 27 random places. >> is arithmetic and & 7 the two's-complement
+ * remainder, so negative coordinates block as floor(q / 8). */
+DR_INLINE dr_uint dr_hashed_key(dr_int qx, dr_int qy, dr_int qz, dr_uint mask) {
+  const dr_uint h = ((dr_uint)(qx >> 3) * 73856093u) ^ ((dr_uint)(qy >> 3) * 19349663u) ^ ((dr_uint)(qz >> 3) * 83492791u);
+  const dr_uint in_block = (dr_uint)(qx & 7) | ((dr_uint)(qy & 7) << 3) | ((dr_uint)(qz & 7) << 6);
+  return ((h << 9) | in_block) & mask;
+}
+
 DR_INLINE dr_uint dr_cell_key(dr_grid g, dr_int qx, dr_int qy, dr_int qz) {
   if (g.mode == DR_BROAD_GRID)
     return (dr_uint)(dr_clamp_dim(qx, g.dx) + g.dx * (dr_clamp_dim(qy, g.dy) + g.dy * dr_clamp_dim(qz, g.dz)));
-  const dr_uint h = ((dr_uint)qx * 73856093u) ^ ((dr_uint)qy * 19349663u) ^ ((dr_uint)qz * 83492791u);
-  return h & g.mask;
+  return dr_hashed_key(qx, qy, qz, g.mask);
 }
 
 /* The distinct keys of the 27 cells around q, ascending; returns how many. */

@@ -72,8 +72,11 @@ inline constexpr const char* kFeatureClothSelfCollision = "cloth_self_collision"
 //   Grid:       q clamped further into [0, grid_dims[a]); key = qx + dx (qy + dy qz),
 //               key_count = dx·dy·dz (the host caps it near max(8·slots, 2^16) by growing
 //               cell_size).
-//   HashedGrid: key = ((ux·73856093) ^ (uy·19349663) ^ (uz·83492791)) & (hash_table_size − 1)
-//               in uint32 arithmetic, u = (uint32)q; key_count = hash_table_size (a power
+//   HashedGrid: blocks of 8×8×8 cells: b = q >> 3 (arithmetic: floor(q / 8)), l = q & 7,
+//               key = ((h << 9) | lx | ly << 3 | lz << 6) & (hash_table_size − 1) with
+//               h = (ubx·73856093) ^ (uby·19349663) ^ (ubz·83492791) in uint32 arithmetic,
+//               ub = (uint32)b, so the cells of a block are neighbours in key (and, after
+//               the reorder, slot) order; key_count = hash_table_size (a power
 //               of two, next_pow2(2 · sortable slots)). Distinct cells may share a key: the
 //               distance test sorts them out, and a key visited twice among a particle's 27
 //               neighbour cells is visited once.
