@@ -1,5 +1,6 @@
 // The spring-force gather of 4 consecutive slots at once, one SIMD lane per slot (GCC /
-// Clang vector extensions: SSE on x86-64, whatever the target has elsewhere).
+// Clang vector extensions: SSE on x86-64, whatever the target has elsewhere); float32
+// only: float64 keeps the scalar spring_force() per slot (see below).
 //
 // A cloth vertex sums 12 springs, each a square root and three divisions: the scalar
 // gather was bound by those, not by memory. Each lane does exactly what spring_force()
@@ -21,6 +22,7 @@
 
 #include "cpu_reference/cpu_vector.hpp"
 #include "cpu_reference/packed_links.hpp"
+#include "cpu_reference/spring_terms.hpp"
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -74,6 +76,24 @@ void spring_forces4(const Vec4Of<Real>* s, std::int64_t n, const std::int64_t* o
     first[l] = offsets[i];
     count[l] = l < lanes ? static_cast<int>(offsets[i + 1] - offsets[i]) : 0;
     most = std::max(most, count[l]);
+  }
+  if constexpr (sizeof(Real) == 8) {
+    // float64: 4 lanes of double are two SSE2 registers, and GCC's split of the 32-byte
+    // vectors measured 2x slower than the scalar gather: each lane runs spring_force().
+    for (int l = 0; l < 4; ++l) {
+      const std::int64_t i = slot[l];
+      const Vec3R<Real> xi(s[i][0], s[i][1], s[i][2]), vi(s[n + i][0], s[n + i][1], s[n + i][2]);
+      Vec3R<Real> f = Vec3R<Real>::Zero();
+      for (int k = 0; k < count[l]; ++k) {
+        const PackedLink& p = links[first[l] + k];
+        const Vec4Of<Real>& xj = s[p.other];
+        const Vec4Of<Real>& vj = s[n + p.other];
+        f += spring_force<Real>(xi, vi, Vec3R<Real>(xj[0], xj[1], xj[2]), Vec3R<Real>(vj[0], vj[1], vj[2]),
+                                unpack_link(p, params[p.param]));
+      }
+      for (int c = 0; c < 3; ++c) force[c][l] = f[c];
+    }
+    return;
   }
   V fx = {0, 0, 0, 0}, fy = fx, fz = fx;
   if (most > 0) {
