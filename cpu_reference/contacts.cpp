@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "cpu_reference/cloth_contacts.hpp"
+
 namespace drape::reference {
 namespace {
 
@@ -20,19 +22,9 @@ bool in_contact(const ContactView<Real>& cv, std::int64_t i, std::int64_t j) {
   return dx * dx + dy * dy + dz * dz < rr * rr;
 }
 
-// Whether contact (i, j) approaches: <vi − vj, n> > 0, n from i to j (coincident: ±x by
-// slot order), as the sweep computes it.
 template <typename Real>
 bool approaching_pair(const ContactView<Real>& cv, std::int64_t i, std::int64_t j) {
-  const Vec4Of<Real>& a = cv.s[i];
-  const Vec4Of<Real>& b = cv.s[j];
-  const V3<Real> d(b[0] - a[0], b[1] - a[1], b[2] - a[2]);
-  const Real dist = d.norm();
-  const V3<Real> nrm = dist > Real(0) ? V3<Real>(d / dist) : V3<Real>(j > i ? Real(1) : Real(-1), 0, 0);
-  const Vec4Of<Real>& va = cv.s[cv.n + i];
-  const Vec4Of<Real>& vb = cv.s[cv.n + j];
-  const V3<Real> u(va[0] - vb[0], va[1] - vb[1], va[2] - vb[2]);
-  return u.dot(nrm) > Real(0);
+  return contact_approaches<Real>(cv.s[i], cv.s[cv.n + i], cv.s[j], cv.s[cv.n + j], j > i);
 }
 
 }  // namespace
@@ -174,7 +166,7 @@ std::int64_t count_contacts(const ContactView<Real>& cv, const std::vector<std::
 
 template <typename Real>
 void impulse_sweeps(const CpuGrid& grid, const ContactDesc& desc, std::vector<Vec4Of<Real>>& state, std::int64_t n,
-                    const std::vector<Real>& radius) {
+                    const std::vector<Real>& radius, const CpuGrid* cloth) {
   const std::int64_t b = desc.sortable_begin, m = n - b;
   if (m <= 0) return;
   const Real e = Real(desc.restitution), mu = Real(desc.friction);
@@ -182,6 +174,7 @@ void impulse_sweeps(const CpuGrid& grid, const ContactDesc& desc, std::vector<Ve
   // (they take a position push), at the sweep start.
   std::vector<std::int32_t> approaching(static_cast<std::size_t>(m)), count(static_cast<std::size_t>(m));
   std::vector<Vec4Of<Real>> old;
+  std::vector<std::int32_t> cloth_count, cloth_approach;  // cloth vertices against particles
   for (int it = 0; it < desc.iterations; ++it) {
     old = state;  // the sweep reads the state as it was at its start (Jacobi)
     const ContactView<Real> cv{old.data(), n, radius.data(), &grid, &desc};
@@ -199,6 +192,8 @@ void impulse_sweeps(const CpuGrid& grid, const ContactDesc& desc, std::vector<Ve
       approaching[static_cast<std::size_t>(i - b)] = a;
       any = any || c > 0;
     }
+    const CrossView<Real> xv{old.data(), n, radius.data(), &grid, cloth, &desc};
+    if (cloth) any = cross_impulse_counts<Real>(xv, cloth_count, cloth_approach, count, approaching) || any;
     if (!any) return;
 #pragma omp parallel for schedule(dynamic, 1024) if (m >= 4096)
     for (std::int64_t i = b; i < n; ++i) {
@@ -207,30 +202,13 @@ void impulse_sweeps(const CpuGrid& grid, const ContactDesc& desc, std::vector<Ve
       const Real wi = xi[3];
       if (vi[3] == Real(0) || wi == Real(0) || count[static_cast<std::size_t>(i - b)] == 0) continue;
       V3<Real> dv = V3<Real>::Zero(), dx = V3<Real>::Zero();
+      const std::int32_t ai = approaching[static_cast<std::size_t>(i - b)], ci = count[static_cast<std::size_t>(i - b)];
       for_each_candidate(grid, desc, n, i, [&](std::int64_t j) {
         if (!in_contact(cv, i, j)) return;
-        const Vec4Of<Real>& xj = old[static_cast<std::size_t>(j)];
-        const Vec4Of<Real>& vj = old[static_cast<std::size_t>(n + j)];
-        const Real wj = xj[3];
-        const Real wsum = wi + wj;
-        const V3<Real> d(xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]);
-        const Real dist = d.norm();
-        V3<Real> nrm = dist > Real(0) ? V3<Real>(d / dist) : V3<Real>(j > i ? Real(1) : Real(-1), 0, 0);
-        const V3<Real> u(vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]);
-        const Real un = u.dot(nrm);
-        if (un > Real(0)) {
-          const Real s = Real(1) / Real(std::max(approaching[static_cast<std::size_t>(i - b)],
-                                                 approaching[static_cast<std::size_t>(j - b)]));
-          const Real jn = (Real(1) + e) * un / wsum;
-          V3<Real> imp = jn * nrm;
-          const V3<Real> ut = u - un * nrm;
-          const Real utn = ut.norm();
-          if (utn > Real(0)) imp += (std::min(mu * jn, utn / wsum) / utn) * ut;
-          dv -= (s * wi) * imp;
-        }
-        const Real s = Real(1) / Real(std::max(count[static_cast<std::size_t>(i - b)], count[static_cast<std::size_t>(j - b)]));
-        const Real p = radius[static_cast<std::size_t>(i)] + radius[static_cast<std::size_t>(j)] - dist;
-        dx -= (s * p * wi / wsum) * nrm;
+        const auto kj = static_cast<std::size_t>(j - b);
+        impulse_pair<Real>(xi, vi, ai, ci, old[static_cast<std::size_t>(j)], old[static_cast<std::size_t>(n + j)],
+                           approaching[kj], count[kj], j > i,
+                           radius[static_cast<std::size_t>(i)] + radius[static_cast<std::size_t>(j)], e, mu, dv, dx);
       });
       Vec4Of<Real>& xo = state[static_cast<std::size_t>(i)];
       Vec4Of<Real>& vo = state[static_cast<std::size_t>(n + i)];
@@ -239,6 +217,7 @@ void impulse_sweeps(const CpuGrid& grid, const ContactDesc& desc, std::vector<Ve
         vo[static_cast<std::size_t>(k)] += dv[k];
       }
     }
+    if (cloth) cross_impulse_sweep<Real>(xv, state, cloth_count, cloth_approach, count, approaching);
   }
 }
 
@@ -251,8 +230,8 @@ template std::int64_t count_contacts<float>(const ContactView<float>&, const std
 template std::int64_t count_contacts<double>(const ContactView<double>&, const std::vector<std::int64_t>&,
                                              std::vector<std::array<std::int64_t, 2>>*);
 template void impulse_sweeps<float>(const CpuGrid&, const ContactDesc&, std::vector<Vec4Of<float>>&, std::int64_t,
-                                    const std::vector<float>&);
+                                    const std::vector<float>&, const CpuGrid*);
 template void impulse_sweeps<double>(const CpuGrid&, const ContactDesc&, std::vector<Vec4Of<double>>&, std::int64_t,
-                                     const std::vector<double>&);
+                                     const std::vector<double>&, const CpuGrid*);
 
 }  // namespace drape::reference

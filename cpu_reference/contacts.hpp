@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -43,6 +44,57 @@ inline void dem_pair_force(Eigen::Matrix<Real, 3, 1>& f, const Eigen::Matrix<Rea
   if (utn > Real(0)) f += (std::min(damp * utn, mu * fn) / utn) * ut;
 }
 
+// The unit normal of contact (i, j), n = (xj − xi)/|xj − xi| (coincident centres: ±x, from
+// the lower slot to the higher: j_higher), and the distance.
+template <typename Real>
+inline Eigen::Matrix<Real, 3, 1> contact_normal(const Vec4Of<Real>& xi, const Vec4Of<Real>& xj, bool j_higher,
+                                                Real& dist) {
+  using V3 = Eigen::Matrix<Real, 3, 1>;
+  const V3 d(xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]);
+  dist = d.norm();
+  return dist > Real(0) ? V3(d / dist) : V3(j_higher ? Real(1) : Real(-1), 0, 0);
+}
+
+// Whether contact (i, j) approaches: <vi − vj, n> > 0, as the impulse sweep computes un.
+template <typename Real>
+inline bool contact_approaches(const Vec4Of<Real>& xi, const Vec4Of<Real>& vi, const Vec4Of<Real>& xj,
+                               const Vec4Of<Real>& vj, bool j_higher) {
+  using V3 = Eigen::Matrix<Real, 3, 1>;
+  Real dist;
+  const V3 nrm = contact_normal<Real>(xi, xj, j_higher, dist);
+  const V3 u(vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]);
+  return u.dot(nrm) > Real(0);
+}
+
+// The impulse sweep's correction of slot i from its contact with j, added to dv and dx
+// (backend.hpp, resolve_contacts): states at the sweep start, rr = ri + rj, ai / ci the
+// approaching / all contacts of i, aj / cj those of j, e restitution, mu friction.
+template <typename Real>
+inline void impulse_pair(const Vec4Of<Real>& xi, const Vec4Of<Real>& vi, std::int32_t ai, std::int32_t ci,
+                         const Vec4Of<Real>& xj, const Vec4Of<Real>& vj, std::int32_t aj, std::int32_t cj,
+                         bool j_higher, Real rr, Real e, Real mu, Eigen::Matrix<Real, 3, 1>& dv,
+                         Eigen::Matrix<Real, 3, 1>& dx) {
+  using V3 = Eigen::Matrix<Real, 3, 1>;
+  const Real wi = xi[3];
+  const Real wsum = wi + xj[3];
+  Real dist;
+  const V3 nrm = contact_normal<Real>(xi, xj, j_higher, dist);
+  const V3 u(vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]);
+  const Real un = u.dot(nrm);
+  if (un > Real(0)) {
+    const Real s = Real(1) / Real(std::max(ai, aj));
+    const Real jn = (Real(1) + e) * un / wsum;
+    V3 imp = jn * nrm;
+    const V3 ut = u - un * nrm;
+    const Real utn = ut.norm();
+    if (utn > Real(0)) imp += (std::min(mu * jn, utn / wsum) / utn) * ut;
+    dv -= (s * wi) * imp;
+  }
+  const Real s = Real(1) / Real(std::max(ci, cj));
+  const Real p = rr - dist;
+  dx -= (s * p * wi / wsum) * nrm;
+}
+
 // DEM force on live sortable slot i from all its contacts.
 template <typename Real>
 Eigen::Matrix<Real, 3, 1> dem_force(const ContactView<Real>& cv, std::int64_t i) {
@@ -78,9 +130,11 @@ template <typename Real>
 std::int64_t count_contacts(const ContactView<Real>& cv, const std::vector<std::int64_t>& ids,
                             std::vector<std::array<std::int64_t, 2>>* id_pairs);
 
-// One resolve_contacts(): desc.iterations Jacobi sweeps over the state in place.
+// One resolve_contacts(): desc.iterations Jacobi sweeps over the state in place. With
+// `cloth` (the cloth vertices' grid, cloth_contacts.hpp) each sweep also resolves the
+// cloth–particle contacts.
 template <typename Real>
 void impulse_sweeps(const CpuGrid& grid, const ContactDesc& desc, std::vector<Vec4Of<Real>>& state, std::int64_t n,
-                    const std::vector<Real>& radius);
+                    const std::vector<Real>& radius, const CpuGrid* cloth = nullptr);
 
 }  // namespace drape::reference

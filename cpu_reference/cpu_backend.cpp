@@ -110,6 +110,8 @@ void CpuBackend<Real>::initialize(const SystemDesc& desc) {
   self_collision_setup(self_grid_, desc);
   dem_ = desc.contacts.enabled && desc.contacts.model == ContactModel::Dem;
   implicit_ = ImplicitBlocks<Real>{};
+  cloth_contacts_ = desc.contacts.enabled && desc.contacts.cloth_count() > 0;
+  cloth_grid_ = CpuGrid{};
 }
 
 template <typename Real>
@@ -245,6 +247,7 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
       d[n + i] = {a[0], a[1], a[2], 0};
     }
   }
+  if (dem_ && cloth_contacts_) cross_dem_add<Real>(cross_view(s), d, n, true, Real(0));
 }
 
 template <typename Real>
@@ -405,6 +408,7 @@ void CpuBackend<Real>::implicit_rhs(const DeviceVector& state_vec, double h, Dev
     const V3<Real> r = hr * f;
     o[i] = {r[0], r[1], r[2], 0};
   }
+  if (dem_ && cloth_contacts_) cross_dem_add<Real>(cross_view(s), o, 0, false, hr);  // explicit too
 }
 
 template <typename Real>
@@ -476,18 +480,21 @@ template <typename Real>
 void CpuBackend<Real>::grid_keys(const DeviceVector& state_vec) {
   if (desc_.contacts.broad_phase == BroadPhase::BruteForce) return;
   grid_compute_keys<Real>(grid_, desc_.contacts, as_cpu<Real>(state_vec).data, desc_.capacity);
+  if (cloth_contacts_) cloth_grid_keys<Real>(cloth_grid_, desc_.contacts, as_cpu<Real>(state_vec).data, desc_.capacity);
 }
 
 template <typename Real>
 void CpuBackend<Real>::grid_sort() {
   if (desc_.contacts.broad_phase == BroadPhase::BruteForce) return;
   grid_counting_sort(grid_, desc_.contacts);
+  if (cloth_contacts_) cloth_grid_sort(cloth_grid_, desc_.contacts);
 }
 
 template <typename Real>
 void CpuBackend<Real>::grid_cells() {
   if (desc_.contacts.broad_phase == BroadPhase::BruteForce) return;
   grid_cell_ranges(grid_, desc_.contacts);
+  if (cloth_contacts_) cloth_grid_cells(cloth_grid_, desc_.contacts);
 }
 
 template <typename Real>
@@ -510,14 +517,20 @@ std::int64_t CpuBackend<Real>::count_contacts(const DeviceVector& state_vec,
                                               std::vector<std::array<std::int64_t, 2>>* id_pairs) {
   require_grid("count_contacts");
   const auto& s = as_cpu<Real>(state_vec).data;
-  return reference::count_contacts<Real>({s.data(), desc_.capacity, radius_.data(), &grid_, &desc_.contacts}, ids_,
-                                         id_pairs);
+  std::int64_t total = reference::count_contacts<Real>(
+      {s.data(), desc_.capacity, radius_.data(), &grid_, &desc_.contacts}, ids_, id_pairs);
+  if (cloth_contacts_) {
+    total += cross_count<Real>(cross_view(s), ids_, id_pairs);
+    if (id_pairs) std::sort(id_pairs->begin(), id_pairs->end());
+  }
+  return total;
 }
 
 template <typename Real>
 void CpuBackend<Real>::resolve_contacts(DeviceVector& state_vec) {
   require_grid("resolve_contacts");
-  impulse_sweeps<Real>(grid_, desc_.contacts, as_cpu<Real>(state_vec).data, desc_.capacity, radius_);
+  impulse_sweeps<Real>(grid_, desc_.contacts, as_cpu<Real>(state_vec).data, desc_.capacity, radius_,
+                       cloth_contacts_ ? &cloth_grid_ : nullptr);
 }
 
 template <typename Real>

@@ -8,6 +8,7 @@
 #include "backends/backend.hpp"
 #include "cpu_reference/packed_links.hpp"
 #include "cpu_reference/broad_phase.hpp"
+#include "cpu_reference/cloth_contacts.hpp"
 #include "cpu_reference/cloth_self_collision.hpp"
 #include "cpu_reference/implicit_blocks.hpp"
 
@@ -70,6 +71,11 @@ class CpuBackend final : public Backend {
   ImplicitBlocks<Real> implicit_;  // implicit Euler's blocks for the last (state, h) (implicit_blocks.hpp)
   const ImplicitBlocks<Real>& implicit_blocks(const DeviceVector& state, double h);
   bool dem_ = false;  // contacts on with the dem model: derivative() adds contact forces
+  bool cloth_contacts_ = false;  // cloth vertices collide with the free particles
+  CpuGrid cloth_grid_;           // their grid (cloth_contacts.hpp)
+  CrossView<Real> cross_view(const std::vector<Vec4Of<Real>>& s) const {
+    return {s.data(), desc_.capacity, radius_.data(), &grid_, &cloth_grid_, &desc_.contacts};
+  }
   void require_grid(const char* op) const;
 };
 

@@ -23,6 +23,9 @@ if(DRAPE_LONG_TEST_SOURCES)
   target_compile_definitions(drape_long_tests PRIVATE
     DRAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DRAPE_CLI_PATH="$<TARGET_FILE:drape_cli>")
   gtest_discover_tests(drape_long_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS long TIMEOUT 3600)
+  # Built with the fast tests, so that `ctest -LE long` after building drape_tests never
+  # meets an unbuilt long-test executable (ctest would report drape_long_tests_NOT_BUILT).
+  add_dependencies(drape_tests drape_long_tests)
 endif()
 
 # ---- consumer tests: the installed package, used by separate projects ------------------

@@ -32,6 +32,16 @@ inline Scene contact_scene(ContactModel model, double dt, std::int64_t steps) {
   return s;
 }
 
+// A scene's final particles on the cpu reference in float64: the oracle that agreement
+// tests compare a backend with.
+inline ParticleSnapshot reference_run(const Scene& s) {
+  RunOptions ro;
+  ro.backend = BackendKind::Cpu;
+  ro.precision = Precision::Float64;
+  Simulation ref(s, ro);
+  return run_to_end(ref);
+}
+
 inline double kinetic(const ParticleSnapshot& p, const std::vector<double>& mass) {
   double k = 0;
   for (std::size_t i = 0; i < p.ids.size(); ++i) {

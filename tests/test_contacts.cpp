@@ -200,11 +200,7 @@ TEST_P(ContactTest, AgreesWithCpuOverAShortHorizon) {
     DRAPE_OR_SKIP(sim = make(s, options()));
     ParticleSnapshot p;
     DRAPE_OR_SKIP(p = run_to_end(*sim));
-    RunOptions ro;
-    ro.backend = BackendKind::Cpu;
-    ro.precision = Precision::Float64;
-    Simulation ref(s, ro);
-    const ParticleSnapshot q = run_to_end(ref);
+    const ParticleSnapshot q = reference_run(s);
     ASSERT_EQ(p.ids, q.ids);
     const double tol = is_float32() ? 1e-4 : 1e-9;
     for (std::size_t i = 0; i < p.ids.size(); ++i)

@@ -292,20 +292,50 @@ DR_INLINE dr_vec3 dr_dem_force(DR_GLOBAL const dr_real4* state, dr_long n, DR_GL
   return f;
 }
 
+/* The impulse sweep's correction of slot i from its contact with j, added to *dv and *dxs:
+ * xi, vi, xj, vj at the sweep's start; ai / ci the approaching / all contacts of i, *aj /
+ * cj those of j (aj read only when the pair approaches); rr = ri + rj; e = restitution,
+ * mu = friction. Impulses are averaged by 1 / max(ai, aj), position pushes by
+ * 1 / max(ci, cj). Shared by the particle-particle and the cloth-particle sweeps. */
+DR_INLINE void dr_impulse_pair(dr_real4 xi, dr_real4 vi, dr_int ai, dr_int ci, dr_long i, dr_real4 xj, dr_real4 vj,
+                               DR_GLOBAL const dr_int* aj, dr_int cj, dr_long j, dr_real rr, dr_real e, dr_real mu,
+                               dr_vec3* dv, dr_vec3* dxs) {
+  const dr_real wi = xi.w;
+  const dr_real wsum = wi + xj.w;
+  const dr_vec3 d = dr_v3(xj.x - xi.x, xj.y - xi.y, xj.z - xi.z);
+  const dr_real dist = dr_norm3(d);
+  const dr_vec3 nrm =
+      dist > DR_R(0.0) ? dr_div(d, dist) : dr_v3(j > i ? DR_R(1.0) : DR_R(-1.0), DR_R(0.0), DR_R(0.0));
+  const dr_vec3 u = dr_v3(vi.x - vj.x, vi.y - vj.y, vi.z - vj.z);
+  const dr_real un = dr_dot3(u, nrm);
+  if (un > DR_R(0.0)) {
+    const dr_int a_j = *aj;
+    const dr_real sv = DR_R(1.0) / (dr_real)(ai < a_j ? a_j : ai);
+    const dr_real jn = (DR_R(1.0) + e) * un / wsum;
+    dr_vec3 imp = dr_scale(jn, nrm);
+    const dr_vec3 ut = dr_sub(u, dr_scale(un, nrm));
+    const dr_real utn = dr_norm3(ut);
+    if (utn > DR_R(0.0)) imp = dr_add_scaled(imp, dr_min_r(mu * jn, utn / wsum) / utn, ut);
+    *dv = dr_sub(*dv, dr_scale(sv * wi, imp));
+  }
+  const dr_real s = DR_R(1.0) / (dr_real)(ci < cj ? cj : ci);
+  const dr_real pen = rr - dist;
+  *dxs = dr_sub(*dxs, dr_scale(s * pen * wi / wsum, nrm));
+}
+
 /* One Jacobi sweep of the impulse model for sortable slot i: reads `old` (the state at
  * the sweep's start), count and approach (contacts and approaching contacts per sortable
- * slot at the start), writes slot i of `state` (cp = restitution, friction, -, -).
- * Impulses are averaged by 1 / max(ai, aj), position pushes by 1 / max(ci, cj). */
+ * slot at the start), writes slot i of `state` (cp = restitution, friction, -, -): the
+ * sum of dr_impulse_pair over its contacts. */
 DR_INLINE void dr_impulse_slot(DR_GLOBAL const dr_real4* old, DR_GLOBAL dr_real4* state, dr_long n,
                                DR_GLOBAL const dr_real* radius, DR_GLOBAL const dr_int* cells,
                                DR_GLOBAL const dr_int* start, DR_GLOBAL const dr_int* end,
                                DR_GLOBAL const dr_int* count, DR_GLOBAL const dr_int* approach, dr_grid g,
                                dr_real4 cp, dr_long i) {
   const dr_real4 xi = old[i], vi = old[n + i];
-  const dr_real wi = xi.w;
   const dr_int ci = count[i - g.b];
-  if (vi.w == DR_R(0.0) || wi == DR_R(0.0) || ci == 0) return;
-  const dr_real e = cp.x, mu = cp.y;
+  if (vi.w == DR_R(0.0) || xi.w == DR_R(0.0) || ci == 0) return;
+  const dr_int ai = approach[i - g.b];
   dr_vec3 dv = dr_v3_zero(), dxs = dr_v3_zero();
   dr_uint keys[27];
   const int nk = dr_candidate_keys(g, cells, i, keys);
@@ -315,29 +345,8 @@ DR_INLINE void dr_impulse_slot(DR_GLOBAL const dr_real4* old, DR_GLOBAL dr_real4
     for (dr_long p = s0; p < e0; ++p) {
       const dr_long j = g.b + p;
       if (j == i || !dr_in_contact(old, n, radius, i, j)) continue;
-      const dr_real4 xj = old[j], vj = old[n + j];
-      const dr_real wj = xj.w;
-      const dr_real wsum = wi + wj;
-      const dr_vec3 d = dr_v3(xj.x - xi.x, xj.y - xi.y, xj.z - xi.z);
-      const dr_real dist = dr_norm3(d);
-      const dr_vec3 nrm =
-          dist > DR_R(0.0) ? dr_div(d, dist) : dr_v3(j > i ? DR_R(1.0) : DR_R(-1.0), DR_R(0.0), DR_R(0.0));
-      const dr_vec3 u = dr_v3(vi.x - vj.x, vi.y - vj.y, vi.z - vj.z);
-      const dr_real un = dr_dot3(u, nrm);
-      if (un > DR_R(0.0)) {
-        const dr_int ai = approach[i - g.b], aj = approach[j - g.b];
-        const dr_real sv = DR_R(1.0) / (dr_real)(ai < aj ? aj : ai);
-        const dr_real jn = (DR_R(1.0) + e) * un / wsum;
-        dr_vec3 imp = dr_scale(jn, nrm);
-        const dr_vec3 ut = dr_sub(u, dr_scale(un, nrm));
-        const dr_real utn = dr_norm3(ut);
-        if (utn > DR_R(0.0)) imp = dr_add_scaled(imp, dr_min_r(mu * jn, utn / wsum) / utn, ut);
-        dv = dr_sub(dv, dr_scale(sv * wi, imp));
-      }
-      const dr_int cj = count[j - g.b];
-      const dr_real s = DR_R(1.0) / (dr_real)(ci < cj ? cj : ci);
-      const dr_real pen = radius[i] + radius[j] - dist;
-      dxs = dr_sub(dxs, dr_scale(s * pen * wi / wsum, nrm));
+      dr_impulse_pair(xi, vi, ai, ci, i, old[j], old[n + j], approach + (j - g.b), count[j - g.b], j,
+                      radius[i] + radius[j], cp.x, cp.y, &dv, &dxs);
     }
   }
   const dr_real4 xo = state[i], vo = state[n + i];

@@ -59,6 +59,7 @@ struct PackedContacts {
   std::int64_t dims[3] = {1, 1, 1};
   std::uint32_t mask = 0;
   std::int64_t b = 0, m = 0;      // sortable range [b, b + m)
+  std::int64_t cb = 0, cm = 0;    // cloth vertices against particles: [cb, cb + cm) (cm = 0: none)
   std::int64_t key_count = 0;     // the sentinel key; keys are in [0, key_count]
   int end_bit = 0;                // bits of the sort: enough for key_count
   double origin[3] = {0, 0, 0};
@@ -86,6 +87,15 @@ inline PackedContacts pack_contacts(const SystemDesc& d) {
   if (!(c.cell_size > 0)) throw Error(ExitCode::Failure, "backend: contacts.cell_size must be > 0");
   p.b = c.sortable_begin;
   p.m = d.capacity - c.sortable_begin;
+  if (c.cloth_count() > 0) {
+    if (c.cloth_begin < 0 || c.cloth_end > c.sortable_begin)
+      throw Error(ExitCode::Failure, "backend: contacts cloth range [" + std::to_string(c.cloth_begin) + ", " +
+                                         std::to_string(c.cloth_end) + ") must lie below sortable_begin");
+    if (p.m > 0) {  // no particles: nothing for the cloth to hit
+      p.cb = c.cloth_begin;
+      p.cm = c.cloth_count();
+    }
+  }
   for (int a = 0; a < 3; ++a) {
     p.dims[a] = c.grid_dims[static_cast<std::size_t>(a)];
     p.origin[a] = c.grid_origin[static_cast<std::size_t>(a)];

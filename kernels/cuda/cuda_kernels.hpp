@@ -54,6 +54,13 @@ struct SystemArgs {
   std::int32_t* cells = nullptr;       // 4 per sortable position
   std::int32_t* cell_start = nullptr;  // per key
   std::int32_t* cell_end = nullptr;
+  // Cloth against free particles (dr_cloth_contacts.h): cloth range [cb, cb + cm) (cm = 0:
+  // none), its build-time cells, cell ranges per key and current sorted vertex indices.
+  std::int64_t cb = 0, cm = 0;
+  std::int32_t* cloth_cells = nullptr;
+  std::int32_t* cloth_start = nullptr;
+  std::int32_t* cloth_end = nullptr;
+  const std::int32_t* cloth_index = nullptr;
 };
 
 // Where grid_reorder writes the reordered arrays: full size (2n state entries, n radii
@@ -125,6 +132,18 @@ struct Kernels {
   cudaError_t (*self_cells)(const SystemArgs& s, const SelfArgs& a, const std::uint32_t* keys);
   cudaError_t (*self_counts)(const SystemArgs& s, const SelfArgs& a, const std::int32_t* order);
   cudaError_t (*self_sweep)(const SystemArgs& s, const SelfArgs& a, const std::int32_t* order, void* state);
+  // ---- cloth against free particles; side 0: cloth vertices gather over particles, 1:
+  // the reverse (dr_cloth_contacts.h). The cloth grid's keys/cells (start/end zeroed before).
+  cudaError_t (*cloth_grid_keys)(const SystemArgs& s, const void* state, std::uint32_t* keys, std::int32_t* index);
+  cudaError_t (*cloth_grid_cells)(const SystemArgs& s, const std::uint32_t* keys);
+  cudaError_t (*cross_counts)(const SystemArgs& s, const void* state, int side, int accumulate, std::int32_t* count,
+                              std::int32_t* approach);
+  cudaError_t (*cross_pairs)(const SystemArgs& s, const void* state, const std::int64_t* offsets, std::int32_t* out);
+  cudaError_t (*cross_dem_add)(const SystemArgs& s, const void* state, void* out, std::int64_t off, int times_w,
+                               double h);
+  cudaError_t (*cross_impulse)(const SystemArgs& s, const void* old, void* state, int side, const std::int32_t* count,
+                               const std::int32_t* approach, const std::int32_t* other_count,
+                               const std::int32_t* other_approach);
 };
 
 const Kernels& kernels_f32();

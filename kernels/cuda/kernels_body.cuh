@@ -9,6 +9,7 @@
 #include "kernels/common/dr_cloth.h"
 #include "kernels/common/dr_contacts.h"
 #include "kernels/common/dr_self_collision.h"
+#include "kernels/common/dr_cloth_contacts.h"
 #include "kernels/common/dr_springs.h"
 #include "kernels/common/dr_particles.h"
 #include "kernels/common/dr_colliders.h"
@@ -46,6 +47,11 @@ struct DevSystem {
   dr_int* cells;
   dr_int* cell_start;
   dr_int* cell_end;
+  dr_long cb, cm;
+  dr_int* cloth_cells;
+  dr_int* cloth_start;
+  dr_int* cloth_end;
+  const dr_int* cloth_index;
 };
 
 struct CombineTerms {
@@ -97,6 +103,12 @@ static DevSystem dev_system(const SystemArgs& s) {
   d.cells = reinterpret_cast<dr_int*>(s.cells);
   d.cell_start = reinterpret_cast<dr_int*>(s.cell_start);
   d.cell_end = reinterpret_cast<dr_int*>(s.cell_end);
+  d.cb = s.cb;
+  d.cm = s.cm;
+  d.cloth_cells = reinterpret_cast<dr_int*>(s.cloth_cells);
+  d.cloth_start = reinterpret_cast<dr_int*>(s.cloth_start);
+  d.cloth_end = reinterpret_cast<dr_int*>(s.cloth_end);
+  d.cloth_index = reinterpret_cast<const dr_int*>(s.cloth_index);
   return d;
 }
 
@@ -271,6 +283,81 @@ __global__ void k_implicit_update(DevSystem s, dr_real4* state, const dr_real4* 
   if (i < s.n) dr_implicit_update_slot(state, dv, s.n, i, h);
 }
 
+// ---- cloth against free particles (dr_cloth_contacts.h) ------------------------------
+
+// The cloth grid: the particle grid's keys over the cloth range.
+__global__ void k_cloth_grid_keys(DevSystem s, const dr_real4* state, dr_uint* keys, dr_int* index) {
+  const dr_long k = thread_index();
+  dr_grid g = s.grid;
+  g.b = s.cb;
+  g.m = s.cm;
+  if (k < s.cm) dr_grid_keys_entry(state, s.n, g, k, s.origin, s.inv_cell, s.sentinel, keys, index, s.cloth_cells);
+}
+
+__global__ void k_cloth_grid_cells(DevSystem s, const dr_uint* keys) {
+  const dr_long k = thread_index();
+  if (k < s.cm) dr_grid_cells_entry(keys, s.cm, k, s.sentinel, s.cloth_start, s.cloth_end);
+}
+
+// What a side reads: side 0 = cloth vertices over the particle grid, 1 = the reverse.
+struct DevCross {
+  dr_xside x;
+  dr_long own_b, own_m;
+  const dr_int* own_cells;
+  const dr_int* ostart;
+  const dr_int* oend;
+  const dr_int* oindex;
+};
+static __device__ __forceinline__ DevCross dev_cross(const DevSystem& s, int side) {
+  DevCross c;
+  c.x = dr_make_cross(side, s.grid, s.cb, s.cm);
+  c.own_b = side == 0 ? s.cb : s.grid.b;
+  c.own_m = side == 0 ? s.cm : s.grid.m;
+  c.own_cells = side == 0 ? s.cloth_cells : s.cells;
+  c.ostart = side == 0 ? s.cell_start : s.cloth_start;
+  c.oend = side == 0 ? s.cell_end : s.cloth_end;
+  c.oindex = s.cloth_index;
+  return c;
+}
+
+__global__ void k_cross_counts(DevSystem s, const dr_real4* state, int side, int accumulate, dr_int* count,
+                               dr_int* approach) {
+  const DevCross c = dev_cross(s, side);
+  const dr_long k = thread_index();
+  if (k >= c.own_m) return;
+  dr_int n_c, n_a;
+  dr_cross_counts_entry(state, s.n, s.radius, s.grid, c.x, c.own_cells, c.own_b, k, c.ostart, c.oend, c.oindex, &n_c,
+                        &n_a);
+  count[k] = accumulate ? count[k] + n_c : n_c;
+  approach[k] = accumulate ? approach[k] + n_a : n_a;
+}
+
+__global__ void k_cross_pairs(DevSystem s, const dr_real4* state, const dr_long* offsets, dr_int* out) {
+  const DevCross c = dev_cross(s, 0);
+  const dr_long k = thread_index();
+  if (k < c.own_m)
+    dr_cross_pairs_entry(state, s.n, s.radius, s.grid, c.x, c.own_cells, c.own_b, k, c.ostart, c.oend, c.oindex,
+                         offsets[k], out);
+}
+
+__global__ void k_cross_dem_add(DevSystem s, const dr_real4* state, dr_real4* out, dr_long off, int times_w, dr_real h,
+                                int side) {
+  const DevCross c = dev_cross(s, side);
+  const dr_long k = thread_index();
+  if (k < c.own_m)
+    dr_cross_dem_add_entry(state, s.n, out, off, times_w, h, s.radius, s.grid, c.x, c.own_cells, c.own_b, k, c.ostart,
+                           c.oend, c.oindex, s.contact_param);
+}
+
+__global__ void k_cross_impulse(DevSystem s, const dr_real4* old, dr_real4* state, int side, const dr_int* count,
+                                const dr_int* approach, const dr_int* other_count, const dr_int* other_approach) {
+  const DevCross c = dev_cross(s, side);
+  const dr_long k = thread_index();
+  if (k < c.own_m)
+    dr_cross_impulse_entry(old, state, s.n, s.radius, s.grid, c.x, c.own_cells, c.own_b, k, c.ostart, c.oend,
+                           c.oindex, count, approach, other_count, other_approach, s.contact_param);
+}
+
 // ---- launchers -----------------------------------------------------------------------
 
 static unsigned blocks_for(dr_long items) {
@@ -443,11 +530,73 @@ static cudaError_t impulse_sweep(const SystemArgs& s, const void* old, void* sta
 
 #include "kernels/cuda/kernels_self_collision.cuh"
 
+static cudaError_t cloth_grid_keys(const SystemArgs& s, const void* state, std::uint32_t* keys, std::int32_t* index) {
+  if (s.cm <= 0) return cudaSuccess;
+  k_cloth_grid_keys<<<blocks_for(s.cm), kElementBlock, 0, s.stream>>>(
+      dev_system(s), static_cast<const dr_real4*>(state), reinterpret_cast<dr_uint*>(keys),
+      reinterpret_cast<dr_int*>(index));
+  return cudaGetLastError();
+}
+
+static cudaError_t cloth_grid_cells(const SystemArgs& s, const std::uint32_t* keys) {
+  if (s.cm <= 0) return cudaSuccess;
+  k_cloth_grid_cells<<<blocks_for(s.cm), kElementBlock, 0, s.stream>>>(dev_system(s),
+                                                                       reinterpret_cast<const dr_uint*>(keys));
+  return cudaGetLastError();
+}
+
+static dr_long cross_items(const SystemArgs& s, int side) { return side == 0 ? s.cm : s.m; }
+
+static cudaError_t cross_counts(const SystemArgs& s, const void* state, int side, int accumulate, std::int32_t* count,
+                                std::int32_t* approach) {
+  if (s.cm <= 0 || cross_items(s, side) <= 0) return cudaSuccess;
+  k_cross_counts<<<blocks_for(cross_items(s, side)), kElementBlock, 0, s.stream>>>(
+      dev_system(s), static_cast<const dr_real4*>(state), side, accumulate, reinterpret_cast<dr_int*>(count),
+      reinterpret_cast<dr_int*>(approach));
+  return cudaGetLastError();
+}
+
+static cudaError_t cross_pairs(const SystemArgs& s, const void* state, const std::int64_t* offsets, std::int32_t* out) {
+  if (s.cm <= 0) return cudaSuccess;
+  k_cross_pairs<<<blocks_for(s.cm), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
+                                                                  reinterpret_cast<const dr_long*>(offsets),
+                                                                  reinterpret_cast<dr_int*>(out));
+  return cudaGetLastError();
+}
+
+// Both sides, each slot adding its own force (disjoint slots: no ordering between them).
+static cudaError_t cross_dem_add(const SystemArgs& s, const void* state, void* out, std::int64_t off, int times_w,
+                                 double h) {
+  if (s.cm <= 0) return cudaSuccess;
+  for (int side = 0; side < 2; ++side) {
+    if (cross_items(s, side) <= 0) continue;
+    k_cross_dem_add<<<blocks_for(cross_items(s, side)), kElementBlock, 0, s.stream>>>(
+        dev_system(s), static_cast<const dr_real4*>(state), static_cast<dr_real4*>(out), off, times_w,
+        static_cast<dr_real>(h), side);
+    const cudaError_t e = cudaGetLastError();
+    if (e != cudaSuccess) return e;
+  }
+  return cudaSuccess;
+}
+
+static cudaError_t cross_impulse(const SystemArgs& s, const void* old, void* state, int side, const std::int32_t* count,
+                                 const std::int32_t* approach, const std::int32_t* other_count,
+                                 const std::int32_t* other_approach) {
+  if (s.cm <= 0 || cross_items(s, side) <= 0) return cudaSuccess;
+  k_cross_impulse<<<blocks_for(cross_items(s, side)), kElementBlock, 0, s.stream>>>(
+      dev_system(s), static_cast<const dr_real4*>(old), static_cast<dr_real4*>(state), side,
+      reinterpret_cast<const dr_int*>(count), reinterpret_cast<const dr_int*>(approach),
+      reinterpret_cast<const dr_int*>(other_count), reinterpret_cast<const dr_int*>(other_approach));
+  return cudaGetLastError();
+}
+
 static const Kernels& table() {
   static const Kernels k = {sizeof(dr_real), &combine, &dot_partial, &scaled_error_partial, &unstable_partial,
                             &kick_drift, &derivative, &collide, &spawn, &kill, &implicit_matvec, &implicit_rhs,
                             &implicit_precondition, &implicit_update, &kill_ids, &grid_keys, &grid_cells,
                             &grid_reorder, &contact_count, &count_sum_partial, &contact_pairs, &impulse_counts,
-                            &impulse_sweep, &self_keys, &self_cells, &self_counts, &self_sweep};
+                            &impulse_sweep, &self_keys, &self_cells, &self_counts, &self_sweep,
+                            &cloth_grid_keys, &cloth_grid_cells, &cross_counts, &cross_pairs,
+                            &cross_dem_add, &cross_impulse};
   return k;
 }

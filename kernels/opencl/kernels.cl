@@ -207,3 +207,55 @@ __kernel void dr_impulse_sweep(long n, __global const dr_real4* old, __global dr
   dr_impulse_slot(old, state, n, radius, cells, cell_start, cell_end, count, approach, DR_GRID, contact_param,
                   g_b + k);
 }
+
+/* ---- cloth against free particles (kernels/common/dr_cloth_contacts.h) ----------------
+ * The cloth grid reuses dr_grid_keys / dr_grid_cells and the radix sort on its own
+ * buffers. DR_CROSS_ARGS: which side gathers (0: cloth vertices over particles, 1:
+ * particles over cloth vertices), the cloth range, the own side's build-time cells and
+ * the other side's cell ranges and (cloth) sorted vertex indices. Own position k runs
+ * over the cloth range (side 0) or the sortable range (side 1). */
+#define DR_CROSS_ARGS                                                                                    \
+  int side, long cloth_b, long cloth_m, __global const int *own_cells, __global const int *other_start,       \
+      __global const int *other_end, __global const int *other_index
+#define DR_CROSS dr_make_cross(side, DR_GRID, cloth_b, cloth_m)
+#define DR_CROSS_OWN_B (side == 0 ? cloth_b : g_b)
+#define DR_CROSS_OWN_M (side == 0 ? cloth_m : g_m)
+
+/* count/approach[k] = (accumulate: +=) the cross contacts of own position k. */
+__kernel void dr_cross_counts(long n, __global const dr_real4* state, __global const dr_real* radius, DR_GRID_ARGS,
+                              DR_CROSS_ARGS, int accumulate, __global int* count, __global int* approach) {
+  const long k = get_global_id(0);
+  if (k >= DR_CROSS_OWN_M) return;
+  int c, a;
+  dr_cross_counts_entry(state, n, radius, DR_GRID, DR_CROSS, own_cells, DR_CROSS_OWN_B, k, other_start, other_end,
+                        other_index, &c, &a);
+  count[k] = accumulate ? count[k] + c : c;
+  approach[k] = accumulate ? approach[k] + a : a;
+}
+
+__kernel void dr_cross_pairs(long n, __global const dr_real4* state, __global const dr_real* radius, DR_GRID_ARGS,
+                             DR_CROSS_ARGS, __global const long* offsets, __global int* out) {
+  const long k = get_global_id(0);
+  if (k >= DR_CROSS_OWN_M) return;
+  dr_cross_pairs_entry(state, n, radius, DR_GRID, DR_CROSS, own_cells, DR_CROSS_OWN_B, k, other_start, other_end,
+                       other_index, offsets[k], out);
+}
+
+__kernel void dr_cross_dem_add(long n, __global const dr_real4* state, __global dr_real4* out, long off, int times_w,
+                               dr_real h, __global const dr_real* radius, DR_GRID_ARGS, DR_CROSS_ARGS,
+                               dr_real4 contact_param) {
+  const long k = get_global_id(0);
+  if (k >= DR_CROSS_OWN_M) return;
+  dr_cross_dem_add_entry(state, n, out, off, times_w, h, radius, DR_GRID, DR_CROSS, own_cells, DR_CROSS_OWN_B, k,
+                         other_start, other_end, other_index, contact_param);
+}
+
+__kernel void dr_cross_impulse(long n, __global const dr_real4* old, __global dr_real4* state,
+                               __global const dr_real* radius, DR_GRID_ARGS, DR_CROSS_ARGS, __global const int* count,
+                               __global const int* approach, __global const int* other_count,
+                               __global const int* other_approach, dr_real4 contact_param) {
+  const long k = get_global_id(0);
+  if (k >= DR_CROSS_OWN_M) return;
+  dr_cross_impulse_entry(old, state, n, radius, DR_GRID, DR_CROSS, own_cells, DR_CROSS_OWN_B, k, other_start, other_end,
+                         other_index, count, approach, other_count, other_approach, contact_param);
+}

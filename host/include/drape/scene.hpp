@@ -155,6 +155,9 @@ struct ContactSettings {
   std::int64_t iterations = 4;  // impulse: sweeps per step, >= 1
   BroadPhase broad_phase = BroadPhase::HashedGrid;
   std::optional<double> cell_size;  // > 0; at least the largest diameter
+  // Cloth vertices (contact radius: half the thickness) collide with the free particles
+  // by the same model; only matters when the scene has cloth.
+  bool cloth = true;
 };
 
 struct Scene {

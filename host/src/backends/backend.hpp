@@ -62,7 +62,8 @@ inline constexpr const char* kFeatureClothSelfCollision = "cloth_self_collision"
 // Contacts act only between live slots of the "sortable range" [sortable_begin, capacity)
 // (the particles in no spring); only that range is ever reordered (grid_reorder), so CSR
 // lists that hold slot indices stay valid. Slots below sortable_begin take no part in
-// sphere–sphere contacts.
+// sphere–sphere contacts, except the cloth range [cloth_begin, cloth_end) (cloth against
+// free particles, below).
 //
 // Cell coordinates of a position x (both grids): q = floor((x − grid_origin) / cell_size)
 // per axis, computed in the backend's precision, clamped to [−2^30, 2^30] as a 32-bit
@@ -77,7 +78,9 @@ inline constexpr const char* kFeatureClothSelfCollision = "cloth_self_collision"
 //               h = (ubx·73856093) ^ (uby·19349663) ^ (ubz·83492791) in uint32 arithmetic,
 //               ub = (uint32)b, so the cells of a block are neighbours in key (and, after
 //               the reorder, slot) order; key_count = hash_table_size (a power
-//               of two, next_pow2(2 · sortable slots)). Distinct cells may share a key: the
+//               of two, next_pow2(2 · keyed slots): the sortable ones, and with the scene's
+//               contacts.cloth every slot, since cloth vertices share the table).
+//               Distinct cells may share a key: the
 //               distance test sorts them out, and a key visited twice among a particle's 27
 //               neighbour cells is visited once.
 //   BruteForce: no keys; contact ops test all pairs (the O(N²) oracle).
@@ -97,6 +100,29 @@ struct ContactDesc {
   std::array<std::int64_t, 3> grid_dims{1, 1, 1};  // Grid only
   std::int64_t hash_table_size = 1;                // HashedGrid only
   std::int64_t sortable_begin = 0;
+  // Cloth against free particles: the cloth vertex slots [cloth_begin, cloth_end) (spring
+  // ends, below sortable_begin, never reordered; empty: none) collide with the live slots
+  // of the sortable range by the same model, with contact radius half the vertex's
+  // radius (half the cloth's thickness; cell_size must be >= the largest ri + rj). They
+  // do not collide with one another here (that is self-collision). Found through a
+  // second grid over the cloth vertices in the same key space (same cell size, origin
+  // and keys), built by the same four broad-phase ops: grid_keys computes their keys and
+  // cell coordinates (per cloth vertex k: cloth_cells[k], its build-time cell), grid_sort
+  // sorts (key, vertex index) pairs stably, grid_cells finds the cloth cells' sorted
+  // ranges; grid_reorder leaves cloth slots alone. Contacts (ContactDesc formulas, slots
+  // as they are, the lower slot is always the cloth vertex's):
+  //   cloth vertex a gathers over the particles in the particle cells of the 27 around
+  //     its build-time cell (ascending slot), particle a over the cloth vertices in the
+  //     cloth cells of the 27 around its own (ascending key, then ascending vertex);
+  //     brute force: every slot of the other side, ascending;
+  //   dem: derivative() adds w_a F_a to slot a's acceleration, implicit_rhs() h F_a, after
+  //     the rest of its sum (F: the DEM formula below; each pair's force on the cloth
+  //     vertex is exactly minus the one on the particle);
+  //   impulse: the sweep's counts a and c of a slot include both kinds of contacts; the
+  //     cloth-particle corrections are added after the particle-particle ones;
+  //   count_contacts: counts (and lists) cloth-particle pairs too.
+  std::int64_t cloth_begin = 0, cloth_end = 0;
+  std::int64_t cloth_count() const { return cloth_end - cloth_begin; }
   std::int64_t key_count() const {
     return broad_phase == BroadPhase::Grid ? grid_dims[0] * grid_dims[1] * grid_dims[2] : hash_table_size;
   }
@@ -284,6 +310,7 @@ class Backend {
   }
 
   // ---- sphere–sphere contacts -------------------------------------------------------
+  // (Cloth-particle pairs join every op below: ContactDesc::cloth_begin.)
   // A contact is a pair of live slots i != j of the sortable range with |xi − xj| < ri + rj
   // (strict; compared as squared distance < (ri + rj)², positions of the given state).
   // Candidates of i are the slots in the cells whose keys are those of the 27 cells around

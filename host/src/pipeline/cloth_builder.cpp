@@ -195,6 +195,25 @@ void attach_cloth_aerodynamics(const ClothSurfaces& surfaces, const std::vector<
       desc.vertex_triangles[static_cast<std::size_t>(fill[static_cast<std::size_t>(v)]++)] = static_cast<std::int32_t>(t);
 }
 
+void attach_cloth_contacts(const ClothSurfaces& surfaces, const std::vector<std::int64_t>& slot_of_id, bool enabled,
+                           SystemDesc& desc) {
+  ContactDesc& c = desc.contacts;
+  c.cloth_begin = c.cloth_end = 0;
+  if (!enabled || !c.enabled || surfaces.vertex_count == 0) return;
+  const auto first = static_cast<std::size_t>(surfaces.first_id);
+  const std::int64_t begin = slot_of_id[first];
+  for (std::int64_t v = 0; v < surfaces.vertex_count; ++v) {
+    const std::int64_t slot = slot_of_id[first + static_cast<std::size_t>(v)];
+    if (slot >= c.sortable_begin || slot != begin + v)
+      throw Error(ExitCode::BadInput,
+                  fmt::format("contacts.cloth: cloth vertex {} is in no spring, so it cannot collide with the particles "
+                              "(give every vertex a spring, or set \"cloth\": false in contacts)",
+                              v));
+  }
+  c.cloth_begin = begin;
+  c.cloth_end = begin + surfaces.vertex_count;
+}
+
 void attach_cloth_self_collision(const ClothSurfaces& surfaces, const std::vector<std::int64_t>& slot_of_id,
                                  SystemDesc& desc) {
   desc.self_slots.clear();

@@ -54,6 +54,14 @@ inline constexpr int kSelfExclusionRings = 2;
 void attach_cloth_self_collision(const ClothSurfaces& surfaces, const std::vector<std::int64_t>& slot_of_id,
                                  SystemDesc& desc);
 
+// Fills desc.contacts.cloth_begin / cloth_end (cloth against free particles, see
+// ContactDesc) with the slots of every cloth vertex when `enabled` and contacts are on:
+// spring ends are placed before the free particles in id order, so the cloth vertices'
+// slots form one range. Throws Error(BadInput) if a vertex is in no spring (it would sit
+// in the reordered range).
+void attach_cloth_contacts(const ClothSurfaces& surfaces, const std::vector<std::int64_t>& slot_of_id, bool enabled,
+                           SystemDesc& desc);
+
 // Grid vertex index of (r, c).
 inline std::int64_t grid_vertex(const Cloth& cloth, std::int64_t r, std::int64_t c) { return r * cloth.cols + c; }
 

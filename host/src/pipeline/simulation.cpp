@@ -69,6 +69,10 @@ std::vector<std::string> Simulation::stage_list() const {
       stages.push_back(fmt::format("contacts: dem (in every force evaluation), stiffness {:g} N/m, damping {:g} N·s/m, "
                                    "friction {:g}",
                                    c.stiffness, c.damping, c.friction));
+    if (c.cloth_count() > 0)
+      stages.push_back(fmt::format("cloth contacts: {} cloth vertices (radius: half the thickness) against the free "
+                                   "particles, by the same model, through a grid over the vertices in the same keys",
+                                   c.cloth_count()));
   }
   if (!impl_->layout.desc.self_slots.empty())
     stages.push_back(fmt::format("self-collision: {} cloth vertices, vertex–vertex within the thickness through their own "

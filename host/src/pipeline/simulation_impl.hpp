@@ -86,6 +86,7 @@ struct Simulation::Impl {
       // with contacts spring ends come first (system_builder.hpp).
       attach_cloth_aerodynamics(cloth, layout.slot_of_id, layout.desc);
       attach_cloth_self_collision(cloth, layout.slot_of_id, layout.desc);
+      attach_cloth_contacts(cloth, layout.slot_of_id, scene.contacts.cloth, layout.desc);
     }
     refuse_unsupported_features();
     backend->initialize(layout.desc);

@@ -49,7 +49,9 @@ void setup_contacts(const Scene& scene, SystemLayout& out) {
     throw SceneError(fmt::format("contacts.cell_size: must be at least the largest particle diameter {:g}, got {:g}",
                                  diameter, *cs.cell_size));
   c.cell_size = cs.cell_size ? *cs.cell_size : (diameter > 0.0 ? diameter * 1.001 : 1.0);
-  const std::int64_t m = std::max<std::int64_t>(1, out.capacity - out.sortable_begin);
+  // Keyed slots: the sortable range, and with "cloth" the spring ends below it too (the
+  // cloth vertices get keys in the same table: attach_cloth_contacts).
+  const std::int64_t m = std::max<std::int64_t>(1, cs.cloth ? out.capacity : out.capacity - out.sortable_begin);
   c.hash_table_size = next_pow2(2 * m);
   const double pad = 2.0 * c.cell_size;
   for (int a = 0; a < 3; ++a) c.grid_origin[a] = out.box_min[a] - pad;

@@ -171,8 +171,11 @@ class CudaBackend final : public Backend {
     cur_ = 0;
     sort_temp_bytes_ = 0;
     for (auto* b : {&keys_buf_[0], &keys_buf_[1], &index_buf_[0], &index_buf_[1], &cells_, &tmp_cells_, &start_, &end_,
-                    &tmp_state_, &tmp_radius_, &tmp_ids_, &counts_, &approach_, &old_state_, &sort_temp_})
+                    &tmp_state_, &tmp_radius_, &tmp_ids_, &counts_, &approach_, &old_state_, &sort_temp_,
+                    &ckeys_[0], &ckeys_[1], &cindex_[0], &cindex_[1], &ccells_, &cstart_, &cend_, &ccount_,
+                    &capproach_})
       *b = DeviceBuffer();
+    ccur_ = 0;
     sys_.mode = c_.mode;
     for (int a = 0; a < 3; ++a) sys_.dims[a] = c_.dims[a], sys_.origin[a] = c_.origin[a];
     sys_.mask = c_.mask;
@@ -188,6 +191,11 @@ class CudaBackend final : public Backend {
       counts_ = DeviceBuffer(nullptr, m1 * sizeof(std::int32_t), "contact counts");
       approach_ = DeviceBuffer(nullptr, m1 * sizeof(std::int32_t), "approaching contact counts");
       old_state_ = DeviceBuffer(nullptr, bytes_of(std::max<std::int64_t>(1, 2 * sys_.n)), "contact sweep state");
+      const auto cm = static_cast<std::size_t>(c_.cm);  // cloth against free particles (0: none)
+      if (cm > 0) {
+        ccount_ = DeviceBuffer(nullptr, cm * sizeof(std::int32_t), "cloth contact counts");
+        capproach_ = DeviceBuffer(nullptr, cm * sizeof(std::int32_t), "cloth approaching contact counts");
+      }
       if (c_.mode != kBrute) {
         for (int q = 0; q < 2; ++q) {
           keys_buf_[q] = DeviceBuffer(nullptr, m1 * sizeof(std::uint32_t), "cell keys");
@@ -203,7 +211,16 @@ class CudaBackend final : public Backend {
         tmp_state_ = DeviceBuffer(nullptr, bytes_of(2 * static_cast<std::int64_t>(n1)), "reorder state");
         tmp_radius_ = DeviceBuffer(nullptr, n1 * k_.real_size, "reorder radii");
         tmp_ids_ = DeviceBuffer(nullptr, n1 * sizeof(std::int64_t), "reorder ids");
-        check(cuda::sort_pairs_temp_bytes(static_cast<std::int64_t>(m1), c_.end_bit, &sort_temp_bytes_),
+        if (cm > 0) {  // the cloth vertices' grid
+          for (int q = 0; q < 2; ++q) {
+            ckeys_[q] = DeviceBuffer(nullptr, cm * sizeof(std::uint32_t), "cloth cell keys");
+            cindex_[q] = DeviceBuffer(nullptr, cm * sizeof(std::int32_t), "cloth cell key indices");
+          }
+          ccells_ = DeviceBuffer(nullptr, cm * 4 * sizeof(std::int32_t), "cloth cell coordinates");
+          cstart_ = DeviceBuffer(nullptr, kc * sizeof(std::int32_t), "cloth cell starts");
+          cend_ = DeviceBuffer(nullptr, kc * sizeof(std::int32_t), "cloth cell ends");
+        }
+        check(cuda::sort_pairs_temp_bytes(static_cast<std::int64_t>(std::max(m1, cm)), c_.end_bit, &sort_temp_bytes_),
               "cub::DeviceRadixSort::SortPairs (scratch size)");
         sort_temp_ = DeviceBuffer(nullptr, std::max<std::size_t>(1, sort_temp_bytes_), "radix sort scratch");
       }
@@ -211,6 +228,12 @@ class CudaBackend final : public Backend {
     sys_.cells = static_cast<std::int32_t*>(grid_ptr(cells_));
     sys_.cell_start = static_cast<std::int32_t*>(grid_ptr(start_));
     sys_.cell_end = static_cast<std::int32_t*>(grid_ptr(end_));
+    sys_.cb = c_.cb;
+    sys_.cm = c_.cm;
+    sys_.cloth_cells = static_cast<std::int32_t*>(grid_ptr(ccells_));
+    sys_.cloth_start = static_cast<std::int32_t*>(grid_ptr(cstart_));
+    sys_.cloth_end = static_cast<std::int32_t*>(grid_ptr(cend_));
+    sys_.cloth_index = static_cast<const std::int32_t*>(grid_ptr(cindex_[0]));
     init_self_collision(desc);
   }
 
@@ -297,6 +320,7 @@ class CudaBackend final : public Backend {
     ensure_size(d, s.count);
     if (sys_.dem) require_grid("derivative (dem contacts)");
     if (sys_.n > 0) check(k_.derivative(sys_, s.buf.ptr, d.buf.ptr), "derivative kernel");
+    if (sys_.dem) check(k_.cross_dem_add(sys_, s.buf.ptr, d.buf.ptr, sys_.n, 1, 0.0), "cross_dem_add kernel");
   }
 
   void collide(const DeviceVector& before, DeviceVector& after, double dt) override {
@@ -353,6 +377,7 @@ class CudaBackend final : public Backend {
     ensure_size(o, sys_.n);
     if (sys_.dem) require_grid("implicit_rhs (dem contacts)");
     if (sys_.n > 0) check(k_.implicit_rhs(sys_, s.buf.ptr, h, o.buf.ptr), "implicit_rhs kernel");
+    if (sys_.dem) check(k_.cross_dem_add(sys_, s.buf.ptr, o.buf.ptr, 0, 0, h), "cross_dem_add kernel");  // explicit
   }
 
   void implicit_precondition(const DeviceVector& state, double h, const DeviceVector& in,
@@ -396,6 +421,8 @@ class CudaBackend final : public Backend {
     cur_ = 0;
     keys_done_ = true;
     check(k_.grid_keys(sys_, s.buf.ptr, keys(cur_), index(cur_)), "grid_keys kernel");
+    ccur_ = 0;
+    if (c_.cm > 0) check(k_.cloth_grid_keys(sys_, s.buf.ptr, ckey(0), cindex(0)), "cloth_grid_keys kernel");
   }
 
   void grid_sort() override {
@@ -405,6 +432,13 @@ class CudaBackend final : public Backend {
     std::int32_t* v[2] = {index(0), index(1)};
     check(cuda::sort_pairs(stream_, sort_temp_.ptr, sort_temp_bytes_, k, v, &cur_, c_.m, c_.end_bit),
           "cub::DeviceRadixSort::SortPairs");
+    if (c_.cm > 0) {
+      std::uint32_t* ck[2] = {ckey(0), ckey(1)};
+      std::int32_t* cv[2] = {cindex(0), cindex(1)};
+      check(cuda::sort_pairs(stream_, sort_temp_.ptr, sort_temp_bytes_, ck, cv, &ccur_, c_.cm, c_.end_bit),
+            "cub::DeviceRadixSort::SortPairs (cloth)");
+      sys_.cloth_index = cindex(ccur_);
+    }
   }
 
   void grid_cells() override {
@@ -414,6 +448,11 @@ class CudaBackend final : public Backend {
     check(cudaMemsetAsync(start_.ptr, 0, bytes, stream_), "cudaMemsetAsync (cell starts)");
     check(cudaMemsetAsync(end_.ptr, 0, bytes, stream_), "cudaMemsetAsync (cell ends)");
     if (keys_done_) check(k_.grid_cells(sys_, keys(cur_)), "grid_cells kernel");
+    if (c_.cm > 0) {
+      check(cudaMemsetAsync(cstart_.ptr, 0, bytes, stream_), "cudaMemsetAsync (cloth cell starts)");
+      check(cudaMemsetAsync(cend_.ptr, 0, bytes, stream_), "cudaMemsetAsync (cloth cell ends)");
+      if (keys_done_) check(k_.cloth_grid_cells(sys_, ckey(ccur_)), "cloth_grid_cells kernel");
+    }
     built_ = true;
   }
 
@@ -449,21 +488,27 @@ class CudaBackend final : public Backend {
     check(k_.count_sum_partial(stream_, c_.m, counts, groups, static_cast<long long*>(partial_.ptr)), "count_sum kernel");
     std::int64_t total = 0;
     for (long long v : read_partials<long long>(groups)) total += v;
-    if (id_pairs && total > 0) {
-      std::vector<std::int32_t> per(static_cast<std::size_t>(c_.m));
-      check(cudaMemcpy(per.data(), counts, per.size() * sizeof(std::int32_t), cudaMemcpyDeviceToHost),
-            "cudaMemcpy (contact counts)");
-      std::vector<std::int64_t> offsets(per.size());
-      std::int64_t run = 0;
-      for (std::size_t k = 0; k < per.size(); ++k) offsets[k] = run, run += per[k];
-      DeviceBuffer off(offsets.data(), offsets.size() * sizeof(std::int64_t), "contact pair offsets");
-      DeviceBuffer out(nullptr, static_cast<std::size_t>(total) * 2 * sizeof(std::int32_t), "contact pairs");
-      check(k_.contact_pairs(sys_, s.buf.ptr, static_cast<const std::int64_t*>(off.ptr),
-                             static_cast<std::int32_t*>(out.ptr)),
-            "contact_pairs kernel");
-      std::vector<std::int32_t> pairs(static_cast<std::size_t>(total) * 2);
-      check(cudaMemcpy(pairs.data(), out.ptr, pairs.size() * sizeof(std::int32_t), cudaMemcpyDeviceToHost),
-            "cudaMemcpy (contact pairs)");
+    std::vector<std::int32_t> pairs;
+    if (id_pairs && total > 0)
+      read_pairs(counts, c_.m, total, pairs, [&](const std::int64_t* off, std::int32_t* out) {
+        check(k_.contact_pairs(sys_, s.buf.ptr, off, out), "contact_pairs kernel");
+      });
+    if (c_.cm > 0) {  // cloth-particle pairs, each once from its cloth vertex
+      std::int32_t* cc = static_cast<std::int32_t*>(ccount_.ptr);
+      check(k_.cross_counts(sys_, s.buf.ptr, 0, 0, cc, static_cast<std::int32_t*>(capproach_.ptr)),
+            "cross_counts kernel");
+      const std::int64_t cgroups = devpack::reduce_groups(c_.cm, devpack::kReduceWg);
+      check(k_.count_sum_partial(stream_, c_.cm, cc, cgroups, static_cast<long long*>(partial_.ptr)),
+            "count_sum kernel");
+      std::int64_t cross = 0;
+      for (long long v : read_partials<long long>(cgroups)) cross += v;
+      total += cross;
+      if (id_pairs && cross > 0)
+        read_pairs(cc, c_.cm, cross, pairs, [&](const std::int64_t* off, std::int32_t* out) {
+          check(k_.cross_pairs(sys_, s.buf.ptr, off, out), "cross_pairs kernel");
+        });
+    }
+    if (id_pairs && !pairs.empty()) {
       std::vector<std::int64_t> ids;
       download_ids(ids);
       slot_pairs_to_sorted_id_pairs(pairs, ids, *id_pairs);
@@ -482,7 +527,17 @@ class CudaBackend final : public Backend {
       check(cudaMemcpyAsync(old_state_.ptr, s.buf.ptr, bytes_of(2 * sys_.n), cudaMemcpyDeviceToDevice, stream_),
             "cudaMemcpyAsync (contact sweep)");
       check(k_.impulse_counts(sys_, old_state_.ptr, counts, approach), "impulse_counts kernel");
+      std::int32_t* cc = static_cast<std::int32_t*>(ccount_.ptr);
+      std::int32_t* ca = static_cast<std::int32_t*>(capproach_.ptr);
+      if (c_.cm > 0) {  // the counts of both sides include the cloth-particle contacts
+        check(k_.cross_counts(sys_, old_state_.ptr, 0, 0, cc, ca), "cross_counts kernel");
+        check(k_.cross_counts(sys_, old_state_.ptr, 1, 1, counts, approach), "cross_counts kernel");
+      }
       check(k_.impulse_sweep(sys_, old_state_.ptr, s.buf.ptr, counts, approach), "impulse_sweep kernel");
+      if (c_.cm > 0) {
+        check(k_.cross_impulse(sys_, old_state_.ptr, s.buf.ptr, 0, cc, ca, counts, approach), "cross_impulse kernel");
+        check(k_.cross_impulse(sys_, old_state_.ptr, s.buf.ptr, 1, counts, approach, cc, ca), "cross_impulse kernel");
+      }
     }
   }
 
@@ -566,6 +621,28 @@ class CudaBackend final : public Backend {
       throw Error(ExitCode::Failure, std::string("cuda: ") + op + ": no grid yet (call broad_phase first)");
   }
   void* grid_ptr(const DeviceBuffer& b) const { return b.ptr ? b.ptr : dummy_.ptr; }
+  std::uint32_t* ckey(int q) { return static_cast<std::uint32_t*>(ckeys_[q].ptr); }
+  std::int32_t* cindex(int q) { return static_cast<std::int32_t*>(cindex_[q].ptr); }
+  // Appends the slot pairs a pairs kernel writes (one gather per own position, from the
+  // per-position counts on the device) to `pairs`.
+  template <typename WritePairs>
+  void read_pairs(const std::int32_t* counts, std::int64_t m, std::int64_t total, std::vector<std::int32_t>& pairs,
+                  WritePairs write) {
+    std::vector<std::int32_t> per(static_cast<std::size_t>(m));
+    check(cudaMemcpy(per.data(), counts, per.size() * sizeof(std::int32_t), cudaMemcpyDeviceToHost),
+          "cudaMemcpy (contact counts)");
+    std::vector<std::int64_t> offsets(per.size());
+    std::int64_t run = 0;
+    for (std::size_t k = 0; k < per.size(); ++k) offsets[k] = run, run += per[k];
+    DeviceBuffer off(offsets.data(), offsets.size() * sizeof(std::int64_t), "contact pair offsets");
+    DeviceBuffer out(nullptr, static_cast<std::size_t>(total) * 2 * sizeof(std::int32_t), "contact pairs");
+    write(static_cast<const std::int64_t*>(off.ptr), static_cast<std::int32_t*>(out.ptr));
+    const std::size_t at = pairs.size();
+    pairs.resize(at + static_cast<std::size_t>(total) * 2);
+    check(cudaMemcpy(pairs.data() + at, out.ptr, static_cast<std::size_t>(total) * 2 * sizeof(std::int32_t),
+                     cudaMemcpyDeviceToHost),
+          "cudaMemcpy (contact pairs)");
+  }
   std::uint32_t* keys(int q) { return static_cast<std::uint32_t*>(keys_buf_[q].ptr); }
   std::int32_t* index(int q) { return static_cast<std::int32_t*>(index_buf_[q].ptr); }
 
@@ -634,6 +711,10 @@ class CudaBackend final : public Backend {
   std::size_t sc_sort_temp_bytes_ = 0;
   DeviceBuffer sc_slots_, sc_radius_, sc_excl_offsets_, sc_excl_, sc_old_, sc_keys_[2], sc_index_[2], sc_cells_,
       sc_start_, sc_end_, sc_counts_, sc_approach_, sc_sort_temp_;
+  // Cloth against free particles (c_.cm > 0): the cloth vertices' grid (ckeys_[ccur_]
+  // current), per cloth vertex its impulse-sweep counts.
+  int ccur_ = 0;
+  DeviceBuffer ckeys_[2], cindex_[2], ccells_, cstart_, cend_, ccount_, capproach_;
 };
 
 }  // namespace

@@ -240,6 +240,10 @@ enum Kernel {
   kSelfKeys,
   kSelfCounts,
   kSelfSweep,
+  kCrossCounts,
+  kCrossPairs,
+  kCrossDemAdd,
+  kCrossImpulse,
   kKernelCount
 };
 const char* const kKernelNames[kKernelCount] = {
@@ -248,7 +252,8 @@ const char* const kKernelNames[kKernelCount] = {
     "dr_implicit_matvec", "dr_implicit_rhs", "dr_implicit_precondition", "dr_implicit_update", "dr_kick_drift",
     "dr_kill_ids", "dr_grid_keys", "dr_grid_cells", "dr_reorder_gather", "dr_reorder_scatter",
     "dr_contact_count", "dr_count_sum_partial", "dr_contact_pairs", "dr_impulse_sweep", "dr_impulse_counts",
-    "dr_rs_histogram", "dr_rs_scan", "dr_rs_scatter", "dr_self_keys", "dr_self_counts", "dr_self_sweep"};
+    "dr_rs_histogram", "dr_rs_scan", "dr_rs_scatter", "dr_self_keys", "dr_self_counts", "dr_self_sweep",
+    "dr_cross_counts", "dr_cross_pairs", "dr_cross_dem_add", "dr_cross_impulse"};
 
 // The radix sort's launch shape (kernels/opencl/radix_sort.cl).
 constexpr int kRsWg = 128;                  // DR_RS_WG
@@ -329,6 +334,10 @@ class OpenClBackend final : public Backend {
       counts_ = make_buffer(nullptr, m1 * sizeof(cl_int), "contact counts");
       approach_ = make_buffer(nullptr, m1 * sizeof(cl_int), "approaching contact counts");
       old_state_ = make_buffer(nullptr, bytes_of(std::max<std::int64_t>(1, 2 * n_)), "contact sweep state");
+      if (c_.cm > 0) {
+        ccount_ = make_buffer(nullptr, static_cast<std::size_t>(c_.cm) * sizeof(cl_int), "cloth contact counts");
+        capproach_ = make_buffer(nullptr, static_cast<std::size_t>(c_.cm) * sizeof(cl_int), "cloth approaching counts");
+      }
       if (c_.mode != kBrute) {
         for (int q = 0; q < 2; ++q) {
           keys_[q] = make_buffer(nullptr, m1 * sizeof(cl_uint), "cell keys");
@@ -342,7 +351,19 @@ class OpenClBackend final : public Backend {
         tmp_state_ = make_buffer(nullptr, bytes_of(2 * static_cast<std::int64_t>(m1)), "reorder state");
         tmp_radius_ = make_buffer(nullptr, m1 * real_size_, "reorder radii");
         tmp_ids_ = make_buffer(nullptr, m1 * sizeof(cl_long), "reorder ids");
-        hist_ = make_buffer(nullptr, radix_hist_bytes(m1), "radix sort histogram");
+        if (c_.cm > 0) {  // the cloth vertices' grid (dr_cloth_contacts.h)
+          const auto cm = static_cast<std::size_t>(c_.cm);
+          for (int q = 0; q < 2; ++q) {
+            ckeys_[q] = make_buffer(nullptr, cm * sizeof(cl_uint), "cloth cell keys");
+            cindex_[q] = make_buffer(nullptr, cm * sizeof(cl_int), "cloth cell key indices");
+          }
+          ccells_ = make_buffer(nullptr, cm * 4 * sizeof(cl_int), "cloth cell coordinates");
+          cstart_ = make_buffer(nullptr, kc * sizeof(cl_int), "cloth cell starts");
+          cend_ = make_buffer(nullptr, kc * sizeof(cl_int), "cloth cell ends");
+        }
+        // One histogram for both sorts (the particles' and the cloth vertices').
+        hist_ = make_buffer(nullptr, radix_hist_bytes(std::max(m1, static_cast<std::size_t>(c_.cm))),
+                            "radix sort histogram");
       }
     }
     init_self_collision(desc);
@@ -444,6 +465,7 @@ class OpenClBackend final : public Backend {
     if (n_ == 0) return;
     const ForceArgs f = force_args("derivative (dem contacts)");
     launch(kDerivative, n_, n_, s.mem, d.mem, gravity_arg(), RealArg{drag_}, offsets_, other_, params_, f);
+    if (f.dem) cross_dem_add(s.mem, d.mem, n_, 1, 0.0);
   }
 
   void collide(const DeviceVector& before, DeviceVector& after, double dt) override {
@@ -513,6 +535,7 @@ class OpenClBackend final : public Backend {
     const ForceArgs f = force_args("implicit_rhs (dem contacts)");
     launch(kImplicitRhs, n_, n_, s.mem, RealArg{h}, gravity_arg(), RealArg{drag_}, o.mem, offsets_, other_, params_,
            f);
+    if (f.dem) cross_dem_add(s.mem, o.mem, 0, 0, h);  // explicit, as the particle-particle contacts
   }
 
   void implicit_precondition(const DeviceVector& state, double h, const DeviceVector& in,
@@ -564,12 +587,18 @@ class OpenClBackend final : public Backend {
     launch(kGridKeys, c_.m, n_, s.mem, grid_args(),
            Real4Arg{c_.origin[0], c_.origin[1], c_.origin[2], 0.0}, RealArg{inv_cell_}, sentinel(), keys_[cur_],
            index_[cur_], cells_);
+    ccur_ = 0;
+    if (c_.cm > 0)  // the cloth grid: the same kernel over the cloth range
+      launch(kGridKeys, c_.cm, n_, s.mem, grid_args(c_.cb, c_.cm),
+             Real4Arg{c_.origin[0], c_.origin[1], c_.origin[2], 0.0}, RealArg{inv_cell_}, sentinel(), ckeys_[0],
+             cindex_[0], ccells_);
   }
 
   void grid_sort() override {
     require_contacts("grid_sort");
     if (c_.mode == kBrute || c_.m == 0 || !keys_done_) return;
     radix_sort(keys_, index_, cur_, c_.m, c_.end_bit, hist_);
+    if (c_.cm > 0) radix_sort(ckeys_, cindex_, ccur_, c_.cm, c_.end_bit, hist_);  // the cloth grid
   }
 
   // Zeroes the start/end of `key_count` keys, then fills those of the m sorted keys.
@@ -587,6 +616,7 @@ class OpenClBackend final : public Backend {
     require_contacts("grid_cells");
     if (c_.mode == kBrute) return;
     cell_ranges(keys_[cur_], keys_done_ ? c_.m : 0, c_.key_count, start_, end_);
+    if (c_.cm > 0) cell_ranges(ckeys_[ccur_], keys_done_ ? c_.cm : 0, c_.key_count, cstart_, cend_);
     built_ = true;
   }
 
@@ -616,26 +646,30 @@ class OpenClBackend final : public Backend {
           "clEnqueueReadBuffer (contact count)");
     std::int64_t total = 0;
     for (cl_long v : part) total += v;
-    if (id_pairs && total > 0) {
-      std::vector<cl_int> per(static_cast<std::size_t>(c_.m));
-      check(clEnqueueReadBuffer(queue_, counts_, CL_TRUE, 0, per.size() * sizeof(cl_int), per.data(), 0, nullptr,
-                                nullptr),
-            "clEnqueueReadBuffer (contact counts)");
-      std::vector<std::int64_t> offsets(per.size());
-      std::int64_t run = 0;
-      for (std::size_t k = 0; k < per.size(); ++k) offsets[k] = run, run += per[k];
-      cl_mem off = make_buffer(offsets.data(), offsets.size() * sizeof(std::int64_t), "contact pair offsets");
-      cl_mem out = make_buffer(nullptr, static_cast<std::size_t>(total) * 2 * sizeof(cl_int), "contact pairs");
-      struct Release {
-        cl_mem a, b;
-        ~Release() { clReleaseMemObject(a), clReleaseMemObject(b); }
-      } release{off, out};
-      launch(kContactPairs, c_.m, n_, s.mem, radius_, grid_buf(cells_), grid_buf(start_), grid_buf(end_),
-             grid_args(), off, out);
-      std::vector<cl_int> pairs(static_cast<std::size_t>(total) * 2);
-      check(clEnqueueReadBuffer(queue_, out, CL_TRUE, 0, pairs.size() * sizeof(cl_int), pairs.data(), 0, nullptr,
-                                nullptr),
-            "clEnqueueReadBuffer (contact pairs)");
+    std::vector<cl_int> pairs;
+    if (id_pairs && total > 0)
+      read_pairs(counts_, c_.m, total, pairs, [&](cl_mem off, cl_mem out) {
+        launch(kContactPairs, c_.m, n_, s.mem, radius_, grid_buf(cells_), grid_buf(start_), grid_buf(end_),
+               grid_args(), off, out);
+      });
+    if (c_.cm > 0) {  // cloth-particle pairs, each once from its cloth vertex
+      launch(kCrossCounts, c_.cm, n_, s.mem, radius_, grid_args(), cross_args(0), static_cast<cl_int>(0), ccount_,
+             capproach_);
+      const std::int64_t cgroups = devpack::reduce_groups(c_.cm, reduce_wg_);
+      launch_groups(kCountSumPartial, cgroups, c_.cm, ccount_, partial_);
+      std::vector<cl_long> cpart(static_cast<std::size_t>(cgroups));
+      check(clEnqueueReadBuffer(queue_, partial_, CL_TRUE, 0, cpart.size() * sizeof(cl_long), cpart.data(), 0,
+                                nullptr, nullptr),
+            "clEnqueueReadBuffer (cloth contact count)");
+      std::int64_t cross = 0;
+      for (cl_long v : cpart) cross += v;
+      total += cross;
+      if (id_pairs && cross > 0)
+        read_pairs(ccount_, c_.cm, cross, pairs, [&](cl_mem off, cl_mem out) {
+          launch(kCrossPairs, c_.cm, n_, s.mem, radius_, grid_args(), cross_args(0), off, out);
+        });
+    }
+    if (id_pairs && !pairs.empty()) {
       std::vector<std::int64_t> ids;
       download_ids(ids);
       slot_pairs_to_sorted_id_pairs(pairs, ids, *id_pairs);
@@ -654,8 +688,20 @@ class OpenClBackend final : public Backend {
             "clEnqueueCopyBuffer (contact sweep)");
       launch(kImpulseCounts, c_.m, n_, old_state_, radius_, grid_buf(cells_), grid_buf(start_), grid_buf(end_),
              grid_args(), counts_, approach_);
+      if (c_.cm > 0) {  // the counts of both sides include the cloth-particle contacts
+        launch(kCrossCounts, c_.cm, n_, old_state_, radius_, grid_args(), cross_args(0), static_cast<cl_int>(0),
+               ccount_, capproach_);
+        launch(kCrossCounts, c_.m, n_, old_state_, radius_, grid_args(), cross_args(1), static_cast<cl_int>(1),
+               counts_, approach_);
+      }
       launch(kImpulseSweep, c_.m, n_, old_state_, s.mem, radius_, grid_buf(cells_), grid_buf(start_), grid_buf(end_),
              counts_, approach_, grid_args(), param);
+      if (c_.cm > 0) {
+        launch(kCrossImpulse, c_.cm, n_, old_state_, s.mem, radius_, grid_args(), cross_args(0), ccount_, capproach_,
+               counts_, approach_, param);
+        launch(kCrossImpulse, c_.m, n_, old_state_, s.mem, radius_, grid_args(), cross_args(1), counts_, approach_,
+               ccount_, capproach_, param);
+      }
     }
   }
 
@@ -744,8 +790,53 @@ class OpenClBackend final : public Backend {
     cl_mem radius, cells, start, end;
     Real4Arg contact_param;
   };
-  GridArgs grid_args() const {
-    return {static_cast<cl_int>(c_.mode), c_.dims[0], c_.dims[1], c_.dims[2], UIntArg{c_.mask}, c_.b, c_.m};
+  GridArgs grid_args() const { return grid_args(c_.b, c_.m); }
+  GridArgs grid_args(std::int64_t b, std::int64_t m) const {
+    return {static_cast<cl_int>(c_.mode), c_.dims[0], c_.dims[1], c_.dims[2], UIntArg{c_.mask}, b, m};
+  }
+  // DR_CROSS_ARGS of kernels.cl: side 0 = cloth vertices gather over particles, 1 = the
+  // reverse.
+  struct CrossArgs {
+    cl_int side;
+    std::int64_t cb, cm;
+    cl_mem own_cells, other_start, other_end, other_index;
+  };
+  CrossArgs cross_args(int side) const {
+    if (side == 0)
+      return {0, c_.cb, c_.cm, grid_buf(ccells_), grid_buf(start_), grid_buf(end_), dummy_};
+    return {1, c_.cb, c_.cm, grid_buf(cells_), grid_buf(cstart_), grid_buf(cend_), grid_buf(cindex_[ccur_])};
+  }
+  // DEM cloth-particle forces of both sides added to out (dr_cross_dem_add_entry).
+  void cross_dem_add(cl_mem state, cl_mem out, std::int64_t off, int times_w, double h) {
+    if (c_.cm == 0) return;
+    const Real4Arg cp{c_.param[0], c_.param[1], c_.param[2], 0.0};
+    launch(kCrossDemAdd, c_.cm, n_, state, out, off, static_cast<cl_int>(times_w), RealArg{h}, radius_, grid_args(),
+           cross_args(0), cp);
+    launch(kCrossDemAdd, c_.m, n_, state, out, off, static_cast<cl_int>(times_w), RealArg{h}, radius_, grid_args(),
+           cross_args(1), cp);
+  }
+  // Appends the slot pairs a pairs kernel writes (one gather per own position, from
+  // per-position counts) to `pairs`.
+  template <typename WritePairs>
+  void read_pairs(cl_mem counts, std::int64_t m, std::int64_t total, std::vector<cl_int>& pairs, WritePairs write) {
+    std::vector<cl_int> per(static_cast<std::size_t>(m));
+    check(clEnqueueReadBuffer(queue_, counts, CL_TRUE, 0, per.size() * sizeof(cl_int), per.data(), 0, nullptr, nullptr),
+          "clEnqueueReadBuffer (contact counts)");
+    std::vector<std::int64_t> offsets(per.size());
+    std::int64_t run = 0;
+    for (std::size_t k = 0; k < per.size(); ++k) offsets[k] = run, run += per[k];
+    cl_mem off = make_buffer(offsets.data(), offsets.size() * sizeof(std::int64_t), "contact pair offsets");
+    cl_mem out = make_buffer(nullptr, static_cast<std::size_t>(total) * 2 * sizeof(cl_int), "contact pairs");
+    struct Release {
+      cl_mem a, b;
+      ~Release() { clReleaseMemObject(a), clReleaseMemObject(b); }
+    } release{off, out};
+    write(off, out);
+    const std::size_t at = pairs.size();
+    pairs.resize(at + static_cast<std::size_t>(total) * 2);
+    check(clEnqueueReadBuffer(queue_, out, CL_TRUE, 0, static_cast<std::size_t>(total) * 2 * sizeof(cl_int),
+                              pairs.data() + at, 0, nullptr, nullptr),
+          "clEnqueueReadBuffer (contact pairs)");
   }
   UIntArg sentinel() const { return UIntArg{static_cast<std::uint32_t>(c_.key_count)}; }
   cl_mem grid_buf(cl_mem m) const { return m ? m : dummy_; }
@@ -771,7 +862,9 @@ class OpenClBackend final : public Backend {
                       &keys_[1], &index_[0], &index_[1], &cells_, &tmp_cells_, &start_, &end_, &tmp_state_,
                       &tmp_radius_, &tmp_ids_, &counts_, &approach_, &old_state_, &hist_, &sc_slots_, &sc_radius_,
                       &sc_excl_offsets_, &sc_excl_, &sc_old_, &sc_keys_[0], &sc_keys_[1], &sc_index_[0],
-                      &sc_index_[1], &sc_cells_, &sc_start_, &sc_end_, &sc_counts_, &sc_approach_, &sc_hist_})
+                      &sc_index_[1], &sc_cells_, &sc_start_, &sc_end_, &sc_counts_, &sc_approach_, &sc_hist_,
+                      &ckeys_[0], &ckeys_[1], &cindex_[0], &cindex_[1], &ccells_, &cstart_, &cend_, &ccount_,
+                      &capproach_})
       if (*m) clReleaseMemObject(*m), *m = nullptr;
   }
 
@@ -959,6 +1052,10 @@ class OpenClBackend final : public Backend {
     put(k, i, g.mode), put(k, i, g.dx), put(k, i, g.dy), put(k, i, g.dz), put(k, i, g.mask), put(k, i, g.b);
     put(k, i, g.m);
   }
+  void put(cl_kernel k, cl_uint& i, const CrossArgs& x) {
+    put(k, i, x.side), put(k, i, x.cb), put(k, i, x.cm), put(k, i, x.own_cells), put(k, i, x.other_start);
+    put(k, i, x.other_end), put(k, i, x.other_index);
+  }
   void put(cl_kernel k, cl_uint& i, const ForceArgs& f) {
     put(k, i, f.has_tris), put(k, i, f.tri_offsets), put(k, i, f.vertex_tris), put(k, i, f.tri_v);
     put(k, i, f.tri_param), put(k, i, f.dem), put(k, i, f.grid), put(k, i, f.radius), put(k, i, f.cells);
@@ -1029,6 +1126,11 @@ class OpenClBackend final : public Backend {
   cl_mem sc_keys_[2] = {nullptr, nullptr}, sc_index_[2] = {nullptr, nullptr};
   cl_mem sc_cells_ = nullptr, sc_start_ = nullptr, sc_end_ = nullptr, sc_counts_ = nullptr, sc_approach_ = nullptr,
          sc_hist_ = nullptr;
+  // Cloth against free particles (c_.cm > 0): the cloth vertices' grid (ckeys_[ccur_]
+  // current), and per cloth vertex its contact counts of the impulse sweep.
+  int ccur_ = 0;
+  cl_mem ckeys_[2] = {nullptr, nullptr}, cindex_[2] = {nullptr, nullptr};
+  cl_mem ccells_ = nullptr, cstart_ = nullptr, cend_ = nullptr, ccount_ = nullptr, capproach_ = nullptr;
 };
 
 }  // namespace
