@@ -8,7 +8,7 @@ build="${1:-build}"
 out=.device-carry
 rm -rf "$out"
 mkdir -p "$out/bin" "$out/lib"
-for b in drape tests/drape_tests bench/drape_bench; do
+for b in drape tests/drape_tests tests/drape_long_tests bench/drape_bench; do
   [ -x "$build/$b" ] && cp "$build/$b" "$out/bin/"
 done
 cp -L "$build"/libdrape.so* "$out/lib/" 2>/dev/null || true
