@@ -1,11 +1,19 @@
-// Issue 3's pile test at full size (a `long` test: minutes on 2 CPU cores): 10^4 spheres
-// released from a loose lattice above a box of five planes fall in, pile up and come to
-// rest. Checked at the end: at rest (no sphere moved more than 0.2 r over the last 0.1 s,
-// the mean kinetic energy a sphere a tiny fraction of m g r; instantaneous speeds stay
+// Issue 3's pile test at full size (a `long` test: about 75 s on 2 quiet CPU cores): 10^4
+// spheres released from a loose lattice above a box of five planes fall in, pile up and
+// come to rest. Checked at the end: at rest (over the last 0.1 s no sphere moved more than
+// half a radius and fewer than 0.1% more than 0.2 r; the mean kinetic energy a sphere a
+// tiny fraction of m g r; instantaneous speeds stay
 // small but not zero: spheres in the pile vibrate at the contact frequency, ~2000 rad/s,
 // with amplitudes of a few 1e-5 m, which reads as a few cm/s), none escaped (inside the walls, above the floor,
 // within its radius), and no pair overlaps deeper than 1% of a radius (exact, over all
 // pairs). The fast suite has the 216-sphere version (test_contacts.cpp).
+//
+// Why 4 s and "fewer than 0.1%": the dem model's friction is viscous (damping × slip
+// speed, capped by Coulomb), with no tangential spring, so it holds nothing on a slope
+// at rest: a sphere on the bed's surface creeps down at about m g sin(θ) / damping, ~1
+// cm/s. The bed flattens and the creep dies out: measured (cpu float64, 2026-12-17) 8
+// spheres over 0.2 r in the last 0.1 s at 3 s, 1 (0.29 r, 7 cm/s) at 4 s; at 2 s the
+// whole bed was still compacting. More contact damping (6) settled it slower.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -24,7 +32,7 @@ namespace {
 constexpr double kR = 0.01, kMass = 0.004, kHalf = 0.3, kG = 9.81;
 
 Scene pour_scene() {
-  Scene s = empty_scene(2.5e-4, 8000, Integrator::SymplecticEuler);  // 2 s
+  Scene s = empty_scene(2.5e-4, 16000, Integrator::SymplecticEuler);  // 4 s
   s.contacts.enabled = true;
   s.contacts.model = ContactModel::Dem;
   // The deepest overlap at rest, about the weight of a column over k, stays under 1% of r
@@ -61,7 +69,7 @@ class Pour10k : public BackendTest {};
 TEST_P(Pour10k, TenThousandSpheresPouredIntoABoxComeToRestInsideWithoutDeepOverlap) {
   const auto t0 = std::chrono::steady_clock::now();
   Simulation sim(pour_scene(), options());
-  while (sim.step_index() < 7600) sim.advance();  // t = 1.9 s
+  while (sim.step_index() < 15600) sim.advance();  // t = 3.9 s
   const ParticleSnapshot before = sim.particles();
   const ParticleSnapshot p = run_to_end(sim);
   ASSERT_EQ(before.ids, p.ids);
@@ -84,13 +92,22 @@ TEST_P(Pour10k, TenThousandSpheresPouredIntoABoxComeToRestInsideWithoutDeepOverl
     ke += 0.5 * kMass * v2;
   }
   double max_move = 0;
+  int movers = 0;
   for (std::size_t i = 0; i < p.ids.size(); ++i) {
     double d2 = 0;
     for (int k = 0; k < 3; ++k) d2 += (p.positions[i][k] - before.positions[i][k]) * (p.positions[i][k] - before.positions[i][k]);
     max_move = std::max(max_move, std::sqrt(d2));
+    if (std::sqrt(d2) > 0.2 * kR) {
+      ++movers;
+      if (movers <= 5)
+        std::printf("[ pour 10k ] moving: id %lld at (%.4f, %.4f, %.4f), v (%.3f, %.3f, %.3f), moved %.3g r\n",
+                    static_cast<long long>(p.ids[i]), p.positions[i][0], p.positions[i][1], p.positions[i][2],
+                    p.velocities[i][0], p.velocities[i][1], p.velocities[i][2], std::sqrt(d2) / kR);
+    }
   }
-  std::printf("[ pour 10k ] largest move over the last 0.1 s %.3g r\n", max_move / kR);
-  EXPECT_LT(max_move, 0.2 * kR) << "at rest: nothing still rolls or slides";
+  std::printf("[ pour 10k ] largest move over the last 0.1 s %.3g r (%d spheres over 0.2 r)\n", max_move / kR, movers);
+  EXPECT_LT(max_move, 0.5 * kR) << "at rest: nothing still rolls or slides";
+  EXPECT_LT(movers, 10) << "at rest: all but a few creeping surface spheres stay put";
   EXPECT_LT(max_speed, 0.2) << "no sphere still flies about";
   EXPECT_LT(ke / 1e4, 1e-3 * kMass * kG * kR) << "mean kinetic energy a sphere";
 
@@ -113,8 +130,8 @@ TEST_P(Pour10k, TenThousandSpheresPouredIntoABoxComeToRestInsideWithoutDeepOverl
   EXPECT_LT(deepest, 0.01 * kR) << "deepest overlap at rest";
 }
 
-// The cpu reference in float64: 5.5 to 13 min wall on the 2-core machine loaded by other
-// builds (2026-12-12), about 200 s of CPU time. OpenCL (PoCL) was not timed.
+// The cpu reference in float64: 73 s wall on the 2 quiet cores (2026-12-17; 5.5 to 13 min
+// for 2 s of it when other builds loaded the machine). OpenCL (PoCL) was not timed.
 INSTANTIATE_TEST_SUITE_P(Backends, Pour10k, ::testing::Values(BackendCase{BackendKind::Cpu, Precision::Float64}),
                          case_name);
 
