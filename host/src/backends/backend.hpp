@@ -209,6 +209,16 @@ class Backend {
   // to wait for.
   virtual void synchronize() {}
 
+  // Device timestamps, so that stage timing need not wait for the device after every
+  // stage (a host round trip per stage was most of a small CUDA step). record_mark(i)
+  // puts timestamp i into the device's work queue, behind everything queued so far,
+  // reusing slot i; mark_seconds(a, b) is the device time from mark a to mark b and is
+  // only asked after synchronize(). A backend whose calls return with their work done
+  // (cpu) or that has no cheap timestamps answers false and the caller falls back to
+  // synchronize() plus the host clock. Neither call throws: a failed mark reads as 0 s.
+  virtual bool record_mark(std::size_t /*index*/) noexcept { return false; }
+  virtual double mark_seconds(std::size_t /*from*/, std::size_t /*to*/) noexcept { return 0.0; }
+
   // ---- storage -------------------------------------------------------------------
   virtual std::unique_ptr<DeviceVector> allocate(std::int64_t size) = 0;
   virtual void upload(DeviceVector& dst, const std::vector<Real4>& src) = 0;
@@ -251,6 +261,16 @@ class Backend {
   // First live slot with a non-finite value, or farther than `limit` from `center`.
   virtual InstabilityReport find_unstable(const DeviceVector& state, const Vec3& center,
                                           double limit) = 0;
+  // The same check without a host round trip: queue_unstable_check() queues it and
+  // take_unstable_check() returns its report (waiting for the device if need be). When
+  // defers_unstable_checks(), the pipeline takes a step's report during the next step,
+  // after queueing that step's work, so that the device never idles while the host
+  // waits. One check is queued at a time. Default: find_unstable, synchronously.
+  virtual bool defers_unstable_checks() const { return false; }
+  virtual void queue_unstable_check(const DeviceVector& state, const Vec3& center, double limit) {
+    queued_report_ = find_unstable(state, center, limit);
+  }
+  virtual InstabilityReport take_unstable_check() { return queued_report_; }
 
   // ---- implicit Euler (Baraff–Witkin), on velocity-sized vectors (N entries) -------
   // A = M − h ∂f/∂v − h² K̃, with K̃ the spring stiffness Jacobian whose indefinite part
@@ -377,6 +397,8 @@ class Backend {
   // and a_i += w_i F_i. Coincident centres (d = 0) give no force. Contacts stay explicit
   // in implicit Euler (ERRATA item 7): the matrix does not include them.
 
+ private:
+  InstabilityReport queued_report_;  // the default queue/take_unstable_check
 };
 
 }  // namespace drape

@@ -84,6 +84,7 @@ std::vector<std::string> Simulation::stage_list() const {
 }
 
 ParticleSnapshot Simulation::particles() const {
+  impl_->settle_queued_check();
   impl_->sync_slots();
   const auto host = impl_->download_state();
   const std::int64_t n = impl_->n;
@@ -115,6 +116,7 @@ ParticleSnapshot Simulation::particles() const {
 
 SimulationStats Simulation::stats() {
   Impl& m = *impl_;
+  m.settle_queued_check();
   m.sync_slots();
   const auto host = m.download_state();
   const std::int64_t n = m.n;
@@ -190,6 +192,7 @@ std::vector<std::int64_t> slots_of(const char* call, const std::vector<std::int6
 
 void Simulation::set_positions(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& positions) {
   Impl& m = *impl_;
+  m.settle_queued_check();
   m.sync_slots();
   const auto slots = slots_of("set_positions", m.slot_id, ids, positions);
   auto host = m.download_state();
@@ -202,6 +205,7 @@ void Simulation::set_positions(const std::vector<std::int64_t>& ids, const std::
 
 void Simulation::set_velocities(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& velocities) {
   Impl& m = *impl_;
+  m.settle_queued_check();
   m.sync_slots();
   const auto slots = slots_of("set_velocities", m.slot_id, ids, velocities);
   auto host = m.download_state();
@@ -216,6 +220,7 @@ void Simulation::set_velocities(const std::vector<std::int64_t>& ids, const std:
 
 void Simulation::set_external_forces(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& forces) {
   Impl& m = *impl_;
+  m.settle_queued_check();
   m.sync_slots();
   slots_of("set_external_forces", m.slot_id, ids, forces);
   if (!m.external) m.external = std::make_unique<ExternalForces>(*m.backend, m.layout, m.slot_id);

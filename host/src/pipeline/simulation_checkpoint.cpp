@@ -21,6 +21,7 @@ void refuse_unsupported(bool contacts, bool external_forces) {
 }  // namespace
 
 std::string Simulation::save_state() const {
+  impl_->settle_queued_check();  // never save a state the check has not passed
   const Impl& m = *impl_;
   refuse_unsupported(m.contacts, m.external && m.external->active());
   ByteWriter w;
@@ -63,6 +64,7 @@ std::string Simulation::save_state() const {
 
 void Simulation::restore_state(const std::string& bytes) {
   Impl& m = *impl_;
+  m.discard_queued_check();  // it was about the state being replaced
   refuse_unsupported(m.contacts, m.external && m.external->active());
   ByteReader r(bytes, "state");
   if (r.get<std::uint32_t>() != kStateTag) r.fail("not a simulation state");

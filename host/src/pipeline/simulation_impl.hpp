@@ -50,6 +50,7 @@ struct Simulation::Impl {
   std::size_t stage_integrate = 0, stage_collide = 0, stage_emit = 0, stage_check = 0;
   bool has_colliders = false, has_emitters = false;
   bool stop_when_unstable = true;
+  bool check_queued = false;  // an instability check is queued on the backend, not yet taken
 
   // Time control.
   bool adaptive = false;
@@ -390,14 +391,46 @@ struct Simulation::Impl {
     }
     if (stop_when_unstable) {
       auto scope = timer.time(stage_check);
-      const InstabilityReport bad = backend->find_unstable(*state, box_center, runaway_distance);
-      if (bad.slot >= 0) sync_slots();
-      if (bad.slot >= 0)
-        throw UnstableError(unstable_message(
-            slot_id[static_cast<std::size_t>(bad.slot)], bad.non_finite,
-            fmt::format("went farther than {:.3g} m from the initial bounding box", runaway_distance)));
+      // A deferring backend (cuda) checks this step while the host goes on; the report
+      // is taken during the next step, or now when a frame is due (a bad frame is never
+      // written) or the run ends.
+      if (check_queued) take_queued_check(/*one_step_late=*/true);
+      backend->queue_unstable_check(*state, box_center, runaway_distance);
+      check_queued = true;
+      if (!backend->defers_unstable_checks()) take_queued_check(false);
     }
     update_frame_schedule();
+    if (check_queued && frame_is_due) {
+      auto scope = timer.time(stage_check);
+      take_queued_check(false);
+    }
+  }
+
+  // Before anything reads or changes the state between steps (frames, a library user's
+  // reads and writes, checkpoints): the check of the state it sees.
+  void settle_queued_check() {
+    if (check_queued) take_queued_check(false);
+  }
+  void discard_queued_check() {
+    if (check_queued) backend->take_unstable_check();
+    check_queued = false;
+  }
+
+  // Throws UnstableError when the queued check found a bad particle. A report one step
+  // late names a slot of the previous step's order (the broad phase has reordered the
+  // slots since), so the current state is checked again, synchronously, to name the
+  // particle and the step the run stops at; a particle that is back in bounds by then
+  // (only a runaway can be) lets the run go on.
+  void take_queued_check(bool one_step_late) {
+    check_queued = false;
+    InstabilityReport bad = backend->take_unstable_check();
+    if (bad.slot < 0) return;
+    if (one_step_late) bad = backend->find_unstable(*state, box_center, runaway_distance);
+    if (bad.slot < 0) return;
+    sync_slots();
+    throw UnstableError(unstable_message(
+        slot_id[static_cast<std::size_t>(bad.slot)], bad.non_finite,
+        fmt::format("went farther than {:.3g} m from the initial bounding box", runaway_distance)));
   }
 
   void update_frame_schedule() {

@@ -1,6 +1,11 @@
-// Wall-clock seconds per pipeline stage since the last reset, in first-use order. The
-// backend is synchronised at the end of each stage so that asynchronous devices are
-// charged to the stage that queued the work.
+// Wall-clock seconds per pipeline stage since the last take(), in first-use order.
+//
+// Asynchronous devices must be charged to the stage that queued the work. Where the
+// backend has device timestamps (Backend::record_mark: cuda), a stage is the device time
+// between a mark queued at its start and one queued at its end, and the device is only
+// waited for when the marks are read: at take() (once a frame) or when kMaxPendingStages
+// stages are waiting. Otherwise (cpu, opencl) the backend is synchronised at the end of
+// each stage and the host clock is read.
 #pragma once
 
 #include <chrono>
@@ -16,9 +21,24 @@ class StageTimer {
  public:
   class Scope {
    public:
-    Scope(StageTimer& timer, std::size_t stage) : timer_(timer), stage_(stage), start_(Clock::now()) {}
+    Scope(StageTimer& timer, std::size_t stage) : timer_(timer), stage_(stage) {
+      if (timer_.device_marks_)
+        begin_mark_ = timer_.record();
+      else
+        start_ = Clock::now();
+    }
+    // Never throws: a Scope also ends while an exception (an unstable step, a device
+    // error) unwinds the stage, and a second exception there would terminate.
     ~Scope() {
-      timer_.backend_.synchronize();
+      if (timer_.device_marks_) {
+        timer_.pending_.push_back({stage_, begin_mark_, timer_.record()});
+        if (timer_.pending_.size() >= kMaxPendingStages) timer_.fold_noexcept();
+        return;
+      }
+      try {
+        timer_.backend_.synchronize();
+      } catch (...) {  // the error shows again at the next call that needs the device
+      }
       timer_.seconds_[stage_].second += std::chrono::duration<double>(Clock::now() - start_).count();
     }
     Scope(const Scope&) = delete;
@@ -27,26 +47,61 @@ class StageTimer {
    private:
     StageTimer& timer_;
     std::size_t stage_;
-    std::chrono::steady_clock::time_point start_;
+    std::size_t begin_mark_ = 0;
+    std::chrono::steady_clock::time_point start_{};
   };
 
-  explicit StageTimer(Backend& backend) : backend_(backend) {}
+  explicit StageTimer(Backend& backend) : backend_(backend), device_marks_(backend.record_mark(0)) {}
   std::size_t add(const std::string& name) {
     seconds_.emplace_back(name, 0.0);
     return seconds_.size() - 1;
   }
   Scope time(std::size_t stage) { return Scope(*this, stage); }
-  // Returns the totals and starts again from zero.
+  // Returns the totals and starts again from zero (waits for the device first when
+  // device marks are pending).
   std::vector<std::pair<std::string, double>> take() {
+    fold();
     auto out = seconds_;
     for (auto& s : seconds_) s.second = 0.0;
     return out;
   }
+  bool uses_device_marks() const { return device_marks_; }
 
  private:
   using Clock = std::chrono::steady_clock;
+  // A few hundred marks a frame cost one wait for the device per kMaxPendingStages
+  // stages (about every 50 steps of a 5-stage pipeline): nothing next to the step.
+  static constexpr std::size_t kMaxPendingStages = 256;
+  struct Pending {
+    std::size_t stage, begin, end;
+  };
+
+  std::size_t record() {
+    const std::size_t index = next_mark_++;
+    backend_.record_mark(index);
+    return index;
+  }
+  void fold() {
+    if (pending_.empty()) return;
+    backend_.synchronize();
+    for (const Pending& p : pending_) seconds_[p.stage].second += backend_.mark_seconds(p.begin, p.end);
+    pending_.clear();
+    next_mark_ = 0;
+  }
+  void fold_noexcept() noexcept {
+    try {
+      fold();
+    } catch (...) {  // as in ~Scope: the device error shows at its next use
+      pending_.clear();
+      next_mark_ = 0;
+    }
+  }
+
   Backend& backend_;
+  bool device_marks_;
   std::vector<std::pair<std::string, double>> seconds_;
+  std::vector<Pending> pending_;
+  std::size_t next_mark_ = 0;
 };
 
 }  // namespace drape

@@ -108,6 +108,9 @@ class CudaBackend final : public Backend {
     sys_.stream = stream_;
   }
   ~CudaBackend() override {
+    for (cudaEvent_t e : marks_) cudaEventDestroy(e);
+    if (check_done_) cudaEventDestroy(check_done_);
+    if (check_host_) cudaFreeHost(check_host_);
     if (stream_) cudaStreamDestroy(stream_);
   }
   CudaBackend(const CudaBackend&) = delete;
@@ -238,6 +241,27 @@ class CudaBackend final : public Backend {
   }
 
   void synchronize() override { check(cudaDeviceSynchronize(), "cudaDeviceSynchronize"); }
+  bool record_mark(std::size_t index) noexcept override {
+    while (marks_.size() <= index) {
+      cudaEvent_t e = nullptr;
+      if (cudaEventCreate(&e) != cudaSuccess) {
+        cudaGetLastError();
+        return false;
+      }
+      marks_.push_back(e);
+    }
+    if (cudaEventRecord(marks_[index], stream_) == cudaSuccess) return true;
+    cudaGetLastError();
+    return false;
+  }
+  double mark_seconds(std::size_t from, std::size_t to) noexcept override {
+    float ms = 0.0f;
+    if (from >= marks_.size() || to >= marks_.size() || cudaEventElapsedTime(&ms, marks_[from], marks_[to]) != cudaSuccess) {
+      cudaGetLastError();
+      return 0.0;
+    }
+    return 1e-3 * static_cast<double>(ms);
+  }
 
   // ---- storage --------------------------------------------------------------------
   std::unique_ptr<DeviceVector> allocate(std::int64_t size) override {
@@ -356,7 +380,38 @@ class CudaBackend final : public Backend {
     const double c[3] = {center[0], center[1], center[2]};
     check(k_.unstable_partial(sys_, s.buf.ptr, c, limit, groups, static_cast<long long*>(partial_.ptr)),
           "find_unstable kernel");
-    const std::vector<long long> part = read_partials<long long>(groups);
+    return decode_unstable(read_partials<long long>(groups));
+  }
+  // Deferred: the partials go to pinned host memory behind the kernel, and an event says
+  // when they are there.
+  bool defers_unstable_checks() const override { return true; }
+  void queue_unstable_check(const DeviceVector& state, const Vec3& center, double limit) override {
+    const CudaVector& s = state_of(state);
+    check_groups_ = 0;
+    if (sys_.n == 0) return;
+    check_groups_ = devpack::reduce_groups(sys_.n, devpack::kReduceWg);
+    if (!check_host_) {
+      check(cudaMallocHost(&check_host_, devpack::kReduceMaxGroups * sizeof(long long)), "cudaMallocHost (check)");
+      check(cudaEventCreateWithFlags(&check_done_, cudaEventDisableTiming), "cudaEventCreate (check)");
+    }
+    const double c[3] = {center[0], center[1], center[2]};
+    check(k_.unstable_partial(sys_, s.buf.ptr, c, limit, check_groups_, static_cast<long long*>(partial_.ptr)),
+          "find_unstable kernel");
+    check(cudaMemcpyAsync(check_host_, partial_.ptr, static_cast<std::size_t>(check_groups_) * sizeof(long long),
+                          cudaMemcpyDeviceToHost, stream_),
+          "cudaMemcpyAsync (check)");
+    check(cudaEventRecord(check_done_, stream_), "cudaEventRecord (check)");
+  }
+  InstabilityReport take_unstable_check() override {
+    if (check_groups_ == 0) return {};
+    check(cudaEventSynchronize(check_done_), "cudaEventSynchronize (check)");
+    const long long* p = static_cast<const long long*>(check_host_);
+    const InstabilityReport r = decode_unstable(std::vector<long long>(p, p + check_groups_));
+    check_groups_ = 0;
+    return r;
+  }
+  // Partials hold 2 × slot + (1 if non-finite), or the largest long long where all is well.
+  static InstabilityReport decode_unstable(const std::vector<long long>& part) {
     const long long code = *std::min_element(part.begin(), part.end());
     if (code == std::numeric_limits<long long>::max()) return {};
     return {code / 2, (code & 1) != 0};
@@ -690,6 +745,11 @@ class CudaBackend final : public Backend {
   bool dbl_;
   const cuda::Kernels& k_;
   cudaStream_t stream_ = nullptr;
+  std::vector<cudaEvent_t> marks_;  // stage-timing timestamps (record_mark), grown on demand
+  // The queued instability check: its partials in pinned memory, and when they land.
+  void* check_host_ = nullptr;
+  cudaEvent_t check_done_ = nullptr;
+  std::int64_t check_groups_ = 0;
   int device_ = 0;
   std::string device_name_;
   std::size_t n_emitters_ = 0;
