@@ -124,7 +124,7 @@ DR_INLINE void dr_cross_pairs_entry(DR_GLOBAL const dr_real4* state, dr_long n, 
 }
 
 /* The DEM force on own slot a from its contacts with the other side (cp = stiffness,
- * damping, friction, -), the formula of dr_dem_force; coincident centres give none. */
+ * damping, friction, -), by dr_dem_pair_add; coincident centres give none. */
 DR_INLINE dr_vec3 dr_cross_dem_force(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBAL const dr_real* radius,
                                      dr_grid g, dr_xside x, DR_GLOBAL const dr_int* own_cells, dr_long own_b,
                                      dr_long k, DR_GLOBAL const dr_int* ostart, DR_GLOBAL const dr_int* oend,
@@ -139,15 +139,8 @@ DR_INLINE dr_vec3 dr_cross_dem_force(DR_GLOBAL const dr_real4* state, dr_long n,
     const dr_vec3 dx = dr_v3(xj.x - xa.x, xj.y - xa.y, xj.z - xa.z);
     const dr_real d2 = dr_dot3(dx, dx);
     if (d2 == DR_R(0.0)) continue;
-    const dr_real d = dr_sqrt(d2);
-    const dr_vec3 nrm = dr_div(dx, d);
     const dr_vec3 u = dr_v3(vj.x - va.x, vj.y - va.y, vj.z - va.z);
-    const dr_real un = dr_dot3(u, nrm);
-    const dr_real fn = dr_max_r(DR_R(0.0), kst * ((ra + rj) - d) - damp * un);
-    f = dr_sub(f, dr_scale(fn, nrm));
-    const dr_vec3 ut = dr_sub(u, dr_scale(un, nrm));
-    const dr_real utn = dr_norm3(ut);
-    if (utn > DR_R(0.0)) f = dr_add_scaled(f, dr_min_r(damp * utn, mu * fn) / utn, ut);
+    f = dr_dem_pair_add(f, dx, dr_sqrt(d2), ra + rj, u, kst, damp, mu);
   });
   return f;
 }

@@ -253,6 +253,23 @@ DR_INLINE void dr_impulse_counts_slot(DR_GLOBAL const dr_real4* state, dr_long n
   }
 }
 
+/* Adds to f the DEM force on sphere i from its contact with j: a spring-dashpot normal
+ * force that never pulls, and tangential damping capped by Coulomb friction (the classic
+ * GPU particles model). dx = xj - xi with d = |dx| > 0, u = vj - vi, rr = ri + rj; k, damp,
+ * mu the contact's stiffness, damping and friction. The one formula of the sphere-sphere
+ * gather below and the cloth-sphere gather (dr_cloth_contacts.h). */
+DR_INLINE dr_vec3 dr_dem_pair_add(dr_vec3 f, dr_vec3 dx, dr_real d, dr_real rr, dr_vec3 u, dr_real k, dr_real damp,
+                                  dr_real mu) {
+  const dr_vec3 nrm = dr_div(dx, d);
+  const dr_real un = dr_dot3(u, nrm);
+  const dr_real fn = dr_max_r(DR_R(0.0), k * (rr - d) - damp * un);
+  f = dr_sub(f, dr_scale(fn, nrm));
+  const dr_vec3 ut = dr_sub(u, dr_scale(un, nrm));
+  const dr_real utn = dr_norm3(ut);
+  if (utn > DR_R(0.0)) f = dr_add_scaled(f, dr_min_r(damp * utn, mu * fn) / utn, ut);
+  return f;
+}
+
 /* DEM force on live sortable slot i (cp = stiffness, damping, friction, -):
  *   fn = max(0, k p - c un), ft = min(c |ut|, mu fn) along ut, F_i = -fn n + ft ut/|ut|. */
 DR_INLINE dr_vec3 dr_dem_force(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBAL const dr_real* radius,
@@ -278,15 +295,8 @@ DR_INLINE dr_vec3 dr_dem_force(DR_GLOBAL const dr_real4* state, dr_long n, DR_GL
       const dr_real rr = ri + rj;
       const dr_real d2 = dr_dot3(dx, dx);
       if (!(d2 < rr * rr) || d2 == DR_R(0.0)) continue;
-      const dr_real d = dr_sqrt(d2);
-      const dr_vec3 nrm = dr_div(dx, d);
       const dr_vec3 u = dr_v3(vj.x - vi.x, vj.y - vi.y, vj.z - vi.z);
-      const dr_real un = dr_dot3(u, nrm);
-      const dr_real fn = dr_max_r(DR_R(0.0), k * (rr - d) - damp * un);
-      f = dr_sub(f, dr_scale(fn, nrm));
-      const dr_vec3 ut = dr_sub(u, dr_scale(un, nrm));
-      const dr_real utn = dr_norm3(ut);
-      if (utn > DR_R(0.0)) f = dr_add_scaled(f, dr_min_r(damp * utn, mu * fn) / utn, ut);
+      f = dr_dem_pair_add(f, dx, dr_sqrt(d2), rr, u, k, damp, mu);
     }
   }
   return f;
