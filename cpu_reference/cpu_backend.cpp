@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "backends/registry.hpp"
 #include "cpu_reference/collide.hpp"
@@ -104,6 +105,9 @@ void CpuBackend<Real>::initialize(const SystemDesc& desc) {
   radius_.assign(desc.radius.begin(), desc.radius.end());
   radius_.resize(static_cast<std::size_t>(desc.capacity), Real(0));
   pack_links<Real>(desc, packed_links_, link_params_);
+  lane_links_ = LaneLinks{};
+  if (std::is_same_v<Real, float> && cpu_has_avx2())
+    lane_links_ = LaneLinks::build(desc.capacity, desc.link_offsets.data(), packed_links_);
   ids_ = desc.slot_id;
   ids_.resize(static_cast<std::size_t>(desc.capacity), -1);
   grid_ = CpuGrid{};
@@ -195,7 +199,7 @@ void CpuBackend<Real>::kick_drift(DeviceVector& state_vec, const DeviceVector& d
   const auto& d = as_cpu<Real>(deriv_vec).data;
   const std::int64_t n = desc_.capacity;
   const Real hk = Real(h_kick), hd = Real(h_drift);
-#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
+#pragma omp parallel for schedule(static) if (n >= kParallelThreshold / 4)
   for (std::int64_t i = 0; i < n; ++i) {
     if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;
     for (int k = 0; k < 3; ++k) {
@@ -218,34 +222,52 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
       dem_ ? dem_forces<Real>({s.data(), n, radius_.data(), &grid_, &desc_.contacts}, grid_.dem_pack<Real>(),
                               grid_.dem_force<Real>())
            : nullptr;
+  // Slot i's derivative from its spring sum (fx, fy, fz) and the other forces.
+  const auto finish = [&](std::int64_t i, Real fx, Real fy, Real fz) {
+    const auto& xi = s[i];
+    const auto& vi = s[n + i];
+    if (xi[3] == Real(0) || vi[3] == Real(0)) {  // pinned or dead: no motion
+      d[i] = {0, 0, 0, 0};
+      d[n + i] = {0, 0, 0, 0};
+      return;
+    }
+    const V3<Real> v = xyz(vi);
+    V3<Real> force(fx, fy, fz);
+    force += aero_force<Real>(desc_, s, n, i);
+    if (dem_ && i >= desc_.contacts.sortable_begin) {
+      const Vec4Of<Real>& fc = dem_f[i - desc_.contacts.sortable_begin];
+      force += V3<Real>(fc[0], fc[1], fc[2]);
+    }
+    const V3<Real> a = g - drag * v + xi[3] * force;
+    d[i] = {vi[0], vi[1], vi[2], 0};
+    d[n + i] = {a[0], a[1], a[2], 0};
+  };
+  // A link end costs about as much as a combine of several entries: a cloth of 10^4
+  // vertices (1.2·10^5 link ends, ~0.5 ms) is worth both threads, unlike a combine of 10^4.
+  const bool split = n >= kParallelThreshold || static_cast<std::int64_t>(packed_links_.size()) >= kParallelThreshold;
+  if constexpr (std::is_same_v<Real, float>) {
+    if (!lane_links_.empty()) {  // AVX2: 8 slots at a time (lane_links.hpp)
+      const std::int64_t blocks = (n + 7) / 8;
+#pragma omp parallel for schedule(static) if (split)
+      for (std::int64_t blk = 0; blk < blocks; ++blk) {
+        float springs[3][8];
+        spring_forces8_avx2(s.data(), n, lane_links_, link_params_.data(), blk, springs);
+        const int lanes = static_cast<int>(std::min<std::int64_t>(8, n - 8 * blk));
+        for (int l = 0; l < lanes; ++l) finish(8 * blk + l, springs[0][l], springs[1][l], springs[2][l]);
+      }
+      if (dem_ && cloth_contacts_) cross_dem_add<Real>(cross_view(s), d, n, true, Real(0));
+      return;
+    }
+  }
   const std::int64_t blocks = (n + 3) / 4;
-#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
+#pragma omp parallel for schedule(static) if (split)
   for (std::int64_t blk = 0; blk < blocks; ++blk) {
     const std::int64_t i0 = 4 * blk;
     const int lanes = static_cast<int>(std::min<std::int64_t>(4, n - i0));
     Real springs[3][4];  // the spring sums of slots i0 .. i0 + 3 (spring_gather.hpp)
     spring_forces4<Real>(s.data(), n, desc_.link_offsets.data(), packed_links_.data(), link_params_.data(), i0,
                          lanes, springs);
-    for (int l = 0; l < lanes; ++l) {
-      const std::int64_t i = i0 + l;
-      const auto& xi = s[i];
-      const auto& vi = s[n + i];
-      if (xi[3] == Real(0) || vi[3] == Real(0)) {  // pinned or dead: no motion
-        d[i] = {0, 0, 0, 0};
-        d[n + i] = {0, 0, 0, 0};
-        continue;
-      }
-      const V3<Real> v = xyz(vi);
-      V3<Real> force(springs[0][l], springs[1][l], springs[2][l]);
-      force += aero_force<Real>(desc_, s, n, i);
-      if (dem_ && i >= desc_.contacts.sortable_begin) {
-        const Vec4Of<Real>& fc = dem_f[i - desc_.contacts.sortable_begin];
-        force += V3<Real>(fc[0], fc[1], fc[2]);
-      }
-      const V3<Real> a = g - drag * v + xi[3] * force;
-      d[i] = {vi[0], vi[1], vi[2], 0};
-      d[n + i] = {a[0], a[1], a[2], 0};
-    }
+    for (int l = 0; l < lanes; ++l) finish(i0 + l, springs[0][l], springs[1][l], springs[2][l]);
   }
   if (dem_ && cloth_contacts_) cross_dem_add<Real>(cross_view(s), d, n, true, Real(0));
 }

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "backends/backend.hpp"
+#include "cpu_reference/lane_links.hpp"
 #include "cpu_reference/packed_links.hpp"
 #include "cpu_reference/broad_phase.hpp"
 #include "cpu_reference/cloth_contacts.hpp"
@@ -61,6 +62,7 @@ class CpuBackend final : public Backend {
   std::vector<Real> radius_;
   std::vector<PackedLink> packed_links_;     // desc_.links, 8 bytes a link end (packed_links.hpp)
   std::vector<LinkParams<Real>> link_params_;
+  LaneLinks lane_links_;  // float32 with AVX2: the links regrouped for the 8-wide gather, else empty
   SpringLink link(std::int64_t k) const {
     const PackedLink& p = packed_links_[static_cast<std::size_t>(k)];
     return unpack_link(p, link_params_[static_cast<std::size_t>(p.param)]);

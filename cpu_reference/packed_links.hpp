@@ -26,9 +26,12 @@ struct PackedLink {
   std::int32_t param = 0;
 };
 
+// Padded to 4 reals: the float32 gather loads a record as one 16-byte vector
+// (spring_gather.hpp).
 template <typename Real>
 struct LinkParams {
   Real rest_length, stiffness, damping;
+  Real unused = 0;
 };
 
 template <typename Real>

@@ -48,6 +48,28 @@ inline void lane_sqrt(double __attribute__((vector_size(32))) & v) {
   for (int l = 0; l < 4; ++l) v[l] = std::sqrt(v[l]);  // correctly rounded, lane by lane
 }
 
+// Lanes' operands from four 16-byte records (x, y, z, w): the vectors of their x, y and
+// z components. On SSE each record is one load and a 4×4 transpose (as _MM_TRANSPOSE4_PS)
+// makes the vectors: 4 loads and 6 shuffles, where building them from scalars took 12
+// loads and about as many inserts, which bound the gather (measured 2026-12-17).
+template <typename V, typename Real>
+inline void load_transposed3(const Real* r0, const Real* r1, const Real* r2, const Real* r3, V& x, V& y, V& z) {
+#if defined(__SSE2__)
+  if constexpr (sizeof(Real) == 4) {
+    const __m128 a = _mm_loadu_ps(r0), b = _mm_loadu_ps(r1), c = _mm_loadu_ps(r2), d = _mm_loadu_ps(r3);
+    const __m128 ab01 = _mm_unpacklo_ps(a, b), cd01 = _mm_unpacklo_ps(c, d);  // a0 b0 a1 b1, c0 d0 c1 d1
+    const __m128 ab23 = _mm_unpackhi_ps(a, b), cd23 = _mm_unpackhi_ps(c, d);  // a2 b2 a3 b3, c2 d2 c3 d3
+    x = _mm_movelh_ps(ab01, cd01);                                           // a0 b0 c0 d0
+    y = _mm_movehl_ps(cd01, ab01);                                           // a1 b1 c1 d1
+    z = _mm_movelh_ps(ab23, cd23);                                           // a2 b2 c2 d2
+    return;
+  }
+#endif
+  x = V{r0[0], r1[0], r2[0], r3[0]};
+  y = V{r0[1], r1[1], r2[1], r3[1]};
+  z = V{r0[2], r1[2], r2[2], r3[2]};
+}
+
 // a + b + c in the order Eigen sums a 3-vector's squaredNorm() and dot(): its unrolled
 // reduction is a + (b + c) unless it vectorizes the first two terms as one packet (double
 // on SSE2: packets of 2), which gives (a + b) + c.
@@ -103,27 +125,22 @@ void spring_forces4(const Vec4Of<Real>* s, std::int64_t n, const std::int64_t* o
     const V vix = {v0[0], v1[0], v2[0], v3[0]}, viy = {v0[1], v1[1], v2[1], v3[1]}, viz = {v0[2], v1[2], v2[2], v3[2]};
     const V zero = {0, 0, 0, 0};
     for (int k = 0; k < most; ++k) {
-      // The lanes' operands, built from whole-vector initialisers (element by element
-      // stores to a vector would reload it through memory: a store-forwarding stall).
-      const Vec4Of<Real>* xj[4];
-      const Vec4Of<Real>* vj[4];
-      const LinkParams<Real>* q[4];
+      // The lanes' operands, as whole vectors (element by element stores to a vector
+      // would reload it through memory: a store-forwarding stall).
+      const Real* xj[4];
+      const Real* vj[4];
+      const Real* q[4];
       for (int l = 0; l < 4; ++l) {
         // A lane past its slot's links reads its own slot (and adds nothing).
         const PackedLink p = k < count[l] ? links[first[l] + k] : PackedLink{static_cast<std::int32_t>(slot[l]), 0};
-        xj[l] = &s[p.other];
-        vj[l] = &s[n + p.other];
-        q[l] = &params[p.param];
+        xj[l] = s[p.other].data();
+        vj[l] = s[n + p.other].data();
+        q[l] = &params[p.param].rest_length;
       }
-      const V xjx = {(*xj[0])[0], (*xj[1])[0], (*xj[2])[0], (*xj[3])[0]};
-      const V xjy = {(*xj[0])[1], (*xj[1])[1], (*xj[2])[1], (*xj[3])[1]};
-      const V xjz = {(*xj[0])[2], (*xj[1])[2], (*xj[2])[2], (*xj[3])[2]};
-      const V vjx = {(*vj[0])[0], (*vj[1])[0], (*vj[2])[0], (*vj[3])[0]};
-      const V vjy = {(*vj[0])[1], (*vj[1])[1], (*vj[2])[1], (*vj[3])[1]};
-      const V vjz = {(*vj[0])[2], (*vj[1])[2], (*vj[2])[2], (*vj[3])[2]};
-      const V rest = {q[0]->rest_length, q[1]->rest_length, q[2]->rest_length, q[3]->rest_length};
-      const V stiff = {q[0]->stiffness, q[1]->stiffness, q[2]->stiffness, q[3]->stiffness};
-      const V damp = {q[0]->damping, q[1]->damping, q[2]->damping, q[3]->damping};
+      V xjx, xjy, xjz, vjx, vjy, vjz, rest, stiff, damp;
+      load_transposed3(xj[0], xj[1], xj[2], xj[3], xjx, xjy, xjz);
+      load_transposed3(vj[0], vj[1], vj[2], vj[3], vjx, vjy, vjz);
+      load_transposed3(q[0], q[1], q[2], q[3], rest, stiff, damp);
       const V live = {Real(k < count[0]), Real(k < count[1]), Real(k < count[2]), Real(k < count[3])};
       const V dx = xix - xjx, dy = xiy - xjy, dz = xiz - xjz;
       V len;

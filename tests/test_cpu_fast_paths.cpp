@@ -1,5 +1,6 @@
 // The cpu backend's fast paths must give the oracle's results bit for bit:
-// - the 4-lane spring gather (cpu_reference/spring_gather.hpp) against spring_force()
+// - the 4-lane spring gather (cpu_reference/spring_gather.hpp) and, where the CPU has
+//   AVX2, the 8-lane one over the regrouped links (lane_links.hpp) against spring_force()
 //   summed slot by slot, float32 and float64, on random states with varying link
 //   counts, partial blocks and coincident spring ends;
 // - the implicit Euler block cache (cpu_reference/implicit_blocks.hpp): after the state
@@ -8,11 +9,15 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
+#include <functional>
+#include <type_traits>
 #include <random>
 #include <vector>
 
 #include "backends/registry.hpp"
+#include "cpu_reference/lane_links.hpp"
 #include "cpu_reference/spring_gather.hpp"
 #include "cpu_reference/spring_terms.hpp"
 
@@ -41,11 +46,35 @@ void expect_gather_matches_scalar() {
     if (i == 5) links.push_back({6, 1});
     offsets.push_back(static_cast<std::int64_t>(links.size()));
   }
+  // The gathers under test: block width, and the sums of a block's slots.
+  struct Gather {
+    int width;
+    std::function<void(int, Real (*)[8])> run;
+  };
+  std::vector<Gather> gathers = {{4, [&](int i0, Real (*f)[8]) {
+                                    Real g[3][4];
+                                    reference::spring_forces4<Real>(s.data(), n, offsets.data(), links.data(),
+                                                                    params.data(), i0, std::min(4, n - i0), g);
+                                    for (int c = 0; c < 3; ++c)
+                                      for (int l = 0; l < 4; ++l) f[c][l] = g[c][l];
+                                  }}};
+  reference::LaneLinks lane_links;
+  if constexpr (std::is_same_v<Real, float>) {
+    if (reference::cpu_has_avx2()) {
+      lane_links = reference::LaneLinks::build(n, offsets.data(), links);
+      gathers.push_back({8, [&](int i0, Real (*f)[8]) {
+                           reference::spring_forces8_avx2(s.data(), n, lane_links, params.data(), i0 / 8, f);
+                         }});
+    } else {
+      std::printf("(no AVX2 on this CPU: the 8-lane gather is not tested here)\n");
+    }
+  }
   int compared = 0;
-  for (int i0 = 0; i0 < n; i0 += 4) {
-    const int lanes = std::min(4, n - i0);
-    Real f[3][4];
-    reference::spring_forces4<Real>(s.data(), n, offsets.data(), links.data(), params.data(), i0, lanes, f);
+  for (const Gather& gather : gathers)
+  for (int i0 = 0; i0 < n; i0 += gather.width) {
+    const int lanes = std::min(gather.width, n - i0);
+    Real f[3][8];
+    gather.run(i0, f);
     for (int l = 0; l < lanes; ++l) {
       const int i = i0 + l;
       auto at = [&](int k) { return reference::Vec3R<Real>(s[k][0], s[k][1], s[k][2]); };
@@ -56,13 +85,14 @@ void expect_gather_matches_scalar() {
         ref += reference::spring_force<Real>(at(i), at(n + i), at(L.other), at(n + L.other), L);
       }
       for (int c = 0; c < 3; ++c) {
-        EXPECT_EQ(0, std::memcmp(&ref[c], &f[c][l], sizeof(Real))) << "slot " << i << " component " << c << ": "
+        EXPECT_EQ(0, std::memcmp(&ref[c], &f[c][l], sizeof(Real))) << gather.width << "-lane gather, slot " << i
+                                                                   << " component " << c << ": "
                                                                    << ref[c] << " vs " << f[c][l];
         ++compared;
       }
     }
   }
-  EXPECT_EQ(compared, 3 * n);
+  EXPECT_EQ(compared, 3 * n * static_cast<int>(gathers.size()));
 }
 
 TEST(CpuFastPaths, SpringGatherIsBitwiseTheScalarSumFloat32) { expect_gather_matches_scalar<float>(); }
