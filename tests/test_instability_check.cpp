@@ -1,6 +1,6 @@
 // The per-step instability check (exit 3) on every backend, including a backend that
-// takes each step's report one step late (cuda: the check is queued and read during the
-// next step): the run stops at the step the state went bad or the one after, never
+// takes each step's report one step late (cuda, opencl: the check is queued and read
+// during the next step): the run stops at the step the state went bad or the one after, never
 // lets a bad state out (frames, reads, checkpoints see only checked states), and the
 // message names the step and a particle that really is bad.
 #include <cmath>

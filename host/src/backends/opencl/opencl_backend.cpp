@@ -512,6 +512,33 @@ class OpenClBackend final : public Backend {
     check(clEnqueueReadBuffer(queue_, partial_, CL_TRUE, 0, part.size() * sizeof(cl_long), part.data(), 0, nullptr,
                               nullptr),
           "clEnqueueReadBuffer (find_unstable)");
+    return decode_unstable(part);
+  }
+  // Deferred: a non-blocking read of the partials behind the kernel, waited for at take.
+  bool defers_unstable_checks() const override { return true; }
+  void queue_unstable_check(const DeviceVector& state, const Vec3& center, double limit) override {
+    const OpenClVector& s = state_of(state);
+    wait_for_check();
+    check_part_.clear();
+    if (n_ == 0) return;
+    const std::int64_t groups = devpack::reduce_groups(n_, reduce_wg_);
+    launch_groups(kUnstablePartial, groups, n_, s.mem, AccArg{center[0]}, AccArg{center[1]}, AccArg{center[2]},
+                  AccArg{limit}, partial_);
+    check_part_.resize(static_cast<std::size_t>(groups));
+    check(clEnqueueReadBuffer(queue_, partial_, CL_FALSE, 0, check_part_.size() * sizeof(cl_long), check_part_.data(),
+                              0, nullptr, &check_done_),
+          "clEnqueueReadBuffer (queued instability check)");
+    check(clFlush(queue_), "clFlush (queued instability check)");
+  }
+  InstabilityReport take_unstable_check() override {
+    if (check_part_.empty()) return {};
+    wait_for_check();
+    const InstabilityReport r = decode_unstable(check_part_);
+    check_part_.clear();
+    return r;
+  }
+  // Partials hold 2 × slot + (1 if non-finite), or the largest cl_long where all is well.
+  static InstabilityReport decode_unstable(const std::vector<cl_long>& part) {
     const cl_long code = *std::min_element(part.begin(), part.end());
     if (code == std::numeric_limits<cl_long>::max()) return {};
     return {code / 2, (code & 1) != 0};
@@ -868,7 +895,18 @@ class OpenClBackend final : public Backend {
       if (*m) clReleaseMemObject(*m), *m = nullptr;
   }
 
+  // The queued check's read lands in check_part_: wait for it before that memory or the
+  // queue goes away.
+  void wait_for_check() {
+    if (!check_done_) return;
+    const cl_int e = clWaitForEvents(1, &check_done_);
+    clReleaseEvent(check_done_);
+    check_done_ = nullptr;
+    check(e, "clWaitForEvents (queued instability check)");
+  }
+
   void release() {
+    if (check_done_) clWaitForEvents(1, &check_done_), clReleaseEvent(check_done_), check_done_ = nullptr;
     for (cl_kernel& k : kernels_)
       if (k) clReleaseKernel(k), k = nullptr;
     release_static_buffers();
@@ -1092,6 +1130,8 @@ class OpenClBackend final : public Backend {
   int reduce_wg_ = devpack::kReduceWg;
   cl_context ctx_ = nullptr;
   cl_command_queue queue_ = nullptr;
+  cl_event check_done_ = nullptr;     // the queued instability check's read, until waited for
+  std::vector<cl_long> check_part_;  // its destination
   cl_program program_ = nullptr;
   std::array<cl_kernel, kKernelCount> kernels_{};
   std::array<std::size_t, kKernelCount> local_{};
