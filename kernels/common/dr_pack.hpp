@@ -7,7 +7,9 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <map>
 #include <string>
+#include <tuple>
 #include <unordered_set>
 #include <vector>
 
@@ -32,8 +34,8 @@ inline std::int64_t reduce_groups(std::int64_t count, int wg) {
 struct PackedSystem {
   std::int64_t capacity = 0;
   std::vector<std::int64_t> link_offsets;  // capacity + 1
-  std::vector<std::int32_t> link_other;    // per link
-  std::vector<double> link_param;          // 4 per link: rest length, stiffness, damping, 0
+  std::vector<std::int32_t> link_other;    // 2 per link: the other slot, its row of link_param (dr_springs.h)
+  std::vector<double> link_param;          // 4 per distinct row: rest length, stiffness, damping, 0
   std::vector<double> planes;              // 8 per plane: point, restitution, normal, friction
   std::vector<double> spheres;             // 8 per sphere: center, radius, restitution, friction, 0, 0
   std::vector<double> emitters;            // 12 per emitter (DR_EMITTER_STRIDE real4)
@@ -187,10 +189,15 @@ inline PackedSystem pack_system(const SystemDesc& d) {
       throw Error(ExitCode::Failure, "backend: link_offsets must have capacity + 1 entries from 0 to links.size()");
     p.link_offsets = d.link_offsets;
   }
+  std::map<std::tuple<double, double, double>, std::int32_t> rows;  // distinct parameter rows
+  p.link_other.reserve(2 * d.links.size());
   for (const SpringLink& l : d.links) {
     if (l.other < 0 || l.other >= n) throw Error(ExitCode::Failure, "backend: spring link to slot " + std::to_string(l.other) + " out of range");
+    const auto row = rows.emplace(std::make_tuple(l.rest_length, l.stiffness, l.damping),
+                                  static_cast<std::int32_t>(rows.size()));
+    if (row.second) p.link_param.insert(p.link_param.end(), {l.rest_length, l.stiffness, l.damping, 0.0});
     p.link_other.push_back(l.other);
-    p.link_param.insert(p.link_param.end(), {l.rest_length, l.stiffness, l.damping, 0.0});
+    p.link_other.push_back(row.first->second);
   }
   for (const Plane& pl : d.planes)
     p.planes.insert(p.planes.end(), {pl.point[0], pl.point[1], pl.point[2], pl.restitution, pl.normal[0], pl.normal[1],
@@ -230,7 +237,7 @@ inline PackedSystem pack_system(const SystemDesc& d) {
   p.n_spheres = static_cast<int>(d.spheres.size());
   p.radius.assign(d.radius.begin(), d.radius.end());
   p.radius.resize(static_cast<std::size_t>(n), 0.0);
-  if (p.link_other.empty()) p.link_other.push_back(0);
+  if (p.link_other.empty()) p.link_other.assign(2, 0);
   if (p.link_param.empty()) p.link_param.assign(4, 0.0);
   if (p.planes.empty()) p.planes.assign(8, 0.0);
   if (p.spheres.empty()) p.spheres.assign(8, 0.0);

@@ -68,6 +68,14 @@ DR_INLINE dr_mat3 dr_spring_system_block(dr_vec3 xi, dr_vec3 xj, dr_real4 link, 
   return r;
 }
 
+/* Spring links of slot i: link k (link_offsets[i] <= k < link_offsets[i + 1]) joins it to
+ * slot link_other[2k] with the parameters link_param[link_other[2k + 1]] (rest length,
+ * stiffness, damping, 0): 8 bytes a link plus a small table of distinct parameter rows
+ * (a grid cloth has a handful), where a real4 a link made the gather read 20 (float32)
+ * or 36 bytes a link. */
+#define DR_LINK_OTHER(link_other, k) ((dr_long)(link_other)[2 * (k)])
+#define DR_LINK_PARAM(link_other, link_param, k) ((link_param)[(link_other)[2 * (k) + 1]])
+
 /* Sum of the spring forces on slot i (state: 2n entries, positions then velocities). */
 DR_INLINE dr_vec3 dr_spring_force_sum(DR_GLOBAL const dr_real4* state, dr_long n, dr_long i,
                                       DR_GLOBAL const dr_long* link_offsets, DR_GLOBAL const dr_int* link_other,
@@ -75,8 +83,8 @@ DR_INLINE dr_vec3 dr_spring_force_sum(DR_GLOBAL const dr_real4* state, dr_long n
   const dr_vec3 xi = dr_xyz(state[i]), vi = dr_xyz(state[n + i]);
   dr_vec3 f = dr_v3_zero();
   for (dr_long k = link_offsets[i]; k < link_offsets[i + 1]; ++k) {
-    const dr_long j = link_other[k];
-    f = dr_add(f, dr_spring_force(xi, vi, dr_xyz(state[j]), dr_xyz(state[n + j]), link_param[k]));
+    const dr_long j = DR_LINK_OTHER(link_other, k);
+    f = dr_add(f, dr_spring_force(xi, vi, dr_xyz(state[j]), dr_xyz(state[n + j]), DR_LINK_PARAM(link_other, link_param, k)));
   }
   return f;
 }
@@ -97,9 +105,9 @@ DR_INLINE dr_real4 dr_implicit_matvec_slot(DR_GLOBAL const dr_real4* state, dr_l
   const dr_vec3 pi = dr_xyz(in[i]);
   dr_vec3 r = dr_scale((DR_R(1.0) + h * drag) / state[i].w, pi);
   for (dr_long k = link_offsets[i]; k < link_offsets[i + 1]; ++k) {
-    const dr_long j = link_other[k];
+    const dr_long j = DR_LINK_OTHER(link_other, k);
     const dr_vec3 pj = dr_slot_free(state, n, j) ? dr_xyz(in[j]) : dr_v3_zero();
-    r = dr_add(r, dr_mat3_mul(dr_spring_system_block(xi, dr_xyz(state[j]), link_param[k], h), dr_sub(pi, pj)));
+    r = dr_add(r, dr_mat3_mul(dr_spring_system_block(xi, dr_xyz(state[j]), DR_LINK_PARAM(link_other, link_param, k), h), dr_sub(pi, pj)));
   }
   return dr_with_w(r, DR_R(0.0));
 }
@@ -122,10 +130,10 @@ DR_INLINE dr_real4 dr_implicit_rhs_slot(DR_GLOBAL const dr_real4* state, dr_long
   dr_vec3 f = dr_add(dr_scale(m, dr_sub(g, dr_scale(drag, v))),
                      dr_aero_force_sum(state, n, i, has_triangles, tri_offsets, vertex_tris, tri_v, tri_param));
   for (dr_long k = link_offsets[i]; k < link_offsets[i + 1]; ++k) {
-    const dr_long j = link_other[k];
+    const dr_long j = DR_LINK_OTHER(link_other, k);
     const dr_vec3 xj = dr_xyz(state[j]), vj = dr_xyz(state[n + j]);
-    f = dr_add(f, dr_spring_force(xi, v, xj, vj, link_param[k]));
-    f = dr_sub(f, dr_mat3_scaled_mul(h, dr_spring_stiffness_block(xi, xj, link_param[k]), dr_sub(v, vj)));
+    f = dr_add(f, dr_spring_force(xi, v, xj, vj, DR_LINK_PARAM(link_other, link_param, k)));
+    f = dr_sub(f, dr_mat3_scaled_mul(h, dr_spring_stiffness_block(xi, xj, DR_LINK_PARAM(link_other, link_param, k)), dr_sub(v, vj)));
   }
   if (dem && i >= grid.b) f = dr_add(f, dr_dem_force(state, n, radius, cells, start, end, grid, contact_param, i));
   return dr_with_w(dr_scale(h, f), DR_R(0.0));
@@ -146,7 +154,7 @@ DR_INLINE dr_real4 dr_implicit_precondition_slot(DR_GLOBAL const dr_real4* state
   block.r2.z = d;
   /* d * I keeps exact zeros off the diagonal (d * 0 = 0), as in the oracle */
   for (dr_long k = link_offsets[i]; k < link_offsets[i + 1]; ++k)
-    block = dr_mat3_add(block, dr_spring_system_block(xi, dr_xyz(state[link_other[k]]), link_param[k], h));
+    block = dr_mat3_add(block, dr_spring_system_block(xi, dr_xyz(state[DR_LINK_OTHER(link_other, k)]), DR_LINK_PARAM(link_other, link_param, k), h));
   return dr_with_w(dr_mat3_solve(block, dr_xyz(in[i])), DR_R(0.0));
 }
 

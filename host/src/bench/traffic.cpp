@@ -11,8 +11,9 @@ double symplectic_step_bytes_per_particle(const StepTraffic& t, Precision precis
   const double r = precision == Precision::Float32 ? 4.0 : 8.0;  // one real
   const double real4 = 4.0 * r;
   // dr_derivative: state[i], state[n+i] in; deriv[i], deriv[n+i] out; link_offsets[i]
-  // (a long); per link: link_other (an int) and link_param (a real4).
-  const double derivative = 4.0 * real4 + 8.0 + t.links_per_particle * (4.0 + real4);
+  // (a long); per link: link_other's two ints (the other slot, the parameter row; the
+  // few distinct rows of link_param stay in cache).
+  const double derivative = 4.0 * real4 + 8.0 + t.links_per_particle * 8.0;
   // Backend::copy of the state (u1 = u0): two entries in, two out.
   const double copy = 4.0 * real4;
   // dr_kick_drift: x, v and deriv[n+i] in; x, v out.
