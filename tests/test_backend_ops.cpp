@@ -47,7 +47,7 @@ std::string ops_case_name(const ::testing::TestParamInfo<OpsCase>& info) {
 
 std::vector<OpsCase> ops_cases() {
   std::vector<OpsCase> c;
-  for (Precision p : {Precision::Float64, Precision::Float32}) {
+  for ([[maybe_unused]] Precision p : {Precision::Float64, Precision::Float32}) {  // unused with no device backend
 #ifdef DRAPE_HAVE_OPENCL
     c.push_back({BackendKind::OpenCL, p});
 #endif
