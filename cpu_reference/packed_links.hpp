@@ -12,11 +12,10 @@
 #pragma once
 
 #include <cstdint>
-#include <map>
-#include <tuple>
 #include <vector>
 
 #include "backends/backend.hpp"
+#include "backends/link_rows.hpp"
 #include "cpu_reference/cpu_vector.hpp"
 
 namespace drape::reference {
@@ -36,19 +35,11 @@ struct LinkParams {
 
 template <typename Real>
 void pack_links(const SystemDesc& desc, std::vector<PackedLink>& packed, std::vector<LinkParams<Real>>& params) {
+  const LinkRows rows = link_rows(desc.links);
   packed.resize(desc.links.size());
+  for (std::size_t k = 0; k < desc.links.size(); ++k) packed[k] = {desc.links[k].other, rows.row_of_link[k]};
   params.clear();
-  std::map<std::tuple<double, double, double>, std::int32_t> index;
-  for (std::size_t k = 0; k < desc.links.size(); ++k) {
-    const SpringLink& L = desc.links[k];
-    const auto key = std::make_tuple(L.rest_length, L.stiffness, L.damping);
-    auto it = index.find(key);
-    if (it == index.end()) {
-      it = index.emplace(key, static_cast<std::int32_t>(params.size())).first;
-      params.push_back({Real(L.rest_length), Real(L.stiffness), Real(L.damping)});
-    }
-    packed[k] = {L.other, it->second};
-  }
+  for (const auto& q : rows.rows) params.push_back({Real(q[0]), Real(q[1]), Real(q[2])});
 }
 
 // The link as SpringLink (for the Jacobian blocks of spring_terms.hpp): the same values

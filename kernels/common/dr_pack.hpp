@@ -7,13 +7,12 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
-#include <map>
 #include <string>
-#include <tuple>
 #include <unordered_set>
 #include <vector>
 
 #include "backends/backend.hpp"
+#include "backends/link_rows.hpp"
 #include "backends/self_collision_grid.hpp"
 #include "drape/error.hpp"
 
@@ -27,6 +26,16 @@ inline constexpr int kMaxCombineTerms = 8;     // DR_MAX_COMBINE_TERMS (dr_parti
 inline std::int64_t reduce_groups(std::int64_t count, int wg) {
   const std::int64_t g = (count + wg - 1) / wg;
   return g < 1 ? 1 : (g > kReduceMaxGroups ? kReduceMaxGroups : g);
+}
+
+// find_unstable's per-group partials (dr_unstable_code, dr_reduce.h): 2 × the first bad
+// slot + 1 if its values are non-finite, or the largest value where all is well.
+template <typename Code>
+InstabilityReport decode_unstable(const Code* part, std::int64_t groups) {
+  Code code = std::numeric_limits<Code>::max();
+  for (std::int64_t g = 0; g < groups; ++g) code = part[g] < code ? part[g] : code;
+  if (code == std::numeric_limits<Code>::max()) return {};
+  return {static_cast<std::int64_t>(code / 2), (code & 1) != 0};
 }
 
 // Arrays in kernel layout; every real is a double here and converted on upload. Empty
@@ -189,16 +198,15 @@ inline PackedSystem pack_system(const SystemDesc& d) {
       throw Error(ExitCode::Failure, "backend: link_offsets must have capacity + 1 entries from 0 to links.size()");
     p.link_offsets = d.link_offsets;
   }
-  std::map<std::tuple<double, double, double>, std::int32_t> rows;  // distinct parameter rows
+  const LinkRows rows = link_rows(d.links);
   p.link_other.reserve(2 * d.links.size());
-  for (const SpringLink& l : d.links) {
+  for (std::size_t k = 0; k < d.links.size(); ++k) {
+    const SpringLink& l = d.links[k];
     if (l.other < 0 || l.other >= n) throw Error(ExitCode::Failure, "backend: spring link to slot " + std::to_string(l.other) + " out of range");
-    const auto row = rows.emplace(std::make_tuple(l.rest_length, l.stiffness, l.damping),
-                                  static_cast<std::int32_t>(rows.size()));
-    if (row.second) p.link_param.insert(p.link_param.end(), {l.rest_length, l.stiffness, l.damping, 0.0});
     p.link_other.push_back(l.other);
-    p.link_other.push_back(row.first->second);
+    p.link_other.push_back(rows.row_of_link[k]);
   }
+  for (const auto& q : rows.rows) p.link_param.insert(p.link_param.end(), {q[0], q[1], q[2], 0.0});
   for (const Plane& pl : d.planes)
     p.planes.insert(p.planes.end(), {pl.point[0], pl.point[1], pl.point[2], pl.restitution, pl.normal[0], pl.normal[1],
                                      pl.normal[2], pl.friction});
