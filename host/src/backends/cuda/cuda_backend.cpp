@@ -374,29 +374,21 @@ class CudaBackend final : public Backend {
   }
 
   InstabilityReport find_unstable(const DeviceVector& state, const Vec3& center, double limit) override {
-    const CudaVector& s = state_of(state);
-    if (sys_.n == 0) return {};
-    const std::int64_t groups = devpack::reduce_groups(sys_.n, devpack::kReduceWg);
-    const double c[3] = {center[0], center[1], center[2]};
-    check(k_.unstable_partial(sys_, s.buf.ptr, c, limit, groups, static_cast<long long*>(partial_.ptr)),
-          "find_unstable kernel");
-    return decode_unstable(read_partials<long long>(groups));
+    const std::int64_t groups = launch_unstable_partial(state, center, limit);
+    if (groups == 0) return {};
+    return devpack::decode_unstable(read_partials<long long>(groups).data(), groups);
   }
   // Deferred: the partials go to pinned host memory behind the kernel, and an event says
   // when they are there.
   bool defers_unstable_checks() const override { return true; }
   void queue_unstable_check(const DeviceVector& state, const Vec3& center, double limit) override {
-    const CudaVector& s = state_of(state);
     check_groups_ = 0;
-    if (sys_.n == 0) return;
-    check_groups_ = devpack::reduce_groups(sys_.n, devpack::kReduceWg);
-    if (!check_host_) {
+    if (sys_.n > 0 && !check_host_) {
       check(cudaMallocHost(&check_host_, devpack::kReduceMaxGroups * sizeof(long long)), "cudaMallocHost (check)");
       check(cudaEventCreateWithFlags(&check_done_, cudaEventDisableTiming), "cudaEventCreate (check)");
     }
-    const double c[3] = {center[0], center[1], center[2]};
-    check(k_.unstable_partial(sys_, s.buf.ptr, c, limit, check_groups_, static_cast<long long*>(partial_.ptr)),
-          "find_unstable kernel");
+    check_groups_ = launch_unstable_partial(state, center, limit);
+    if (check_groups_ == 0) return;
     check(cudaMemcpyAsync(check_host_, partial_.ptr, static_cast<std::size_t>(check_groups_) * sizeof(long long),
                           cudaMemcpyDeviceToHost, stream_),
           "cudaMemcpyAsync (check)");
@@ -405,16 +397,19 @@ class CudaBackend final : public Backend {
   InstabilityReport take_unstable_check() override {
     if (check_groups_ == 0) return {};
     check(cudaEventSynchronize(check_done_), "cudaEventSynchronize (check)");
-    const long long* p = static_cast<const long long*>(check_host_);
-    const InstabilityReport r = decode_unstable(std::vector<long long>(p, p + check_groups_));
+    const InstabilityReport r = devpack::decode_unstable(static_cast<const long long*>(check_host_), check_groups_);
     check_groups_ = 0;
     return r;
   }
-  // Partials hold 2 × slot + (1 if non-finite), or the largest long long where all is well.
-  static InstabilityReport decode_unstable(const std::vector<long long>& part) {
-    const long long code = *std::min_element(part.begin(), part.end());
-    if (code == std::numeric_limits<long long>::max()) return {};
-    return {code / 2, (code & 1) != 0};
+  // The check's kernel into partial_; returns the number of groups (0: no slots, no kernel).
+  std::int64_t launch_unstable_partial(const DeviceVector& state, const Vec3& center, double limit) {
+    const CudaVector& s = state_of(state);
+    if (sys_.n == 0) return 0;
+    const std::int64_t groups = devpack::reduce_groups(sys_.n, devpack::kReduceWg);
+    const double c[3] = {center[0], center[1], center[2]};
+    check(k_.unstable_partial(sys_, s.buf.ptr, c, limit, groups, static_cast<long long*>(partial_.ptr)),
+          "find_unstable kernel");
+    return groups;
   }
 
   // ---- implicit Euler -------------------------------------------------------------------

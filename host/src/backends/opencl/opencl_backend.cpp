@@ -503,28 +503,21 @@ class OpenClBackend final : public Backend {
   }
 
   InstabilityReport find_unstable(const DeviceVector& state, const Vec3& center, double limit) override {
-    const OpenClVector& s = state_of(state);
-    if (n_ == 0) return {};
-    const std::int64_t groups = devpack::reduce_groups(n_, reduce_wg_);
-    launch_groups(kUnstablePartial, groups, n_, s.mem, AccArg{center[0]}, AccArg{center[1]}, AccArg{center[2]},
-                  AccArg{limit}, partial_);
+    const std::int64_t groups = launch_unstable_partial(state, center, limit);
+    if (groups == 0) return {};
     std::vector<cl_long> part(static_cast<std::size_t>(groups));
     check(clEnqueueReadBuffer(queue_, partial_, CL_TRUE, 0, part.size() * sizeof(cl_long), part.data(), 0, nullptr,
                               nullptr),
           "clEnqueueReadBuffer (find_unstable)");
-    return decode_unstable(part);
+    return devpack::decode_unstable(part.data(), groups);
   }
   // Deferred: a non-blocking read of the partials behind the kernel, waited for at take.
   bool defers_unstable_checks() const override { return true; }
   void queue_unstable_check(const DeviceVector& state, const Vec3& center, double limit) override {
-    const OpenClVector& s = state_of(state);
     wait_for_check();
     check_part_.clear();
-    if (n_ == 0) return;
-    const std::int64_t groups = devpack::reduce_groups(n_, reduce_wg_);
-    launch_groups(kUnstablePartial, groups, n_, s.mem, AccArg{center[0]}, AccArg{center[1]}, AccArg{center[2]},
-                  AccArg{limit}, partial_);
-    check_part_.resize(static_cast<std::size_t>(groups));
+    check_part_.resize(static_cast<std::size_t>(launch_unstable_partial(state, center, limit)));
+    if (check_part_.empty()) return;
     check(clEnqueueReadBuffer(queue_, partial_, CL_FALSE, 0, check_part_.size() * sizeof(cl_long), check_part_.data(),
                               0, nullptr, &check_done_),
           "clEnqueueReadBuffer (queued instability check)");
@@ -533,15 +526,19 @@ class OpenClBackend final : public Backend {
   InstabilityReport take_unstable_check() override {
     if (check_part_.empty()) return {};
     wait_for_check();
-    const InstabilityReport r = decode_unstable(check_part_);
+    const InstabilityReport r =
+        devpack::decode_unstable(check_part_.data(), static_cast<std::int64_t>(check_part_.size()));
     check_part_.clear();
     return r;
   }
-  // Partials hold 2 × slot + (1 if non-finite), or the largest cl_long where all is well.
-  static InstabilityReport decode_unstable(const std::vector<cl_long>& part) {
-    const cl_long code = *std::min_element(part.begin(), part.end());
-    if (code == std::numeric_limits<cl_long>::max()) return {};
-    return {code / 2, (code & 1) != 0};
+  // The check's kernel into partial_; returns the number of groups (0: no slots, no kernel).
+  std::int64_t launch_unstable_partial(const DeviceVector& state, const Vec3& center, double limit) {
+    const OpenClVector& s = state_of(state);
+    if (n_ == 0) return 0;
+    const std::int64_t groups = devpack::reduce_groups(n_, reduce_wg_);
+    launch_groups(kUnstablePartial, groups, n_, s.mem, AccArg{center[0]}, AccArg{center[1]}, AccArg{center[2]},
+                  AccArg{limit}, partial_);
+    return groups;
   }
 
   // ---- implicit Euler -------------------------------------------------------------------
