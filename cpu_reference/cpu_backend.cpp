@@ -245,6 +245,7 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
   // A link end costs about as much as a combine of several entries: a cloth of 10^4
   // vertices (1.2·10^5 link ends, ~0.5 ms) is worth both threads, unlike a combine of 10^4.
   const bool split = n >= kParallelThreshold || static_cast<std::int64_t>(packed_links_.size()) >= kParallelThreshold;
+  bool gathered = false;
   if constexpr (std::is_same_v<Real, float>) {
     if (!lane_links_.empty()) {  // AVX2: 8 slots at a time (lane_links.hpp)
       const std::int64_t blocks = (n + 7) / 8;
@@ -255,19 +256,20 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
         const int lanes = static_cast<int>(std::min<std::int64_t>(8, n - 8 * blk));
         for (int l = 0; l < lanes; ++l) finish(8 * blk + l, springs[0][l], springs[1][l], springs[2][l]);
       }
-      if (dem_ && cloth_contacts_) cross_dem_add<Real>(cross_view(s), d, n, true, Real(0));
-      return;
+      gathered = true;
     }
   }
-  const std::int64_t blocks = (n + 3) / 4;
+  if (!gathered) {
+    const std::int64_t blocks = (n + 3) / 4;
 #pragma omp parallel for schedule(static) if (split)
-  for (std::int64_t blk = 0; blk < blocks; ++blk) {
-    const std::int64_t i0 = 4 * blk;
-    const int lanes = static_cast<int>(std::min<std::int64_t>(4, n - i0));
-    Real springs[3][4];  // the spring sums of slots i0 .. i0 + 3 (spring_gather.hpp)
-    spring_forces4<Real>(s.data(), n, desc_.link_offsets.data(), packed_links_.data(), link_params_.data(), i0,
-                         lanes, springs);
-    for (int l = 0; l < lanes; ++l) finish(i0 + l, springs[0][l], springs[1][l], springs[2][l]);
+    for (std::int64_t blk = 0; blk < blocks; ++blk) {
+      const std::int64_t i0 = 4 * blk;
+      const int lanes = static_cast<int>(std::min<std::int64_t>(4, n - i0));
+      Real springs[3][4];  // the spring sums of slots i0 .. i0 + 3 (spring_gather.hpp)
+      spring_forces4<Real>(s.data(), n, desc_.link_offsets.data(), packed_links_.data(), link_params_.data(), i0,
+                           lanes, springs);
+      for (int l = 0; l < lanes; ++l) finish(i0 + l, springs[0][l], springs[1][l], springs[2][l]);
+    }
   }
   if (dem_ && cloth_contacts_) cross_dem_add<Real>(cross_view(s), d, n, true, Real(0));
 }
