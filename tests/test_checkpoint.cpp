@@ -200,6 +200,22 @@ TEST_F(Checkpoint, SigkillMidRunThenResume) {
   expect_same(ref, run);
 }
 
+TEST_F(Checkpoint, ResumeRemovesTheTempFilesOfAKilledRunAndNothingElse) {
+  const fs::path run = root_ / "run";
+  auto r = run_cli({"run", scene_.string(), "--backend", "cpu", "--quiet", "--out", run.string(), "--checkpoint-every",
+                    "50"},
+                   root_ / "run.log");
+  ASSERT_EQ(r.code, 0) << r.output;
+  // What a SIGKILL during a frame's atomic write leaves, and a file of the user's.
+  write_all(run / "frame_000003.ply.tmp-4242", "half a frame");
+  write_all(run / "notes.tmp-7", "the user's");
+  r = run_cli({"run", "--resume", run.string()}, root_ / "resume.log");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_FALSE(fs::exists(run / "frame_000003.ply.tmp-4242"));
+  EXPECT_TRUE(fs::exists(run / "notes.tmp-7"));
+  EXPECT_TRUE(fs::exists(run / "frame_000003.ply"));
+}
+
 TEST_F(Checkpoint, CorruptTruncatedOrForeignCheckpointsAreRefused) {
   const fs::path run = root_ / "run";
   auto r = run_cli({"run", scene_.string(), "--backend", "cpu", "--quiet", "--out", run.string(), "--checkpoint-every",

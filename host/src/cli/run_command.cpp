@@ -230,6 +230,7 @@ class Run {
     const FrameFormat format = parse_frame_format(args_.format);
     const auto preview_opts = preview_options(args_, scene);
     if (!resume) prepare_output_dir(args_.out_dir, args_.overwrite);
+    if (resume) remove_interrupted_writes(args_.out_dir);  // a killed run may have left some
 
     Simulation sim(scene, options);
     if (resume) sim.restore_state(resume->simulation);

@@ -84,13 +84,20 @@ void check_writable(const fs::path& dir) {
   ::unlink(probe.c_str());
 }
 
+// NAME.tmp-<pid>, the temp file of an atomic write, is `name` cut to NAME.
+bool strip_temp_suffix(std::string& name) {
+  const auto tmp = name.rfind(".tmp-");
+  if (tmp == std::string::npos || !is_digits(name.substr(tmp + 5))) return false;
+  name.resize(tmp);
+  return true;
+}
+
 }  // namespace
 
 bool is_drape_output_name(const std::string& file_name) {
   std::string name = file_name;
   // An atomic write cut short leaves NAME.tmp-<pid>: it belongs to drape too.
-  const auto tmp = name.rfind(".tmp-");
-  if (tmp != std::string::npos && is_digits(name.substr(tmp + 5))) name.resize(tmp);
+  strip_temp_suffix(name);
   return is_frame_name(name) || name == "stats.json" || name == "frames.pvd" ||
          name == "preview.png" || name == "preview.mp4" || is_preview_frame_name(name) ||
          starts_with(name, "checkpoint");
@@ -126,6 +133,14 @@ void prepare_output_dir(const fs::path& path, bool overwrite) {
   for (const std::string& name : ours) {
     fs::remove(path / name, ec);  // a symlink is removed itself, never its target
     if (ec) refuse(fmt::format("cannot remove {}: {}", (path / name).string(), ec.message()));
+  }
+}
+
+void remove_interrupted_writes(const fs::path& dir) {
+  std::error_code ec;
+  for (const std::string& name : drape_files_in(dir)) {
+    std::string base = name;
+    if (strip_temp_suffix(base)) fs::remove(dir / name, ec);  // best effort: a leftover only
   }
 }
 

@@ -12,6 +12,10 @@ namespace drape {
 // and the NAME.tmp-<pid> temp files an interrupted atomic write leaves behind.
 bool is_drape_output_name(const std::string& file_name);
 
+// Deletes the NAME.tmp-<pid> files of atomic writes cut short (a killed run) in `dir`,
+// before a resumed run writes there again; drape's finished files and the user's stay.
+void remove_interrupted_writes(const std::filesystem::path& dir);
+
 // Makes `path` ready for a run. Creates it (and parents) when missing. Throws
 // drape::Error(BadInput) when it is not a directory, when it cannot be created or
 // written into (with the reason), or when it already holds drape output and
