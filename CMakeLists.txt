@@ -88,6 +88,7 @@ if(DRAPE_HAVE_OPENCL)
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_particles.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_colliders.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_reduce.h
+    ${PROJECT_SOURCE_DIR}/kernels/common/dr_cg.h
     ${PROJECT_SOURCE_DIR}/kernels/opencl/kernels.cl
     ${PROJECT_SOURCE_DIR}/kernels/opencl/radix_sort.cl
     ${PROJECT_SOURCE_DIR}/kernels/opencl/self_collision.cl)

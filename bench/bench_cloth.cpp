@@ -3,10 +3,16 @@
 // per backend and precision:
 //   cloth/gather/...         one force evaluation (Backend::derivative: the per-vertex
 //                            spring gather)
-//   cloth/substep/...        one explicit substep on the device: derivative + kick_drift
-//                            (symplectic Euler), the target's "vertex-substep"
-//   cloth/cg_iteration/...   one CG iteration's device work: implicit_matvec,
-//                            implicit_precondition, 2 dots, 3 combines
+//   cloth/substep/...        one explicit substep on the device, as the stepper runs it:
+//                            Backend::symplectic_euler_step (one fused pass on opencl and
+//                            cuda), the target's "vertex-substep"
+//   cloth/cg_iteration/...   one CG iteration's device work, as conjugate_gradient.cpp
+//                            runs it: implicit_matvec_dot, implicit_cg_advance (x, r, the
+//                            kept preconditioner, r·r, r·z) and the combine for p
+//   cloth/substep_composed/..., cloth/cg_iteration_composed/...  (opencl, cuda) the same
+//                            through Backend's composed defaults (derivative, copy,
+//                            kick_drift; matvec, 3 dots, 3 combines, precondition): the
+//                            fused passes' gain, side by side in one run
 //   cloth/explicit_step/...  Simulation::advance, symplectic Euler (includes the
 //                            instability check)
 //   cloth/implicit_step/...  Simulation::advance, implicit Euler (CG to 1e-6)
@@ -17,9 +23,11 @@
 // usable here reports the reason as an error row.
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "backends/registry.hpp"
@@ -38,7 +46,7 @@ using bench_scenes::cloth_scene;
 struct DeviceCloth {
   std::unique_ptr<Backend> backend;
   SystemLayout layout;
-  std::unique_ptr<DeviceVector> state, deriv, a, b, c;
+  std::unique_ptr<DeviceVector> state, next, deriv, a, b, c, d, e;
 };
 
 // The cloth's system on a bare backend, for the operator-level benchmarks.
@@ -55,16 +63,20 @@ bool make_device_cloth(benchmark::State& st, BackendKind kind, Precision p, std:
   }
   const std::int64_t n = out.layout.capacity;
   out.state = out.backend->allocate(2 * n);
+  out.next = out.backend->allocate(2 * n);
   out.deriv = out.backend->allocate(2 * n);
   out.a = out.backend->allocate(n);
   out.b = out.backend->allocate(n);
   out.c = out.backend->allocate(n);
+  out.d = out.backend->allocate(n);
+  out.e = out.backend->allocate(n);
   std::vector<Real4> x = out.layout.initial_state;
   for (std::int64_t i = 0; i < n; ++i) x[static_cast<std::size_t>(i)][1] += 1e-3 * double(i % 7);  // strained
   out.backend->upload(*out.state, x);
   std::vector<Real4> ones(static_cast<std::size_t>(n), Real4{1, 0.5, 0.25, 0});
   out.backend->upload(*out.a, ones);
   out.backend->upload(*out.b, ones);
+  out.backend->upload(*out.e, ones);
   return true;
 }
 
@@ -81,34 +93,40 @@ void gather(benchmark::State& st, BackendKind kind, Precision p, std::int64_t si
   st.SetLabel(d.backend->device());
 }
 
-void substep(benchmark::State& st, BackendKind kind, Precision p, std::int64_t side) {
+// composed: through Backend's default (the single ops) instead of the backend's override.
+void substep(benchmark::State& st, BackendKind kind, Precision p, std::int64_t side, bool composed) {
   DeviceCloth d;
   if (!make_device_cloth(st, kind, p, side, d)) return;
   const double h = 2e-5;
+  Backend& b = *d.backend;
   for (auto _ : st) {
-    d.backend->derivative(*d.state, *d.deriv);
-    d.backend->kick_drift(*d.state, *d.deriv, h, h);
-    d.backend->synchronize();
+    if (composed)
+      b.Backend::symplectic_euler_step(*d.state, *d.next, *d.deriv, h);
+    else
+      b.symplectic_euler_step(*d.state, *d.next, *d.deriv, h);
+    std::swap(d.state, d.next);
+    b.synchronize();
   }
   st.SetItemsProcessed(st.iterations() * side * side);
-  st.SetLabel(d.backend->device());
+  st.SetLabel(b.device());
 }
 
-void cg_iteration(benchmark::State& st, BackendKind kind, Precision p, std::int64_t side) {
+void cg_iteration(benchmark::State& st, BackendKind kind, Precision p, std::int64_t side, bool composed) {
   DeviceCloth d;
   if (!make_device_cloth(st, kind, p, side, d)) return;
   const double h = 1.0 / 240;
   Backend& b = *d.backend;
+  DeviceVector &pv = *d.a, &ap = *d.c, &x = *d.b, &z = *d.d, &r = *d.e;
   double sink = 0;
   for (auto _ : st) {
-    b.implicit_matvec(*d.state, h, *d.a, *d.c);      // A p
-    sink += b.dot(*d.a, *d.c);                       // p·Ap
-    b.combine(*d.b, *d.b, {1e-9}, {d.a.get()});      // x += α p
-    b.combine(*d.b, *d.b, {-1e-9}, {d.c.get()});     // r −= α Ap
-    b.implicit_precondition(*d.state, h, *d.b, *d.c);  // z = P⁻¹ r
-    sink += b.dot(*d.b, *d.c);                       // r·z
-    b.combine(*d.a, *d.c, {1e-3}, {d.a.get()});      // p = z + β p
+    const double pap = composed ? b.Backend::implicit_matvec_dot(*d.state, h, pv, ap)  // A p, p·Ap
+                                : b.implicit_matvec_dot(*d.state, h, pv, ap);
+    const std::array<double, 2> sums =  // x += α p, r −= α Ap, z = P⁻¹ r, r·r, r·z
+        composed ? b.Backend::implicit_cg_advance(*d.state, h, 1e-9, x, r, z, pv, ap)
+                 : b.implicit_cg_advance(*d.state, h, 1e-9, x, r, z, pv, ap);
+    b.combine(pv, z, {1e-3}, {&pv});  // p = z + β p
     b.synchronize();
+    sink += pap + sums[0] + sums[1];
   }
   benchmark::DoNotOptimize(sink);
   st.SetItemsProcessed(st.iterations() * side * side);
@@ -150,10 +168,15 @@ struct Registration {
           const std::string tail = "/" + name + "/" + to_string(p) + "/" + std::to_string(side * side);
           benchmark::RegisterBenchmark(("cloth/gather" + tail).c_str(), gather, kind, p, side)
               ->Unit(benchmark::kMicrosecond)->UseRealTime();
-          benchmark::RegisterBenchmark(("cloth/substep" + tail).c_str(), substep, kind, p, side)
-              ->Unit(benchmark::kMicrosecond)->UseRealTime();
-          benchmark::RegisterBenchmark(("cloth/cg_iteration" + tail).c_str(), cg_iteration, kind, p, side)
-              ->Unit(benchmark::kMicrosecond)->UseRealTime();
+          for (const bool composed : {false, true}) {
+            if (composed && kind == BackendKind::Cpu) continue;  // the cpu backend has only the composed ops
+            const std::string suffix = composed ? "_composed" : "";
+            benchmark::RegisterBenchmark(("cloth/substep" + suffix + tail).c_str(), substep, kind, p, side, composed)
+                ->Unit(benchmark::kMicrosecond)->UseRealTime();
+            benchmark::RegisterBenchmark(("cloth/cg_iteration" + suffix + tail).c_str(), cg_iteration, kind, p, side,
+                                         composed)
+                ->Unit(benchmark::kMicrosecond)->UseRealTime();
+          }
           benchmark::RegisterBenchmark(("cloth/explicit_step" + tail).c_str(), whole_step, kind, p, side,
                                        Integrator::SymplecticEuler)
               ->Unit(benchmark::kMicrosecond)->UseRealTime();

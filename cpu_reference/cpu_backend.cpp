@@ -348,7 +348,7 @@ template <typename Real>
 const ImplicitBlocks<Real>& CpuBackend<Real>::implicit_blocks(const DeviceVector& state_vec, double h) {
   const auto& state = as_cpu<Real>(state_vec);
   ImplicitBlocks<Real>& c = implicit_;
-  if (c.holds(state.stamp, h)) return c;
+  if (c.holds(state.stamp(), h)) return c;
   const auto& s = state.data;
   const std::int64_t n = desc_.capacity;
   const Real hr = Real(h), drag = Real(desc_.drag);
@@ -367,7 +367,7 @@ const ImplicitBlocks<Real>& CpuBackend<Real>::implicit_blocks(const DeviceVector
     }
     if (free) c.diagonal_inverse[static_cast<std::size_t>(i)] = block.inverse();
   }
-  c.stamp = state.stamp;
+  c.stamp = state.stamp();
   c.h = h;
   return c;
 }

@@ -2,7 +2,6 @@
 #pragma once
 
 #include <array>
-#include <atomic>
 #include <cstdint>
 #include <vector>
 
@@ -13,27 +12,19 @@ namespace drape::reference {
 template <typename Real>
 using Vec4Of = std::array<Real, 4>;
 
-// A stamp that no vector has had before: caches derived from a vector's contents (the
-// implicit Euler blocks) are valid while its stamp is unchanged.
-inline std::uint64_t fresh_stamp() {
-  static std::atomic<std::uint64_t> counter{0};
-  return ++counter;
-}
-
 template <typename Real>
 class CpuVector final : public DeviceVector {
  public:
   explicit CpuVector(std::int64_t n) : data(static_cast<std::size_t>(n), Vec4Of<Real>{0, 0, 0, 0}) {}
   std::int64_t size() const override { return static_cast<std::int64_t>(data.size()); }
-  std::vector<Vec4Of<Real>> data;
-  std::uint64_t stamp = fresh_stamp();  // renewed by every writable access (as_cpu below)
+  std::vector<Vec4Of<Real>> data;  // DeviceVector::stamp() renewed by every writable access (as_cpu below)
 };
 
 // Writable access: the contents may change, so the vector takes a new stamp.
 template <typename Real>
 CpuVector<Real>& as_cpu(DeviceVector& v) {
   auto& c = static_cast<CpuVector<Real>&>(v);
-  c.stamp = fresh_stamp();
+  c.renew_stamp();
   return c;
 }
 template <typename Real>

@@ -2,7 +2,7 @@
 // CG solve every matrix–vector product and preconditioner application used to recompute
 // each spring's block (a square root, four divisions, n nᵀ) from the same state. They
 // are built once, when a solve first asks for them, and kept while the state vector's
-// stamp (cpu_vector.hpp) and h are unchanged.
+// stamp (DeviceVector::stamp, renewed by as_cpu in cpu_vector.hpp) and h are unchanged.
 //   link[k]: spring_system_block of link end k, all 9 entries (it is symmetric only up
 //            to rounding: Eigen folds the scalar factors into one side of n nᵀ, so
 //            h c (n_a) n_b and h c (n_b) n_a differ in the last bit), 36 bytes a link

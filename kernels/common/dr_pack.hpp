@@ -4,6 +4,7 @@
 // is written once, next to the headers that read it.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -26,6 +27,15 @@ inline constexpr int kMaxCombineTerms = 8;     // DR_MAX_COMBINE_TERMS (dr_parti
 inline std::int64_t reduce_groups(std::int64_t count, int wg) {
   const std::int64_t g = (count + wg - 1) / wg;
   return g < 1 ? 1 : (g > kReduceMaxGroups ? kReduceMaxGroups : g);
+}
+
+// Sums of a two-sum reduction (implicit_cg_advance: r·r over the first `groups` partials,
+// r·z over the next), each folded in group order as dot() folds its one.
+inline std::array<double, 2> fold_two_sums(const std::vector<double>& part, std::int64_t groups) {
+  std::array<double, 2> sums{0.0, 0.0};
+  for (std::int64_t g = 0; g < groups; ++g) sums[0] += part[static_cast<std::size_t>(g)];
+  for (std::int64_t g = 0; g < groups; ++g) sums[1] += part[static_cast<std::size_t>(groups + g)];
+  return sums;
 }
 
 // find_unstable's per-group partials (dr_unstable_code, dr_reduce.h): 2 × the first bad

@@ -21,8 +21,29 @@ DR_INLINE dr_real4 dr_combine_entry(dr_real4 base, const dr_real* coef, DR_GLOBA
   return r;
 }
 
-/* d(state)/dt for slot i: (v, a) with a = g - drag v + w * (springs + triangle
- * aerodynamics + DEM contacts), summed in that order as the oracle; zero when fixed. */
+/* The acceleration of slot i: a = g - drag v + w * (springs + triangle aerodynamics +
+ * DEM contacts), summed in that order as the oracle. Returns 0 (and leaves *a) where the
+ * slot is fixed (pinned or dead). */
+DR_INLINE int dr_acceleration_slot(DR_GLOBAL const dr_real4* state, dr_long n, dr_long i, dr_vec3 g, dr_real drag,
+                                   DR_GLOBAL const dr_long* link_offsets, DR_GLOBAL const dr_int* link_other,
+                                   DR_GLOBAL const dr_real4* link_param, int has_triangles,
+                                   DR_GLOBAL const dr_long* tri_offsets, DR_GLOBAL const dr_int* vertex_tris,
+                                   DR_GLOBAL const dr_int* tri_v, DR_GLOBAL const dr_real4* tri_param, int dem,
+                                   dr_grid grid, DR_GLOBAL const dr_real* radius, DR_GLOBAL const dr_int* cells,
+                                   DR_GLOBAL const dr_int* start, DR_GLOBAL const dr_int* end,
+                                   dr_real4 contact_param, dr_vec3* a) {
+  const dr_real4 xi = state[i], vi = state[n + i];
+  if (xi.w == DR_R(0.0) || vi.w == DR_R(0.0)) return 0;
+  const dr_vec3 v = dr_xyz(vi);
+  dr_vec3 force = dr_spring_force_sum(state, n, i, link_offsets, link_other, link_param);
+  force = dr_add(force, dr_aero_force_sum(state, n, i, has_triangles, tri_offsets, vertex_tris, tri_v, tri_param));
+  if (dem && i >= grid.b)
+    force = dr_add(force, dr_dem_force(state, n, radius, cells, start, end, grid, contact_param, i));
+  *a = dr_add(dr_sub(g, dr_scale(drag, v)), dr_scale(xi.w, force));
+  return 1;
+}
+
+/* d(state)/dt for slot i: (v, a); zero when fixed. */
 DR_INLINE void dr_derivative_slot(DR_GLOBAL const dr_real4* state, DR_GLOBAL dr_real4* deriv, dr_long n, dr_long i,
                                   dr_vec3 g, dr_real drag, DR_GLOBAL const dr_long* link_offsets,
                                   DR_GLOBAL const dr_int* link_other, DR_GLOBAL const dr_real4* link_param,
@@ -32,21 +53,41 @@ DR_INLINE void dr_derivative_slot(DR_GLOBAL const dr_real4* state, DR_GLOBAL dr_
                                   DR_GLOBAL const dr_real* radius, DR_GLOBAL const dr_int* cells,
                                   DR_GLOBAL const dr_int* start, DR_GLOBAL const dr_int* end,
                                   dr_real4 contact_param) {
-  const dr_real4 xi = state[i], vi = state[n + i];
   const dr_real4 zero = dr_make_real4(DR_R(0.0), DR_R(0.0), DR_R(0.0), DR_R(0.0));
-  if (xi.w == DR_R(0.0) || vi.w == DR_R(0.0)) {
+  dr_vec3 a;
+  if (!dr_acceleration_slot(state, n, i, g, drag, link_offsets, link_other, link_param, has_triangles, tri_offsets,
+                            vertex_tris, tri_v, tri_param, dem, grid, radius, cells, start, end, contact_param, &a)) {
     deriv[i] = zero;
     deriv[n + i] = zero;
     return;
   }
-  const dr_vec3 v = dr_xyz(vi);
-  dr_vec3 force = dr_spring_force_sum(state, n, i, link_offsets, link_other, link_param);
-  force = dr_add(force, dr_aero_force_sum(state, n, i, has_triangles, tri_offsets, vertex_tris, tri_v, tri_param));
-  if (dem && i >= grid.b)
-    force = dr_add(force, dr_dem_force(state, n, radius, cells, start, end, grid, contact_param, i));
-  const dr_vec3 a = dr_add(dr_sub(g, dr_scale(drag, v)), dr_scale(xi.w, force));
+  const dr_real4 vi = state[n + i];
   deriv[i] = dr_make_real4(vi.x, vi.y, vi.z, DR_R(0.0));
   deriv[n + i] = dr_with_w(a, DR_R(0.0));
+}
+
+/* Symplectic Euler for slot i in one pass, from `state` into `out` (distinct arrays: the
+ * neighbours are read from `state`): v += h a, then x += h v (the new v); fixed slots are
+ * copied. The same arithmetic as dr_derivative_slot followed by dr_kick_drift_slot, so
+ * the same bits, without the derivative's 2n entries written and read back. */
+DR_INLINE void dr_symplectic_euler_slot(DR_GLOBAL const dr_real4* state, DR_GLOBAL dr_real4* out, dr_long n,
+                                        dr_long i, dr_real h, dr_vec3 g, dr_real drag,
+                                        DR_GLOBAL const dr_long* link_offsets, DR_GLOBAL const dr_int* link_other,
+                                        DR_GLOBAL const dr_real4* link_param, int has_triangles,
+                                        DR_GLOBAL const dr_long* tri_offsets, DR_GLOBAL const dr_int* vertex_tris,
+                                        DR_GLOBAL const dr_int* tri_v, DR_GLOBAL const dr_real4* tri_param, int dem,
+                                        dr_grid grid, DR_GLOBAL const dr_real* radius,
+                                        DR_GLOBAL const dr_int* cells, DR_GLOBAL const dr_int* start,
+                                        DR_GLOBAL const dr_int* end, dr_real4 contact_param) {
+  dr_real4 x = state[i], v = state[n + i];
+  dr_vec3 a;
+  if (dr_acceleration_slot(state, n, i, g, drag, link_offsets, link_other, link_param, has_triangles, tri_offsets,
+                           vertex_tris, tri_v, tri_param, dem, grid, radius, cells, start, end, contact_param, &a)) {
+    v = dr_add_scaled4(v, h, a);
+    x = dr_add_scaled4(x, h, dr_xyz(v));
+  }
+  out[i] = x;
+  out[n + i] = v;
 }
 
 /* An emitter is stored as three dr_real4: (position, mass), (direction, speed),
@@ -112,13 +153,8 @@ DR_INLINE void dr_kick_drift_slot(DR_GLOBAL dr_real4* state, DR_GLOBAL const dr_
                                   dr_real h_kick, dr_real h_drift) {
   dr_real4 x = state[i], v = state[n + i];
   if (x.w == DR_R(0.0) || v.w == DR_R(0.0)) return;
-  const dr_real4 a = deriv[n + i];
-  v.x += h_kick * a.x;
-  v.y += h_kick * a.y;
-  v.z += h_kick * a.z;
-  x.x += h_drift * v.x;
-  x.y += h_drift * v.y;
-  x.z += h_drift * v.z;
+  v = dr_add_scaled4(v, h_kick, dr_xyz(deriv[n + i]));
+  x = dr_add_scaled4(x, h_drift, dr_xyz(v));
   state[i] = x;
   state[n + i] = v;
 }
@@ -132,9 +168,7 @@ DR_INLINE void dr_implicit_update_slot(DR_GLOBAL dr_real4* state, DR_GLOBAL cons
   v.x += d.x;
   v.y += d.y;
   v.z += d.z;
-  x.x += h * v.x;
-  x.y += h * v.y;
-  x.z += h * v.z;
+  x = dr_add_scaled4(x, h, dr_xyz(v));
   state[i] = x;
   state[n + i] = v;
 }

@@ -139,13 +139,12 @@ DR_INLINE dr_real4 dr_implicit_rhs_slot(DR_GLOBAL const dr_real4* state, dr_long
   return dr_with_w(dr_scale(h, f), DR_R(0.0));
 }
 
-/* Block-Jacobi: out_i = (diagonal block of A)^-1 in_i; zero on fixed slots. */
-DR_INLINE dr_real4 dr_implicit_precondition_slot(DR_GLOBAL const dr_real4* state, dr_long n, dr_long i, dr_real h,
-                                                 dr_real drag, DR_GLOBAL const dr_real4* in,
-                                                 DR_GLOBAL const dr_long* link_offsets,
-                                                 DR_GLOBAL const dr_int* link_other,
-                                                 DR_GLOBAL const dr_real4* link_param) {
-  if (!dr_slot_free(state, n, i)) return dr_make_real4(DR_R(0.0), DR_R(0.0), DR_R(0.0), DR_R(0.0));
+/* The diagonal 3x3 block of A for free slot i: (1 + h drag) m_i I + the system blocks of
+ * its springs. */
+DR_INLINE dr_mat3 dr_implicit_diagonal_block(DR_GLOBAL const dr_real4* state, dr_long n, dr_long i, dr_real h,
+                                             dr_real drag, DR_GLOBAL const dr_long* link_offsets,
+                                             DR_GLOBAL const dr_int* link_other,
+                                             DR_GLOBAL const dr_real4* link_param) {
   const dr_vec3 xi = dr_xyz(state[i]);
   const dr_real d = (DR_R(1.0) + h * drag) / state[i].w;
   dr_mat3 block = dr_mat3_zero();
@@ -155,7 +154,34 @@ DR_INLINE dr_real4 dr_implicit_precondition_slot(DR_GLOBAL const dr_real4* state
   /* d * I keeps exact zeros off the diagonal (d * 0 = 0), as in the oracle */
   for (dr_long k = link_offsets[i]; k < link_offsets[i + 1]; ++k)
     block = dr_mat3_add(block, dr_spring_system_block(xi, dr_xyz(state[DR_LINK_OTHER(link_other, k)]), DR_LINK_PARAM(link_other, link_param, k), h));
-  return dr_with_w(dr_mat3_solve(block, dr_xyz(in[i])), DR_R(0.0));
+  return block;
+}
+
+/* Block-Jacobi, out_i = (diagonal block of A)^-1 in_i (zero on fixed slots), from blocks
+ * kept for a whole CG solve (one state, one h) instead of rebuilt from every spring at
+ * each application: blocks[3i + r] is row r of slot i's diagonal block, and
+ * blocks[3i].w is 1 for a free slot, 0 for a fixed one. */
+DR_INLINE void dr_implicit_diagonal_slot(DR_GLOBAL const dr_real4* state, dr_long n, dr_long i, dr_real h,
+                                         dr_real drag, DR_GLOBAL const dr_long* link_offsets,
+                                         DR_GLOBAL const dr_int* link_other, DR_GLOBAL const dr_real4* link_param,
+                                         DR_GLOBAL dr_real4* blocks) {
+  dr_mat3 b = dr_mat3_zero();
+  const int free_slot = dr_slot_free(state, n, i);
+  if (free_slot) b = dr_implicit_diagonal_block(state, n, i, h, drag, link_offsets, link_other, link_param);
+  blocks[3 * i] = dr_with_w(b.r0, free_slot ? DR_R(1.0) : DR_R(0.0));
+  blocks[3 * i + 1] = dr_with_w(b.r1, DR_R(0.0));
+  blocks[3 * i + 2] = dr_with_w(b.r2, DR_R(0.0));
+}
+
+/* The preconditioner applied to one entry. */
+DR_INLINE dr_real4 dr_implicit_precondition_kept(DR_GLOBAL const dr_real4* blocks, dr_long i, dr_real4 in) {
+  const dr_real4 r0 = blocks[3 * i];
+  if (r0.w == DR_R(0.0)) return dr_make_real4(DR_R(0.0), DR_R(0.0), DR_R(0.0), DR_R(0.0));
+  dr_mat3 b;
+  b.r0 = dr_xyz(r0);
+  b.r1 = dr_xyz(blocks[3 * i + 1]);
+  b.r2 = dr_xyz(blocks[3 * i + 2]);
+  return dr_with_w(dr_mat3_solve(b, dr_xyz(in)), DR_R(0.0));
 }
 
 #endif

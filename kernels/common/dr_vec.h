@@ -51,6 +51,13 @@ DR_INLINE dr_vec3 dr_div(dr_vec3 a, dr_real s) { return dr_v3(a.x / s, a.y / s, 
 DR_INLINE dr_vec3 dr_add_scaled(dr_vec3 a, dr_real s, dr_vec3 b) {
   return dr_v3(a.x + s * b.x, a.y + s * b.y, a.z + s * b.z);
 }
+/* a.xyz + s * b, a.w kept: the update of the integrators' and CG's vectors */
+DR_INLINE dr_real4 dr_add_scaled4(dr_real4 a, dr_real s, dr_vec3 b) {
+  a.x += s * b.x;
+  a.y += s * b.y;
+  a.z += s * b.z;
+  return a;
+}
 DR_INLINE dr_real dr_dot3(dr_vec3 a, dr_vec3 b) { return DR_SUM3(a.x * b.x, a.y * b.y, a.z * b.z); }
 DR_INLINE dr_real dr_norm3(dr_vec3 a) { return dr_sqrt(dr_dot3(a, a)); }
 DR_INLINE dr_vec3 dr_cross(dr_vec3 a, dr_vec3 b) {

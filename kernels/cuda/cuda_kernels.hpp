@@ -108,7 +108,6 @@ struct Kernels {
   cudaError_t (*kill)(const SystemArgs& s, std::int64_t count, const std::int32_t* slots, void* state);
   cudaError_t (*implicit_matvec)(const SystemArgs& s, const void* state, double h, const void* in, void* out);
   cudaError_t (*implicit_rhs)(const SystemArgs& s, const void* state, double h, void* rhs);
-  cudaError_t (*implicit_precondition)(const SystemArgs& s, const void* state, double h, const void* in, void* out);
   cudaError_t (*implicit_update)(const SystemArgs& s, void* state, const void* dv, double h);
   // ---- ids, broad phase, contacts
   cudaError_t (*kill_ids)(const SystemArgs& s, void* state, const std::int64_t* sorted_ids, std::int64_t count);
@@ -144,6 +143,16 @@ struct Kernels {
   cudaError_t (*cross_impulse)(const SystemArgs& s, const void* old, void* state, int side, const std::int32_t* count,
                                const std::int32_t* approach, const std::int32_t* other_count,
                                const std::int32_t* other_approach);
+  // ---- fused steps (Backend::symplectic_euler_step, implicit_matvec_dot,
+  // implicit_cg_advance) and the kept preconditioner blocks (dr_springs.h, dr_cg.h);
+  // the reductions write `groups` partials (cg_advance: 2 × groups).
+  cudaError_t (*symplectic_euler)(const SystemArgs& s, const void* state, void* out, double h);
+  cudaError_t (*implicit_diagonal)(const SystemArgs& s, const void* state, double h, void* blocks);
+  cudaError_t (*implicit_precondition_kept)(const SystemArgs& s, const void* blocks, const void* in, void* out);
+  cudaError_t (*matvec_dot_partial)(const SystemArgs& s, const void* state, double h, const void* p, void* out,
+                                    std::int64_t groups, double* partial);
+  cudaError_t (*cg_advance_partial)(const SystemArgs& s, const void* blocks, double alpha, void* x, void* r, void* z,
+                                    const void* p, const void* ap, std::int64_t groups, double* partial);
 };
 
 const Kernels& kernels_f32();

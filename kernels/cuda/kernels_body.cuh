@@ -14,6 +14,7 @@
 #include "kernels/common/dr_particles.h"
 #include "kernels/common/dr_colliders.h"
 #include "kernels/common/dr_reduce.h"
+#include "kernels/common/dr_cg.h"
 
 // Typed view of SystemArgs, passed to kernels by value.
 struct DevSystem {
@@ -271,11 +272,38 @@ __global__ void k_implicit_rhs(DevSystem s, const dr_real4* state, dr_real h, dr
                                   DR_FORCE_PASS(s));
 }
 
-__global__ void k_implicit_precondition(DevSystem s, const dr_real4* state, dr_real h, const dr_real4* in,
-                                        dr_real4* out) {
+__global__ void k_implicit_diagonal(DevSystem s, const dr_real4* state, dr_real h, dr_real4* blocks) {
   const dr_long i = thread_index();
   if (i < s.n)
-    out[i] = dr_implicit_precondition_slot(state, s.n, i, h, s.drag, in, s.link_offsets, s.link_other, s.link_param);
+    dr_implicit_diagonal_slot(state, s.n, i, h, s.drag, s.link_offsets, s.link_other, s.link_param, blocks);
+}
+
+__global__ void k_implicit_precondition_kept(dr_long n, const dr_real4* blocks, const dr_real4* in, dr_real4* out) {
+  const dr_long i = thread_index();
+  if (i < n) out[i] = dr_implicit_precondition_kept(blocks, i, in[i]);
+}
+
+__global__ void k_symplectic_euler(DevSystem s, const dr_real4* state, dr_real4* out, dr_real h) {
+  const dr_long i = thread_index();
+  if (i < s.n)
+    dr_symplectic_euler_slot(state, out, s.n, i, h, s.gravity, s.drag, s.link_offsets, s.link_other, s.link_param,
+                             DR_FORCE_PASS(s));
+}
+
+__global__ void __launch_bounds__(DR_REDUCE_WG) k_matvec_dot_partial(DevSystem s, const dr_real4* state, dr_real h,
+                                                                     const dr_real4* p, dr_real4* out,
+                                                                     dr_acc* partial) {
+  __shared__ dr_acc buf[DR_REDUCE_WG];
+  dr_matvec_dot_group(state, s.n, h, s.drag, p, out, s.link_offsets, s.link_other, s.link_param, blockIdx.x,
+                      gridDim.x, threadIdx.x, buf, partial);
+}
+
+__global__ void __launch_bounds__(DR_REDUCE_WG) k_cg_advance_partial(dr_long n, const dr_real4* blocks, dr_real alpha,
+                                                                     dr_real nalpha, dr_real4* x, dr_real4* r,
+                                                                     dr_real4* z, const dr_real4* p,
+                                                                     const dr_real4* ap, dr_acc* partial) {
+  __shared__ dr_acc buf[2 * DR_REDUCE_WG];
+  dr_cg_advance_group(blocks, n, alpha, nalpha, x, r, z, p, ap, blockIdx.x, gridDim.x, threadIdx.x, buf, partial);
 }
 
 __global__ void k_implicit_update(DevSystem s, dr_real4* state, const dr_real4* dv, dr_real h) {
@@ -443,12 +471,40 @@ static cudaError_t implicit_rhs(const SystemArgs& s, const void* state, double h
   return cudaGetLastError();
 }
 
-static cudaError_t implicit_precondition(const SystemArgs& s, const void* state, double h, const void* in,
-                                         void* out) {
-  k_implicit_precondition<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
-                                                              static_cast<dr_real>(h),
-                                                              static_cast<const dr_real4*>(in),
-                                                              static_cast<dr_real4*>(out));
+static cudaError_t symplectic_euler(const SystemArgs& s, const void* state, void* out, double h) {
+  k_symplectic_euler<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
+                                                                      static_cast<dr_real4*>(out),
+                                                                      static_cast<dr_real>(h));
+  return cudaGetLastError();
+}
+
+static cudaError_t implicit_diagonal(const SystemArgs& s, const void* state, double h, void* blocks) {
+  k_implicit_diagonal<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
+                                                                       static_cast<dr_real>(h),
+                                                                       static_cast<dr_real4*>(blocks));
+  return cudaGetLastError();
+}
+
+static cudaError_t implicit_precondition_kept(const SystemArgs& s, const void* blocks, const void* in, void* out) {
+  k_implicit_precondition_kept<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(
+      s.n, static_cast<const dr_real4*>(blocks), static_cast<const dr_real4*>(in), static_cast<dr_real4*>(out));
+  return cudaGetLastError();
+}
+
+static cudaError_t matvec_dot_partial(const SystemArgs& s, const void* state, double h, const void* p, void* out,
+                                      std::int64_t groups, double* partial) {
+  k_matvec_dot_partial<<<static_cast<unsigned>(groups), DR_REDUCE_WG, 0, s.stream>>>(
+      dev_system(s), static_cast<const dr_real4*>(state), static_cast<dr_real>(h), static_cast<const dr_real4*>(p),
+      static_cast<dr_real4*>(out), partial);
+  return cudaGetLastError();
+}
+
+static cudaError_t cg_advance_partial(const SystemArgs& s, const void* blocks, double alpha, void* x, void* r, void* z,
+                                      const void* p, const void* ap, std::int64_t groups, double* partial) {
+  k_cg_advance_partial<<<static_cast<unsigned>(groups), DR_REDUCE_WG, 0, s.stream>>>(
+      s.n, static_cast<const dr_real4*>(blocks), static_cast<dr_real>(alpha), static_cast<dr_real>(-alpha),
+      static_cast<dr_real4*>(x), static_cast<dr_real4*>(r), static_cast<dr_real4*>(z), static_cast<const dr_real4*>(p),
+      static_cast<const dr_real4*>(ap), partial);
   return cudaGetLastError();
 }
 
@@ -593,10 +649,11 @@ static cudaError_t cross_impulse(const SystemArgs& s, const void* old, void* sta
 static const Kernels& table() {
   static const Kernels k = {sizeof(dr_real), &combine, &dot_partial, &scaled_error_partial, &unstable_partial,
                             &kick_drift, &derivative, &collide, &spawn, &kill, &implicit_matvec, &implicit_rhs,
-                            &implicit_precondition, &implicit_update, &kill_ids, &grid_keys, &grid_cells,
+                            &implicit_update, &kill_ids, &grid_keys, &grid_cells,
                             &grid_reorder, &contact_count, &count_sum_partial, &contact_pairs, &impulse_counts,
                             &impulse_sweep, &self_keys, &self_cells, &self_counts, &self_sweep,
                             &cloth_grid_keys, &cloth_grid_cells, &cross_counts, &cross_pairs,
-                            &cross_dem_add, &cross_impulse};
+                            &cross_dem_add, &cross_impulse, &symplectic_euler, &implicit_diagonal,
+                            &implicit_precondition_kept, &matvec_dot_partial, &cg_advance_partial};
   return k;
 }

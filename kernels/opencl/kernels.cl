@@ -60,6 +60,16 @@ __kernel void dr_derivative(long n, __global const dr_real4* state, __global dr_
   dr_derivative_slot(state, deriv, n, i, dr_xyz(gravity), drag, link_offsets, link_other, link_param, DR_FORCE_PASS);
 }
 
+__kernel void dr_symplectic_euler(long n, __global const dr_real4* state, __global dr_real4* out, dr_real h,
+                                  dr_real4 gravity, dr_real drag, __global const long* link_offsets,
+                                  __global const int* link_other, __global const dr_real4* link_param,
+                                  DR_FORCE_ARGS) {
+  const long i = get_global_id(0);
+  if (i >= n) return;
+  dr_symplectic_euler_slot(state, out, n, i, h, dr_xyz(gravity), drag, link_offsets, link_other, link_param,
+                           DR_FORCE_PASS);
+}
+
 __kernel void dr_collide(long n, __global const dr_real4* before, __global dr_real4* after,
                          __global const dr_real* radius, dr_real dt, __global const dr_real4* planes, int n_planes,
                          __global const dr_real4* spheres, int n_spheres, __global const dr_real4* boxes,
@@ -111,13 +121,37 @@ __kernel void dr_implicit_rhs(long n, __global const dr_real4* state, dr_real h,
                                 DR_FORCE_PASS);
 }
 
-__kernel void dr_implicit_precondition(long n, __global const dr_real4* state, dr_real h, dr_real drag,
-                                       __global const dr_real4* in, __global dr_real4* out,
-                                       __global const long* link_offsets, __global const int* link_other,
-                                       __global const dr_real4* link_param) {
+__kernel void dr_implicit_diagonal(long n, __global const dr_real4* state, dr_real h, dr_real drag,
+                                   __global const long* link_offsets, __global const int* link_other,
+                                   __global const dr_real4* link_param, __global dr_real4* blocks) {
   const long i = get_global_id(0);
   if (i >= n) return;
-  out[i] = dr_implicit_precondition_slot(state, n, i, h, drag, in, link_offsets, link_other, link_param);
+  dr_implicit_diagonal_slot(state, n, i, h, drag, link_offsets, link_other, link_param, blocks);
+}
+
+__kernel void dr_implicit_precondition_apply(long n, __global const dr_real4* blocks, __global const dr_real4* in,
+                                            __global dr_real4* out) {
+  const long i = get_global_id(0);
+  if (i >= n) return;
+  out[i] = dr_implicit_precondition_kept(blocks, i, in[i]);
+}
+
+__kernel __attribute__((reqd_work_group_size(DR_REDUCE_WG, 1, 1))) void dr_matvec_dot_partial(
+    long n, __global const dr_real4* state, dr_real h, dr_real drag, __global const dr_real4* p,
+    __global dr_real4* out, __global const long* link_offsets, __global const int* link_other,
+    __global const dr_real4* link_param, __global dr_acc* partial) {
+  __local dr_acc buf[DR_REDUCE_WG];
+  dr_matvec_dot_group(state, n, h, drag, p, out, link_offsets, link_other, link_param, get_group_id(0),
+                      get_num_groups(0), get_local_id(0), buf, partial);
+}
+
+__kernel __attribute__((reqd_work_group_size(DR_REDUCE_WG, 1, 1))) void dr_cg_advance_partial(
+    long n, __global const dr_real4* blocks, dr_real alpha, dr_real nalpha, __global dr_real4* x,
+    __global dr_real4* r, __global dr_real4* z, __global const dr_real4* p, __global const dr_real4* ap,
+    __global dr_acc* partial) {
+  __local dr_acc buf[2 * DR_REDUCE_WG];
+  dr_cg_advance_group(blocks, n, alpha, nalpha, x, r, z, p, ap, get_group_id(0), get_num_groups(0),
+                      get_local_id(0), buf, partial);
 }
 
 __kernel void dr_implicit_update(long n, __global dr_real4* state, __global const dr_real4* dv, dr_real h) {

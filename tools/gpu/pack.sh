@@ -11,7 +11,12 @@ mkdir -p "$out/bin" "$out/lib"
 for b in drape tests/drape_tests tests/drape_long_tests bench/drape_bench; do
   [ -x "$build/$b" ] && cp "$build/$b" "$out/bin/"
 done
-cp -L "$build"/libdrape.so* "$out/lib/" 2>/dev/null || true
+# The library once, under its soname (what the binaries load): its two symlinks would be
+# two more full copies after cp -L, and the carry is limited.
+if [ -e "$build/libdrape.so" ]; then
+  soname=$(readelf -d "$build/libdrape.so" | sed -n 's/.*(SONAME).*\[\(.*\)\]/\1/p')
+  cp -L "$build/${soname:-libdrape.so}" "$out/lib/"
+fi
 for b in "$out"/bin/*; do
   ldd "$b" | awk '/=> \// {print $3} /^\s*\/lib64\/ld-linux/ {print $1}' | while read -r lib; do
     cp -Ln "$lib" "$out/lib/" 2>/dev/null || true

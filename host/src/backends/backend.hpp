@@ -14,6 +14,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -31,6 +32,19 @@ class DeviceVector {
  public:
   virtual ~DeviceVector() = default;
   virtual std::int64_t size() const = 0;  // number of Real4 entries
+
+  // A number no vector's contents have had before, renewed by the backend whenever it
+  // hands out writable access: a cache derived from the contents (the implicit Euler
+  // blocks) is valid while the stamp it was built from is unchanged.
+  std::uint64_t stamp() const { return stamp_; }
+  void renew_stamp() { stamp_ = next_stamp(); }
+
+ private:
+  static std::uint64_t next_stamp() {
+    static std::atomic<std::uint64_t> counter{0};
+    return ++counter;
+  }
+  std::uint64_t stamp_ = next_stamp();
 };
 
 // One spring end as seen from a vertex: the per-vertex gather list (CSR).
@@ -287,6 +301,23 @@ class Backend {
                                      DeviceVector& out) = 0;
   // v += dv; x += h v (the new v), for live unpinned slots.
   virtual void implicit_update(DeviceVector& state, const DeviceVector& dv, double h) = 0;
+
+  // ---- fused steps: each equals the composition of the ops above that its default ----
+  // runs, bit for bit; a device backend overrides them with one pass over memory where
+  // the composition makes several (kernels/cuda/PERFORMANCE.md). Defaults in backend.cpp.
+  //
+  // One symplectic Euler step: u1 = u0 with v += h a(u0), then x += h v (the new v) —
+  // derivative(u0, work), copy(u1, u0), kick_drift(u1, work, h, h). `work` is a state-sized
+  // scratch that only the default uses.
+  virtual void symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h);
+  // Conjugate gradients' product and curvature: out = A · p (implicit_matvec); returns
+  // p · out (dot).
+  virtual double implicit_matvec_dot(const DeviceVector& state, double h, const DeviceVector& p, DeviceVector& out);
+  // Conjugate gradients' update: x += alpha p; r −= alpha ap; z = P⁻¹ r
+  // (implicit_precondition); returns {r · r, r · z}.
+  virtual std::array<double, 2> implicit_cg_advance(const DeviceVector& state, double h, double alpha,
+                                                    DeviceVector& x, DeviceVector& r, DeviceVector& z,
+                                                    const DeviceVector& p, const DeviceVector& ap);
 
   // ---- particle ids (per slot, on the device) ---------------------------------------
   // ids[s] = id of slot s, or −1 (unused or dead). Size capacity. The pipeline reads it

@@ -1,5 +1,6 @@
 #include "integrators/conjugate_gradient.hpp"
 
+#include <array>
 #include <cmath>
 
 #include "drape/error.hpp"
@@ -31,9 +32,11 @@ ConjugateGradientResult solve_implicit_euler_system(Backend& backend, const Devi
   backend.copy(p, z);
   double rz = backend.dot(r, z);
   double r_norm = b_norm;
+  // Each iteration is two fused backend passes (the product with its curvature, then the
+  // update with the preconditioner and both norms) and a combine: Backend's defaults
+  // compose them from the single ops, with the same bits.
   for (std::int64_t it = 0; it < max_iterations; ++it) {
-    backend.implicit_matvec(state, h, p, ap);
-    const double pap = backend.dot(p, ap);
+    const double pap = backend.implicit_matvec_dot(state, h, p, ap);
     if (!(pap > 0.0) || !std::isfinite(pap)) {
       // A is SPD by construction; a non-positive curvature means non-finite input.
       result.iterations = it;
@@ -42,14 +45,12 @@ ConjugateGradientResult solve_implicit_euler_system(Backend& backend, const Devi
       return result;
     }
     const double alpha = rz / pap;
-    backend.combine(x, x, {alpha}, {&p});
-    backend.combine(r, r, {-alpha}, {&ap});
-    r_norm = std::sqrt(backend.dot(r, r));
+    const std::array<double, 2> sums = backend.implicit_cg_advance(state, h, alpha, x, r, z, p, ap);
+    r_norm = std::sqrt(sums[0]);
     result.iterations = it + 1;
     if (!std::isfinite(r_norm)) throw UnstableError("implicit Euler: conjugate gradients diverged (non-finite residual)");
     if (r_norm <= tolerance * b_norm) break;
-    backend.implicit_precondition(state, h, r, z);
-    const double rz_next = backend.dot(r, z);
+    const double rz_next = sums[1];
     const double beta = rz_next / rz;
     rz = rz_next;
     backend.combine(p, z, {beta}, {&p});

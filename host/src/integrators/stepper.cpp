@@ -79,6 +79,11 @@ void Stepper::explicit_euler(const DeviceVector& u0, DeviceVector& u1, double h,
 
 void Stepper::symplectic_euler(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c) {
   DeviceVector& k = *stages_[0];
+  if (!cache_valid_) {  // one fused pass where the backend has it
+    backend_.symplectic_euler_step(u0, u1, k, h);
+    ++c.force_evaluations;
+    return;
+  }
   derivative_at_start(u0, k, c);
   backend_.copy(u1, u0);
   backend_.kick_drift(u1, k, h, h);

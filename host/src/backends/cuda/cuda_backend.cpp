@@ -5,6 +5,7 @@
 #include <cuda_runtime_api.h>
 
 #include <algorithm>
+#include <array>
 #include <limits>
 #include <memory>
 #include <string>
@@ -82,7 +83,12 @@ class CudaVector final : public DeviceVector {
 };
 
 const CudaVector& cu_vec(const DeviceVector& v) { return static_cast<const CudaVector&>(v); }
-CudaVector& cu_vec(DeviceVector& v) { return static_cast<CudaVector&>(v); }
+// Writable access: the contents may change, so the vector takes a new stamp (the kept
+// implicit Euler blocks are rebuilt for it).
+CudaVector& cu_vec(DeviceVector& v) {
+  v.renew_stamp();
+  return static_cast<CudaVector&>(v);
+}
 
 class CudaBackend final : public Backend {
  public:
@@ -139,7 +145,10 @@ class CudaBackend final : public Backend {
     emitters_ = reals(p.emitters, "emitters");
     seeds_ = DeviceBuffer(p.seeds.data(), p.seeds.size() * sizeof(std::uint64_t), "emitter seeds");
     radius_ = reals(p.radius, "radii");
-    partial_ = DeviceBuffer(nullptr, devpack::kReduceMaxGroups * sizeof(double), "reduction partials");
+    // Two sums per group at most (implicit_cg_advance).
+    partial_ = DeviceBuffer(nullptr, 2 * devpack::kReduceMaxGroups * sizeof(double), "reduction partials");
+    diagonal_ = DeviceBuffer();
+    diagonal_stamp_ = 0;
     sys_.n = p.capacity;
     sys_.link_offsets = static_cast<const std::int64_t*>(offsets_.ptr);
     sys_.link_other = static_cast<const std::int32_t*>(other_.ptr);
@@ -347,6 +356,16 @@ class CudaBackend final : public Backend {
     if (sys_.dem) check(k_.cross_dem_add(sys_, s.buf.ptr, d.buf.ptr, sys_.n, 1, 0.0), "cross_dem_add kernel");
   }
 
+  void symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h) override {
+    // In place, or with cloth-particle forces (a second pass over the derivative): composed.
+    if (&u0 == &u1 || (sys_.dem && sys_.cm > 0)) return Backend::symplectic_euler_step(u0, u1, work, h);
+    const CudaVector& s = state_of(u0);
+    CudaVector& o = cu_vec(u1);
+    ensure_size(o, s.count);
+    if (sys_.dem) require_grid("symplectic_euler_step (dem contacts)");
+    if (sys_.n > 0) check(k_.symplectic_euler(sys_, s.buf.ptr, o.buf.ptr, h), "symplectic_euler kernel");
+  }
+
   void collide(const DeviceVector& before, DeviceVector& after, double dt) override {
     if ((sys_.n_planes == 0 && sys_.n_spheres == 0 && sys_.n_boxes == 0) || sys_.n == 0) return;
     check(k_.collide(sys_, state_of(before).buf.ptr, state_of(after).buf.ptr, dt), "collide kernel");
@@ -437,7 +456,51 @@ class CudaBackend final : public Backend {
     CudaVector& o = cu_vec(out);
     ensure_size(o, p.count);
     if (sys_.n > 0)
-      check(k_.implicit_precondition(sys_, s.buf.ptr, h, p.buf.ptr, o.buf.ptr), "implicit_precondition kernel");
+      check(k_.implicit_precondition_kept(sys_, kept_diagonal(s, h), p.buf.ptr, o.buf.ptr),
+            "implicit_precondition kernel");
+  }
+
+  double implicit_matvec_dot(const DeviceVector& state, double h, const DeviceVector& in, DeviceVector& out) override {
+    const CudaVector& s = state_of(state);
+    const CudaVector& p = velocity_sized(in);
+    CudaVector& o = cu_vec(out);
+    ensure_size(o, p.count);
+    if (sys_.n == 0) return 0.0;
+    const std::int64_t groups = devpack::reduce_groups(sys_.n, devpack::kReduceWg);
+    check(k_.matvec_dot_partial(sys_, s.buf.ptr, h, p.buf.ptr, o.buf.ptr, groups, partials()), "matvec_dot kernel");
+    double total = 0.0;
+    for (double q : read_partials<double>(groups)) total += q;  // fixed order, as dot()
+    return total;
+  }
+
+  std::array<double, 2> implicit_cg_advance(const DeviceVector& state, double h, double alpha, DeviceVector& x,
+                                            DeviceVector& r, DeviceVector& z, const DeviceVector& p,
+                                            const DeviceVector& ap) override {
+    const CudaVector& s = state_of(state);
+    CudaVector &xv = cu_vec(x), &rv = cu_vec(r), &zv = cu_vec(z);
+    const CudaVector &pv = velocity_sized(p), &qv = velocity_sized(ap);
+    velocity_sized(x);  // size checks
+    velocity_sized(r);
+    ensure_size(zv, sys_.n);
+    if (sys_.n == 0) return {0.0, 0.0};
+    const void* blocks = kept_diagonal(s, h);
+    const std::int64_t groups = devpack::reduce_groups(sys_.n, devpack::kReduceWg);
+    check(k_.cg_advance_partial(sys_, blocks, alpha, xv.buf.ptr, rv.buf.ptr, zv.buf.ptr, pv.buf.ptr, qv.buf.ptr, groups,
+                                partials()),
+          "cg_advance kernel");
+    return devpack::fold_two_sums(read_partials<double>(2 * groups), groups);
+  }
+
+  // The preconditioner's diagonal blocks of (state, h) (dr_implicit_diagonal_slot), built
+  // when a solve first asks and kept while the state's stamp and h are unchanged: every
+  // CG iteration's preconditioning then reads 3 entries a slot instead of every spring.
+  const void* kept_diagonal(const CudaVector& s, double h) {
+    if (diagonal_.ptr && diagonal_stamp_ == s.stamp() && diagonal_h_ == h) return diagonal_.ptr;
+    if (!diagonal_.ptr) diagonal_ = zeroed(3 * sys_.n);
+    check(k_.implicit_diagonal(sys_, s.buf.ptr, h, diagonal_.ptr), "implicit_diagonal kernel");
+    diagonal_stamp_ = s.stamp();
+    diagonal_h_ = h;
+    return diagonal_.ptr;
   }
 
   void implicit_update(DeviceVector& state, const DeviceVector& dv, double h) override {
@@ -770,6 +833,11 @@ class CudaBackend final : public Backend {
   // current), per cloth vertex its impulse-sweep counts.
   int ccur_ = 0;
   DeviceBuffer ckeys_[2], cindex_[2], ccells_, cstart_, cend_, ccount_, capproach_;
+  // Implicit Euler's kept preconditioner blocks (kept_diagonal): of the state with this
+  // stamp (0: none) and this h.
+  DeviceBuffer diagonal_;
+  std::uint64_t diagonal_stamp_ = 0;
+  double diagonal_h_ = 0.0;
 };
 
 }  // namespace

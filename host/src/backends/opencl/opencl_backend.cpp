@@ -194,7 +194,12 @@ class OpenClVector final : public DeviceVector {
 };
 
 const OpenClVector& cl_vec(const DeviceVector& v) { return static_cast<const OpenClVector&>(v); }
-OpenClVector& cl_vec(DeviceVector& v) { return static_cast<OpenClVector&>(v); }
+// Writable access: the contents may change, so the vector takes a new stamp (the kept
+// implicit Euler blocks are rebuilt for it).
+OpenClVector& cl_vec(DeviceVector& v) {
+  v.renew_stamp();
+  return static_cast<OpenClVector&>(v);
+}
 
 // Kernel arguments that the launch helper converts to the device precision.
 struct RealArg {
@@ -221,7 +226,6 @@ enum Kernel {
   kKill,
   kImplicitMatvec,
   kImplicitRhs,
-  kImplicitPrecondition,
   kImplicitUpdate,
   kKickDrift,
   kKillIds,
@@ -244,16 +248,23 @@ enum Kernel {
   kCrossPairs,
   kCrossDemAdd,
   kCrossImpulse,
+  kSymplecticEuler,
+  kImplicitDiagonal,
+  kImplicitPreconditionKept,
+  kMatvecDotPartial,
+  kCgAdvancePartial,
   kKernelCount
 };
 const char* const kKernelNames[kKernelCount] = {
     "dr_combine", "dr_dot_partial", "dr_scaled_error_partial", "dr_unstable_partial",
     "dr_derivative", "dr_collide", "dr_spawn", "dr_kill",
-    "dr_implicit_matvec", "dr_implicit_rhs", "dr_implicit_precondition", "dr_implicit_update", "dr_kick_drift",
+    "dr_implicit_matvec", "dr_implicit_rhs", "dr_implicit_update", "dr_kick_drift",
     "dr_kill_ids", "dr_grid_keys", "dr_grid_cells", "dr_reorder_gather", "dr_reorder_scatter",
     "dr_contact_count", "dr_count_sum_partial", "dr_contact_pairs", "dr_impulse_sweep", "dr_impulse_counts",
     "dr_rs_histogram", "dr_rs_scan", "dr_rs_scatter", "dr_self_keys", "dr_self_counts", "dr_self_sweep",
-    "dr_cross_counts", "dr_cross_pairs", "dr_cross_dem_add", "dr_cross_impulse"};
+    "dr_cross_counts", "dr_cross_pairs", "dr_cross_dem_add", "dr_cross_impulse",
+    "dr_symplectic_euler", "dr_implicit_diagonal", "dr_implicit_precondition_apply", "dr_matvec_dot_partial",
+    "dr_cg_advance_partial"};
 
 // The radix sort's launch shape (kernels/opencl/radix_sort.cl).
 constexpr int kRsWg = 128;                  // DR_RS_WG
@@ -314,7 +325,9 @@ class OpenClBackend final : public Backend {
     emitters_ = make_reals(p.emitters, "emitters");
     seeds_ = make_buffer(p.seeds.data(), p.seeds.size() * sizeof(std::uint64_t), "emitter seeds");
     radius_ = make_reals(p.radius, "radii");
-    partial_ = make_buffer(nullptr, devpack::kReduceMaxGroups * sizeof(cl_long), "reduction partials");
+    // Two sums per group at most (implicit_cg_advance).
+    partial_ = make_buffer(nullptr, 2 * devpack::kReduceMaxGroups * sizeof(cl_long), "reduction partials");
+    diagonal_stamp_ = 0;
     n_boxes_ = p.n_boxes;
     boxes_ = make_reals(p.boxes, "boxes");
     ids_ = make_buffer(p.slot_id.data(), p.slot_id.size() * sizeof(std::int64_t), "particle ids");
@@ -468,6 +481,18 @@ class OpenClBackend final : public Backend {
     if (f.dem) cross_dem_add(s.mem, d.mem, n_, 1, 0.0);
   }
 
+  void symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h) override {
+    // In place, or with cloth-particle forces (a second pass over the derivative): composed.
+    if (&u0 == &u1 || (c_.enabled && c_.dem && c_.cm > 0)) return Backend::symplectic_euler_step(u0, u1, work, h);
+    const OpenClVector& s = state_of(u0);
+    OpenClVector& o = cl_vec(u1);
+    ensure_size(o, s.count);
+    if (n_ == 0) return;
+    const ForceArgs f = force_args("symplectic_euler_step (dem contacts)");
+    launch(kSymplecticEuler, n_, n_, s.mem, o.mem, RealArg{h}, gravity_arg(), RealArg{drag_}, offsets_, other_,
+           params_, f);
+  }
+
   void collide(const DeviceVector& before, DeviceVector& after, double dt) override {
     if ((n_planes_ == 0 && n_spheres_ == 0 && n_boxes_ == 0) || n_ == 0) return;
     launch(kCollide, n_, n_, state_of(before).mem, state_of(after).mem, radius_, RealArg{dt}, planes_,
@@ -569,8 +594,50 @@ class OpenClBackend final : public Backend {
     OpenClVector& o = cl_vec(out);
     ensure_size(o, p.count);
     if (n_ == 0) return;
-    launch(kImplicitPrecondition, n_, n_, s.mem, RealArg{h}, RealArg{drag_}, p.mem, o.mem, offsets_, other_,
-           params_);
+    launch(kImplicitPreconditionKept, n_, n_, kept_diagonal(s, h), p.mem, o.mem);
+  }
+
+  double implicit_matvec_dot(const DeviceVector& state, double h, const DeviceVector& in, DeviceVector& out) override {
+    const OpenClVector& s = state_of(state);
+    const OpenClVector& p = velocity_sized(in);
+    OpenClVector& o = cl_vec(out);
+    ensure_size(o, p.count);
+    if (n_ == 0) return 0.0;
+    const std::int64_t groups = devpack::reduce_groups(n_, reduce_wg_);
+    launch_groups(kMatvecDotPartial, groups, n_, s.mem, RealArg{h}, RealArg{drag_}, p.mem, o.mem, offsets_, other_,
+                  params_, partial_);
+    double total = 0.0;
+    for (double q : read_partials_acc(groups)) total += q;  // fixed order, as dot()
+    return total;
+  }
+
+  std::array<double, 2> implicit_cg_advance(const DeviceVector& state, double h, double alpha, DeviceVector& x,
+                                            DeviceVector& r, DeviceVector& z, const DeviceVector& p,
+                                            const DeviceVector& ap) override {
+    const OpenClVector& s = state_of(state);
+    OpenClVector &xv = cl_vec(x), &rv = cl_vec(r), &zv = cl_vec(z);
+    const OpenClVector &pv = velocity_sized(p), &qv = velocity_sized(ap);
+    velocity_sized(x);  // size checks
+    velocity_sized(r);
+    ensure_size(zv, n_);
+    if (n_ == 0) return {0.0, 0.0};
+    const cl_mem blocks = kept_diagonal(s, h);
+    const std::int64_t groups = devpack::reduce_groups(n_, reduce_wg_);
+    launch_groups(kCgAdvancePartial, groups, n_, blocks, RealArg{alpha}, RealArg{-alpha}, xv.mem, rv.mem, zv.mem,
+                  pv.mem, qv.mem, partial_);
+    return devpack::fold_two_sums(read_partials_acc(2 * groups), groups);
+  }
+
+  // The preconditioner's diagonal blocks of (state, h) (dr_implicit_diagonal_slot), built
+  // when a solve first asks and kept while the state's stamp and h are unchanged: every
+  // CG iteration's preconditioning then reads 3 entries a slot instead of every spring.
+  cl_mem kept_diagonal(const OpenClVector& s, double h) {
+    if (diagonal_ && diagonal_stamp_ == s.stamp() && diagonal_h_ == h) return diagonal_;
+    if (!diagonal_) diagonal_ = alloc_zeroed(3 * n_);
+    launch(kImplicitDiagonal, n_, n_, s.mem, RealArg{h}, RealArg{drag_}, offsets_, other_, params_, diagonal_);
+    diagonal_stamp_ = s.stamp();
+    diagonal_h_ = h;
+    return diagonal_;
   }
 
   void implicit_update(DeviceVector& state, const DeviceVector& dv, double h) override {
@@ -888,7 +955,7 @@ class OpenClBackend final : public Backend {
                       &sc_excl_offsets_, &sc_excl_, &sc_old_, &sc_keys_[0], &sc_keys_[1], &sc_index_[0],
                       &sc_index_[1], &sc_cells_, &sc_start_, &sc_end_, &sc_counts_, &sc_approach_, &sc_hist_,
                       &ckeys_[0], &ckeys_[1], &cindex_[0], &cindex_[1], &ccells_, &cstart_, &cend_, &ccount_,
-                      &capproach_})
+                      &capproach_, &diagonal_})
       if (*m) clReleaseMemObject(*m), *m = nullptr;
   }
 
@@ -1168,6 +1235,11 @@ class OpenClBackend final : public Backend {
   int ccur_ = 0;
   cl_mem ckeys_[2] = {nullptr, nullptr}, cindex_[2] = {nullptr, nullptr};
   cl_mem ccells_ = nullptr, cstart_ = nullptr, cend_ = nullptr, ccount_ = nullptr, capproach_ = nullptr;
+  // Implicit Euler's kept preconditioner blocks (kept_diagonal): of the state with this
+  // stamp (0: none) and this h.
+  cl_mem diagonal_ = nullptr;
+  std::uint64_t diagonal_stamp_ = 0;
+  double diagonal_h_ = 0.0;
 };
 
 }  // namespace

@@ -1,0 +1,267 @@
+// The fused device passes (Backend::symplectic_euler_step, implicit_matvec_dot,
+// implicit_cg_advance; kernels/common/dr_cg.h) against Backend's composed defaults,
+// called on the same backend object: the same bits in every output entry and every sum,
+// on a strained, moving cloth with pins and wind (springs + triangle aerodynamics) and on
+// a pile of DEM spheres with cloth. And the kept preconditioner blocks: rebuilt when the
+// state's contents or h change (a stale cache would give the old state's answer).
+// Device backends only (opencl, cuda): the cpu backend has no fused passes.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "backend_matrix.hpp"
+#include "backends/backend.hpp"
+#include "backends/registry.hpp"
+#include "pipeline/cloth_builder.hpp"
+#include "pipeline/system_builder.hpp"
+
+namespace drape {
+namespace {
+
+using testing::BackendCase;
+
+std::vector<BackendCase> device_cases() {
+  std::vector<BackendCase> c;
+  for (const BackendCase& b : testing::all_backend_cases())
+    if (b.backend != BackendKind::Cpu) c.push_back(b);
+  return c;
+}
+
+Scene windy_cloth_scene() {
+  Scene s = testing::empty_scene(1e-3, 1, Integrator::SymplecticEuler);
+  Cloth c;
+  c.rows = 17;
+  c.cols = 23;
+  c.spacing = 0.05;
+  c.origin = {-0.5, 1, -0.4};
+  c.total_mass = 0.3;
+  c.structural = {3000, 0.5};
+  c.shear = {800, 0.2};
+  c.bend = {60, 0.05};
+  c.bend_diagonal = true;
+  c.pins = {0, c.cols - 1, 5 * c.cols + 7};
+  c.thickness = 0.004;
+  c.wind = {2, 0, 1};
+  c.drag = 0.8;
+  s.cloths.push_back(c);
+  s.drag = 0.05;
+  return s;
+}
+
+// Free spheres in a jittered lattice (many touching) with DEM contacts, over a cloth
+// when `with_cloth` (then the cloth-particle forces run too).
+Scene dem_scene(bool with_cloth) {
+  Scene s = testing::empty_scene(1e-4, 1, Integrator::SymplecticEuler);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> jitter(-0.004, 0.004), vel(-0.5, 0.5);
+  std::vector<Vec3> x, v;
+  for (int i = 0; i < 9; ++i)
+    for (int j = 0; j < 6; ++j)
+      for (int k = 0; k < 9; ++k) {
+        x.push_back({0.019 * i + jitter(rng), 0.3 + 0.019 * j + jitter(rng), 0.019 * k + jitter(rng)});
+        v.push_back({vel(rng), vel(rng), vel(rng)});
+      }
+  s.particles.push_back(testing::particles_at(x, v, 0.01, 0.01));
+  s.contacts.enabled = true;
+  s.contacts.model = ContactModel::Dem;
+  s.contacts.friction = 0.3;
+  if (with_cloth) {
+    Cloth c;
+    c.rows = c.cols = 12;
+    c.spacing = 0.015;
+    c.origin = {0, 0.29, 0};
+    c.total_mass = 0.05;
+    c.structural = {500, 0.1};
+    c.pins = {0, 11};
+    c.thickness = 0.01;
+    s.cloths.push_back(c);
+  }
+  return s;
+}
+
+struct System {
+  SystemLayout layout;
+  std::unique_ptr<Backend> backend;
+};
+
+System build(const BackendCase& c, Scene scene) {
+  System sys;
+  const ClothSurfaces surf = expand_cloths(scene);
+  sys.layout = build_system(scene, c.precision);
+  attach_cloth_aerodynamics(surf, sys.layout.slot_of_id, sys.layout.desc);
+  sys.backend = create_backend(c.backend, c.precision);
+  sys.backend->initialize(sys.layout.desc);
+  return sys;
+}
+
+// The layout's state with every free velocity and position disturbed (springs strained,
+// dampers and drag at work).
+std::vector<Real4> disturbed_state(const SystemLayout& l, std::uint64_t seed) {
+  std::vector<Real4> s = l.initial_state;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> dx(-0.003, 0.003), dv(-0.8, 0.8);
+  const std::size_t n = static_cast<std::size_t>(l.capacity);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (s[i][3] == 0.0 || s[n + i][3] == 0.0) continue;
+    for (int k = 0; k < 3; ++k) s[i][k] += dx(rng), s[n + i][k] += dv(rng);
+  }
+  return s;
+}
+
+std::vector<Real4> random_vectors(std::size_t n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<Real4> v(n);
+  for (auto& e : v) e = {u(rng), u(rng), u(rng), 0.0};
+  return v;
+}
+
+std::vector<Real4> read(Backend& b, const DeviceVector& v) {
+  std::vector<Real4> out;
+  b.download(v, out);
+  return out;
+}
+
+// Entries equal bit for bit (on xyz: derivative and CG vectors carry no meaning in w
+// beyond what the op states, and the compared ops state the same).
+void expect_bitwise(const std::vector<Real4>& a, const std::vector<Real4>& b, const char* what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  std::size_t differing = 0, first = a.size();
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (std::memcmp(a[i].data(), b[i].data(), sizeof(Real4)) != 0) {
+      if (first == a.size()) first = i;
+      ++differing;
+    }
+  EXPECT_EQ(differing, 0u) << what << ": " << differing << " of " << a.size() << " entries differ, first at " << first;
+}
+
+class FusedOps : public testing::BackendTest {};
+
+TEST_P(FusedOps, SymplecticStepEqualsDerivativeCopyKickDrift) {
+  for (const bool dem : {false, true}) {
+    System sys = build(GetParam(), dem ? dem_scene(false) : windy_cloth_scene());
+    Backend& b = *sys.backend;
+    const std::int64_t n = sys.layout.capacity;
+    auto u0 = b.allocate(2 * n), fused = b.allocate(2 * n), composed = b.allocate(2 * n), work = b.allocate(2 * n);
+    const std::vector<Real4> start = disturbed_state(sys.layout, 3);
+    b.upload(*u0, start);
+    if (dem) b.broad_phase(*u0);
+    const std::vector<Real4> before = read(b, *u0);
+    for (const double h : {1e-4, 2.5e-3}) {
+      b.symplectic_euler_step(*u0, *fused, *work, h);
+      b.Backend::symplectic_euler_step(*u0, *composed, *work, h);
+      const std::vector<Real4> f = read(b, *fused), c = read(b, *composed);
+      expect_bitwise(f, c, dem ? "dem spheres" : "windy cloth");
+      // It moved: the free slots' velocities changed by h a (a test of something).
+      double moved = 0.0;
+      for (std::size_t i = static_cast<std::size_t>(n); i < f.size(); ++i)
+        moved = std::max(moved, std::fabs(f[i][1] - before[i][1]));
+      EXPECT_GT(moved, 0.5 * 9.81 * h);
+    }
+    // The input is untouched (the fused pass reads neighbours from it while writing out).
+    expect_bitwise(read(b, *u0), before, "u0 after");
+  }
+}
+
+TEST_P(FusedOps, SymplecticStepWithClothParticleForcesEqualsComposed) {
+  System sys = build(GetParam(), dem_scene(true));
+  Backend& b = *sys.backend;
+  const std::int64_t n = sys.layout.capacity;
+  auto u0 = b.allocate(2 * n), fused = b.allocate(2 * n), composed = b.allocate(2 * n), work = b.allocate(2 * n);
+  b.upload(*u0, disturbed_state(sys.layout, 4));
+  b.broad_phase(*u0);
+  b.symplectic_euler_step(*u0, *fused, *work, 1e-4);
+  b.Backend::symplectic_euler_step(*u0, *composed, *work, 1e-4);
+  expect_bitwise(read(b, *fused), read(b, *composed), "spheres on cloth");
+}
+
+TEST_P(FusedOps, ConjugateGradientPassesEqualTheComposedOps) {
+  System sys = build(GetParam(), windy_cloth_scene());
+  Backend& b = *sys.backend;
+  const std::int64_t n = sys.layout.capacity;
+  const auto un = static_cast<std::size_t>(n);
+  auto state = b.allocate(2 * n);
+  b.upload(*state, disturbed_state(sys.layout, 5));
+  struct Cg {
+    std::unique_ptr<DeviceVector> x, r, z, p, ap;
+  };
+  auto make = [&]() {
+    Cg c{b.allocate(n), b.allocate(n), b.allocate(n), b.allocate(n), b.allocate(n)};
+    b.upload(*c.x, random_vectors(un, 11));
+    b.upload(*c.r, random_vectors(un, 12));
+    b.upload(*c.p, random_vectors(un, 13));
+    return c;
+  };
+  for (const double h : {1.0 / 240, 0.02}) {
+    Cg f = make(), c = make();
+    const double pap_f = b.implicit_matvec_dot(*state, h, *f.p, *f.ap);
+    const double pap_c = b.Backend::implicit_matvec_dot(*state, h, *c.p, *c.ap);
+    EXPECT_EQ(pap_f, pap_c);
+    EXPECT_GT(pap_f, 0.0);  // A is SPD: p·Ap > 0 for p != 0
+    expect_bitwise(read(b, *f.ap), read(b, *c.ap), "A p");
+    const double alpha = 0.37;
+    const std::array<double, 2> sf = b.implicit_cg_advance(*state, h, alpha, *f.x, *f.r, *f.z, *f.p, *f.ap);
+    const std::array<double, 2> sc = b.Backend::implicit_cg_advance(*state, h, alpha, *c.x, *c.r, *c.z, *c.p, *c.ap);
+    EXPECT_EQ(sf[0], sc[0]) << "r.r";
+    EXPECT_EQ(sf[1], sc[1]) << "r.z";
+    EXPECT_GT(sf[0], 0.0);
+    expect_bitwise(read(b, *f.x), read(b, *c.x), "x");
+    expect_bitwise(read(b, *f.r), read(b, *c.r), "r");
+    expect_bitwise(read(b, *f.z), read(b, *c.z), "z");
+    // The sums are those of the vectors: r·r and r·z against dot().
+    EXPECT_EQ(sf[0], b.dot(*f.r, *f.r));
+    EXPECT_EQ(sf[1], b.dot(*f.r, *f.z));
+  }
+}
+
+TEST_P(FusedOps, KeptPreconditionerFollowsTheStateAndTheStep) {
+  System sys = build(GetParam(), windy_cloth_scene());
+  Backend& b = *sys.backend;
+  const std::int64_t n = sys.layout.capacity;
+  const auto un = static_cast<std::size_t>(n);
+  auto state = b.allocate(2 * n), in = b.allocate(n), z = b.allocate(n);
+  b.upload(*in, random_vectors(un, 21));
+  const std::vector<Real4> s1 = disturbed_state(sys.layout, 31), s2 = disturbed_state(sys.layout, 32);
+  // What a backend that never saw another state or step answers.
+  auto fresh = [&](const std::vector<Real4>& s, double h) {
+    System other = build(GetParam(), windy_cloth_scene());
+    auto st = other.backend->allocate(2 * n), v = other.backend->allocate(n), out = other.backend->allocate(n);
+    other.backend->upload(*st, s);
+    other.backend->upload(*v, random_vectors(un, 21));
+    other.backend->implicit_precondition(*st, h, *v, *out);
+    return read(*other.backend, *out);
+  };
+  b.upload(*state, s1);
+  b.implicit_precondition(*state, 0.01, *in, *z);
+  const std::vector<Real4> z11 = read(b, *z);
+  expect_bitwise(z11, fresh(s1, 0.01), "state 1, h 0.01");
+  b.upload(*state, s2);  // same vector, new contents
+  b.implicit_precondition(*state, 0.01, *in, *z);
+  const std::vector<Real4> z21 = read(b, *z);
+  expect_bitwise(z21, fresh(s2, 0.01), "state 2 uploaded into the same vector");
+  b.implicit_precondition(*state, 0.03, *in, *z);
+  expect_bitwise(read(b, *z), fresh(s2, 0.03), "state 2, h 0.03");
+  // A state changed in place by an op (the implicit update) is a new state too.
+  auto dv = b.allocate(n);
+  b.upload(*dv, random_vectors(un, 41));
+  b.implicit_update(*state, *dv, 0.05);
+  b.implicit_precondition(*state, 0.03, *in, *z);
+  expect_bitwise(read(b, *z), fresh(read(b, *state), 0.03), "state after implicit_update");
+  // The states differ enough that a stale block would have shown.
+  std::size_t same = 0;
+  for (std::size_t i = 0; i < un; ++i) same += std::memcmp(z11[i].data(), z21[i].data(), sizeof(Real4)) == 0;
+  EXPECT_LT(same, un / 2);
+}
+
+INSTANTIATE_TEST_SUITE_P(Devices, FusedOps, ::testing::ValuesIn(device_cases()), testing::case_name);
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(FusedOps);
+
+}  // namespace
+}  // namespace drape
