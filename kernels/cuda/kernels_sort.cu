@@ -4,11 +4,49 @@
 // the two given buffers (no third copy); which one holds the result is known on the host
 // from the number of passes, so nothing here waits for the device: the sequence can be
 // captured in a CUDA graph.
+//
+// Up to kSmallSortPairs pairs (10^3 spheres), one thread block sorts them in shared memory
+// (cub::BlockRadixSort, also stable, so the order is the same as DeviceRadixSort's): one
+// launch where DeviceRadixSort makes several (histogram, scan, a pass per 8 bits), and at
+// that size a step is launches, not bytes.
+#include <cub/block/block_radix_sort.cuh>
 #include <cub/device/device_radix_sort.cuh>
 
 #include "kernels/cuda/cuda_kernels.hpp"
 
 namespace drape::cuda {
+namespace {
+
+constexpr int kSmallSortThreads = 256, kSmallSortItems = 8;
+constexpr std::int64_t kSmallSortPairs = kSmallSortThreads * kSmallSortItems;
+using SmallSort = cub::BlockRadixSort<std::uint32_t, kSmallSortThreads, kSmallSortItems, std::int32_t>;
+
+// Blocked arrangement (thread t holds entries t·items ..), in which BlockRadixSort is
+// stable. The padding keys have every sorted bit set, so they tie at most with the largest
+// real key and, coming after every real entry, sort behind it.
+__global__ void __launch_bounds__(kSmallSortThreads)
+    k_small_sort(const std::uint32_t* keys_in, const std::int32_t* values_in, std::uint32_t* keys_out,
+                 std::int32_t* values_out, int m, int end_bit) {
+  __shared__ typename SmallSort::TempStorage temp;
+  std::uint32_t k[kSmallSortItems];
+  std::int32_t v[kSmallSortItems];
+  const int first = static_cast<int>(threadIdx.x) * kSmallSortItems;
+  for (int j = 0; j < kSmallSortItems; ++j) {
+    const int i = first + j;
+    k[j] = i < m ? keys_in[i] : 0xFFFFFFFFu;
+    v[j] = i < m ? values_in[i] : 0;
+  }
+  SmallSort(temp).Sort(k, v, 0, end_bit);
+  for (int j = 0; j < kSmallSortItems; ++j) {
+    const int i = first + j;
+    if (i < m) {
+      keys_out[i] = k[j];
+      values_out[i] = v[j];
+    }
+  }
+}
+
+}  // namespace
 
 cudaError_t sort_pairs_temp_bytes(std::int64_t m, int end_bit, std::size_t* temp_bytes) {
   cub::DoubleBuffer<std::uint32_t> keys(nullptr, nullptr);
@@ -21,6 +59,12 @@ cudaError_t sort_pairs_temp_bytes(std::int64_t m, int end_bit, std::size_t* temp
 cudaError_t sort_pairs(cudaStream_t stream, void* temp, std::size_t temp_bytes, std::uint32_t* keys[2], std::int32_t* values[2],
                        int* current, std::int64_t m, int end_bit) {
   if (m <= 0 || end_bit <= 0) return cudaSuccess;
+  if (m <= kSmallSortPairs) {
+    k_small_sort<<<1, kSmallSortThreads, 0, stream>>>(keys[*current], values[*current], keys[1 - *current],
+                                                      values[1 - *current], static_cast<int>(m), end_bit);
+    *current = 1 - *current;
+    return cudaGetLastError();
+  }
   cub::DoubleBuffer<std::uint32_t> k(keys[*current], keys[1 - *current]);
   cub::DoubleBuffer<std::int32_t> v(values[*current], values[1 - *current]);
   const cudaError_t e =
