@@ -99,6 +99,9 @@ void substep(benchmark::State& st, BackendKind kind, Precision p, std::int64_t s
   if (!make_device_cloth(st, kind, p, side, d)) return;
   const double h = 2e-5;
   Backend& b = *d.backend;
+  b.symplectic_euler_step(*d.state, *d.next, *d.deriv, h);  // warm-up: opencl builds kernels on first use
+  b.Backend::symplectic_euler_step(*d.state, *d.next, *d.deriv, h);
+  b.synchronize();
   for (auto _ : st) {
     if (composed)
       b.Backend::symplectic_euler_step(*d.state, *d.next, *d.deriv, h);
@@ -117,7 +120,10 @@ void cg_iteration(benchmark::State& st, BackendKind kind, Precision p, std::int6
   const double h = 1.0 / 240;
   Backend& b = *d.backend;
   DeviceVector &pv = *d.a, &ap = *d.c, &x = *d.b, &z = *d.d, &r = *d.e;
-  double sink = 0;
+  double sink = b.implicit_matvec_dot(*d.state, h, pv, ap);  // warm-up: kernels built, blocks kept
+  b.Backend::implicit_matvec_dot(*d.state, h, pv, ap);
+  b.implicit_cg_advance(*d.state, h, 0.0, x, r, z, pv, ap);
+  b.Backend::implicit_cg_advance(*d.state, h, 0.0, x, r, z, pv, ap);
   for (auto _ : st) {
     const double pap = composed ? b.Backend::implicit_matvec_dot(*d.state, h, pv, ap)  // A p, p·Ap
                                 : b.implicit_matvec_dot(*d.state, h, pv, ap);

@@ -192,21 +192,39 @@ double CpuBackend<Real>::scaled_max_error(const DeviceVector& err, const DeviceV
   return m;
 }
 
+// v += hk a, then x += hd v (the new v) for the free slots of `from`, written to `to`
+// (which may be `from`; fixed slots are copied).
+template <typename Real>
+static void kick_drift_into(const std::vector<Vec4Of<Real>>& from, const std::vector<Vec4Of<Real>>& d,
+                            std::vector<Vec4Of<Real>>& to, std::int64_t n, Real hk, Real hd) {
+#pragma omp parallel for schedule(static) if (n >= kParallelThreshold / 4)
+  for (std::int64_t i = 0; i < n; ++i) {
+    Vec4Of<Real> x = from[i], v = from[n + i];
+    if (x[3] != Real(0) && v[3] != Real(0))
+      for (int k = 0; k < 3; ++k) {
+        v[k] += hk * d[n + i][k];
+        x[k] += hd * v[k];
+      }
+    to[i] = x;
+    to[n + i] = v;
+  }
+}
+
 template <typename Real>
 void CpuBackend<Real>::kick_drift(DeviceVector& state_vec, const DeviceVector& deriv_vec, double h_kick,
                                   double h_drift) {
   auto& s = as_cpu<Real>(state_vec).data;
-  const auto& d = as_cpu<Real>(deriv_vec).data;
-  const std::int64_t n = desc_.capacity;
-  const Real hk = Real(h_kick), hd = Real(h_drift);
-#pragma omp parallel for schedule(static) if (n >= kParallelThreshold / 4)
-  for (std::int64_t i = 0; i < n; ++i) {
-    if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;
-    for (int k = 0; k < 3; ++k) {
-      s[n + i][k] += hk * d[n + i][k];
-      s[i][k] += hd * s[n + i][k];
-    }
-  }
+  kick_drift_into(s, as_cpu<Real>(deriv_vec).data, s, desc_.capacity, Real(h_kick), Real(h_drift));
+}
+
+template <typename Real>
+void CpuBackend<Real>::symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h) {
+  if (&u0 == &u1) return Backend::symplectic_euler_step(u0, u1, work, h);
+  derivative(u0, work);
+  const auto& from = as_cpu<Real>(u0).data;
+  auto& to = as_cpu<Real>(u1).data;
+  to.resize(from.size());
+  kick_drift_into(from, as_cpu<Real>(work).data, to, desc_.capacity, Real(h), Real(h));
 }
 
 template <typename Real>

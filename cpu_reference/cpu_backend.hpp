@@ -35,6 +35,8 @@ class CpuBackend final : public Backend {
   double scaled_max_error(const DeviceVector& err, const DeviceVector& y0, const DeviceVector& y1) override;
 
   void kick_drift(DeviceVector& state, const DeviceVector& deriv, double h_kick, double h_drift) override;
+  // The derivative, then the kick and drift from u0 straight into u1 (no state copy).
+  void symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h) override;
   void derivative(const DeviceVector& state, DeviceVector& deriv) override;
   void collide(const DeviceVector& before, DeviceVector& after, double dt) override;
   void spawn(DeviceVector& state, const std::vector<SpawnRecord>& records) override;

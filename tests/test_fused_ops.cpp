@@ -4,7 +4,8 @@
 // on a strained, moving cloth with pins and wind (springs + triangle aerodynamics) and on
 // a pile of DEM spheres with cloth. And the kept preconditioner blocks: rebuilt when the
 // state's contents or h change (a stale cache would give the old state's answer).
-// Device backends only (opencl, cuda): the cpu backend has no fused passes.
+// The cpu backend has a symplectic step of its own (no state copy) but composes the CG
+// passes, so it runs the symplectic tests only.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -27,12 +28,6 @@ namespace {
 
 using testing::BackendCase;
 
-std::vector<BackendCase> device_cases() {
-  std::vector<BackendCase> c;
-  for (const BackendCase& b : testing::all_backend_cases())
-    if (b.backend != BackendKind::Cpu) c.push_back(b);
-  return c;
-}
 
 Scene windy_cloth_scene() {
   Scene s = testing::empty_scene(1e-3, 1, Integrator::SymplecticEuler);
@@ -142,7 +137,10 @@ void expect_bitwise(const std::vector<Real4>& a, const std::vector<Real4>& b, co
   EXPECT_EQ(differing, 0u) << what << ": " << differing << " of " << a.size() << " entries differ, first at " << first;
 }
 
-class FusedOps : public testing::BackendTest {};
+class FusedOps : public testing::BackendTest {
+ protected:
+  bool composes_cg() const { return GetParam().backend == BackendKind::Cpu; }
+};
 
 TEST_P(FusedOps, SymplecticStepEqualsDerivativeCopyKickDrift) {
   for (const bool dem : {false, true}) {
@@ -183,6 +181,7 @@ TEST_P(FusedOps, SymplecticStepWithClothParticleForcesEqualsComposed) {
 }
 
 TEST_P(FusedOps, ConjugateGradientPassesEqualTheComposedOps) {
+  if (composes_cg()) GTEST_SKIP() << "the cpu backend runs Backend's composed CG passes";
   System sys = build(GetParam(), windy_cloth_scene());
   Backend& b = *sys.backend;
   const std::int64_t n = sys.layout.capacity;
@@ -222,6 +221,7 @@ TEST_P(FusedOps, ConjugateGradientPassesEqualTheComposedOps) {
 }
 
 TEST_P(FusedOps, KeptPreconditionerFollowsTheStateAndTheStep) {
+  if (composes_cg()) GTEST_SKIP() << "the cpu backend's block cache is tested in test_cpu_fast_paths.cpp";
   System sys = build(GetParam(), windy_cloth_scene());
   Backend& b = *sys.backend;
   const std::int64_t n = sys.layout.capacity;
@@ -260,8 +260,7 @@ TEST_P(FusedOps, KeptPreconditionerFollowsTheStateAndTheStep) {
   EXPECT_LT(same, un / 2);
 }
 
-INSTANTIATE_TEST_SUITE_P(Devices, FusedOps, ::testing::ValuesIn(device_cases()), testing::case_name);
-GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(FusedOps);
+INSTANTIATE_TEST_SUITE_P(AllBackends, FusedOps, ::testing::ValuesIn(testing::all_backend_cases()), testing::case_name);
 
 }  // namespace
 }  // namespace drape
