@@ -182,9 +182,9 @@ class CudaBackend final : public Backend {
     keys_done_ = false;
     cur_ = 0;
     sort_temp_bytes_ = 0;
-    for (auto* b : {&keys_buf_[0], &keys_buf_[1], &index_buf_[0], &index_buf_[1], &cells_, &tmp_cells_, &start_, &end_,
+    for (auto* b : {&keys_buf_[0], &keys_buf_[1], &index_buf_[0], &index_buf_[1], &cells_, &tmp_cells_, &ranges_,
                     &tmp_state_, &tmp_radius_, &tmp_ids_, &counts_, &approach_, &old_state_, &sort_temp_,
-                    &ckeys_[0], &ckeys_[1], &cindex_[0], &cindex_[1], &ccells_, &cstart_, &cend_, &ccount_,
+                    &ckeys_[0], &ckeys_[1], &cindex_[0], &cindex_[1], &ccells_, &cranges_, &ccount_,
                     &capproach_})
       *b = DeviceBuffer();
     ccur_ = 0;
@@ -216,8 +216,8 @@ class CudaBackend final : public Backend {
         cells_ = DeviceBuffer(nullptr, m1 * 4 * sizeof(std::int32_t), "cell coordinates");
         tmp_cells_ = DeviceBuffer(nullptr, m1 * 4 * sizeof(std::int32_t), "cell coordinates (reorder)");
         const auto kc = static_cast<std::size_t>(c_.key_count);
-        start_ = DeviceBuffer(nullptr, kc * sizeof(std::int32_t), "cell starts");
-        end_ = DeviceBuffer(nullptr, kc * sizeof(std::int32_t), "cell ends");
+        // Starts then ends in one buffer: one memset clears both each step.
+        ranges_ = DeviceBuffer(nullptr, 2 * kc * sizeof(std::int32_t), "cell starts and ends");
         // Full-size second copies: grid_reorder writes into them and swaps (no copy back).
         const auto n1 = static_cast<std::size_t>(std::max<std::int64_t>(1, sys_.n));
         tmp_state_ = DeviceBuffer(nullptr, bytes_of(2 * static_cast<std::int64_t>(n1)), "reorder state");
@@ -229,8 +229,7 @@ class CudaBackend final : public Backend {
             cindex_[q] = DeviceBuffer(nullptr, cm * sizeof(std::int32_t), "cloth cell key indices");
           }
           ccells_ = DeviceBuffer(nullptr, cm * 4 * sizeof(std::int32_t), "cloth cell coordinates");
-          cstart_ = DeviceBuffer(nullptr, kc * sizeof(std::int32_t), "cloth cell starts");
-          cend_ = DeviceBuffer(nullptr, kc * sizeof(std::int32_t), "cloth cell ends");
+          cranges_ = DeviceBuffer(nullptr, 2 * kc * sizeof(std::int32_t), "cloth cell starts and ends");
         }
         check(cuda::sort_pairs_temp_bytes(static_cast<std::int64_t>(std::max(m1, cm)), c_.end_bit, &sort_temp_bytes_),
               "cub::DeviceRadixSort::SortPairs (scratch size)");
@@ -238,13 +237,13 @@ class CudaBackend final : public Backend {
       }
     }
     sys_.cells = static_cast<std::int32_t*>(grid_ptr(cells_));
-    sys_.cell_start = static_cast<std::int32_t*>(grid_ptr(start_));
-    sys_.cell_end = static_cast<std::int32_t*>(grid_ptr(end_));
+    sys_.cell_start = static_cast<std::int32_t*>(grid_ptr(ranges_));
+    sys_.cell_end = ranges_.ptr ? sys_.cell_start + c_.key_count : sys_.cell_start;
     sys_.cb = c_.cb;
     sys_.cm = c_.cm;
     sys_.cloth_cells = static_cast<std::int32_t*>(grid_ptr(ccells_));
-    sys_.cloth_start = static_cast<std::int32_t*>(grid_ptr(cstart_));
-    sys_.cloth_end = static_cast<std::int32_t*>(grid_ptr(cend_));
+    sys_.cloth_start = static_cast<std::int32_t*>(grid_ptr(cranges_));
+    sys_.cloth_end = cranges_.ptr ? sys_.cloth_start + c_.key_count : sys_.cloth_start;
     sys_.cloth_index = static_cast<const std::int32_t*>(grid_ptr(cindex_[0]));
     init_self_collision(desc);
   }
@@ -558,12 +557,10 @@ class CudaBackend final : public Backend {
     require_contacts("grid_cells");
     if (c_.mode == kBrute) return;
     const std::size_t bytes = static_cast<std::size_t>(c_.key_count) * sizeof(std::int32_t);
-    check(cudaMemsetAsync(start_.ptr, 0, bytes, stream_), "cudaMemsetAsync (cell starts)");
-    check(cudaMemsetAsync(end_.ptr, 0, bytes, stream_), "cudaMemsetAsync (cell ends)");
+    check(cudaMemsetAsync(ranges_.ptr, 0, 2 * bytes, stream_), "cudaMemsetAsync (cell starts and ends)");
     if (keys_done_) check(k_.grid_cells(sys_, keys(cur_)), "grid_cells kernel");
     if (c_.cm > 0) {
-      check(cudaMemsetAsync(cstart_.ptr, 0, bytes, stream_), "cudaMemsetAsync (cloth cell starts)");
-      check(cudaMemsetAsync(cend_.ptr, 0, bytes, stream_), "cudaMemsetAsync (cloth cell ends)");
+      check(cudaMemsetAsync(cranges_.ptr, 0, 2 * bytes, stream_), "cudaMemsetAsync (cloth cell starts and ends)");
       if (keys_done_) check(k_.cloth_grid_cells(sys_, ckey(ccur_)), "cloth_grid_cells kernel");
     }
     built_ = true;
@@ -820,7 +817,7 @@ class CudaBackend final : public Backend {
   bool built_ = false, keys_done_ = false;
   int cur_ = 0;
   std::size_t sort_temp_bytes_ = 0;
-  DeviceBuffer keys_buf_[2], index_buf_[2], cells_, tmp_cells_, start_, end_, tmp_state_, tmp_radius_, tmp_ids_,
+  DeviceBuffer keys_buf_[2], index_buf_[2], cells_, tmp_cells_, ranges_, tmp_state_, tmp_radius_, tmp_ids_,
       counts_, approach_, old_state_, sort_temp_;
   // Cloth self-collision: static per-vertex data, the compact sweep state, the grid's
   // (keys, index) ping-pong pairs for CUB, cells per vertex, start/end per key, counts.
@@ -832,7 +829,7 @@ class CudaBackend final : public Backend {
   // Cloth against free particles (c_.cm > 0): the cloth vertices' grid (ckeys_[ccur_]
   // current), per cloth vertex its impulse-sweep counts.
   int ccur_ = 0;
-  DeviceBuffer ckeys_[2], cindex_[2], ccells_, cstart_, cend_, ccount_, capproach_;
+  DeviceBuffer ckeys_[2], cindex_[2], ccells_, cranges_, ccount_, capproach_;
   // Implicit Euler's kept preconditioner blocks (kept_diagonal): of the state with this
   // stamp (0: none) and this h.
   DeviceBuffer diagonal_;
