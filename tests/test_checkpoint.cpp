@@ -52,6 +52,28 @@ const char* kScene = R"({
                   "rate": 300, "lifetime": 0.2, "max_particles": 40, "mass": 0.001, "radius": 0.005, "seed": 3 } ]
 })";
 
+// Spheres on a jittered lattice, the lowest layer on a floor, the others falling onto it
+// (contacts from about step 60 on): the broad phase reorders their slots every step; two
+// spheres joined by a spring keep theirs. `model` is the contact model.
+std::string contact_scene(const std::string& model, const std::string& backend) {
+  std::string positions;
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 4; ++j)
+      for (int k = 0; k < 5; ++k) {
+        if (!positions.empty()) positions += ", ";
+        const double jx = 0.001 * ((i * 7 + j * 3 + k) % 5), jz = 0.001 * ((i + j * 5 + k * 3) % 7);
+        positions += "[" + std::to_string(0.024 * i + jx) + ", " + std::to_string(0.0101 + 0.024 * j) + ", " +
+                     std::to_string(0.024 * k + jz) + "]";
+      }
+  return R"({ "name": "ckpt_contacts", "backend": ")" + backend + R"(",
+    "time": { "dt": 0.0005, "steps": 400, "output_every": 40 },
+    "particles": [ { "positions": [)" + positions + R"(], "mass": 0.01, "radius": 0.01 },
+                   { "positions": [[0.3, 0.2, 0], [0.34, 0.2, 0]], "mass": 0.02, "radius": 0.012 } ],
+    "springs": [ { "a": 100, "b": 101, "stiffness": 50 } ],
+    "planes": [ { "point": [0, 0, 0], "normal": [0, 1, 0], "restitution": 0.3, "friction": 0.2 } ],
+    "contacts": { "model": ")" + model + R"(", "stiffness": 2e4, "damping": 2, "restitution": 0.5, "friction": 0.2 } })";
+}
+
 struct Result {
   int code = -1;
   std::string output;
@@ -174,6 +196,75 @@ TEST_F(Checkpoint, SimulationStateRoundTripInProcess) {
     ASSERT_EQ(a.stats().force_evaluations, b.stats().force_evaluations);
   }
   EXPECT_TRUE(b.done());
+}
+
+// With contacts the broad phase reorders slots every step: a restored state continues bit
+// for bit, on every backend built here, for both contact models.
+TEST_F(Checkpoint, ContactScenesRoundTripBitwiseOnEveryBackend) {
+  for (const std::string backend : {"cpu", "opencl"}) {
+#ifndef DRAPE_HAVE_OPENCL
+    if (backend == "opencl") continue;
+#endif
+    for (const std::string model : {"dem", "impulse"}) {
+      SCOPED_TRACE(backend + " " + model);
+      const drape::Scene scene = drape::parse_scene(contact_scene(model, backend), "ckpt_contacts");
+      drape::RunOptions options;
+      options.precision = drape::Precision::Float32;
+      drape::Simulation a(scene, options);
+      for (int k = 0; k < 150; ++k) a.advance();
+      const std::string saved = a.save_state();
+      drape::Simulation b(scene, options);
+      b.advance();  // a different state and slot order first
+      b.restore_state(saved);
+      EXPECT_EQ(b.save_state(), saved);
+      std::int64_t moving = 0;
+      while (!a.done()) {
+        a.advance();
+        b.advance();
+        const auto pa = a.particles(), pb = b.particles();
+        ASSERT_EQ(pa.ids, pb.ids);
+        for (std::size_t i = 0; i < pa.positions.size(); ++i) {
+          ASSERT_EQ(pa.positions[i], pb.positions[i]) << "particle " << pa.ids[i] << " at step " << a.stats().step;
+          ASSERT_EQ(pa.velocities[i], pb.velocities[i]);
+        }
+        ASSERT_EQ(a.stats().contacts, b.stats().contacts);
+        moving += a.stats().contacts > 0;
+      }
+      EXPECT_GT(moving, 0);  // the spheres did touch after the checkpoint
+      EXPECT_TRUE(b.done());
+    }
+  }
+}
+
+TEST_F(Checkpoint, ContactSceneResumesByteIdenticallyFromTheCli) {
+  write_all(scene_, contact_scene("dem", "cpu"));
+  const fs::path ref = reference("ply");
+  const fs::path run = root_ / "run";
+  auto r = run_cli({"run", scene_.string(), "--backend", "cpu", "--quiet", "--out", run.string(), "--checkpoint-every",
+                    "130"},
+                   root_ / "run.log");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const fs::path res = root_ / "res";
+  fs::create_directories(res);
+  fs::copy_file(run / "checkpoint.prev.bin", res / "checkpoint.bin");
+  r = run_cli({"run", "--resume", res.string()}, root_ / "res.log");
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const auto& e : fs::directory_iterator(run))
+    if (!fs::exists(res / e.path().filename())) fs::copy_file(e.path(), res / e.path().filename());
+  expect_same(ref, res);
+}
+
+TEST_F(Checkpoint, ContactsWithEmittersAreRefusedNamingBoth) {
+  std::string text = contact_scene("dem", "cpu");
+  text.insert(text.rfind('}'), R"(, "emitters": [ { "position": [0, 0.3, 0], "rate": 100, "max_particles": 10,
+      "mass": 0.001, "radius": 0.005, "speed": 1 } ])");
+  write_all(scene_, text);
+  const fs::path run = root_ / "run";
+  const auto r = run_cli({"run", scene_.string(), "--quiet", "--out", run.string(), "--checkpoint-every", "10"},
+                         root_ / "run.log");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("\"contacts\" and \"emitters\""), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(run / "checkpoint.bin"));
 }
 
 TEST_F(Checkpoint, SigkillMidRunThenResume) {

@@ -10,10 +10,11 @@ namespace {
 
 constexpr std::uint32_t kStateTag = 0x53494d31;  // "SIM1"
 
-void refuse_unsupported(bool contacts, bool external_forces) {
-  if (contacts)
+void refuse_unsupported(bool contacts_with_emitters, bool external_forces) {
+  if (contacts_with_emitters)
     throw Error(ExitCode::BadInput,
-                "checkpoints do not support scenes with \"contacts\" yet (the broad phase's device grid is not captured)");
+                "checkpoints do not support scenes with both \"contacts\" and \"emitters\" yet (the emitted "
+                "particles' slots are not captured)");
   if (external_forces)
     throw Error(ExitCode::BadInput, "checkpoints do not capture external forces (set_external_forces)");
 }
@@ -22,8 +23,9 @@ void refuse_unsupported(bool contacts, bool external_forces) {
 
 std::string Simulation::save_state() const {
   impl_->settle_queued_check();  // never save a state the check has not passed
+  impl_->sync_slots();           // contacts: the slots' ids and radii in the broad phase's order
   const Impl& m = *impl_;
-  refuse_unsupported(m.contacts, m.external && m.external->active());
+  refuse_unsupported(m.contacts && m.emission, m.external && m.external->active());
   ByteWriter w;
   w.put(kStateTag);
   w.put_string(m.backend->name());
@@ -65,7 +67,7 @@ std::string Simulation::save_state() const {
 void Simulation::restore_state(const std::string& bytes) {
   Impl& m = *impl_;
   m.discard_queued_check();  // it was about the state being replaced
-  refuse_unsupported(m.contacts, m.external && m.external->active());
+  refuse_unsupported(m.contacts && m.emission, m.external && m.external->active());
   ByteReader r(bytes, "state");
   if (r.get<std::uint32_t>() != kStateTag) r.fail("not a simulation state");
   const std::string backend = r.get_string();
@@ -108,6 +110,14 @@ void Simulation::restore_state(const std::string& bytes) {
     if (!records.empty()) m.backend->spawn(*m.state, records);
     if (!dead.empty()) m.backend->kill(*m.state, dead);
   }
+  if (m.contacts) {
+    // The broad phase had reordered the free particles: the device takes the saved order
+    // of ids and radii (the grid is rebuilt below, from the restored positions).
+    SystemDesc desc = m.layout.desc;
+    desc.slot_id = slot_id;
+    desc.radius = radius;
+    m.backend->initialize(desc);
+  }
   m.backend->upload(*m.state, host);
   m.slot_id = std::move(slot_id);
   m.layout.slot_mass = std::move(mass);
@@ -130,6 +140,10 @@ void Simulation::restore_state(const std::string& bytes) {
   m.cg_iterations_reported = r.get<std::int64_t>();
   m.cg_failures_reported = r.get<std::int64_t>();
   m.cg_residual_since_frame = r.get<double>();
+  // The saved positions are in the order the broad phase sorted them into, so building
+  // the grid again keeps every slot where it is (the sort is stable) and the run goes on
+  // as it would have.
+  if (m.contacts) m.run_broad_phase();
   m.stepper->invalidate_cache();
   if (r.get<std::uint8_t>()) {
     const auto k = r.get_vector<Real4>();
