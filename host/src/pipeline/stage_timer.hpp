@@ -2,13 +2,15 @@
 //
 // Asynchronous devices must be charged to the stage that queued the work. Where the
 // backend has device timestamps (Backend::record_mark: cuda), a stage is the device time
-// between a mark queued at its start and one queued at its end, and the device is only
+// between the previous stage's end mark (or a mark queued at its start, for the first
+// stage after a fold) and one queued at its end, and the device is only
 // waited for when the marks are read: at take() (once a frame) or when kMaxPendingStages
 // stages are waiting. Otherwise (cpu, opencl) the backend is synchronised at the end of
 // each stage and the host clock is read.
 #pragma once
 
 #include <chrono>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -23,7 +25,7 @@ class StageTimer {
    public:
     Scope(StageTimer& timer, std::size_t stage) : timer_(timer), stage_(stage) {
       if (timer_.device_marks_)
-        begin_mark_ = timer_.record();
+        begin_mark_ = timer_.begin_mark();
       else
         start_ = Clock::now();
     }
@@ -31,7 +33,8 @@ class StageTimer {
     // error) unwinds the stage, and a second exception there would terminate.
     ~Scope() {
       if (timer_.device_marks_) {
-        timer_.pending_.push_back({stage_, begin_mark_, timer_.record()});
+        timer_.last_end_ = timer_.record();
+        timer_.pending_.push_back({stage_, begin_mark_, *timer_.last_end_});
         if (timer_.pending_.size() >= kMaxPendingStages) timer_.fold_noexcept();
         return;
       }
@@ -81,12 +84,17 @@ class StageTimer {
     backend_.record_mark(index);
     return index;
   }
+  // A stage starts where the one before it ended (one timestamp per stage, not two: at
+  // 10^3 spheres each is a visible part of the step). Device work queued between two
+  // stages, outside any, is then charged to the later one.
+  std::size_t begin_mark() { return last_end_ ? *last_end_ : record(); }
   void fold() {
     if (pending_.empty()) return;
     backend_.synchronize();
     for (const Pending& p : pending_) seconds_[p.stage].second += backend_.mark_seconds(p.begin, p.end);
     pending_.clear();
     next_mark_ = 0;
+    last_end_.reset();
   }
   void fold_noexcept() noexcept {
     try {
@@ -94,6 +102,7 @@ class StageTimer {
     } catch (...) {  // as in ~Scope: the device error shows at its next use
       pending_.clear();
       next_mark_ = 0;
+      last_end_.reset();
     }
   }
 
@@ -102,6 +111,7 @@ class StageTimer {
   std::vector<std::pair<std::string, double>> seconds_;
   std::vector<Pending> pending_;
   std::size_t next_mark_ = 0;
+  std::optional<std::size_t> last_end_;  // the last stage's end mark since the last fold
 };
 
 }  // namespace drape
