@@ -5,7 +5,7 @@
 # $OUT/all.tgz after every stage, so a call cut at its limit still brings back what ran
 # ($OUT returns at most 8 files).
 #   here:  tools/gpu/pack.sh build-new && mkdir -p .device-carry.all && mv .device-carry .device-carry.all/new
-#          (the same for the baseline build as .device-carry.all/base), then run with carry
+#          (the same for each baseline build, under any other name), then run with carry
 #          [".device-carry.all"]:  DRAPE_PACKS=.device-carry.all bash tools/gpu/compare.sh
 set -uo pipefail
 packs="${DRAPE_PACKS:-.device-carry.all}"
