@@ -147,6 +147,19 @@ class Checkpoint : public ::testing::Test {
     EXPECT_EQ(r.code, 0) << r.output;
     return ref;
   }
+  // Resumes a checkpointed run `run` from its older checkpoint into a fresh folder `res`
+  // (every later output absent), then takes the frames before the checkpoint from `run`:
+  // the folder an uninterrupted run would have written.
+  fs::path resume_from_older_checkpoint(const fs::path& run, const std::string& name) {
+    const fs::path res = root_ / name;
+    fs::create_directories(res);
+    fs::copy_file(run / "checkpoint.prev.bin", res / "checkpoint.bin");
+    const auto r = run_cli({"run", "--resume", res.string()}, root_ / "res.log");
+    EXPECT_EQ(r.code, 0) << r.output;
+    for (const auto& e : fs::directory_iterator(run))
+      if (!fs::exists(res / e.path().filename())) fs::copy_file(e.path(), res / e.path().filename());
+    return res;
+  }
   fs::path root_, scene_;
 };
 
@@ -161,15 +174,7 @@ TEST_F(Checkpoint, ResumeGivesByteIdenticalFrames) {
     ASSERT_TRUE(fs::exists(run / "checkpoint.bin"));
     ASSERT_TRUE(fs::exists(run / "checkpoint.prev.bin"));
     expect_same(ref, run);  // checkpointing changes nothing
-    // Resume from the older checkpoint with every later output removed.
-    const fs::path res = root_ / ("res_" + format);
-    fs::create_directories(res);
-    fs::copy_file(run / "checkpoint.prev.bin", res / "checkpoint.bin");
-    r = run_cli({"run", "--resume", res.string()}, root_ / "res.log");
-    ASSERT_EQ(r.code, 0) << r.output;
-    // Frames before the checkpoint came from the first run: take them from there.
-    for (const auto& e : fs::directory_iterator(run))
-      if (!fs::exists(res / e.path().filename())) fs::copy_file(e.path(), res / e.path().filename());
+    const fs::path res = resume_from_older_checkpoint(run, "res_" + format);
     expect_same(ref, res);
     if (format == "vtk") {
       EXPECT_EQ(read_all(ref / "frames.pvd"), read_all(res / "frames.pvd"));
@@ -240,18 +245,11 @@ TEST_F(Checkpoint, ContactSceneResumesByteIdenticallyFromTheCli) {
   write_all(scene_, contact_scene("dem", "cpu"));
   const fs::path ref = reference("ply");
   const fs::path run = root_ / "run";
-  auto r = run_cli({"run", scene_.string(), "--backend", "cpu", "--quiet", "--out", run.string(), "--checkpoint-every",
-                    "130"},
+  const auto r = run_cli({"run", scene_.string(), "--backend", "cpu", "--quiet", "--out", run.string(),
+                          "--checkpoint-every", "130"},
                    root_ / "run.log");
   ASSERT_EQ(r.code, 0) << r.output;
-  const fs::path res = root_ / "res";
-  fs::create_directories(res);
-  fs::copy_file(run / "checkpoint.prev.bin", res / "checkpoint.bin");
-  r = run_cli({"run", "--resume", res.string()}, root_ / "res.log");
-  ASSERT_EQ(r.code, 0) << r.output;
-  for (const auto& e : fs::directory_iterator(run))
-    if (!fs::exists(res / e.path().filename())) fs::copy_file(e.path(), res / e.path().filename());
-  expect_same(ref, res);
+  expect_same(ref, resume_from_older_checkpoint(run, "res"));
 }
 
 TEST_F(Checkpoint, ContactsWithEmittersAreRefusedNamingBoth) {
