@@ -1,12 +1,15 @@
 // Broad phase and contacts (issue 3), per backend × precision, at 10^3 .. 10^6 spheres:
 // hash (cell keys), sort, cell ranges, reorder, collide (one DEM force evaluation over
 // the grid), and the whole step (Simulation::advance: integrate + broad phase, DEM,
-// symplectic Euler). Reports particles per second. grid/... uses the default hashed grid,
+// symplectic Euler), also with a skin of a fifth of a radius (step_skin: the grid rebuilt
+// only when a particle may have moved half of it; its counter builds/step says how often
+// that was). Reports particles per second. grid/... uses the default hashed grid,
 // grid_bounded/... the bounded grid (BroadPhase::Grid: the lattice is in a box). CI runs
 // the 10^3 size only:
 //   drape_bench --benchmark_filter='grid/.*/1000$'
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -42,17 +45,22 @@ std::unique_ptr<Rig> make_rig(BackendKind kind, Precision p, std::int64_t n, Bro
   return rig;
 }
 
-enum class Stage { Hash, Sort, Cells, Reorder, Collide, Step };
+enum class Stage { Hash, Sort, Cells, Reorder, Collide, Step, StepSkin };
+
+constexpr double kBenchSkin = 0.002;  // m: a fifth of the lattice spheres' radius
 
 void run_stage(benchmark::State& st, BackendKind kind, Precision p, Stage stage, BroadPhase broad) {
   const std::int64_t n = st.range(0);
   try {
-    if (stage == Stage::Step) {
+    if (stage == Stage::Step || stage == Stage::StepSkin) {
       RunOptions o;
       o.backend = kind;
       o.precision = p;
-      Simulation sim(lattice_scene(n, broad), o);
+      Simulation sim(lattice_scene(n, broad, stage == Stage::StepSkin ? kBenchSkin : 0.0), o);
+      sim.stats();  // the builds counted from here on
       for (auto _ : st) sim.advance();
+      st.counters["builds/step"] = static_cast<double>(sim.stats().broad_phase_builds) /
+                                   static_cast<double>(std::max<benchmark::IterationCount>(1, st.iterations()));
     } else {
       auto rig = make_rig(kind, p, n, broad);
       Backend& b = *rig->backend;
@@ -63,7 +71,8 @@ void run_stage(benchmark::State& st, BackendKind kind, Precision p, Stage stage,
           case Stage::Cells: b.grid_cells(); break;
           case Stage::Reorder: b.grid_reorder(*rig->state); break;
           case Stage::Collide: b.derivative(*rig->state, *rig->deriv); break;
-          case Stage::Step: break;
+          case Stage::Step:
+          case Stage::StepSkin: break;
         }
         b.synchronize();
       }
@@ -79,7 +88,8 @@ void run_stage(benchmark::State& st, BackendKind kind, Precision p, Stage stage,
 int register_all() {
   const std::pair<const char*, Stage> stages[] = {{"hash", Stage::Hash},       {"sort", Stage::Sort},
                                                   {"cells", Stage::Cells},     {"reorder", Stage::Reorder},
-                                                  {"collide", Stage::Collide}, {"step", Stage::Step}};
+                                                  {"collide", Stage::Collide}, {"step", Stage::Step},
+                                                  {"step_skin", Stage::StepSkin}};
   for (const auto& probe : probe_backends()) {
     if (!probe.available) continue;
     BackendKind kind = BackendKind::Cpu;
@@ -96,7 +106,7 @@ int register_all() {
                 run_stage(st, kind, p, stage, broad);
               });
           bm->Arg(1000)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMicrosecond)->UseRealTime();
-          if (stage == Stage::Step) bm->MinTime(0.5);
+          if (stage == Stage::Step || stage == Stage::StepSkin) bm->MinTime(0.5);
         }
   }
   return 0;

@@ -12,8 +12,9 @@
 namespace drape::bench_scenes {
 
 // n spheres of radius 1 cm on a jittered cubic lattice at about 50% packing, in a box of
-// five planes; DEM contacts over the given broad phase.
-inline Scene lattice_scene(std::int64_t n, BroadPhase broad = BroadPhase::HashedGrid) {
+// five planes; DEM contacts over the given broad phase; skin > 0 keeps the grid over
+// steps (contacts.skin).
+inline Scene lattice_scene(std::int64_t n, BroadPhase broad = BroadPhase::HashedGrid, double skin = 0.0) {
   Scene s;
   s.name = "bench_grid";
   s.time.dt = 1e-4;
@@ -24,6 +25,7 @@ inline Scene lattice_scene(std::int64_t n, BroadPhase broad = BroadPhase::Hashed
   s.contacts.stiffness = 1e4;
   s.contacts.damping = 1.0;
   s.contacts.broad_phase = broad;
+  s.contacts.skin = skin;
   const double r = 0.01, a = 2.0 * r * std::cbrt(3.14159265358979 / 3.0);  // packing π/6 (2r/a)³ = 0.5
   const auto side = static_cast<std::int64_t>(std::ceil(std::cbrt(static_cast<double>(n))));
   std::mt19937_64 rng(1);

@@ -192,6 +192,32 @@ double CpuBackend<Real>::scaled_max_error(const DeviceVector& err, const DeviceV
   return m;
 }
 
+template <typename Real>
+std::array<double, 2> CpuBackend<Real>::max_motion(const DeviceVector& state, const DeviceVector& reference) {
+  const auto& u = as_cpu<Real>(state).data;
+  const auto& u0 = as_cpu<Real>(reference).data;
+  if (u.size() != u0.size() || u.size() % 2 != 0)
+    throw Error(ExitCode::Failure, "cpu: max_motion: the state and its reference differ in size");
+  const std::int64_t n = static_cast<std::int64_t>(u.size() / 2);
+  const auto nan_inf = [](double e) { return std::isnan(e) ? std::numeric_limits<double>::infinity() : e; };
+  double d2 = 0.0, v2 = 0.0;
+#pragma omp parallel for reduction(max : d2, v2) schedule(static) if (n >= kParallelThreshold)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const auto& v = u[static_cast<std::size_t>(n + i)];
+    if (v[3] == Real(0)) continue;  // dead slot
+    const auto& x = u[static_cast<std::size_t>(i)];
+    const auto& x0 = u0[static_cast<std::size_t>(i)];
+    double e = 0.0, s = 0.0;
+    for (int d = 0; d < 3; ++d) {
+      e += (double(x[d]) - double(x0[d])) * (double(x[d]) - double(x0[d]));
+      s += double(v[d]) * double(v[d]);
+    }
+    d2 = std::max(d2, nan_inf(e));
+    v2 = std::max(v2, nan_inf(s));
+  }
+  return {std::sqrt(d2), std::sqrt(v2)};
+}
+
 // v += hk a, then x += hd v (the new v) for the free slots of `from`, written to `to`
 // (which may be `from`; fixed slots are copied).
 template <typename Real>

@@ -33,6 +33,7 @@ class CpuBackend final : public Backend {
                const std::vector<const DeviceVector*>& terms) override;
   double dot(const DeviceVector& a, const DeviceVector& b) override;
   double scaled_max_error(const DeviceVector& err, const DeviceVector& y0, const DeviceVector& y1) override;
+  std::array<double, 2> max_motion(const DeviceVector& state, const DeviceVector& reference) override;
 
   void kick_drift(DeviceVector& state, const DeviceVector& deriv, double h_kick, double h_drift) override;
   // The derivative, then the kick and drift from u0 straight into u1 (no state copy).

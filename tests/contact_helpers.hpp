@@ -32,6 +32,15 @@ inline Scene contact_scene(ContactModel model, double dt, std::int64_t steps) {
   return s;
 }
 
+// A box of five planes around x, z in [-half, half], open at the top, its floor at y = 0.
+inline void add_open_box(Scene& s, double half, double restitution, double floor_friction, double wall_friction) {
+  s.planes.push_back({{0, 0, 0}, {0, 1, 0}, restitution, floor_friction});
+  s.planes.push_back({{-half, 0, 0}, {1, 0, 0}, restitution, wall_friction});
+  s.planes.push_back({{half, 0, 0}, {-1, 0, 0}, restitution, wall_friction});
+  s.planes.push_back({{0, 0, -half}, {0, 0, 1}, restitution, wall_friction});
+  s.planes.push_back({{0, 0, half}, {0, 0, -1}, restitution, wall_friction});
+}
+
 // A scene's final particles on the cpu reference in float64: the oracle that agreement
 // tests compare a backend with.
 inline ParticleSnapshot reference_run(const Scene& s) {

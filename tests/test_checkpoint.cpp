@@ -54,8 +54,9 @@ const char* kScene = R"({
 
 // Spheres on a jittered lattice, the lowest layer on a floor, the others falling onto it
 // (contacts from about step 60 on): the broad phase reorders their slots every step; two
-// spheres joined by a spring keep theirs. `model` is the contact model.
-std::string contact_scene(const std::string& model, const std::string& backend) {
+// spheres joined by a spring keep theirs. `model` is the contact model; `skin` > 0 keeps
+// the grid over several steps (contacts.skin).
+std::string contact_scene(const std::string& model, const std::string& backend, double skin = 0.0) {
   std::string positions;
   for (int i = 0; i < 5; ++i)
     for (int j = 0; j < 4; ++j)
@@ -71,7 +72,8 @@ std::string contact_scene(const std::string& model, const std::string& backend) 
                    { "positions": [[0.3, 0.2, 0], [0.34, 0.2, 0]], "mass": 0.02, "radius": 0.012 } ],
     "springs": [ { "a": 100, "b": 101, "stiffness": 50 } ],
     "planes": [ { "point": [0, 0, 0], "normal": [0, 1, 0], "restitution": 0.3, "friction": 0.2 } ],
-    "contacts": { "model": ")" + model + R"(", "stiffness": 2e4, "damping": 2, "restitution": 0.5, "friction": 0.2 } })";
+    "contacts": { "model": ")" + model + R"(", "stiffness": 2e4, "damping": 2, "restitution": 0.5, "friction": 0.2,
+                  "skin": )" + std::to_string(skin) + R"( } })";
 }
 
 struct Result {
@@ -203,16 +205,18 @@ TEST_F(Checkpoint, SimulationStateRoundTripInProcess) {
   EXPECT_TRUE(b.done());
 }
 
-// With contacts the broad phase reorders slots every step: a restored state continues bit
-// for bit, on every backend built here, for both contact models.
+// With contacts the broad phase reorders slots every step (or, with a skin, every few
+// steps, the grid kept from older positions): a restored state continues bit for bit, on
+// every backend built here, for both contact models.
 TEST_F(Checkpoint, ContactScenesRoundTripBitwiseOnEveryBackend) {
   for (const std::string backend : {"cpu", "opencl"}) {
 #ifndef DRAPE_HAVE_OPENCL
     if (backend == "opencl") continue;
 #endif
-    for (const std::string model : {"dem", "impulse"}) {
-      SCOPED_TRACE(backend + " " + model);
-      const drape::Scene scene = drape::parse_scene(contact_scene(model, backend), "ckpt_contacts");
+    for (const std::string model : {"dem", "impulse"})
+    for (const double skin : {0.0, 0.004}) {
+      SCOPED_TRACE(backend + " " + model + " skin " + std::to_string(skin));
+      const drape::Scene scene = drape::parse_scene(contact_scene(model, backend, skin), "ckpt_contacts");
       drape::RunOptions options;
       options.precision = drape::Precision::Float32;
       drape::Simulation a(scene, options);
@@ -222,20 +226,32 @@ TEST_F(Checkpoint, ContactScenesRoundTripBitwiseOnEveryBackend) {
       b.advance();  // a different state and slot order first
       b.restore_state(saved);
       EXPECT_EQ(b.save_state(), saved);
-      std::int64_t moving = 0;
+      std::int64_t moving = 0, builds = 0, steps = 0;
+      a.stats();  // the counts since the checkpoint
+      b.stats();
       while (!a.done()) {
         a.advance();
         b.advance();
         const auto pa = a.particles(), pb = b.particles();
+        const auto sa = a.stats(), sb = b.stats();
         ASSERT_EQ(pa.ids, pb.ids);
         for (std::size_t i = 0; i < pa.positions.size(); ++i) {
-          ASSERT_EQ(pa.positions[i], pb.positions[i]) << "particle " << pa.ids[i] << " at step " << a.stats().step;
+          ASSERT_EQ(pa.positions[i], pb.positions[i]) << "particle " << pa.ids[i] << " at step " << sa.step;
           ASSERT_EQ(pa.velocities[i], pb.velocities[i]);
         }
-        ASSERT_EQ(a.stats().contacts, b.stats().contacts);
-        moving += a.stats().contacts > 0;
+        ASSERT_EQ(sa.contacts, sb.contacts);
+        ASSERT_EQ(sa.broad_phase_builds, sb.broad_phase_builds);
+        moving += sa.contacts > 0;
+        builds += sa.broad_phase_builds;
+        ++steps;
       }
       EXPECT_GT(moving, 0);  // the spheres did touch after the checkpoint
+      if (skin > 0.0) {
+        EXPECT_LT(builds, steps) << "the skin kept the grid over some steps";
+        EXPECT_GT(builds, 0) << "and the falling spheres moved far enough to rebuild it";
+      } else {
+        EXPECT_EQ(builds, steps);
+      }
       EXPECT_TRUE(b.done());
     }
   }

@@ -138,12 +138,7 @@ Scene pile_scene(ContactModel model, int n_side, std::int64_t steps) {
       for (int k = 0; k < n_side; ++k)
         g.positions.push_back({-0.05 + 2.2 * r * i + 0.001 * (j % 2), 0.02 + 2.2 * r * k, -0.05 + 2.2 * r * j});
   s.particles.push_back(g);
-  // A box of five planes, open at the top.
-  s.planes.push_back({{0, 0, 0}, {0, 1, 0}, 0.2, 0.3});
-  s.planes.push_back({{-0.08, 0, 0}, {1, 0, 0}, 0.2, 0.1});
-  s.planes.push_back({{0.08, 0, 0}, {-1, 0, 0}, 0.2, 0.1});
-  s.planes.push_back({{0, 0, -0.08}, {0, 0, 1}, 0.2, 0.1});
-  s.planes.push_back({{0, 0, 0.08}, {0, 0, -1}, 0.2, 0.1});
+  add_open_box(s, 0.08, 0.2, 0.3, 0.1);
   return s;
 }
 

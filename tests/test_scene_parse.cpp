@@ -241,6 +241,9 @@ std::vector<Malformed> malformed_scenes() {
        "got 0"},
       {"sphere friction negative", with(R"("spheres": [{"radius": 1, "friction": -0.1}])"), "spheres[0].friction",
        "got -0.1"},
+      // contacts
+      {"contacts skin negative", with(R"("contacts": {"model": "dem", "skin": -0.001})"), "contacts.skin",
+       "got -0.001"},
       // emitters
       {"emitter rate zero",
        with(R"("emitters": [{"rate": 0, "max_particles": 10, "mass": 1}])"), "emitters[0].rate", "got 0"},

@@ -4,7 +4,9 @@
 // is written once, next to the headers that read it.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -36,6 +38,17 @@ inline std::array<double, 2> fold_two_sums(const std::vector<double>& part, std:
   for (std::int64_t g = 0; g < groups; ++g) sums[0] += part[static_cast<std::size_t>(g)];
   for (std::int64_t g = 0; g < groups; ++g) sums[1] += part[static_cast<std::size_t>(groups + g)];
   return sums;
+}
+
+// max_motion's per-group partials (dr_motion_group): squared maxima in two halves, folded
+// into {max displacement, max speed}.
+inline std::array<double, 2> fold_two_maxima_sqrt(const std::vector<double>& part, std::int64_t groups) {
+  double d2 = 0.0, v2 = 0.0;
+  for (std::int64_t g = 0; g < groups; ++g) {
+    d2 = std::max(d2, part[static_cast<std::size_t>(g)]);
+    v2 = std::max(v2, part[static_cast<std::size_t>(groups + g)]);
+  }
+  return {std::sqrt(d2), std::sqrt(v2)};
 }
 
 // find_unstable's per-group partials (dr_unstable_code, dr_reduce.h): 2 × the first bad

@@ -1,4 +1,5 @@
-/* Deterministic reductions (dot, scaled max error, first unstable slot).
+/* Deterministic reductions (dot, scaled max error, first unstable slot, motion since the
+ * last broad phase).
  * The partition depends on n only: group g of `groups` (each DR_REDUCE_WG work-items)
  * has its item t sum entries g*WG + t, then every groups*WG further, in index order; the
  * group then folds its items by a fixed binary tree in local memory and writes one
@@ -100,6 +101,33 @@ DR_INLINE void dr_unstable_group(DR_GLOBAL const dr_real4* state, dr_long n, dr_
   }
   code = dr_group_min_long(buf, t, code);
   if (t == 0) partial[g] = code;
+}
+
+/* The broad phase's rebuild test (Backend::max_motion): over the live slots i (velocity
+ * w != 0) of a state of n slots, the largest squared displacement |x_i - ref_i|^2 from a
+ * reference state in the same slot order into partial[g], and the largest squared speed
+ * |v_i|^2 into partial[groups + g]. NaN counts as +infinity (a rebuild, then the check
+ * stops the run). buf: 2 * DR_REDUCE_WG accumulators (the two maxima fold in separate
+ * halves). */
+DR_INLINE dr_acc dr_max_nan_inf(dr_acc m, dr_acc e) { return dr_isnan(e) ? DR_ACC_INF : ((m < e) ? e : m); }
+
+DR_INLINE void dr_motion_group(DR_GLOBAL const dr_real4* state, DR_GLOBAL const dr_real4* ref, dr_long n, dr_long g,
+                               dr_long groups, int t, DR_LOCAL dr_acc* buf, DR_GLOBAL dr_acc* partial) {
+  dr_acc d2 = (dr_acc)0, v2 = (dr_acc)0;
+  for (dr_long i = g * DR_REDUCE_WG + t; i < n; i += groups * DR_REDUCE_WG) {
+    const dr_real4 v = state[n + i];
+    if (v.w == (dr_real)0) continue; /* dead slot */
+    const dr_real4 x = state[i], x0 = ref[i];
+    const dr_acc dx = (dr_acc)x.x - (dr_acc)x0.x, dy = (dr_acc)x.y - (dr_acc)x0.y, dz = (dr_acc)x.z - (dr_acc)x0.z;
+    d2 = dr_max_nan_inf(d2, dx * dx + dy * dy + dz * dz);
+    v2 = dr_max_nan_inf(v2, dr_dot_entry(v, v));
+  }
+  d2 = dr_group_max(buf, t, d2);
+  v2 = dr_group_max(buf + DR_REDUCE_WG, t, v2);
+  if (t == 0) {
+    partial[g] = d2;
+    partial[groups + g] = v2;
+  }
 }
 
 /* Sum of per-slot integer counts (contact counting): exact, so any order would do. */

@@ -153,6 +153,10 @@ struct Kernels {
                                     std::int64_t groups, double* partial);
   cudaError_t (*cg_advance_partial)(const SystemArgs& s, const void* blocks, double alpha, void* x, void* r, void* z,
                                     const void* p, const void* ap, std::int64_t groups, double* partial);
+  // Backend::max_motion: per block the largest squared displacement (partial[g]) and
+  // squared speed (partial[groups + g]) of the live slots of a state of n slots.
+  cudaError_t (*motion_partial)(cudaStream_t stream, std::int64_t n, const void* state, const void* ref,
+                                std::int64_t groups, double* partial);
 };
 
 const Kernels& kernels_f32();

@@ -152,6 +152,12 @@ __global__ void __launch_bounds__(DR_REDUCE_WG) k_unstable_partial(dr_long n, co
   dr_unstable_group(state, n, cx, cy, cz, limit, blockIdx.x, gridDim.x, threadIdx.x, buf, partial);
 }
 
+__global__ void __launch_bounds__(DR_REDUCE_WG) k_motion_partial(dr_long n, const dr_real4* state, const dr_real4* ref,
+                                                                 dr_acc* partial) {
+  __shared__ dr_acc buf[2 * DR_REDUCE_WG];
+  dr_motion_group(state, ref, n, blockIdx.x, gridDim.x, threadIdx.x, buf, partial);
+}
+
 __global__ void k_kick_drift(DevSystem s, dr_real4* state, const dr_real4* deriv, dr_real hk, dr_real hd) {
   const dr_long i = thread_index();
   if (i < s.n) dr_kick_drift_slot(state, deriv, s.n, i, hk, hd);
@@ -420,6 +426,13 @@ static cudaError_t scaled_error_partial(cudaStream_t stream, std::int64_t count,
   return cudaGetLastError();
 }
 
+static cudaError_t motion_partial(cudaStream_t stream, std::int64_t n, const void* state, const void* ref,
+                                  std::int64_t groups, double* partial) {
+  k_motion_partial<<<static_cast<unsigned>(groups), DR_REDUCE_WG, 0, stream>>>(
+      n, static_cast<const dr_real4*>(state), static_cast<const dr_real4*>(ref), partial);
+  return cudaGetLastError();
+}
+
 static cudaError_t unstable_partial(const SystemArgs& s, const void* state, const double center[3], double limit,
                                     std::int64_t groups, long long* partial) {
   k_unstable_partial<<<static_cast<unsigned>(groups), DR_REDUCE_WG, 0, s.stream>>>(
@@ -654,6 +667,7 @@ static const Kernels& table() {
                             &impulse_sweep, &self_keys, &self_cells, &self_counts, &self_sweep,
                             &cloth_grid_keys, &cloth_grid_cells, &cross_counts, &cross_pairs,
                             &cross_dem_add, &cross_impulse, &symplectic_euler, &implicit_diagonal,
-                            &implicit_precondition_kept, &matvec_dot_partial, &cg_advance_partial};
+                            &implicit_precondition_kept, &matvec_dot_partial, &cg_advance_partial,
+                            &motion_partial};
   return k;
 }

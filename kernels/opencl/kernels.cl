@@ -34,6 +34,12 @@ __kernel __attribute__((reqd_work_group_size(DR_REDUCE_WG, 1, 1))) void dr_unsta
   dr_unstable_group(state, n, cx, cy, cz, limit, get_group_id(0), get_num_groups(0), get_local_id(0), buf, partial);
 }
 
+__kernel __attribute__((reqd_work_group_size(DR_REDUCE_WG, 1, 1))) void dr_motion_partial(
+    long n, __global const dr_real4* state, __global const dr_real4* ref, __global dr_acc* partial) {
+  __local dr_acc buf[2 * DR_REDUCE_WG];
+  dr_motion_group(state, ref, n, get_group_id(0), get_num_groups(0), get_local_id(0), buf, partial);
+}
+
 __kernel void dr_kick_drift(long n, __global dr_real4* state, __global const dr_real4* deriv, dr_real h_kick,
                             dr_real h_drift) {
   const long i = get_global_id(0);

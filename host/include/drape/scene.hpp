@@ -144,7 +144,12 @@ struct Emitter {
 //            Coulomb (friction · normal force), inside every force evaluation.
 // broad_phase: hashed_grid (default: any world size), grid (bounded by the initial
 // bounding box; particles outside are clamped into its border cells), brute_force (the
-// O(N²) oracle). cell_size: default the largest particle diameter (+0.1%).
+// O(N²) oracle). cell_size: default the largest particle diameter (+0.1%) plus the skin.
+// skin (m, default 0): with skin > 0 the grid is rebuilt only when some particle has moved
+// far enough since the last build that a pair could be missed (Verlet-list style: the
+// cells are larger than the largest diameter by at least the skin, and a rebuild comes
+// once a particle has moved half that margin, counting the next step's reach 2·dt·|v|);
+// skin 0 rebuilds every step.
 struct ContactSettings {
   bool enabled = false;  // the scene has a "contacts" section
   ContactModel model = ContactModel::Impulse;
@@ -154,7 +159,8 @@ struct ContactSettings {
   double damping = 10.0;        // dem, N·s/m (normal dashpot and tangential viscous friction)
   std::int64_t iterations = 4;  // impulse: sweeps per step, >= 1
   BroadPhase broad_phase = BroadPhase::HashedGrid;
-  std::optional<double> cell_size;  // > 0; at least the largest diameter
+  std::optional<double> cell_size;  // > 0; at least the largest diameter + skin
+  double skin = 0.0;                // >= 0, m
   // Cloth vertices (contact radius: half the thickness) collide with the free particles
   // by the same model; only matters when the scene has cloth.
   bool cloth = true;

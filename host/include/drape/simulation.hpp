@@ -50,6 +50,9 @@ struct SimulationStats {
   // Sphere–sphere contacts (pairs with |xi − xj| < ri + rj) found by the broad phase in
   // the last step before this frame, before any projection (0 without "contacts").
   std::int64_t contacts = 0;
+  // Grid builds of the broad phase since the last stats() call (0 without "contacts");
+  // one a step unless contacts.skin > 0.
+  std::int64_t broad_phase_builds = 0;
   std::int64_t force_evaluations = 0;    // cumulative
   std::vector<std::pair<std::string, double>> stage_seconds;  // since the last stats() call
   std::int64_t cg_iterations = 0;        // since the last stats() call (implicit Euler)

@@ -249,6 +249,11 @@ class Backend {
   // max over entries and xyz components of |err| / (1 + max(|y0|, |y1|)) (live slots).
   virtual double scaled_max_error(const DeviceVector& err, const DeviceVector& y0,
                                   const DeviceVector& y1) = 0;
+  // {max |x_s − x0_s|, max |v_s|} over the live slots s (velocity w != 0) of a state
+  // (2n entries: positions, then velocities), with x0 the positions of `reference`, a
+  // state of the same size in the same slot order. Non-finite values count as +infinity.
+  // The pipeline's broad-phase rebuild test (contacts.skin).
+  virtual std::array<double, 2> max_motion(const DeviceVector& state, const DeviceVector& reference) = 0;
 
   // In place on a state vector, for live unpinned slots: v += h_kick · a, then
   // x += h_drift · v (the new v), with a the velocities part of `deriv` (a derivative()

@@ -60,8 +60,13 @@ std::vector<std::string> Simulation::stage_list() const {
       stages.push_back(fmt::format("broad phase: brute force over {} slot(s), all pairs (O(N²))", m));
     else
       stages.push_back(fmt::format("broad phase: {} of {} key(s), cell {:g} m, over {} slot(s): cell keys, sort, "
-                                   "cell ranges, reorder into cell order",
-                                   to_string(c.broad_phase), c.key_count(), c.cell_size, m));
+                                   "cell ranges, reorder into cell order, {}",
+                                   to_string(c.broad_phase), c.key_count(), c.cell_size, m,
+                                   impl_->layout.grid_margin > 0.0
+                                       ? fmt::format("rebuilt once a particle may have moved {:g} m (half the "
+                                                     "margin of skin {:g} m)",
+                                                     0.5 * impl_->layout.grid_margin, s.contacts.skin)
+                                       : std::string("every step")));
     if (c.model == ContactModel::Impulse)
       stages.push_back(fmt::format("contacts: impulse, restitution {:g}, friction {:g}, {} Jacobi iteration(s)",
                                    c.restitution, c.friction, c.iterations));
@@ -125,6 +130,8 @@ SimulationStats Simulation::stats() {
   st.time = m.t;
   st.dt = m.last_dt;
   st.contacts = m.last_contacts;
+  st.broad_phase_builds = m.broad_phase_builds - m.broad_phase_builds_reported;
+  m.broad_phase_builds_reported = m.broad_phase_builds;
   const Vec3 g = m.scene.gravity;
   for (std::int64_t s = 0; s < n; ++s) {
     if (m.slot_id[static_cast<std::size_t>(s)] < 0) continue;

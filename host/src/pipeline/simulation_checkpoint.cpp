@@ -8,7 +8,8 @@
 namespace drape {
 namespace {
 
-constexpr std::uint32_t kStateTag = 0x53494d31;  // "SIM1"
+constexpr std::uint32_t kStateTag = 0x53494d32;     // "SIM2": + grid builds, the skin's reference
+constexpr std::uint32_t kOldStateTag = 0x53494d31;  // "SIM1"
 
 void refuse_unsupported(bool contacts_with_emitters, bool external_forces) {
   if (contacts_with_emitters)
@@ -61,6 +62,15 @@ std::string Simulation::save_state() const {
   }
   w.put<std::uint8_t>(m.emission != nullptr);
   if (m.emission) m.emission->save(w);
+  if (m.contacts) {
+    w.put<std::int64_t>(m.broad_phase_builds);
+    w.put<std::int64_t>(m.broad_phase_builds_reported);
+  }
+  if (m.grid_reference) {  // contacts.skin: the grid is that of the last build's positions
+    std::vector<Real4> reference;
+    m.backend->download(*m.grid_reference, reference);
+    w.put_vector(reference);
+  }
   return w.bytes();
 }
 
@@ -69,7 +79,9 @@ void Simulation::restore_state(const std::string& bytes) {
   m.discard_queued_check();  // it was about the state being replaced
   refuse_unsupported(m.contacts && m.emission, m.external && m.external->active());
   ByteReader r(bytes, "state");
-  if (r.get<std::uint32_t>() != kStateTag) r.fail("not a simulation state");
+  const auto tag = r.get<std::uint32_t>();
+  if (tag == kOldStateTag) r.fail("saved by an older drape (state format 1); start the run again from its scene");
+  if (tag != kStateTag) r.fail("not a simulation state");
   const std::string backend = r.get_string();
   const auto precision = static_cast<Precision>(r.get<std::int32_t>());
   if (backend != m.backend->name() || precision != m.backend->precision())
@@ -140,19 +152,35 @@ void Simulation::restore_state(const std::string& bytes) {
   m.cg_iterations_reported = r.get<std::int64_t>();
   m.cg_failures_reported = r.get<std::int64_t>();
   m.cg_residual_since_frame = r.get<double>();
-  // The saved positions are in the order the broad phase sorted them into, so building
-  // the grid again keeps every slot where it is (the sort is stable) and the run goes on
-  // as it would have.
-  if (m.contacts) m.run_broad_phase();
-  m.stepper->invalidate_cache();
+  std::optional<std::vector<Real4>> cache;
   if (r.get<std::uint8_t>()) {
-    const auto k = r.get_vector<Real4>();
-    if (k.size() != 2 * n) r.fail("the cached derivative does not match the scene");
-    m.stepper->restore_cache(k);
+    cache = r.get_vector<Real4>();
+    if (cache->size() != 2 * n) r.fail("the cached derivative does not match the scene");
   }
   const bool has_emission = r.get<std::uint8_t>() != 0;
   if (has_emission != (m.emission != nullptr)) r.fail("the emitters do not match the scene");
   if (m.emission) m.emission->restore(r);
+  // The grid is built again from the positions it was built from (contacts.skin: the
+  // saved reference; otherwise the state itself, rebuilt at the end of every step). Those
+  // are in the order the broad phase sorted them into, so the stable sort keeps every slot
+  // where it is and the run goes on as it would have.
+  if (m.contacts) {
+    const auto builds = r.get<std::int64_t>();
+    const auto reported = r.get<std::int64_t>();
+    if (m.grid_reference) {
+      const auto reference = r.get_vector<Real4>();
+      if (reference.size() != 2 * n) r.fail("the grid's reference positions do not match the scene");
+      m.backend->upload(*m.state, reference);
+      m.run_broad_phase();  // also copies the reference into grid_reference
+      m.backend->upload(*m.state, host);
+    } else {
+      m.run_broad_phase();
+    }
+    m.broad_phase_builds = builds;  // the rebuild above is not one of the run's
+    m.broad_phase_builds_reported = reported;
+  }
+  m.stepper->invalidate_cache();
+  if (cache) m.stepper->restore_cache(*cache);
   if (!r.at_end()) r.fail("unexpected bytes after the simulation state");
 }
 

@@ -40,6 +40,13 @@ struct Simulation::Impl {
   bool slots_stale = false;
   std::int64_t live_end = 0;
   std::int64_t last_contacts = 0;  // pairs found by the last broad phase before the frame
+  // contacts.skin > 0 (layout.grid_margin > 0): the grid is rebuilt only when a particle
+  // may have moved half the margin since the last build; grid_reference holds the state
+  // as it was then (same slot order), for Backend::max_motion. Null with skin 0.
+  std::unique_ptr<DeviceVector> grid_reference;
+  bool grid_stale = false;                  // emission changed the slots: rebuild
+  std::int64_t broad_phase_builds = 0;      // cumulative
+  std::int64_t broad_phase_builds_reported = 0;
   std::vector<double> id_mass, id_inv_mass, id_radius;        // declared ids
   std::unordered_map<std::int64_t, std::int32_t> emitted_of;  // live emitted id -> emitter
   std::size_t stage_broad = 0, stage_contacts = 0;
@@ -151,6 +158,7 @@ struct Simulation::Impl {
     runaway_distance = 0.5 * diag + 1e6 * std::max(1.0, diag);
 
     // Particles emitted at t = 0 exist in the initial frame (none with (k+1)/rate).
+    if (contacts && layout.grid_margin > 0.0) grid_reference = backend->allocate(2 * n);
     if (contacts) {  // the first step's forces need a grid; the initial frame its count
       run_broad_phase();
       last_contacts = backend->count_contacts(*state, nullptr);
@@ -173,7 +181,20 @@ struct Simulation::Impl {
   void run_broad_phase() {
     backend->broad_phase(*state);
     live_end = layout.declared + static_cast<std::int64_t>(emitted_of.size());
+    if (grid_reference) backend->copy(*grid_reference, *state);
+    grid_stale = false;
+    ++broad_phase_builds;
     slots_changed();
+  }
+  // After a step: whether the grid of the last build still finds every pair now and
+  // through the next step. Pairs are found exactly while no particle has moved more than
+  // half the margin since the build (Backend's contract); the next step's force
+  // evaluations may look up to about dt·|v| past the state (stage states, Verlet's end
+  // of step), and 2·dt·|v| leaves room for the velocity to change within that step.
+  bool grid_still_exact() {
+    if (!grid_reference || grid_stale) return false;
+    const auto [moved, speed] = backend->max_motion(*state, *grid_reference);
+    return moved + 2.0 * dt_nominal * speed <= 0.5 * layout.grid_margin;
   }
   void slots_changed() {
     slots_stale = true;
@@ -207,6 +228,7 @@ struct Simulation::Impl {
   // Emission once slots are reordered: deaths by id; births into [live_end, ...), after a
   // compaction (a sort moves the dead to the end) when the free tail is too short.
   void emit_reordered(const EmissionSchedule::Update& up) {
+    grid_stale = true;  // births sit in no cell yet, deaths leave holes before live_end
     if (!up.killed_ids.empty()) {
       backend->kill_ids(*state, up.killed_ids);
       for (auto id : up.killed_ids) emitted_of.erase(id);
@@ -376,12 +398,13 @@ struct Simulation::Impl {
     if (contacts) {
       {
         auto scope = timer.time(stage_broad);
-        run_broad_phase();
+        if (!grid_still_exact()) run_broad_phase();
         if (frame_due_now()) last_contacts = backend->count_contacts(*state, nullptr);  // before projection
       }
       if (scene.contacts.model == ContactModel::Impulse) {
         auto scope = timer.time(stage_contacts);
         backend->resolve_contacts(*state);
+        stepper->invalidate_cache();  // the state moved (without a rebuild nothing else says so)
       }
     }
     if (self_collision) {

@@ -45,10 +45,11 @@ void setup_contacts(const Scene& scene, SystemLayout& out) {
   for (const auto& g : scene.particles) r_max = std::max(r_max, g.radius);
   for (const auto& e : scene.emitters) r_max = std::max(r_max, e.radius);
   const double diameter = 2.0 * r_max;
-  if (cs.cell_size && *cs.cell_size < diameter)
-    throw SceneError(fmt::format("contacts.cell_size: must be at least the largest particle diameter {:g}, got {:g}",
-                                 diameter, *cs.cell_size));
-  c.cell_size = cs.cell_size ? *cs.cell_size : (diameter > 0.0 ? diameter * 1.001 : 1.0);
+  if (cs.cell_size && *cs.cell_size < diameter + cs.skin)
+    throw SceneError(fmt::format(
+        "contacts.cell_size: must be at least the largest particle diameter {:g} plus contacts.skin {:g}, got {:g}",
+        diameter, cs.skin, *cs.cell_size));
+  c.cell_size = cs.cell_size ? *cs.cell_size : (diameter > 0.0 ? diameter * 1.001 : 1.0) + cs.skin;
   // Keyed slots: the sortable range, and with "cloth" the spring ends below it too (the
   // cloth vertices get keys in the same table: attach_cloth_contacts).
   const std::int64_t m = std::max<std::int64_t>(1, cs.cloth ? out.capacity : out.capacity - out.sortable_begin);
@@ -68,6 +69,8 @@ void setup_contacts(const Scene& scene, SystemLayout& out) {
       c.cell_size *= 1.25;
     }
   }
+  // What the cells exceed every contact distance by (a grown bounded cell adds to it).
+  if (cs.skin > 0.0) out.grid_margin = c.cell_size - diameter;
 }
 
 }  // namespace

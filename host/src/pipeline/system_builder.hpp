@@ -24,6 +24,10 @@ struct SystemLayout {
   std::vector<double> slot_inv_mass; // per slot (0: pinned or unused)
   std::vector<double> rest_lengths;  // per scene spring, resolved
   Vec3 box_min{0, 0, 0}, box_max{0, 0, 0};  // initial bounding box of particles and emitters
+  // contacts.skin > 0: cell size minus the largest contact distance. The grid stays exact
+  // while no particle has moved more than half of it since the last build; 0: the
+  // pipeline rebuilds the grid every step.
+  double grid_margin = 0.0;
 };
 
 SystemLayout build_system(const Scene& scene, Precision precision);

@@ -1,7 +1,10 @@
 // "contacts": sphere–sphere collisions between particles (issue 3).
 //   { "model": "impulse" | "dem", "restitution": 0.9, "friction": 0.1, "stiffness": 1e4,
 //     "damping": 10, "iterations": 4, "broad_phase": "hashed_grid" | "grid" | "brute_force",
-//     "cell_size": <m, default: the largest particle diameter>, "cloth": true }
+//     "cell_size": <m, default: the largest particle diameter + skin>, "skin": 0,
+//     "cloth": true }
+// "skin" (m, >= 0): rebuild the grid only once a particle may have moved half the margin
+// by which the cells exceed the largest diameter (scene.hpp ContactSettings).
 // Every key is optional; the section's presence turns contacts on. "cloth" (default true):
 // the cloths' vertices collide with the free particles too (sphere radius: half the
 // cloth's thickness); false keeps the cloths out of the contacts.
@@ -17,7 +20,7 @@ using scene_json::ObjectReader;
 
 void parse_contacts(const Node& value, const SceneContext&, Scene& scene) {
   const ObjectReader c(value, {"model", "restitution", "friction", "stiffness", "damping", "iterations",
-                               "broad_phase", "cell_size", "cloth"});
+                               "broad_phase", "cell_size", "skin", "cloth"});
   ContactSettings& s = scene.contacts;
   s.enabled = true;
   if (const auto m = c.find("model")) s.model = m->enumerated(scene_names::kContactModels);
@@ -31,6 +34,7 @@ void parse_contacts(const Node& value, const SceneContext&, Scene& scene) {
   }
   if (const auto b = c.find("broad_phase")) s.broad_phase = b->enumerated(scene_names::kBroadPhases);
   if (const auto cs = c.find("cell_size")) s.cell_size = cs->positive();
+  s.skin = c.non_negative_or("skin", s.skin);
   s.cloth = c.boolean_or("cloth", s.cloth);
 }
 

@@ -339,6 +339,15 @@ class CudaBackend final : public Backend {
     return m;
   }
 
+  std::array<double, 2> max_motion(const DeviceVector& state, const DeviceVector& reference) override {
+    const CudaVector& s = state_of(state);
+    const CudaVector& r = state_of(reference);
+    if (sys_.n == 0) return {0.0, 0.0};
+    const std::int64_t groups = devpack::reduce_groups(sys_.n, devpack::kReduceWg);
+    check(k_.motion_partial(stream_, sys_.n, s.buf.ptr, r.buf.ptr, groups, partials()), "max_motion kernel");
+    return devpack::fold_two_maxima_sqrt(read_partials<double>(2 * groups), groups);
+  }
+
   void kick_drift(DeviceVector& state, const DeviceVector& deriv, double h_kick, double h_drift) override {
     CudaVector& s = state_of(state);
     const CudaVector& d = state_of(deriv);

@@ -253,6 +253,7 @@ enum Kernel {
   kImplicitPreconditionKept,
   kMatvecDotPartial,
   kCgAdvancePartial,
+  kMotionPartial,
   kKernelCount
 };
 const char* const kKernelNames[kKernelCount] = {
@@ -264,7 +265,7 @@ const char* const kKernelNames[kKernelCount] = {
     "dr_rs_histogram", "dr_rs_scan", "dr_rs_scatter", "dr_self_keys", "dr_self_counts", "dr_self_sweep",
     "dr_cross_counts", "dr_cross_pairs", "dr_cross_dem_add", "dr_cross_impulse",
     "dr_symplectic_euler", "dr_implicit_diagonal", "dr_implicit_precondition_apply", "dr_matvec_dot_partial",
-    "dr_cg_advance_partial"};
+    "dr_cg_advance_partial", "dr_motion_partial"};
 
 // The radix sort's launch shape (kernels/opencl/radix_sort.cl).
 constexpr int kRsWg = 128;                  // DR_RS_WG
@@ -461,6 +462,15 @@ class OpenClBackend final : public Backend {
     double m = 0.0;
     for (double p : read_partials_acc(groups)) m = std::max(m, p);
     return m;
+  }
+
+  std::array<double, 2> max_motion(const DeviceVector& state, const DeviceVector& reference) override {
+    const OpenClVector& s = state_of(state);
+    const OpenClVector& r = state_of(reference);
+    if (n_ == 0) return {0.0, 0.0};
+    const std::int64_t groups = devpack::reduce_groups(n_, reduce_wg_);
+    launch_groups(kMotionPartial, groups, n_, s.mem, r.mem, partial_);
+    return devpack::fold_two_maxima_sqrt(read_partials_acc(2 * groups), groups);
   }
 
   void kick_drift(DeviceVector& state, const DeviceVector& deriv, double h_kick, double h_drift) override {
