@@ -87,6 +87,7 @@ if(DRAPE_HAVE_OPENCL)
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_springs.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_particles.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_colliders.h
+    ${PROJECT_SOURCE_DIR}/kernels/common/dr_step.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_reduce.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_cg.h
     ${PROJECT_SOURCE_DIR}/kernels/opencl/kernels.cl

@@ -168,6 +168,39 @@ TEST_P(FusedOps, SymplecticStepEqualsDerivativeCopyKickDrift) {
   }
 }
 
+// The step with the colliders in its pass (Stepper's fixed-step path) against the step
+// followed by collide(u0, u1, h), on spheres (DEM) cut by a plane, a sphere and a box, and
+// on the cloth draped through a sphere: same bits, and the colliders did act.
+TEST_P(FusedOps, SymplecticCollideStepEqualsStepThenCollide) {
+  for (const bool dem : {false, true}) {
+    Scene scene = dem ? dem_scene(false) : windy_cloth_scene();
+    scene.planes.push_back({{0, 0.33, 0}, {0, 1, 0}, 0.4, 0.3});
+    scene.planes.push_back({{0.15, 0, 0}, {-1, 0, 0}, 0.9, 0.0});
+    scene.spheres.push_back({dem ? Vec3{0.08, 0.38, 0.08} : Vec3{0.0, 1.2, 0.0}, dem ? 0.03 : 0.35, 0.5, 0.2});
+    System probe = build(GetParam(), scene);
+    if (probe.backend->supports(kFeatureBoxes))
+      scene.boxes.push_back({dem ? Vec3{0.02, 0.4, 0.14} : Vec3{0.3, 1.0, 0.2}, {0.03, 0.02, 0.04}, 0.3, 0.1});
+    System sys = build(GetParam(), scene);
+    Backend& b = *sys.backend;
+    const std::int64_t n = sys.layout.capacity;
+    auto u0 = b.allocate(2 * n), fused = b.allocate(2 * n), composed = b.allocate(2 * n), free_step = b.allocate(2 * n),
+         work = b.allocate(2 * n);
+    b.upload(*u0, disturbed_state(sys.layout, 6));
+    if (dem) b.broad_phase(*u0);
+    for (const double h : {1e-4, 2.5e-3}) {
+      b.symplectic_euler_collide_step(*u0, *fused, *work, h);
+      b.Backend::symplectic_euler_collide_step(*u0, *composed, *work, h);
+      b.symplectic_euler_step(*u0, *free_step, *work, h);
+      const std::vector<Real4> f = read(b, *fused);
+      expect_bitwise(f, read(b, *composed), dem ? "dem spheres and colliders" : "cloth and colliders");
+      const std::vector<Real4> g = read(b, *free_step);
+      std::size_t resolved = 0;
+      for (std::size_t i = 0; i < f.size(); ++i) resolved += std::memcmp(f[i].data(), g[i].data(), sizeof(Real4)) != 0;
+      EXPECT_GT(resolved, 10u) << "entries the colliders changed";
+    }
+  }
+}
+
 TEST_P(FusedOps, SymplecticStepWithClothParticleForcesEqualsComposed) {
   System sys = build(GetParam(), dem_scene(true));
   Backend& b = *sys.backend;

@@ -53,10 +53,11 @@ TEST_P(StageTiming, StagesAddUpToNoMoreThanTheWallTime) {
   EXPECT_EQ(frames, 4u);
   double sum = 0.0;
   for (const auto& [stage, seconds] : total) sum += seconds;
-  for (const char* stage : {"integrate", "collide", "broad phase", "check"}) {
+  for (const char* stage : {"integrate", "broad phase", "check"}) {
     ASSERT_TRUE(total.count(stage)) << "no stage " << stage;
     EXPECT_GT(total[stage], 0.0) << stage;
   }
+  EXPECT_EQ(total.count("collide"), 0u) << "fixed steps resolve the colliders inside integrate";
   EXPECT_LE(sum, wall) << "stage seconds overlap or are counted twice";
 }
 

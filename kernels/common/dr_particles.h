@@ -66,30 +66,6 @@ DR_INLINE void dr_derivative_slot(DR_GLOBAL const dr_real4* state, DR_GLOBAL dr_
   deriv[n + i] = dr_with_w(a, DR_R(0.0));
 }
 
-/* Symplectic Euler for slot i in one pass, from `state` into `out` (distinct arrays: the
- * neighbours are read from `state`): v += h a, then x += h v (the new v); fixed slots are
- * copied. The same arithmetic as dr_derivative_slot followed by dr_kick_drift_slot, so
- * the same bits, without the derivative's 2n entries written and read back. */
-DR_INLINE void dr_symplectic_euler_slot(DR_GLOBAL const dr_real4* state, DR_GLOBAL dr_real4* out, dr_long n,
-                                        dr_long i, dr_real h, dr_vec3 g, dr_real drag,
-                                        DR_GLOBAL const dr_long* link_offsets, DR_GLOBAL const dr_int* link_other,
-                                        DR_GLOBAL const dr_real4* link_param, int has_triangles,
-                                        DR_GLOBAL const dr_long* tri_offsets, DR_GLOBAL const dr_int* vertex_tris,
-                                        DR_GLOBAL const dr_int* tri_v, DR_GLOBAL const dr_real4* tri_param, int dem,
-                                        dr_grid grid, DR_GLOBAL const dr_real* radius,
-                                        DR_GLOBAL const dr_int* cells, DR_GLOBAL const dr_int* start,
-                                        DR_GLOBAL const dr_int* end, dr_real4 contact_param) {
-  dr_real4 x = state[i], v = state[n + i];
-  dr_vec3 a;
-  if (dr_acceleration_slot(state, n, i, g, drag, link_offsets, link_other, link_param, has_triangles, tri_offsets,
-                           vertex_tris, tri_v, tri_param, dem, grid, radius, cells, start, end, contact_param, &a)) {
-    v = dr_add_scaled4(v, h, a);
-    x = dr_add_scaled4(x, h, dr_xyz(v));
-  }
-  out[i] = x;
-  out[n + i] = v;
-}
-
 /* An emitter is stored as three dr_real4: (position, mass), (direction, speed),
  * (spread_deg, radius, -, -); its seed separately. */
 #define DR_EMITTER_STRIDE 3

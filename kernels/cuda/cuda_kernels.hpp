@@ -146,7 +146,8 @@ struct Kernels {
   // ---- fused steps (Backend::symplectic_euler_step, implicit_matvec_dot,
   // implicit_cg_advance) and the kept preconditioner blocks (dr_springs.h, dr_cg.h);
   // the reductions write `groups` partials (cg_advance: 2 × groups).
-  cudaError_t (*symplectic_euler)(const SystemArgs& s, const void* state, void* out, double h);
+  // with_colliders: resolve each stepped particle against the planes, spheres and boxes.
+  cudaError_t (*symplectic_euler)(const SystemArgs& s, const void* state, void* out, double h, bool with_colliders);
   cudaError_t (*implicit_diagonal)(const SystemArgs& s, const void* state, double h, void* blocks);
   cudaError_t (*implicit_precondition_kept)(const SystemArgs& s, const void* blocks, const void* in, void* out);
   cudaError_t (*matvec_dot_partial)(const SystemArgs& s, const void* state, double h, const void* p, void* out,

@@ -13,6 +13,7 @@
 #include "kernels/common/dr_springs.h"
 #include "kernels/common/dr_particles.h"
 #include "kernels/common/dr_colliders.h"
+#include "kernels/common/dr_step.h"
 #include "kernels/common/dr_reduce.h"
 #include "kernels/common/dr_cg.h"
 
@@ -289,11 +290,18 @@ __global__ void k_implicit_precondition_kept(dr_long n, const dr_real4* blocks, 
   if (i < n) out[i] = dr_implicit_precondition_kept(blocks, i, in[i]);
 }
 
-__global__ void k_symplectic_euler(DevSystem s, const dr_real4* state, dr_real4* out, dr_real h) {
+// At most 56 registers (9 blocks of kElementBlock = 128 per SM, 36 resident warps, as the
+// pass had before the colliders joined it): uncapped, the colliders' code lifts it to 68
+// registers (28 warps), and the DEM gather is latency bound. ptxas (CUDA 13, sm_90,
+// float32) then spills 40 bytes a thread (the start-of-step x, v kept across the gather),
+// which stay in L1.
+__global__ void __launch_bounds__(kElementBlock, 9)
+    k_symplectic_euler(DevSystem s, const dr_real4* state, dr_real4* out, dr_real h, int with_colliders) {
   const dr_long i = thread_index();
   if (i < s.n)
     dr_symplectic_euler_slot(state, out, s.n, i, h, s.gravity, s.drag, s.link_offsets, s.link_other, s.link_param,
-                             DR_FORCE_PASS(s));
+                             DR_FORCE_PASS(s), s.planes, with_colliders ? s.n_planes : 0, s.spheres,
+                             with_colliders ? s.n_spheres : 0, s.boxes, with_colliders ? s.n_boxes : 0);
 }
 
 __global__ void __launch_bounds__(DR_REDUCE_WG) k_matvec_dot_partial(DevSystem s, const dr_real4* state, dr_real h,
@@ -484,10 +492,10 @@ static cudaError_t implicit_rhs(const SystemArgs& s, const void* state, double h
   return cudaGetLastError();
 }
 
-static cudaError_t symplectic_euler(const SystemArgs& s, const void* state, void* out, double h) {
+static cudaError_t symplectic_euler(const SystemArgs& s, const void* state, void* out, double h, bool with_colliders) {
   k_symplectic_euler<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
                                                                       static_cast<dr_real4*>(out),
-                                                                      static_cast<dr_real>(h));
+                                                                      static_cast<dr_real>(h), with_colliders ? 1 : 0);
   return cudaGetLastError();
 }
 

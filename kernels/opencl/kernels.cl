@@ -66,14 +66,17 @@ __kernel void dr_derivative(long n, __global const dr_real4* state, __global dr_
   dr_derivative_slot(state, deriv, n, i, dr_xyz(gravity), drag, link_offsets, link_other, link_param, DR_FORCE_PASS);
 }
 
+/* n_planes = n_spheres = n_boxes = 0: without the colliders (dr_step.h). */
 __kernel void dr_symplectic_euler(long n, __global const dr_real4* state, __global dr_real4* out, dr_real h,
                                   dr_real4 gravity, dr_real drag, __global const long* link_offsets,
                                   __global const int* link_other, __global const dr_real4* link_param,
-                                  DR_FORCE_ARGS) {
+                                  DR_FORCE_ARGS, __global const dr_real4* planes, int n_planes,
+                                  __global const dr_real4* spheres, int n_spheres, __global const dr_real4* boxes,
+                                  int n_boxes) {
   const long i = get_global_id(0);
   if (i >= n) return;
   dr_symplectic_euler_slot(state, out, n, i, h, dr_xyz(gravity), drag, link_offsets, link_other, link_param,
-                           DR_FORCE_PASS);
+                           DR_FORCE_PASS, planes, n_planes, spheres, n_spheres, boxes, n_boxes);
 }
 
 __kernel void dr_collide(long n, __global const dr_real4* before, __global dr_real4* after,

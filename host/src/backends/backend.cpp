@@ -11,6 +11,12 @@ void Backend::symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, De
   kick_drift(u1, work, h, h);
 }
 
+void Backend::symplectic_euler_collide_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work,
+                                            double h) {
+  symplectic_euler_step(u0, u1, work, h);
+  collide(u0, u1, h);
+}
+
 double Backend::implicit_matvec_dot(const DeviceVector& state, double h, const DeviceVector& p, DeviceVector& out) {
   implicit_matvec(state, h, p, out);
   return dot(p, out);

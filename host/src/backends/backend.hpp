@@ -315,6 +315,9 @@ class Backend {
   // derivative(u0, work), copy(u1, u0), kick_drift(u1, work, h, h). `work` is a state-sized
   // scratch that only the default uses.
   virtual void symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h);
+  // The same step followed by the colliders over it: symplectic_euler_step, then
+  // collide(u0, u1, h).
+  virtual void symplectic_euler_collide_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h);
   // Conjugate gradients' product and curvature: out = A · p (implicit_matvec); returns
   // p · out (dot).
   virtual double implicit_matvec_dot(const DeviceVector& state, double h, const DeviceVector& p, DeviceVector& out);

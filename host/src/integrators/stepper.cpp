@@ -69,6 +69,8 @@ void Stepper::step(const DeviceVector& u0, DeviceVector& u1, double h, StepCount
     case Integrator::CashKarp: runge_kutta(cash_karp_tableau(), u0, u1, h, counters, error); break;
     case Integrator::ImplicitEuler: implicit_euler(u0, u1, h, counters); break;
   }
+  if (options_.colliders_in_step && !collided_in_pass_) backend_.collide(u0, u1, h);
+  collided_in_pass_ = false;
 }
 
 void Stepper::explicit_euler(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c) {
@@ -79,8 +81,13 @@ void Stepper::explicit_euler(const DeviceVector& u0, DeviceVector& u1, double h,
 
 void Stepper::symplectic_euler(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c) {
   DeviceVector& k = *stages_[0];
-  if (!cache_valid_) {  // one fused pass where the backend has it
-    backend_.symplectic_euler_step(u0, u1, k, h);
+  if (!cache_valid_) {  // one fused pass where the backend has it, colliders included
+    if (options_.colliders_in_step) {
+      backend_.symplectic_euler_collide_step(u0, u1, k, h);
+      collided_in_pass_ = true;
+    } else {
+      backend_.symplectic_euler_step(u0, u1, k, h);
+    }
     ++c.force_evaluations;
     return;
   }

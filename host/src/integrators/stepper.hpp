@@ -27,6 +27,10 @@ struct StepperOptions {
   bool velocity_dependent_forces = false;  // drag or spring damping present
   double cg_tolerance = 1e-8;
   std::int64_t cg_max_iterations = 500;
+  // step() ends with the colliders over the step (Backend::collide(u0, u1, h)), inside
+  // symplectic Euler's fused pass where the backend has one. Off with adaptive steps
+  // (the error estimate and the step-doubling sub-steps come before any collision).
+  bool colliders_in_step = false;
 };
 
 class Stepper {
@@ -39,8 +43,9 @@ class Stepper {
   // Order of the lower member of an embedded pair (the controller's exponent).
   int error_order() const;
 
-  // u1 = step of u0 over h. u1 must not alias u0. When `error` is given (embedded pairs
-  // only) it receives the difference between the pair's two solutions.
+  // u1 = step of u0 over h (then resolved against the colliders: colliders_in_step). u1
+  // must not alias u0. When `error` is given (embedded pairs only) it receives the
+  // difference between the pair's two solutions.
   void step(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& counters,
             DeviceVector* error = nullptr);
 
@@ -76,6 +81,7 @@ class Stepper {
   std::unique_ptr<DeviceVector> cached_derivative_;    // F(u0) when cache_valid_
   bool cache_valid_ = false;
   bool pending_cache_ = false;  // the last step computed F(u1) (FSAL / verlet)
+  bool collided_in_pass_ = false;  // this step's fused pass resolved the colliders
   // Velocity-sized vectors of the conjugate-gradient solve.
   std::vector<std::unique_ptr<DeviceVector>> cg_;
 };

@@ -51,8 +51,9 @@ std::vector<std::string> Simulation::stage_list() const {
   if (s.time.adaptive.enabled) scheme += fmt::format(", adaptive {} tol {:g}", to_string(s.time.adaptive.method), s.time.adaptive.tolerance);
   stages.push_back(fmt::format("integrate: {} (forces: {})", scheme, forces));
   if (!s.planes.empty() || !s.spheres.empty() || !s.boxes.empty())
-    stages.push_back(fmt::format("collide: {} plane(s), {} sphere(s), {} box(es), backtracking to the time of impact",
-                                 s.planes.size(), s.spheres.size(), s.boxes.size()));
+    stages.push_back(fmt::format("collide: {} plane(s), {} sphere(s), {} box(es), backtracking to the time of impact{}",
+                                 s.planes.size(), s.spheres.size(), s.boxes.size(),
+                                 impl_->colliders_in_step ? " (inside the integrate stage: the step's last pass)" : ""));
   if (s.contacts.enabled) {
     const ContactDesc& c = impl_->layout.desc.contacts;
     const std::int64_t m = impl_->n - c.sortable_begin;

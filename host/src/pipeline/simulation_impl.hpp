@@ -56,6 +56,7 @@ struct Simulation::Impl {
   StageTimer timer;
   std::size_t stage_integrate = 0, stage_collide = 0, stage_emit = 0, stage_check = 0;
   bool has_colliders = false, has_emitters = false;
+  bool colliders_in_step = false;  // the stepper resolves the colliders (no collide stage)
   bool stop_when_unstable = true;
   bool check_queued = false;  // an instability check is queued on the backend, not yet taken
 
@@ -116,6 +117,11 @@ struct Simulation::Impl {
     so.velocity_dependent_forces = has_velocity_dependent_forces(scene) || !layout.desc.triangles.empty();
     so.cg_tolerance = scene.time.cg_tolerance;
     so.cg_max_iterations = scene.time.cg_max_iterations;
+    has_colliders = !scene.planes.empty() || !scene.spheres.empty() || !scene.boxes.empty();
+    // Without adaptive steps the colliders run inside the step (symplectic Euler's one
+    // pass), with them after the accepted step, as their own stage.
+    so.colliders_in_step = has_colliders && !adaptive;
+    colliders_in_step = so.colliders_in_step;
     stepper = std::make_unique<Stepper>(*backend, so);
 
     slot_id = layout.desc.slot_id;
@@ -128,13 +134,12 @@ struct Simulation::Impl {
       id_radius.push_back(layout.desc.radius[slot]);
     }
     has_emitters = !scene.emitters.empty();
-    has_colliders = !scene.planes.empty() || !scene.spheres.empty() || !scene.boxes.empty();
     if (has_emitters)
       emission = std::make_unique<EmissionSchedule>(scene.emitters, layout.declared, layout.declared, !contacts);
 
     if (has_emitters) stage_emit = timer.add("emit");
     stage_integrate = timer.add("integrate");
-    if (has_colliders) stage_collide = timer.add("collide");
+    if (has_colliders && !colliders_in_step) stage_collide = timer.add("collide");
     if (contacts) stage_broad = timer.add("broad phase");
     if (contacts && scene.contacts.model == ContactModel::Impulse) stage_contacts = timer.add("contacts");
     self_collision = !layout.desc.self_slots.empty();
@@ -358,7 +363,7 @@ struct Simulation::Impl {
         }
       }
     }
-    if (has_colliders) {
+    if (has_colliders && !colliders_in_step) {
       auto scope = timer.time(stage_collide);
       backend->collide(*state, *next, h);
     }

@@ -367,11 +367,20 @@ class CudaBackend final : public Backend {
   void symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h) override {
     // In place, or with cloth-particle forces (a second pass over the derivative): composed.
     if (&u0 == &u1 || (sys_.dem && sys_.cm > 0)) return Backend::symplectic_euler_step(u0, u1, work, h);
+    launch_symplectic_euler(u0, u1, h, false);
+  }
+  void symplectic_euler_collide_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work,
+                                     double h) override {
+    if (&u0 == &u1 || (sys_.dem && sys_.cm > 0)) return Backend::symplectic_euler_collide_step(u0, u1, work, h);
+    launch_symplectic_euler(u0, u1, h, true);
+  }
+  void launch_symplectic_euler(const DeviceVector& u0, DeviceVector& u1, double h, bool with_colliders) {
     const CudaVector& s = state_of(u0);
     CudaVector& o = cu_vec(u1);
     ensure_size(o, s.count);
     if (sys_.dem) require_grid("symplectic_euler_step (dem contacts)");
-    if (sys_.n > 0) check(k_.symplectic_euler(sys_, s.buf.ptr, o.buf.ptr, h), "symplectic_euler kernel");
+    if (sys_.n > 0)
+      check(k_.symplectic_euler(sys_, s.buf.ptr, o.buf.ptr, h, with_colliders), "symplectic_euler kernel");
   }
 
   void collide(const DeviceVector& before, DeviceVector& after, double dt) override {

@@ -494,13 +494,23 @@ class OpenClBackend final : public Backend {
   void symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h) override {
     // In place, or with cloth-particle forces (a second pass over the derivative): composed.
     if (&u0 == &u1 || (c_.enabled && c_.dem && c_.cm > 0)) return Backend::symplectic_euler_step(u0, u1, work, h);
+    launch_symplectic_euler(u0, u1, h, false);
+  }
+  void symplectic_euler_collide_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work,
+                                     double h) override {
+    if (&u0 == &u1 || (c_.enabled && c_.dem && c_.cm > 0))
+      return Backend::symplectic_euler_collide_step(u0, u1, work, h);
+    launch_symplectic_euler(u0, u1, h, true);
+  }
+  void launch_symplectic_euler(const DeviceVector& u0, DeviceVector& u1, double h, bool with_colliders) {
     const OpenClVector& s = state_of(u0);
     OpenClVector& o = cl_vec(u1);
     ensure_size(o, s.count);
     if (n_ == 0) return;
     const ForceArgs f = force_args("symplectic_euler_step (dem contacts)");
+    const auto count = [with_colliders](std::int64_t k) { return static_cast<cl_int>(with_colliders ? k : 0); };
     launch(kSymplecticEuler, n_, n_, s.mem, o.mem, RealArg{h}, gravity_arg(), RealArg{drag_}, offsets_, other_,
-           params_, f);
+           params_, f, planes_, count(n_planes_), spheres_, count(n_spheres_), boxes_, count(n_boxes_));
   }
 
   void collide(const DeviceVector& before, DeviceVector& after, double dt) override {
