@@ -164,6 +164,54 @@ TEST_P(GridSkinTest, KeptGridMissesNoPairAndRebuildsRarely) {
   }
 }
 
+// Emitters add spheres to the falling pile: one sprays short-lived spheres into it, one
+// sits inside it and drops small spheres that die within a few steps where they were
+// born. Births into recycled slots, compactions included, must join the kept grid at
+// once (the pipeline rebuilds after every emission).
+TEST_P(GridSkinTest, EmittedParticlesJoinTheKeptGrid) {
+  Scene s = falling_pile(ContactModel::Dem, 0.4 * kRadius, 500, 10);
+  Emitter in_pile;
+  in_pile.position = {0.0115, 0.045, 0.0115};  // the middle of a lattice cell
+  in_pile.speed = 0.05;
+  in_pile.rate = 5000.0;
+  in_pile.lifetime = 0.002;
+  in_pile.max_particles = 8;
+  in_pile.mass = 0.001;
+  in_pile.radius = 0.004;
+  in_pile.seed = 4;
+  s.emitters.push_back(in_pile);
+  Emitter e;
+  e.position = {0.0, 0.2, 0.0};
+  e.direction = {0.0, -1.0, 0.0};
+  e.speed = 1.5;
+  e.spread_deg = 25.0;
+  e.rate = 2000.0;
+  e.lifetime = 0.03;
+  e.max_particles = 40;
+  e.mass = 0.004;
+  e.radius = kRadius;
+  e.seed = 9;
+  s.emitters.push_back(e);
+  std::unique_ptr<Simulation> sim;
+  DRAPE_OR_SKIP(sim = std::make_unique<Simulation>(s, options()));
+  const double band = is_float32() ? 1e-5 : 1e-12;
+  std::int64_t touching = 0, builds = 0, steps = 0;
+  while (!sim->done()) {
+    DRAPE_OR_SKIP(sim->advance());
+    ++steps;
+    if (!sim->frame_due()) continue;
+    const SimulationStats st = sim->stats();
+    const BruteForce bf = brute_force(sim->particles(), band);
+    EXPECT_GE(st.contacts, bf.surely) << "a pair was missed at step " << st.step;
+    EXPECT_LE(st.contacts, bf.possibly) << "at step " << st.step;
+    touching += st.contacts > 0;
+    builds += st.broad_phase_builds;
+  }
+  EXPECT_GT(touching, 30);
+  EXPECT_GT(builds, 50) << "every emission rebuilds the grid";
+  EXPECT_LE(builds, 2 * steps + 1) << "at most a compaction for the births and the rebuild after them a step";
+}
+
 TEST_P(GridSkinTest, AgreesWithTheRunThatRebuildsEveryStep) {
   for (ContactModel model : {ContactModel::Dem, ContactModel::Impulse}) {
     SCOPED_TRACE(to_string(model));

@@ -290,12 +290,18 @@ __global__ void k_implicit_precondition_kept(dr_long n, const dr_real4* blocks, 
   if (i < n) out[i] = dr_implicit_precondition_kept(blocks, i, in[i]);
 }
 
-// At most 56 registers (9 blocks of kElementBlock = 128 per SM, 36 resident warps, as the
-// pass had before the colliders joined it): uncapped, the colliders' code lifts it to 68
-// registers (28 warps), and the DEM gather is latency bound. ptxas (CUDA 13, sm_90,
-// float32) then spills 40 bytes a thread (the start-of-step x, v kept across the gather),
-// which stay in L1.
-__global__ void __launch_bounds__(kElementBlock, 9)
+// float32: at most 56 registers (9 blocks of kElementBlock = 128 per SM, 36 resident
+// warps, as the pass had before the colliders joined it): uncapped, the colliders' code
+// lifts it to 68 registers (28 warps), and the DEM gather is latency bound. ptxas (CUDA
+// 13, sm_90) then spills 40 bytes a thread (the start-of-step x, v kept across the
+// gather), which stay in L1. float64 is left uncapped (122 registers; a cap at 56 spills
+// 1.4 kB a thread).
+#ifdef DR_REAL_IS_DOUBLE
+#define DR_SYMPLECTIC_MIN_BLOCKS 1
+#else
+#define DR_SYMPLECTIC_MIN_BLOCKS 9
+#endif
+__global__ void __launch_bounds__(kElementBlock, DR_SYMPLECTIC_MIN_BLOCKS)
     k_symplectic_euler(DevSystem s, const dr_real4* state, dr_real4* out, dr_real h, int with_colliders) {
   const dr_long i = thread_index();
   if (i < s.n)

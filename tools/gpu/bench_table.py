@@ -30,7 +30,7 @@ def main(argv):
     new = load(argv[0])
     for path in argv[1:]:
         new.update(load(path))
-    stages = ["hash", "sort", "cells", "reorder", "collide", "step"]
+    stages = ["hash", "sort", "cells", "reorder", "collide", "step", "step_skin"]
     for prefix in ["grid", "grid_bounded"]:
         sizes = sorted({int(k.split("/")[-1]) for k in new if k.startswith(prefix + "/")})
         if not sizes:

@@ -316,7 +316,7 @@ class Backend {
   // scratch that only the default uses.
   virtual void symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h);
   // The same step followed by the colliders over it: symplectic_euler_step, then
-  // collide(u0, u1, h).
+  // collide(u0, u1, h). u1 must not alias u0 (collide needs the state before the step).
   virtual void symplectic_euler_collide_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h);
   // Conjugate gradients' product and curvature: out = A · p (implicit_matvec); returns
   // p · out (dot).

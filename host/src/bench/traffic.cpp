@@ -10,19 +10,15 @@ namespace drape::bench {
 double symplectic_step_bytes_per_particle(const StepTraffic& t, Precision precision) {
   const double r = precision == Precision::Float32 ? 4.0 : 8.0;  // one real
   const double real4 = 4.0 * r;
-  // dr_derivative: state[i], state[n+i] in; deriv[i], deriv[n+i] out; link_offsets[i]
+  // The fused pass (kernels/common/dr_step.h, opencl and cuda): x, v in; link_offsets[i]
   // (a long); per link: link_other's two ints (the other slot, the parameter row; the
-  // few distinct rows of link_param stay in cache).
-  const double derivative = 4.0 * real4 + 8.0 + t.links_per_particle * 8.0;
-  // Backend::copy of the state (u1 = u0): two entries in, two out.
-  const double copy = 4.0 * real4;
-  // dr_kick_drift: x, v and deriv[n+i] in; x, v out.
-  const double kick_drift = 5.0 * real4;
-  // dr_collide: after (x, v) and before (x, v) in, radius in, after (x, v) out.
-  const double collide = t.colliders ? 6.0 * real4 + r : 0.0;
+  // few distinct rows of link_param stay in cache); with colliders the radius; x, v out.
+  // (The composed ops — derivative, copy, kick_drift, collide — move 13 real4 more, 17
+  // with colliders; the cpu backend's step skips the copy.)
+  const double step = 4.0 * real4 + 8.0 + t.links_per_particle * 8.0 + (t.colliders ? r : 0.0);
   // dr_unstable_partial: x, v in (the per-group partial results are negligible).
   const double check = t.check ? 2.0 * real4 : 0.0;
-  return derivative + copy + kick_drift + collide + check;
+  return step + check;
 }
 
 double copy_bandwidth(BackendKind kind, Precision precision, std::int64_t entries) {

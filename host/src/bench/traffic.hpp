@@ -1,7 +1,7 @@
 // The bytes one whole step moves per particle, counted from the kernels
-// (kernels/common/dr_particles.h, dr_springs.h, dr_colliders.h; kernels/opencl/kernels.cl)
-// for the stage sequence a symplectic Euler step runs: derivative, copy, kick_drift,
-// then collide and the instability check when present. It is the compulsory traffic: each
+// (kernels/common/dr_step.h, dr_springs.h, dr_colliders.h; kernels/opencl/kernels.cl)
+// for what a symplectic Euler step runs on a device backend: the fused pass (springs,
+// kick, drift, colliders) and the instability check. It is the compulsory traffic: each
 // array entry read or written once per kernel; a neighbour's position and velocity,
 // read again through a spring, is counted as a cache hit; no write-allocate traffic.
 // Compared with a measured device-to-device copy it says how close a step comes to the

@@ -53,7 +53,7 @@ std::vector<std::string> Simulation::stage_list() const {
   if (!s.planes.empty() || !s.spheres.empty() || !s.boxes.empty())
     stages.push_back(fmt::format("collide: {} plane(s), {} sphere(s), {} box(es), backtracking to the time of impact{}",
                                  s.planes.size(), s.spheres.size(), s.boxes.size(),
-                                 impl_->colliders_in_step ? " (inside the integrate stage: the step's last pass)" : ""));
+                                 impl_->colliders_in_step ? " (inside the integrate stage, as the end of each step)" : ""));
   if (s.contacts.enabled) {
     const ContactDesc& c = impl_->layout.desc.contacts;
     const std::int64_t m = impl_->n - c.sortable_begin;
@@ -224,6 +224,8 @@ void Simulation::set_velocities(const std::vector<std::int64_t>& ids, const std:
   }
   m.backend->upload(*m.state, host);
   m.stepper->invalidate_cache();
+  // A kept grid was checked against the old speeds' reach: build it afresh.
+  if (m.contacts && m.layout.grid_margin > 0.0) m.run_broad_phase();
 }
 
 void Simulation::set_external_forces(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& forces) {

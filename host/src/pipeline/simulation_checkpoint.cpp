@@ -66,7 +66,7 @@ std::string Simulation::save_state() const {
     w.put<std::int64_t>(m.broad_phase_builds);
     w.put<std::int64_t>(m.broad_phase_builds_reported);
   }
-  if (m.grid_reference) {  // contacts.skin: the grid is that of the last build's positions
+  if (m.grid_reference) {  // the grid is that of the last build's positions
     std::vector<Real4> reference;
     m.backend->download(*m.grid_reference, reference);
     w.put_vector(reference);
@@ -80,8 +80,12 @@ void Simulation::restore_state(const std::string& bytes) {
   refuse_unsupported(m.contacts && m.emission, m.external && m.external->active());
   ByteReader r(bytes, "state");
   const auto tag = r.get<std::uint32_t>();
-  if (tag == kOldStateTag) r.fail("saved by an older drape (state format 1); start the run again from its scene");
-  if (tag != kStateTag) r.fail("not a simulation state");
+  // Format 1 differs only where contacts are on (format 2 added their build counters and
+  // the grid's reference state).
+  if (tag == kOldStateTag && m.contacts)
+    r.fail("saved by an older drape (state format 1, before the grid's build counters); start the run again "
+           "from its scene");
+  if (tag != kStateTag && tag != kOldStateTag) r.fail("not a simulation state");
   const std::string backend = r.get_string();
   const auto precision = static_cast<Precision>(r.get<std::int32_t>());
   if (backend != m.backend->name() || precision != m.backend->precision())
@@ -160,10 +164,11 @@ void Simulation::restore_state(const std::string& bytes) {
   const bool has_emission = r.get<std::uint8_t>() != 0;
   if (has_emission != (m.emission != nullptr)) r.fail("the emitters do not match the scene");
   if (m.emission) m.emission->restore(r);
-  // The grid is built again from the positions it was built from (contacts.skin: the
-  // saved reference; otherwise the state itself, rebuilt at the end of every step). Those
-  // are in the order the broad phase sorted them into, so the stable sort keeps every slot
-  // where it is and the run goes on as it would have.
+  // The grid is built again from the positions it was built from (the saved reference
+  // where one is kept: a skin, or stages that move particles after the build; otherwise
+  // the state itself, built at the end of every step). Those are in the order the broad
+  // phase sorted them into, so the stable sort keeps every slot where it is and the run
+  // goes on as it would have.
   if (m.contacts) {
     const auto builds = r.get<std::int64_t>();
     const auto reported = r.get<std::int64_t>();

@@ -41,10 +41,13 @@ struct Simulation::Impl {
   std::int64_t live_end = 0;
   std::int64_t last_contacts = 0;  // pairs found by the last broad phase before the frame
   // contacts.skin > 0 (layout.grid_margin > 0): the grid is rebuilt only when a particle
-  // may have moved half the margin since the last build; grid_reference holds the state
-  // as it was then (same slot order), for Backend::max_motion. Null with skin 0.
+  // may have moved half the margin since the last build. grid_reference holds the state
+  // as it was at the last build (same slot order), for Backend::max_motion and for
+  // checkpoints, which rebuild the grid from it: kept with a skin, and where a stage
+  // after the build moves particles (impulse projection, self-collision), so that a
+  // resumed run sorts the positions the grid was built from. Null otherwise.
   std::unique_ptr<DeviceVector> grid_reference;
-  bool grid_stale = false;                  // emission changed the slots: rebuild
+  bool grid_stale = false;                  // emission or a host write changed the slots: rebuild
   std::int64_t broad_phase_builds = 0;      // cumulative
   std::int64_t broad_phase_builds_reported = 0;
   std::vector<double> id_mass, id_inv_mass, id_radius;        // declared ids
@@ -163,7 +166,9 @@ struct Simulation::Impl {
     runaway_distance = 0.5 * diag + 1e6 * std::max(1.0, diag);
 
     // Particles emitted at t = 0 exist in the initial frame (none with (k+1)/rate).
-    if (contacts && layout.grid_margin > 0.0) grid_reference = backend->allocate(2 * n);
+    if (contacts && (layout.grid_margin > 0.0 || scene.contacts.model == ContactModel::Impulse ||
+                     !layout.desc.self_slots.empty()))
+      grid_reference = backend->allocate(2 * n);
     if (contacts) {  // the first step's forces need a grid; the initial frame its count
       run_broad_phase();
       last_contacts = backend->count_contacts(*state, nullptr);
@@ -196,10 +201,18 @@ struct Simulation::Impl {
   // half the margin since the build (Backend's contract); the next step's force
   // evaluations may look up to about dt·|v| past the state (stage states, Verlet's end
   // of step), and 2·dt·|v| leaves room for the velocity to change within that step.
+  //   Exact for symplectic Euler (its forces are evaluated at the checked state only);
+  // for the multi-stage integrators the reach is an estimate that a stiff contact's
+  // acceleration (h²|a|/2) can exceed: a thicker skin covers it.
   bool grid_still_exact() {
-    if (!grid_reference || grid_stale) return false;
+    if (layout.grid_margin <= 0.0 || grid_stale) return false;
     const auto [moved, speed] = backend->max_motion(*state, *grid_reference);
     return moved + 2.0 * dt_nominal * speed <= 0.5 * layout.grid_margin;
+  }
+  // After a stage that moved particles once the grid was checked (impulse projection,
+  // self-collision): the check again, for the next step.
+  void recheck_grid_after_moves() {
+    if (layout.grid_margin > 0.0 && !grid_still_exact()) run_broad_phase();
   }
   void slots_changed() {
     slots_stale = true;
@@ -233,7 +246,6 @@ struct Simulation::Impl {
   // Emission once slots are reordered: deaths by id; births into [live_end, ...), after a
   // compaction (a sort moves the dead to the end) when the free tail is too short.
   void emit_reordered(const EmissionSchedule::Update& up) {
-    grid_stale = true;  // births sit in no cell yet, deaths leave holes before live_end
     if (!up.killed_ids.empty()) {
       backend->kill_ids(*state, up.killed_ids);
       for (auto id : up.killed_ids) emitted_of.erase(id);
@@ -249,6 +261,7 @@ struct Simulation::Impl {
       }
       backend->spawn(*state, records);
     }
+    grid_stale = true;  // births sit in no cell yet (a compaction above came before them)
     slots_changed();
   }
   // Whether the step just taken ends on a frame (update_frame_schedule's rule, no update).
@@ -410,12 +423,14 @@ struct Simulation::Impl {
         auto scope = timer.time(stage_contacts);
         backend->resolve_contacts(*state);
         stepper->invalidate_cache();  // the state moved (without a rebuild nothing else says so)
+        if (!self_collision) recheck_grid_after_moves();
       }
     }
     if (self_collision) {
       auto scope = timer.time(stage_self);
       backend->resolve_self_collisions(*state);
       stepper->invalidate_cache();
+      if (contacts) recheck_grid_after_moves();
     }
     if (stop_when_unstable) {
       auto scope = timer.time(stage_check);

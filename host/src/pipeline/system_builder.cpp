@@ -69,8 +69,11 @@ void setup_contacts(const Scene& scene, SystemLayout& out) {
       c.cell_size *= 1.25;
     }
   }
-  // What the cells exceed every contact distance by (a grown bounded cell adds to it).
-  if (cs.skin > 0.0) out.grid_margin = c.cell_size - diameter;
+  // What the cells exceed every contact distance by (a grown bounded cell adds to it),
+  // less the 0.1% that absorbs rounding in the cell coordinates. Brute force has no grid
+  // to keep.
+  if (cs.skin > 0.0 && c.broad_phase != BroadPhase::BruteForce)
+    out.grid_margin = std::max(0.0, c.cell_size - 1.001 * diameter);
 }
 
 }  // namespace
