@@ -55,8 +55,10 @@ const char* kScene = R"({
 // Spheres on a jittered lattice, the lowest layer on a floor, the others falling onto it
 // (contacts from about step 60 on): the broad phase reorders their slots every step; two
 // spheres joined by a spring keep theirs. `model` is the contact model; `skin` > 0 keeps
-// the grid over several steps (contacts.skin).
-std::string contact_scene(const std::string& model, const std::string& backend, double skin = 0.0) {
+// the grid over several steps (contacts.skin); `emitter`: short-lived spheres sprayed
+// onto the pile (births, deaths and compactions of the sortable range).
+std::string contact_scene(const std::string& model, const std::string& backend, double skin = 0.0,
+                          bool emitter = false) {
   std::string positions;
   for (int i = 0; i < 5; ++i)
     for (int j = 0; j < 4; ++j)
@@ -73,7 +75,12 @@ std::string contact_scene(const std::string& model, const std::string& backend, 
     "springs": [ { "a": 100, "b": 101, "stiffness": 50 } ],
     "planes": [ { "point": [0, 0, 0], "normal": [0, 1, 0], "restitution": 0.3, "friction": 0.2 } ],
     "contacts": { "model": ")" + model + R"(", "stiffness": 2e4, "damping": 2, "restitution": 0.5, "friction": 0.2,
-                  "skin": )" + std::to_string(skin) + R"( } })";
+                  "skin": )" + std::to_string(skin) + R"( })" +
+         (emitter ? R"(, "emitters": [ { "position": [0.05, 0.15, 0.05], "direction": [0, -1, 0], "speed": 1,
+                  "spread_deg": 20, "rate": 400, "lifetime": 0.05, "max_particles": 12, "mass": 0.002,
+                  "radius": 0.006, "seed": 5 } ])"
+                  : "") +
+         " }";
 }
 
 struct Result {
@@ -214,9 +221,10 @@ TEST_F(Checkpoint, ContactScenesRoundTripBitwiseOnEveryBackend) {
     if (backend == "opencl") continue;
 #endif
     for (const std::string model : {"dem", "impulse"})
-    for (const double skin : {0.0, 0.004}) {
-      SCOPED_TRACE(backend + " " + model + " skin " + std::to_string(skin));
-      const drape::Scene scene = drape::parse_scene(contact_scene(model, backend, skin), "ckpt_contacts");
+    for (const double skin : {0.0, 0.004})
+    for (const bool emitter : {false, true}) {
+      SCOPED_TRACE(backend + " " + model + " skin " + std::to_string(skin) + (emitter ? " with an emitter" : ""));
+      const drape::Scene scene = drape::parse_scene(contact_scene(model, backend, skin, emitter), "ckpt_contacts");
       drape::RunOptions options;
       options.precision = drape::Precision::Float32;
       drape::Simulation a(scene, options);
@@ -246,12 +254,13 @@ TEST_F(Checkpoint, ContactScenesRoundTripBitwiseOnEveryBackend) {
         ++steps;
       }
       EXPECT_GT(moving, 0);  // the spheres did touch after the checkpoint
-      if (skin > 0.0) {
+      if (skin > 0.0 && !emitter) {
         EXPECT_LT(builds, steps) << "the skin kept the grid over some steps";
         EXPECT_GT(builds, 0) << "and the falling spheres moved far enough to rebuild it";
-      } else {
+      } else if (!emitter) {
         EXPECT_EQ(builds, steps);
       }
+      if (emitter) EXPECT_GT(a.particles().ids.size(), 102u) << "emitted spheres alive at the end";
       EXPECT_TRUE(b.done());
     }
   }
@@ -268,17 +277,15 @@ TEST_F(Checkpoint, ContactSceneResumesByteIdenticallyFromTheCli) {
   expect_same(ref, resume_from_older_checkpoint(run, "res"));
 }
 
-TEST_F(Checkpoint, ContactsWithEmittersAreRefusedNamingBoth) {
-  std::string text = contact_scene("dem", "cpu");
-  text.insert(text.rfind('}'), R"(, "emitters": [ { "position": [0, 0.3, 0], "rate": 100, "max_particles": 10,
-      "mass": 0.001, "radius": 0.005, "speed": 1 } ])");
-  write_all(scene_, text);
+TEST_F(Checkpoint, ContactSceneWithEmittersAndSkinResumesByteIdenticallyFromTheCli) {
+  write_all(scene_, contact_scene("dem", "cpu", 0.004, true));
+  const fs::path ref = reference("ply");
   const fs::path run = root_ / "run";
-  const auto r = run_cli({"run", scene_.string(), "--quiet", "--out", run.string(), "--checkpoint-every", "10"},
-                         root_ / "run.log");
-  EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_NE(r.output.find("\"contacts\" and \"emitters\""), std::string::npos) << r.output;
-  EXPECT_FALSE(fs::exists(run / "checkpoint.bin"));
+  const auto r = run_cli({"run", scene_.string(), "--backend", "cpu", "--quiet", "--out", run.string(),
+                          "--checkpoint-every", "130"},
+                   root_ / "run.log");
+  ASSERT_EQ(r.code, 0) << r.output;
+  expect_same(ref, resume_from_older_checkpoint(run, "res"));
 }
 
 TEST_F(Checkpoint, SigkillMidRunThenResume) {

@@ -223,9 +223,6 @@ class Run {
                                                              : load(args_);
     if (args_.checkpoint_every > 0 && (args_.preview || args_.video))
       throw Error(ExitCode::BadInput, "--checkpoint-every does not combine with --preview/--video yet");
-    if (args_.checkpoint_every > 0 && scene.contacts.enabled && !scene.emitters.empty())
-      throw Error(ExitCode::BadInput,
-                  "--checkpoint-every does not support scenes with both \"contacts\" and \"emitters\" yet");
     RunOptions options;
     if (!args_.backend.empty()) options.backend = backend_from(args_.backend);
     if (args_.precision == "float32") options.precision = Precision::Float32;

@@ -11,11 +11,7 @@ namespace {
 constexpr std::uint32_t kStateTag = 0x53494d32;     // "SIM2": + grid builds, the skin's reference
 constexpr std::uint32_t kOldStateTag = 0x53494d31;  // "SIM1"
 
-void refuse_unsupported(bool contacts_with_emitters, bool external_forces) {
-  if (contacts_with_emitters)
-    throw Error(ExitCode::BadInput,
-                "checkpoints do not support scenes with both \"contacts\" and \"emitters\" yet (the emitted "
-                "particles' slots are not captured)");
+void refuse_unsupported(bool external_forces) {
   if (external_forces)
     throw Error(ExitCode::BadInput, "checkpoints do not capture external forces (set_external_forces)");
 }
@@ -26,7 +22,7 @@ std::string Simulation::save_state() const {
   impl_->settle_queued_check();  // never save a state the check has not passed
   impl_->sync_slots();           // contacts: the slots' ids and radii in the broad phase's order
   const Impl& m = *impl_;
-  refuse_unsupported(m.contacts && m.emission, m.external && m.external->active());
+  refuse_unsupported(m.external && m.external->active());
   ByteWriter w;
   w.put(kStateTag);
   w.put_string(m.backend->name());
@@ -65,6 +61,14 @@ std::string Simulation::save_state() const {
   if (m.contacts) {
     w.put<std::int64_t>(m.broad_phase_builds);
     w.put<std::int64_t>(m.broad_phase_builds_reported);
+    // The live emitted particles' emitters (their slots move with the broad phase), by id.
+    std::vector<std::int64_t> emitted;
+    for (const auto& [id, emitter] : m.emitted_of) emitted.push_back(id);
+    std::sort(emitted.begin(), emitted.end());
+    std::vector<std::int64_t> emitters;
+    for (const auto id : emitted) emitters.push_back(m.emitted_of.at(id));
+    w.put_vector(emitted);
+    w.put_vector(emitters);
   }
   if (m.grid_reference) {  // the grid is that of the last build's positions
     std::vector<Real4> reference;
@@ -77,7 +81,7 @@ std::string Simulation::save_state() const {
 void Simulation::restore_state(const std::string& bytes) {
   Impl& m = *impl_;
   m.discard_queued_check();  // it was about the state being replaced
-  refuse_unsupported(m.contacts && m.emission, m.external && m.external->active());
+  refuse_unsupported(m.external && m.external->active());
   ByteReader r(bytes, "state");
   const auto tag = r.get<std::uint32_t>();
   // Format 1 differs only where contacts are on (format 2 added their build counters and
@@ -104,8 +108,10 @@ void Simulation::restore_state(const std::string& bytes) {
 
   // The device keeps a per-slot radius and id for emitted particles: replay a spawn into
   // every emitter slot that was ever used (its radius changed or it is live), then kill
-  // the dead ones; the state upload below overwrites what spawn wrote.
-  if (m.emission) {
+  // the dead ones; the state upload below overwrites what spawn wrote. (With contacts the
+  // emitted particles sit anywhere in the sortable range: the backend takes the saved ids
+  // and radii of every slot below instead.)
+  if (m.emission && !m.contacts) {
     std::vector<SpawnRecord> records;
     std::vector<std::int32_t> dead;
     std::int64_t base = m.layout.declared;
@@ -172,6 +178,15 @@ void Simulation::restore_state(const std::string& bytes) {
   if (m.contacts) {
     const auto builds = r.get<std::int64_t>();
     const auto reported = r.get<std::int64_t>();
+    const auto emitted = r.get_vector<std::int64_t>();
+    const auto emitters = r.get_vector<std::int64_t>();
+    if (emitted.size() != emitters.size()) r.fail("the emitted particles do not match their emitters");
+    m.emitted_of.clear();
+    for (std::size_t k = 0; k < emitted.size(); ++k) {
+      if (emitters[k] < 0 || emitters[k] >= static_cast<std::int64_t>(m.scene.emitters.size()))
+        r.fail("an emitted particle names an emitter the scene does not have");
+      m.emitted_of[emitted[k]] = static_cast<std::int32_t>(emitters[k]);
+    }
     if (m.grid_reference) {
       const auto reference = r.get_vector<Real4>();
       if (reference.size() != 2 * n) r.fail("the grid's reference positions do not match the scene");
