@@ -228,10 +228,13 @@ TEST_F(Checkpoint, ContactScenesRoundTripBitwiseOnEveryBackend) {
       drape::RunOptions options;
       options.precision = drape::Precision::Float32;
       drape::Simulation a(scene, options);
-      for (int k = 0; k < 150; ++k) a.advance();
+      // Step 152: not a multiple of the emitter's 5-step period, so a kept grid (skin) is
+      // saved between rebuilds with emitted spheres alive.
+      for (int k = 0; k < 152; ++k) a.advance();
       const std::string saved = a.save_state();
+      const auto ids_at_checkpoint = a.particles().ids;
       drape::Simulation b(scene, options);
-      b.advance();  // a different state and slot order first
+      for (int k = 0; k < 60; ++k) b.advance();  // a different state, slot order and emitted set first
       b.restore_state(saved);
       EXPECT_EQ(b.save_state(), saved);
       std::int64_t moving = 0, builds = 0, steps = 0;
@@ -260,7 +263,10 @@ TEST_F(Checkpoint, ContactScenesRoundTripBitwiseOnEveryBackend) {
       } else if (!emitter) {
         EXPECT_EQ(builds, steps);
       }
-      if (emitter) EXPECT_GT(a.particles().ids.size(), 102u) << "emitted spheres alive at the end";
+      if (emitter) {
+        EXPECT_GT(ids_at_checkpoint.size(), 102u) << "emitted spheres alive at the checkpoint";
+        EXPECT_NE(a.particles().ids, ids_at_checkpoint) << "births and deaths after it";
+      }
       EXPECT_TRUE(b.done());
     }
   }

@@ -116,9 +116,9 @@ class Simulation {
   // restore_state() on a Simulation freshly built from the same scene and options
   // continues the run so that it produces the same bytes as the uninterrupted one (same
   // backend and build). With contacts the slots are saved in the broad phase's order
-  // and the grid is rebuilt from them on restore. Scenes with both contacts and emitters,
-  // and runs with external forces, are refused (Error(BadInput)): the emitted particles'
-  // slot bookkeeping and the forces are not captured.
+  // (with the emitted particles' emitters and, where one is kept, the grid's build
+  // positions) and the grid is rebuilt from them on restore. Runs with external forces are
+  // refused (Error(BadInput)): the forces are not captured.
   std::string save_state() const;
   void restore_state(const std::string& bytes);  // throws Error(BadInput) on a mismatch
 

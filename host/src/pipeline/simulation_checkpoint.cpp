@@ -2,14 +2,20 @@
 // host/src/output/checkpoint_file.hpp.
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <iterator>
+
 #include "output/checkpoint_file.hpp"
 #include "pipeline/simulation_impl.hpp"
 
 namespace drape {
 namespace {
 
-constexpr std::uint32_t kStateTag = 0x53494d32;     // "SIM2": + grid builds, the skin's reference
-constexpr std::uint32_t kOldStateTag = 0x53494d31;  // "SIM1"
+// Format 3 ("SIM3") added, for scenes with contacts, the grid's build counters, the
+// emitted particles' emitters and the grid's build positions; without contacts formats
+// 1 ("SIM1") and 2 (an interim "SIM2" of the same day) hold the same bytes.
+constexpr std::uint32_t kStateTag = 0x53494d33;
+constexpr std::uint32_t kOlderStateTags[] = {0x53494d31, 0x53494d32};
 
 void refuse_unsupported(bool external_forces) {
   if (external_forces)
@@ -84,12 +90,11 @@ void Simulation::restore_state(const std::string& bytes) {
   refuse_unsupported(m.external && m.external->active());
   ByteReader r(bytes, "state");
   const auto tag = r.get<std::uint32_t>();
-  // Format 1 differs only where contacts are on (format 2 added their build counters and
-  // the grid's reference state).
-  if (tag == kOldStateTag && m.contacts)
-    r.fail("saved by an older drape (state format 1, before the grid's build counters); start the run again "
-           "from its scene");
-  if (tag != kStateTag && tag != kOldStateTag) r.fail("not a simulation state");
+  const bool older = std::find(std::begin(kOlderStateTags), std::end(kOlderStateTags), tag) != std::end(kOlderStateTags);
+  if (older && m.contacts)
+    r.fail("saved by an older drape (a state format before the contacts' grid and emitters were captured); start "
+           "the run again from its scene");
+  if (tag != kStateTag && !older) r.fail("not a simulation state");
   const std::string backend = r.get_string();
   const auto precision = static_cast<Precision>(r.get<std::int32_t>());
   if (backend != m.backend->name() || precision != m.backend->precision())
@@ -180,7 +185,9 @@ void Simulation::restore_state(const std::string& bytes) {
     const auto reported = r.get<std::int64_t>();
     const auto emitted = r.get_vector<std::int64_t>();
     const auto emitters = r.get_vector<std::int64_t>();
-    if (emitted.size() != emitters.size()) r.fail("the emitted particles do not match their emitters");
+    if (emitted.size() != emitters.size() ||
+        m.live_end != m.layout.declared + static_cast<std::int64_t>(emitted.size()))
+      r.fail("the emitted particles do not match their emitters");
     m.emitted_of.clear();
     for (std::size_t k = 0; k < emitted.size(); ++k) {
       if (emitters[k] < 0 || emitters[k] >= static_cast<std::int64_t>(m.scene.emitters.size()))
