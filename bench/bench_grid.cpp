@@ -57,7 +57,8 @@ void run_stage(benchmark::State& st, BackendKind kind, Precision p, Stage stage,
       o.backend = kind;
       o.precision = p;
       Simulation sim(lattice_scene(n, broad, stage == Stage::StepSkin ? kBenchSkin : 0.0), o);
-      sim.stats();  // the builds counted from here on
+      sim.advance();  // warm-up: PoCL compiles each kernel for a new launch shape on first use
+      sim.stats();    // the builds counted from here on
       for (auto _ : st) sim.advance();
       st.counters["builds/step"] = static_cast<double>(sim.stats().broad_phase_builds) /
                                    static_cast<double>(std::max<benchmark::IterationCount>(1, st.iterations()));
