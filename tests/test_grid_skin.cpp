@@ -77,6 +77,13 @@ BruteForce brute_force(const ParticleSnapshot& p, double band) {
   return out;
 }
 
+// The frame's contact count lies inside the snapshot's brute-force band: no pair missed,
+// none invented.
+void expect_counted_within_band(const SimulationStats& st, const BruteForce& bf) {
+  EXPECT_GE(st.contacts, bf.surely) << "a pair was missed at step " << st.step;
+  EXPECT_LE(st.contacts, bf.possibly) << "at step " << st.step;
+}
+
 TEST_P(GridSkinTest, MaxMotionMatchesTheHostMaxima) {
   Scene s = contact_scene(ContactModel::Dem, 1e-3, 1);
   const int n = 3001;  // several reduction groups, a partial last one
@@ -148,8 +155,7 @@ TEST_P(GridSkinTest, KeptGridMissesNoPairAndRebuildsRarely) {
       const SimulationStats st = sim->stats();
       const BruteForce bf = brute_force(sim->particles(), band);
       if (model == ContactModel::Dem) {
-        EXPECT_GE(st.contacts, bf.surely) << "a pair was missed at step " << st.step;
-        EXPECT_LE(st.contacts, bf.possibly) << "at step " << st.step;
+        expect_counted_within_band(st, bf);
       } else {
         EXPECT_LT(bf.deepest, 0.2 * kRadius) << "at step " << st.step;
       }
@@ -201,9 +207,7 @@ TEST_P(GridSkinTest, EmittedParticlesJoinTheKeptGrid) {
     ++steps;
     if (!sim->frame_due()) continue;
     const SimulationStats st = sim->stats();
-    const BruteForce bf = brute_force(sim->particles(), band);
-    EXPECT_GE(st.contacts, bf.surely) << "a pair was missed at step " << st.step;
-    EXPECT_LE(st.contacts, bf.possibly) << "at step " << st.step;
+    expect_counted_within_band(st, brute_force(sim->particles(), band));
     touching += st.contacts > 0;
     builds += st.broad_phase_builds;
   }
