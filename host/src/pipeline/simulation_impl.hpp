@@ -209,10 +209,13 @@ struct Simulation::Impl {
     const auto [moved, speed] = backend->max_motion(*state, *grid_reference);
     return moved + 2.0 * dt_nominal * speed <= 0.5 * layout.grid_margin;
   }
-  // After a stage that moved particles once the grid was checked (impulse projection,
-  // self-collision): the check again, for the next step.
+  // After a stage that moved particles once the grid was checked (self-collision): the
+  // check again, where the next step's forces look pairs up in the grid (dem). The
+  // impulse model reads the grid only in the next step's broad-phase stage, which checks
+  // the whole motion since the build (the projection's included) before it counts.
   void recheck_grid_after_moves() {
-    if (layout.grid_margin > 0.0 && !grid_still_exact()) run_broad_phase();
+    if (scene.contacts.model == ContactModel::Dem && layout.grid_margin > 0.0 && !grid_still_exact())
+      run_broad_phase();
   }
   void slots_changed() {
     slots_stale = true;
@@ -423,7 +426,6 @@ struct Simulation::Impl {
         auto scope = timer.time(stage_contacts);
         backend->resolve_contacts(*state);
         stepper->invalidate_cache();  // the state moved (without a rebuild nothing else says so)
-        if (!self_collision) recheck_grid_after_moves();
       }
     }
     if (self_collision) {

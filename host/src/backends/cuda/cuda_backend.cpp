@@ -74,6 +74,24 @@ struct DeviceBuffer {
   DeviceBuffer& operator=(const DeviceBuffer&) = delete;
 };
 
+// A device buffer reused for the small host lists a step uploads (spawn records, kill
+// lists), grown on demand: a cudaMalloc + cudaFree per call would synchronise the device
+// every step an emitter fires. Reuse is ordered: the synchronous cudaMemcpy runs on the
+// legacy default stream, which waits for the kernels our blocking stream has queued.
+struct StagingBuffer {
+  DeviceBuffer buf;
+  std::size_t capacity = 0;
+  const void* upload(const void* host, std::size_t bytes, const char* what) {
+    if (bytes > capacity) {
+      const std::size_t grown = std::max(bytes, 2 * capacity);
+      buf = DeviceBuffer(nullptr, grown, what);
+      capacity = grown;
+    }
+    check(cudaMemcpy(buf.ptr, host, bytes, cudaMemcpyHostToDevice), "cudaMemcpy (upload)");
+    return buf.ptr;
+  }
+};
+
 class CudaVector final : public DeviceVector {
  public:
   CudaVector(DeviceBuffer b, std::int64_t n) : buf(std::move(b)), count(n) {}
@@ -364,14 +382,18 @@ class CudaBackend final : public Backend {
     if (sys_.dem) check(k_.cross_dem_add(sys_, s.buf.ptr, d.buf.ptr, sys_.n, 1, 0.0), "cross_dem_add kernel");
   }
 
+  // In place, or with cloth-particle forces (a second pass over the derivative), the
+  // single pass cannot run: the base class composes the step from derivative + update.
+  bool single_pass_step(const DeviceVector& u0, const DeviceVector& u1) const {
+    return &u0 != &u1 && !(sys_.dem && sys_.cm > 0);
+  }
   void symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h) override {
-    // In place, or with cloth-particle forces (a second pass over the derivative): composed.
-    if (&u0 == &u1 || (sys_.dem && sys_.cm > 0)) return Backend::symplectic_euler_step(u0, u1, work, h);
+    if (!single_pass_step(u0, u1)) return Backend::symplectic_euler_step(u0, u1, work, h);
     launch_symplectic_euler(u0, u1, h, false);
   }
   void symplectic_euler_collide_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work,
                                      double h) override {
-    if (&u0 == &u1 || (sys_.dem && sys_.cm > 0)) return Backend::symplectic_euler_collide_step(u0, u1, work, h);
+    if (!single_pass_step(u0, u1)) return Backend::symplectic_euler_collide_step(u0, u1, work, h);
     launch_symplectic_euler(u0, u1, h, true);
   }
   void launch_symplectic_euler(const DeviceVector& u0, DeviceVector& u1, double h, bool with_colliders) {
@@ -392,11 +414,8 @@ class CudaBackend final : public Backend {
     CudaVector& s = state_of(state);
     const std::vector<std::uint64_t> rec = devpack::pack_spawn(records, sys_.n, n_emitters_);
     if (rec.empty()) return;
-    // cudaMemcpy from pageable memory returns once the data is staged, and the buffer is
-    // freed only after the kernel (cudaFree synchronises), so a plain local buffer is safe.
-    DeviceBuffer buf(rec.data(), rec.size() * sizeof(std::uint64_t), "spawn records");
-    check(k_.spawn(sys_, static_cast<std::int64_t>(rec.size() / 3), static_cast<const std::uint64_t*>(buf.ptr),
-                   s.buf.ptr),
+    const void* buf = staging_.upload(rec.data(), rec.size() * sizeof(std::uint64_t), "spawn records");
+    check(k_.spawn(sys_, static_cast<std::int64_t>(rec.size() / 3), static_cast<const std::uint64_t*>(buf), s.buf.ptr),
           "spawn kernel");
   }
 
@@ -404,8 +423,8 @@ class CudaBackend final : public Backend {
     CudaVector& s = state_of(state);
     if (slots.empty()) return;
     devpack::require_kill("cuda", slots, sys_.n);
-    DeviceBuffer buf(slots.data(), slots.size() * sizeof(std::int32_t), "kill list");
-    check(k_.kill(sys_, static_cast<std::int64_t>(slots.size()), static_cast<const std::int32_t*>(buf.ptr), s.buf.ptr),
+    const void* buf = staging_.upload(slots.data(), slots.size() * sizeof(std::int32_t), "kill list");
+    check(k_.kill(sys_, static_cast<std::int64_t>(slots.size()), static_cast<const std::int32_t*>(buf), s.buf.ptr),
           "kill kernel");
   }
 
@@ -537,8 +556,8 @@ class CudaBackend final : public Backend {
   void kill_ids(DeviceVector& state, const std::vector<std::int64_t>& sorted_ids) override {
     CudaVector& s = state_of(state);
     if (sorted_ids.empty() || sys_.n == 0) return;
-    DeviceBuffer buf(sorted_ids.data(), sorted_ids.size() * sizeof(std::int64_t), "kill ids");
-    check(k_.kill_ids(sys_, s.buf.ptr, static_cast<const std::int64_t*>(buf.ptr),
+    const void* buf = staging_.upload(sorted_ids.data(), sorted_ids.size() * sizeof(std::int64_t), "kill ids");
+    check(k_.kill_ids(sys_, s.buf.ptr, static_cast<const std::int64_t*>(buf),
                       static_cast<std::int64_t>(sorted_ids.size())),
           "kill_ids kernel");
   }
@@ -829,6 +848,7 @@ class CudaBackend final : public Backend {
   cuda::SystemArgs sys_;
   DeviceBuffer offsets_, other_, params_, planes_, spheres_, emitters_, seeds_, radius_, partial_;
   DeviceBuffer boxes_, ids_, tri_v_, tri_param_, tri_offsets_, vertex_tris_, dummy_;
+  StagingBuffer staging_;  // spawn records and kill lists
   // Broad phase and contacts: (keys, index) ping-pong pairs for CUB, keys_buf_[cur_]
   // current; cells per sortable position; start/end per key; reorder and sweep scratch.
   devpack::PackedContacts c_;

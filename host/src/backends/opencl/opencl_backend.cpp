@@ -491,15 +491,18 @@ class OpenClBackend final : public Backend {
     if (f.dem) cross_dem_add(s.mem, d.mem, n_, 1, 0.0);
   }
 
+  // In place, or with cloth-particle forces (a second pass over the derivative), the
+  // single pass cannot run: the base class composes the step from derivative + update.
+  bool single_pass_step(const DeviceVector& u0, const DeviceVector& u1) const {
+    return &u0 != &u1 && !(c_.enabled && c_.dem && c_.cm > 0);
+  }
   void symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h) override {
-    // In place, or with cloth-particle forces (a second pass over the derivative): composed.
-    if (&u0 == &u1 || (c_.enabled && c_.dem && c_.cm > 0)) return Backend::symplectic_euler_step(u0, u1, work, h);
+    if (!single_pass_step(u0, u1)) return Backend::symplectic_euler_step(u0, u1, work, h);
     launch_symplectic_euler(u0, u1, h, false);
   }
   void symplectic_euler_collide_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work,
                                      double h) override {
-    if (&u0 == &u1 || (c_.enabled && c_.dem && c_.cm > 0))
-      return Backend::symplectic_euler_collide_step(u0, u1, work, h);
+    if (!single_pass_step(u0, u1)) return Backend::symplectic_euler_collide_step(u0, u1, work, h);
     launch_symplectic_euler(u0, u1, h, true);
   }
   void launch_symplectic_euler(const DeviceVector& u0, DeviceVector& u1, double h, bool with_colliders) {
