@@ -272,6 +272,75 @@ TEST_F(Checkpoint, ContactScenesRoundTripBitwiseOnEveryBackend) {
   }
 }
 
+// External forces (set_external_forces) are part of the saved state, by particle id: a
+// run restored from a state saved with forces continues bit for bit, and restoring
+// replaces whatever forces the restoring simulation had set, also with none. A state of
+// format 3 (before external forces were saved) still restores, with none.
+TEST_F(Checkpoint, ExternalForcesAreSavedAndReplacedOnRestore) {
+  for (const std::string backend : {"cpu", "opencl"}) {
+#ifndef DRAPE_HAVE_OPENCL
+    if (backend == "opencl") continue;
+#endif
+    SCOPED_TRACE(backend);
+    const drape::Scene scene = drape::parse_scene(contact_scene("dem", backend, 0.004, true), "ckpt_forces");
+    drape::RunOptions options;
+    options.precision = drape::Precision::Float32;
+    const auto run_to_end_together = [](drape::Simulation& a, drape::Simulation& b) {
+      while (!a.done()) {
+        a.advance();
+        b.advance();
+        const auto pa = a.particles(), pb = b.particles();
+        ASSERT_EQ(pa.ids, pb.ids);
+        for (std::size_t i = 0; i < pa.positions.size(); ++i) {
+          ASSERT_EQ(pa.positions[i], pb.positions[i]) << "particle " << pa.ids[i] << " at step " << a.stats().step;
+          ASSERT_EQ(pa.velocities[i], pb.velocities[i]);
+        }
+      }
+      EXPECT_TRUE(b.done());
+    };
+    // Sideways pushes on a lattice sphere and on a sphere of the spring pair.
+    const std::vector<std::int64_t> pushed{7, 100};
+    const std::vector<drape::Vec3> push{{0.05, 0, 0}, {0, 0, -0.1}};
+    {
+      drape::Simulation a(scene, options);
+      for (int k = 0; k < 100; ++k) a.advance();
+      a.set_external_forces(pushed, push);
+      for (int k = 0; k < 52; ++k) a.advance();
+      const std::string saved = a.save_state();
+      drape::Simulation b(scene, options);
+      b.restore_state(saved);
+      EXPECT_TRUE(b.save_state() == saved) << "the restored state saves the same bytes";
+      run_to_end_together(a, b);
+      // Without the forces the same checkpoint would not give the same end.
+      drape::Simulation c(scene, options);
+      c.restore_state(saved);
+      c.set_external_forces({}, {});
+      while (!c.done()) c.advance();
+      EXPECT_NE(c.particles().positions, a.particles().positions) << "the forces did change the run";
+    }
+    {
+      drape::Simulation a(scene, options);  // no forces
+      for (int k = 0; k < 152; ++k) a.advance();
+      const std::string saved = a.save_state();
+      drape::Simulation b(scene, options);
+      for (int k = 0; k < 30; ++k) b.advance();
+      b.set_external_forces(pushed, push);  // replaced by the saved none
+      b.restore_state(saved);
+      EXPECT_TRUE(b.save_state() == saved) << "the restored state saves the same bytes";
+      // Format 3: tag "SIM3" (a little-endian u32, so "3MIS" in bytes), without the two
+      // empty vectors (ids, forces) at the end.
+      ASSERT_EQ(saved.substr(0, 4), "4MIS");
+      std::string format3 = saved.substr(0, saved.size() - 2 * sizeof(std::uint64_t));
+      format3[0] = '3';
+      drape::Simulation c(scene, options);
+      c.set_external_forces(pushed, push);
+      c.restore_state(format3);
+      EXPECT_TRUE(c.save_state() == saved) << "the format-3 state restores with no forces";
+      run_to_end_together(a, b);
+    }
+  }
+}
+
 TEST_F(Checkpoint, ContactSceneResumesByteIdenticallyFromTheCli) {
   write_all(scene_, contact_scene("dem", "cpu"));
   const fs::path ref = reference("ply");

@@ -117,8 +117,8 @@ class Simulation {
   // continues the run so that it produces the same bytes as the uninterrupted one (same
   // backend and build). With contacts the slots are saved in the broad phase's order
   // (with the emitted particles' emitters and, where one is kept, the grid's build
-  // positions) and the grid is rebuilt from them on restore. Runs with external forces are
-  // refused (Error(BadInput)): the forces are not captured.
+  // positions) and the grid is rebuilt from them on restore. External forces are saved
+  // by id, and restore_state() replaces those set before with the saved ones.
   std::string save_state() const;
   void restore_state(const std::string& bytes);  // throws Error(BadInput) on a mismatch
 

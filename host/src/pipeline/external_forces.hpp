@@ -30,6 +30,8 @@ class ExternalForces {
   // caller has checked that they are live.
   void set(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& forces);
   bool active() const { return !by_id_.empty(); }
+  // The forces set, by ascending id (what a checkpoint saves).
+  const std::vector<std::pair<std::int64_t, Vec3>>& by_id() const { return by_id_; }
 
   // Emission reused slots: the per-slot accelerations are rebuilt before the next kick.
   void mark_slots_changed() { stale_ = true; }

@@ -11,16 +11,14 @@
 namespace drape {
 namespace {
 
-// Format 3 ("SIM3") added, for scenes with contacts, the grid's build counters, the
-// emitted particles' emitters and the grid's build positions; without contacts formats
-// 1 ("SIM1") and 2 (an interim "SIM2" of the same day) hold the same bytes.
-constexpr std::uint32_t kStateTag = 0x53494d33;
-constexpr std::uint32_t kOlderStateTags[] = {0x53494d31, 0x53494d32};
-
-void refuse_unsupported(bool external_forces) {
-  if (external_forces)
-    throw Error(ExitCode::BadInput, "checkpoints do not capture external forces (set_external_forces)");
-}
+// Format 4 ("SIM4") appends the external forces (set_external_forces). Format 3
+// ("SIM3") added, for scenes with contacts, the grid's build counters, the emitted
+// particles' emitters and the grid's build positions; without contacts formats 1
+// ("SIM1") and 2 (an interim "SIM2" of the same day) hold format 3's bytes. A state
+// before format 4 restores with no external forces (it could not be saved with any).
+constexpr std::uint32_t kStateTag = 0x53494d34;
+constexpr std::uint32_t kFormat3Tag = 0x53494d33;
+constexpr std::uint32_t kBeforeContactsTags[] = {0x53494d31, 0x53494d32};
 
 }  // namespace
 
@@ -28,7 +26,6 @@ std::string Simulation::save_state() const {
   impl_->settle_queued_check();  // never save a state the check has not passed
   impl_->sync_slots();           // contacts: the slots' ids and radii in the broad phase's order
   const Impl& m = *impl_;
-  refuse_unsupported(m.external && m.external->active());
   ByteWriter w;
   w.put(kStateTag);
   w.put_string(m.backend->name());
@@ -81,20 +78,30 @@ std::string Simulation::save_state() const {
     m.backend->download(*m.grid_reference, reference);
     w.put_vector(reference);
   }
+  // External forces by id (slots move with the broad phase and with emission).
+  std::vector<std::int64_t> force_ids;
+  std::vector<double> forces;
+  if (m.external)
+    for (const auto& [id, f] : m.external->by_id()) {
+      force_ids.push_back(id);
+      forces.insert(forces.end(), f.begin(), f.end());
+    }
+  w.put_vector(force_ids);
+  w.put_vector(forces);
   return w.bytes();
 }
 
 void Simulation::restore_state(const std::string& bytes) {
   Impl& m = *impl_;
   m.discard_queued_check();  // it was about the state being replaced
-  refuse_unsupported(m.external && m.external->active());
   ByteReader r(bytes, "state");
   const auto tag = r.get<std::uint32_t>();
-  const bool older = std::find(std::begin(kOlderStateTags), std::end(kOlderStateTags), tag) != std::end(kOlderStateTags);
-  if (older && m.contacts)
+  const bool before_contacts = std::find(std::begin(kBeforeContactsTags), std::end(kBeforeContactsTags), tag) !=
+                               std::end(kBeforeContactsTags);
+  if (before_contacts && m.contacts)
     r.fail("saved by an older drape (a state format before the contacts' grid and emitters were captured); start "
            "the run again from its scene");
-  if (tag != kStateTag && !older) r.fail("not a simulation state");
+  if (tag != kStateTag && tag != kFormat3Tag && !before_contacts) r.fail("not a simulation state");
   const std::string backend = r.get_string();
   const auto precision = static_cast<Precision>(r.get<std::int32_t>());
   if (backend != m.backend->name() || precision != m.backend->precision())
@@ -206,9 +213,19 @@ void Simulation::restore_state(const std::string& bytes) {
     m.broad_phase_builds = builds;  // the rebuild above is not one of the run's
     m.broad_phase_builds_reported = reported;
   }
+  std::vector<std::int64_t> force_ids;
+  std::vector<Vec3> forces;
+  if (tag == kStateTag) {
+    force_ids = r.get_vector<std::int64_t>();
+    const auto flat = r.get_vector<double>();
+    if (flat.size() != 3 * force_ids.size()) r.fail("the external forces do not match their ids");
+    for (std::size_t k = 0; k < force_ids.size(); ++k) forces.push_back({flat[3 * k], flat[3 * k + 1], flat[3 * k + 2]});
+  }
+  if (!r.at_end()) r.fail("unexpected bytes after the simulation state");
+  // What was saved replaces the forces set before (none, from an older format).
+  if (m.external || !force_ids.empty()) set_external_forces(force_ids, forces);
   m.stepper->invalidate_cache();
   if (cache) m.stepper->restore_cache(*cache);
-  if (!r.at_end()) r.fail("unexpected bytes after the simulation state");
 }
 
 }  // namespace drape
