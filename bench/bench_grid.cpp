@@ -60,8 +60,13 @@ void run_stage(benchmark::State& st, BackendKind kind, Precision p, Stage stage,
       sim.advance();  // warm-up: PoCL compiles each kernel for a new launch shape on first use
       sim.stats();    // the builds counted from here on
       for (auto _ : st) sim.advance();
-      st.counters["builds/step"] = static_cast<double>(sim.stats().broad_phase_builds) /
-                                   static_cast<double>(std::max<benchmark::IterationCount>(1, st.iterations()));
+      const SimulationStats stats = sim.stats();
+      const double steps = static_cast<double>(std::max<benchmark::IterationCount>(1, st.iterations()));
+      st.counters["builds/step"] = static_cast<double>(stats.broad_phase_builds) / steps;
+      // Where the step's time goes: µs a step per pipeline stage (device time between
+      // timestamps on cuda, so their sum against the wall time shows the host's share;
+      // host time with a synchronise per stage on cpu and opencl).
+      for (const auto& [stage, seconds] : stats.stage_seconds) st.counters["us_" + stage] = 1e6 * seconds / steps;
     } else {
       auto rig = make_rig(kind, p, n, broad);
       Backend& b = *rig->backend;
