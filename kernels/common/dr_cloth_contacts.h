@@ -41,21 +41,13 @@ DR_INLINE dr_real dr_cross_other_radius(dr_xside x, DR_GLOBAL const dr_real* rad
   return x.side == 1 ? DR_R(0.5) * radius[j] : radius[j];
 }
 
-/* The keys around own position k's build-time cell (one pseudo key for brute force). */
-DR_INLINE int dr_cross_keys(dr_grid g, DR_GLOBAL const dr_int* own_cells, dr_long k, dr_uint* keys) {
-  if (g.mode == DR_BROAD_BRUTE) return 1;
-  return dr_neighbour_keys(g, own_cells[4 * k], own_cells[4 * k + 1], own_cells[4 * k + 2], keys);
-}
-/* The other side's sorted positions [*s, *e) of the kk-th key ... */
-DR_INLINE void dr_cross_range(dr_grid g, dr_xside x, const dr_uint* keys, int kk, DR_GLOBAL const dr_int* ostart,
-                              DR_GLOBAL const dr_int* oend, dr_long* s, dr_long* e) {
-  if (g.mode == DR_BROAD_BRUTE) {
-    *s = 0;
-    *e = x.om;
-  } else {
-    *s = ostart[keys[kk]];
-    *e = oend[keys[kk]];
-  }
+/* The candidate runs around own position k's build-time cell, on the other side's grid
+ * (dr_candidates_at, dr_candidate_run: brute force runs over the other side's range). */
+DR_INLINE void dr_cross_candidates(dr_grid g, DR_GLOBAL const dr_int* own_cells, dr_long k, dr_candidates* c) {
+  if (g.mode == DR_BROAD_BRUTE)
+    c->runs = 1;
+  else
+    dr_candidates_at(g, own_cells[4 * k], own_cells[4 * k + 1], own_cells[4 * k + 2], c);
 }
 /* ... and the slot at sorted position p. */
 DR_INLINE dr_long dr_cross_slot(dr_grid g, dr_xside x, DR_GLOBAL const dr_int* oindex, dr_long p) {
@@ -76,11 +68,11 @@ DR_INLINE int dr_cross_touch(DR_GLOBAL const dr_real4* state, dr_long n, dr_long
  * and rj. */
 #define DR_CROSS_FOR_EACH_CONTACT(state, n, radius, g, x, own_cells, k, ostart, oend, oindex, a, ra, ...) \
   do {                                                                                                    \
-    dr_uint cross_keys_[27];                                                                              \
-    const int cross_nk_ = dr_cross_keys(g, own_cells, k, cross_keys_);                                    \
-    for (int cross_kk_ = 0; cross_kk_ < cross_nk_; ++cross_kk_) {                                         \
+    dr_candidates cross_c_;                                                                               \
+    dr_cross_candidates(g, own_cells, k, &cross_c_);                                                      \
+    for (int cross_r_ = 0; cross_r_ < cross_c_.runs; ++cross_r_) {                                        \
       dr_long cross_s_, cross_e_;                                                                         \
-      dr_cross_range(g, x, cross_keys_, cross_kk_, ostart, oend, &cross_s_, &cross_e_);                   \
+      dr_candidate_run(g, &cross_c_, cross_r_, ostart, oend, x.om, &cross_s_, &cross_e_);                 \
       for (dr_long cross_p_ = cross_s_; cross_p_ < cross_e_; ++cross_p_) {                                \
         const dr_long j = dr_cross_slot(g, x, oindex, cross_p_);                                          \
         const dr_real rj = dr_cross_other_radius(x, radius, j);                                           \

@@ -143,21 +143,69 @@ DR_INLINE void dr_reorder_scatter_entry(DR_GLOBAL dr_real4* state, dr_long n, dr
   for (int a = 0; a < 4; ++a) cells[4 * k + a] = tmp_cells[4 * k + a];
 }
 
-/* Candidates of sortable slot i: the keys to visit (one pseudo key for brute force) ... */
-DR_INLINE int dr_candidate_keys(dr_grid g, DR_GLOBAL const dr_int* cells, dr_long i, dr_uint* keys) {
-  if (g.mode == DR_BROAD_BRUTE) return 1;
-  const dr_long k = i - g.b;
-  return dr_neighbour_keys(g, cells[4 * k], cells[4 * k + 1], cells[4 * k + 2], keys);
+/* The candidates of sortable slot i, as runs of sorted positions visited in ascending
+ * order (so every gather below sums in the oracle's order):
+ *   bounded grid: the up to 9 rows of the 3 x 3 x 3 cell box (clamped to the grid). The
+ *     three cells of a row have consecutive keys, so their slots are one contiguous run:
+ *     one loop instead of three, and no key array to sort;
+ *   hashed grid: the distinct neighbour keys, ascending, one run each;
+ *   brute force: one run over the whole sortable range. */
+typedef struct {
+  int runs;
+  dr_long x0, x1, y0, ny, z0; /* bounded grid: the clamped box (x0..x1 a row, ny rows a layer) */
+  dr_uint keys[27];           /* hashed grid */
+} dr_candidates;
+
+/* The runs around cell q (any grid of this mode: also the cloth's and the self-collision
+ * grids) ... */
+DR_INLINE void dr_candidates_at(dr_grid g, dr_int qx, dr_int qy, dr_int qz, dr_candidates* c) {
+  if (g.mode == DR_BROAD_BRUTE) {
+    c->runs = 1;
+  } else if (g.mode == DR_BROAD_GRID) {
+    /* clamping is monotone, so {clamp(q - 1), clamp(q), clamp(q + 1)} = [clamp(q - 1), clamp(q + 1)] */
+    c->x0 = dr_clamp_dim(qx - 1, g.dx);
+    c->x1 = dr_clamp_dim(qx + 1, g.dx);
+    c->y0 = dr_clamp_dim(qy - 1, g.dy);
+    c->ny = dr_clamp_dim(qy + 1, g.dy) - c->y0 + 1;
+    c->z0 = dr_clamp_dim(qz - 1, g.dz);
+    c->runs = (int)(c->ny * (dr_clamp_dim(qz + 1, g.dz) - c->z0 + 1));
+  } else {
+    c->runs = dr_neighbour_keys(g, qx, qy, qz, c->keys);
+  }
 }
-/* ... and the sorted positions [*s, *e) of the kk-th key (slots b + p). */
-DR_INLINE void dr_candidate_range(dr_grid g, const dr_uint* keys, int kk, DR_GLOBAL const dr_int* start,
-                                  DR_GLOBAL const dr_int* end, dr_long* s, dr_long* e) {
+/* ... and around the build-time cell of sortable slot i. */
+DR_INLINE void dr_candidates_of(dr_grid g, DR_GLOBAL const dr_int* cells, dr_long i, dr_candidates* c) {
+  const dr_long k = i - g.b;
+  if (g.mode == DR_BROAD_BRUTE)
+    c->runs = 1;
+  else
+    dr_candidates_at(g, cells[4 * k], cells[4 * k + 1], cells[4 * k + 2], c);
+}
+
+/* The sorted positions [*s, *e) of run r in the grid whose cells have these start/end
+ * (brute force: [0, brute_end)). An empty cell has start = end = 0 and a non-empty one
+ * ends at 1 or later, so a row's run starts at its first non-empty cell and ends where
+ * its last one ends. */
+DR_INLINE void dr_candidate_run(dr_grid g, const dr_candidates* c, int r, DR_GLOBAL const dr_int* start,
+                                DR_GLOBAL const dr_int* end, dr_long brute_end, dr_long* s, dr_long* e) {
   if (g.mode == DR_BROAD_BRUTE) {
     *s = 0;
-    *e = g.m;
+    *e = brute_end;
+  } else if (g.mode == DR_BROAD_GRID) {
+    const dr_long y = c->y0 + r % c->ny, z = c->z0 + r / c->ny;
+    const dr_long row = g.dx * (y + g.dy * z);
+    dr_long first = -1, last = 0;
+    for (dr_long key = row + c->x0; key <= row + c->x1; ++key) {
+      const dr_long ce = end[key];
+      if (ce == 0) continue;
+      if (first < 0) first = start[key];
+      last = ce;
+    }
+    *s = first < 0 ? 0 : first;
+    *e = last;
   } else {
-    *s = start[keys[kk]];
-    *e = end[keys[kk]];
+    *s = start[c->keys[r]];
+    *e = end[c->keys[r]];
   }
 }
 
@@ -179,12 +227,12 @@ DR_INLINE dr_int dr_contact_count_slot(DR_GLOBAL const dr_real4* state, dr_long 
                                   DR_GLOBAL const dr_int* cells, DR_GLOBAL const dr_int* start,
                                   DR_GLOBAL const dr_int* end, dr_grid g, dr_long i, int all) {
   if (state[n + i].w == DR_R(0.0)) return 0;
-  dr_uint keys[27];
-  const int nk = dr_candidate_keys(g, cells, i, keys);
+  dr_candidates cand;
+  dr_candidates_of(g, cells, i, &cand);
   dr_int c = 0;
-  for (int kk = 0; kk < nk; ++kk) {
+  for (int r = 0; r < cand.runs; ++r) {
     dr_long s, e;
-    dr_candidate_range(g, keys, kk, start, end, &s, &e);
+    dr_candidate_run(g, &cand, r, start, end, g.m, &s, &e);
     for (dr_long p = s; p < e; ++p) {
       const dr_long j = g.b + p;
       if (j == i || (!all && j < i)) continue;
@@ -200,12 +248,12 @@ DR_INLINE void dr_contact_pairs_slot(DR_GLOBAL const dr_real4* state, dr_long n,
                                 DR_GLOBAL const dr_int* end, dr_grid g, dr_long i, dr_long offset,
                                 DR_GLOBAL dr_int* out) {
   if (state[n + i].w == DR_R(0.0)) return;
-  dr_uint keys[27];
-  const int nk = dr_candidate_keys(g, cells, i, keys);
+  dr_candidates cand;
+  dr_candidates_of(g, cells, i, &cand);
   dr_long w = offset;
-  for (int kk = 0; kk < nk; ++kk) {
+  for (int r = 0; r < cand.runs; ++r) {
     dr_long s, e;
-    dr_candidate_range(g, keys, kk, start, end, &s, &e);
+    dr_candidate_run(g, &cand, r, start, end, g.m, &s, &e);
     for (dr_long p = s; p < e; ++p) {
       const dr_long j = g.b + p;
       if (j <= i) continue;
@@ -239,11 +287,11 @@ DR_INLINE void dr_impulse_counts_slot(DR_GLOBAL const dr_real4* state, dr_long n
   *c = 0;
   *a = 0;
   if (state[n + i].w == DR_R(0.0)) return;
-  dr_uint keys[27];
-  const int nk = dr_candidate_keys(g, cells, i, keys);
-  for (int kk = 0; kk < nk; ++kk) {
+  dr_candidates cand;
+  dr_candidates_of(g, cells, i, &cand);
+  for (int r = 0; r < cand.runs; ++r) {
     dr_long s, e;
-    dr_candidate_range(g, keys, kk, start, end, &s, &e);
+    dr_candidate_run(g, &cand, r, start, end, g.m, &s, &e);
     for (dr_long p = s; p < e; ++p) {
       const dr_long j = g.b + p;
       if (j == i || !dr_in_contact(state, n, radius, i, j)) continue;
@@ -279,11 +327,11 @@ DR_INLINE dr_vec3 dr_dem_force(DR_GLOBAL const dr_real4* state, dr_long n, DR_GL
   const dr_real ri = radius[i];
   const dr_real k = cp.x, damp = cp.y, mu = cp.z;
   dr_vec3 f = dr_v3_zero();
-  dr_uint keys[27];
-  const int nk = dr_candidate_keys(g, cells, i, keys);
-  for (int kk = 0; kk < nk; ++kk) {
+  dr_candidates cand;
+  dr_candidates_of(g, cells, i, &cand);
+  for (int r = 0; r < cand.runs; ++r) {
     dr_long s, e;
-    dr_candidate_range(g, keys, kk, start, end, &s, &e);
+    dr_candidate_run(g, &cand, r, start, end, g.m, &s, &e);
     for (dr_long p = s; p < e; ++p) {
       const dr_long j = g.b + p;
       if (j == i) continue;
@@ -347,11 +395,11 @@ DR_INLINE void dr_impulse_slot(DR_GLOBAL const dr_real4* old, DR_GLOBAL dr_real4
   if (vi.w == DR_R(0.0) || xi.w == DR_R(0.0) || ci == 0) return;
   const dr_int ai = approach[i - g.b];
   dr_vec3 dv = dr_v3_zero(), dxs = dr_v3_zero();
-  dr_uint keys[27];
-  const int nk = dr_candidate_keys(g, cells, i, keys);
-  for (int kk = 0; kk < nk; ++kk) {
+  dr_candidates cand;
+  dr_candidates_of(g, cells, i, &cand);
+  for (int r = 0; r < cand.runs; ++r) {
     dr_long s0, e0;
-    dr_candidate_range(g, keys, kk, start, end, &s0, &e0);
+    dr_candidate_run(g, &cand, r, start, end, g.m, &s0, &e0);
     for (dr_long p = s0; p < e0; ++p) {
       const dr_long j = g.b + p;
       if (j == i || !dr_in_contact(old, n, radius, i, j)) continue;

@@ -119,11 +119,12 @@ DR_INLINE void dr_self_gather(dr_self_view_args s, dr_long k, DR_GLOBAL const dr
                               DR_GLOBAL const dr_int* approach, dr_int* c, dr_int* a, dr_vec3* dx, dr_vec3* dv) {
   const int corrections = count != 0;
   const dr_int ck = corrections ? count[k] : 0, ak = corrections ? approach[k] : 0;
-  dr_uint keys[27];
-  const int nk = dr_neighbour_keys(s.g, s.cells[4 * k], s.cells[4 * k + 1], s.cells[4 * k + 2], keys);
-  for (int kk = 0; kk < nk; ++kk) {
-    const dr_long e = s.end[keys[kk]];
-    for (dr_long p = s.start[keys[kk]]; p < e; ++p) {
+  dr_candidates cand;
+  dr_candidates_at(s.g, s.cells[4 * k], s.cells[4 * k + 1], s.cells[4 * k + 2], &cand);
+  for (int r = 0; r < cand.runs; ++r) {
+    dr_long b, e;
+    dr_candidate_run(s.g, &cand, r, s.start, s.end, s.g.m, &b, &e);
+    for (dr_long p = b; p < e; ++p) {
       const dr_long k2 = s.order[p];
       dr_self_pair pv;
       if (k2 == k || !dr_self_view(s.old, s.g.m, s.slots, s.radius, s.excl_offsets, s.excl, k, k2, &pv)) continue;
