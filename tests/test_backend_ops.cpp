@@ -331,6 +331,23 @@ TEST_P(BackendOps, UploadDownloadCopyAllocate) {
   EXPECT_TRUE(back.empty());
 }
 
+// A vector the device cannot hold (2^40 entries: 16 or 32 TiB) is an Error (exit 1) that
+// names the cause and the remedy, and the backend goes on working afterwards.
+TEST_P(BackendOps, OutOfDeviceMemoryNamesCauseAndRemedy) {
+  try {
+    const std::unique_ptr<DeviceVector> huge = dev_->allocate(std::int64_t{1} << 40);
+    FAIL() << "a 2^40-entry vector was allocated";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(e.code(), ExitCode::Failure);
+    EXPECT_NE(what.find("out of device memory"), std::string::npos) << what;
+    EXPECT_NE(what.find("Remedy:"), std::string::npos) << what;
+    std::printf("    %s\n", what.c_str());
+  }
+  Both a = make(random_state(1));
+  diff(a, "after the failed allocation");
+}
+
 TEST_P(BackendOps, Combine) {
   std::vector<Both> t;
   for (int k = 0; k < 8; ++k) t.push_back(make(random_state(100 + k)));

@@ -13,6 +13,7 @@
 
 #include "backends/contact_pairs.hpp"
 #include "backends/backend.hpp"
+#include "backends/device_errors.hpp"
 #include "backends/registry.hpp"
 #include "drape/error.hpp"
 #include "kernels/common/dr_pack.hpp"
@@ -38,7 +39,8 @@ void check(cudaError_t e, const char* what) {
   if (e == cudaSuccess) return;
   cudaGetLastError();  // clear a non-sticky error so later calls report their own
   if (e == cudaErrorMemoryAllocation)
-    throw Error(ExitCode::Failure, std::string("cuda: out of device memory in ") + what + " (" + mem_info() + ")");
+    throw Error(ExitCode::Failure, std::string("cuda: out of device memory in ") + what + " (" + mem_info() + "). " +
+                                       kOutOfDeviceMemoryRemedy);
   throw Error(ExitCode::Failure, std::string("cuda: ") + what + " failed: " + cuda_error_text(e));
 }
 
@@ -50,7 +52,7 @@ void* device_alloc(std::size_t bytes, const char* what) {
   if (e == cudaErrorMemoryAllocation) {
     cudaGetLastError();
     throw Error(ExitCode::Failure, "cuda: out of device memory: allocating " + std::to_string(bytes) + " bytes for " +
-                                       what + " failed (" + mem_info() + ")");
+                                       what + " failed (" + mem_info() + "). " + kOutOfDeviceMemoryRemedy);
   }
   check(e, "cudaMalloc");
   return p;

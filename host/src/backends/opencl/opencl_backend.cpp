@@ -14,6 +14,7 @@
 
 #include "backends/contact_pairs.hpp"
 #include "backends/backend.hpp"
+#include "backends/device_errors.hpp"
 #include "backends/registry.hpp"
 #include "drape/error.hpp"
 #include "kernels/common/dr_pack.hpp"
@@ -1052,7 +1053,8 @@ class OpenClBackend final : public Backend {
     throw Error(ExitCode::Failure, "opencl: out of device memory: allocating " + std::to_string(bytes) +
                                        " bytes for " + what + " on \"" + dev_.label() + "\" failed (" +
                                        cl_error_text(e) + "; device memory " + std::to_string(dev_.global_mem) +
-                                       " bytes, largest single allocation " + std::to_string(dev_.max_alloc) + " bytes)");
+                                       " bytes, largest single allocation " + std::to_string(dev_.max_alloc) +
+                                       " bytes). " + kOutOfDeviceMemoryRemedy);
   }
 
   // A device buffer, zero-filled (as the cpu backend's vectors are). The fill also makes
