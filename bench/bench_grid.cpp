@@ -63,10 +63,15 @@ void run_stage(benchmark::State& st, BackendKind kind, Precision p, Stage stage,
       const SimulationStats stats = sim.stats();
       const double steps = static_cast<double>(std::max<benchmark::IterationCount>(1, st.iterations()));
       st.counters["builds/step"] = static_cast<double>(stats.broad_phase_builds) / steps;
-      // Where the step's time goes: µs a step per pipeline stage (device time between
-      // timestamps on cuda, so their sum against the wall time shows the host's share;
-      // host time with a synchronise per stage on cpu and opencl).
-      for (const auto& [stage, seconds] : stats.stage_seconds) st.counters["us_" + stage] = 1e6 * seconds / steps;
+      // Where the step's time goes: µs a step per pipeline stage ("broad phase" as
+      // us_broad_phase): device time between timestamps on cuda (which includes the device
+      // waiting for launches inside a stage; wall minus their sum is the host time between
+      // stages), host time with a synchronise per stage on cpu and opencl.
+      for (const auto& [name, seconds] : stats.stage_seconds) {
+        std::string counter = "us_" + name;
+        std::replace(counter.begin(), counter.end(), ' ', '_');
+        st.counters[counter] = 1e6 * seconds / steps;
+      }
     } else {
       auto rig = make_rig(kind, p, n, broad);
       Backend& b = *rig->backend;

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fcntl.h>
 #include <filesystem>
@@ -304,8 +305,14 @@ TEST_F(Checkpoint, ExternalForcesAreSavedAndReplacedOnRestore) {
     {
       drape::Simulation a(scene, options);
       for (int k = 0; k < 100; ++k) a.advance();
-      a.set_external_forces(pushed, push);
+      // And on the oldest emitted sphere (ids from 102 on), which dies (lifetime 100
+      // steps) before the checkpoint: its force is saved and must not stop the restore.
+      const auto ids = a.particles().ids;
+      const std::int64_t oldest_emitted = *std::find_if(ids.begin(), ids.end(), [](auto id) { return id >= 102; });
+      a.set_external_forces({7, 100, oldest_emitted}, {push[0], push[1], {0, 0.2, 0}});
       for (int k = 0; k < 52; ++k) a.advance();
+      const auto live = a.particles().ids;
+      ASSERT_EQ(std::find(live.begin(), live.end(), oldest_emitted), live.end()) << "it died before the checkpoint";
       const std::string saved = a.save_state();
       drape::Simulation b(scene, options);
       b.restore_state(saved);
@@ -337,6 +344,8 @@ TEST_F(Checkpoint, ExternalForcesAreSavedAndReplacedOnRestore) {
       c.restore_state(format3);
       EXPECT_TRUE(c.save_state() == saved) << "the format-3 state restores with no forces";
       run_to_end_together(a, b);
+      while (!c.done()) c.advance();
+      EXPECT_TRUE(c.particles().positions == a.particles().positions) << "the format-3 restore ends where a does";
     }
   }
 }

@@ -151,9 +151,9 @@ DR_INLINE void dr_reorder_scatter_entry(DR_GLOBAL dr_real4* state, dr_long n, dr
  *   hashed grid: the distinct neighbour keys, ascending, one run each;
  *   brute force: one run over the whole sortable range. */
 typedef struct {
-  int runs;
-  dr_long x0, x1, y0, ny, z0; /* bounded grid: the clamped box (x0..x1 a row, ny rows a layer) */
-  dr_uint keys[27];           /* hashed grid */
+  int runs, ny;           /* bounded grid: ny (1..3) rows a layer */
+  dr_long x0, x1, y0, z0; /* bounded grid: the clamped box (x0..x1 a row) */
+  dr_uint keys[27];       /* hashed grid */
 } dr_candidates;
 
 /* The runs around cell q (any grid of this mode: also the cloth's and the self-collision
@@ -166,9 +166,9 @@ DR_INLINE void dr_candidates_at(dr_grid g, dr_int qx, dr_int qy, dr_int qz, dr_c
     c->x0 = dr_clamp_dim(qx - 1, g.dx);
     c->x1 = dr_clamp_dim(qx + 1, g.dx);
     c->y0 = dr_clamp_dim(qy - 1, g.dy);
-    c->ny = dr_clamp_dim(qy + 1, g.dy) - c->y0 + 1;
+    c->ny = (int)(dr_clamp_dim(qy + 1, g.dy) - c->y0 + 1);
     c->z0 = dr_clamp_dim(qz - 1, g.dz);
-    c->runs = (int)(c->ny * (dr_clamp_dim(qz + 1, g.dz) - c->z0 + 1));
+    c->runs = c->ny * (int)(dr_clamp_dim(qz + 1, g.dz) - c->z0 + 1);
   } else {
     c->runs = dr_neighbour_keys(g, qx, qy, qz, c->keys);
   }
@@ -192,7 +192,7 @@ DR_INLINE void dr_candidate_run(dr_grid g, const dr_candidates* c, int r, DR_GLO
     *s = 0;
     *e = brute_end;
   } else if (g.mode == DR_BROAD_GRID) {
-    const dr_long y = c->y0 + r % c->ny, z = c->z0 + r / c->ny;
+    const dr_long y = c->y0 + r % c->ny, z = c->z0 + r / c->ny; /* 32-bit % and / (64-bit ones are slow on GPUs) */
     const dr_long row = g.dx * (y + g.dy * z);
     dr_long first = -1, last = 0;
     for (dr_long key = row + c->x0; key <= row + c->x1; ++key) {

@@ -54,18 +54,19 @@ def main(argv):
                     cells.append(c)
                 print(f"| {st} | " + " | ".join(cells) + " |")
     # Where a whole step's time goes (us_<stage> counters of the step rows): device time
-    # per stage between timestamps on cuda; wall time minus their sum is the host's share.
+    # per stage between timestamps on cuda. That includes the device idling while the host
+    # launches inside a stage, so wall minus their sum is only the host time between stages.
     steps = [k for k in sorted(new) if re.match(r"grid(_bounded)?/step(_skin)?/cuda_", k)]
     if any(any(c.startswith("us_") for c in new[k][1]) for k in steps):
         print("\nwhole step by stage (µs a step; device time between timestamps):\n")
-        print("| case | wall | stages | host share |")
+        print("| case | wall | stages | wall − stages |")
         print("|---|---|---|---|")
         for k in steps:
             t, b = new[k]
             parts = {c[3:]: v for c, v in b.items() if c.startswith("us_")}
             device = sum(parts.values())
             listed = ", ".join(f"{name} {v:.3g}" for name, v in parts.items())
-            print(f"| {k} | {fmt(t)} | {listed} | {fmt(max(0.0, t - device))} |")
+            print(f"| {k} | {fmt(t)} | {listed} | {t - device:.3g} µs |")
     cloth = sorted({k for k in new if k.startswith("cloth/")})
     if cloth:
         ops = ["gather", "substep", "substep_composed", "cg_iteration", "cg_iteration_composed", "explicit_step",

@@ -9,6 +9,9 @@ void ExternalForces::set(const std::vector<std::int64_t>& ids, const std::vector
   for (std::size_t k = 0; k < ids.size(); ++k) by_id_.emplace_back(ids[k], forces[k]);
   std::sort(by_id_.begin(), by_id_.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   stale_ = true;
+  // Set between steps: no kick of a step is pending. (An advance() that threw inside an
+  // adaptive trial leaves a half kick counted; a restore then sets the saved forces.)
+  kicked_ = 0.0;
 }
 
 void ExternalForces::refresh(std::int64_t entries) {

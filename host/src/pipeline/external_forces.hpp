@@ -26,8 +26,9 @@ class ExternalForces {
   ExternalForces(Backend& backend, const SystemLayout& layout, const std::vector<std::int64_t>& slot_id)
       : backend_(backend), layout_(layout), slot_id_(slot_id) {}
 
-  // Replaces all forces (N, by particle id). Empty: none. Ids must be distinct; the
-  // caller has checked that they are live.
+  // Replaces all forces (N, by particle id), between steps. Empty: none. Ids must be
+  // distinct; set_external_forces has checked that they are live (a restored checkpoint
+  // may name particles that died after their force was set: they are skipped).
   void set(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& forces);
   bool active() const { return !by_id_.empty(); }
   // The forces set, by ascending id (what a checkpoint saves).

@@ -3,9 +3,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <iterator>
 
 #include "output/checkpoint_file.hpp"
+#include "pipeline/external_forces.hpp"
 #include "pipeline/simulation_impl.hpp"
 
 namespace drape {
@@ -219,11 +221,21 @@ void Simulation::restore_state(const std::string& bytes) {
     force_ids = r.get_vector<std::int64_t>();
     const auto flat = r.get_vector<double>();
     if (flat.size() != 3 * force_ids.size()) r.fail("the external forces do not match their ids");
-    for (std::size_t k = 0; k < force_ids.size(); ++k) forces.push_back({flat[3 * k], flat[3 * k + 1], flat[3 * k + 2]});
+    for (std::size_t k = 0; k < force_ids.size(); ++k) {
+      // Saved by ascending id (ExternalForces keeps them so), finite as set_external_forces
+      // checked them. An id may name a particle that has died since it was set (forces on
+      // dead particles are kept and skipped), so liveness is not asked for.
+      if (k > 0 && force_ids[k] <= force_ids[k - 1]) r.fail("the external forces' ids are not ascending");
+      if (!std::isfinite(flat[3 * k]) || !std::isfinite(flat[3 * k + 1]) || !std::isfinite(flat[3 * k + 2]))
+        r.fail("an external force is not finite");
+      forces.push_back({flat[3 * k], flat[3 * k + 1], flat[3 * k + 2]});
+    }
   }
   if (!r.at_end()) r.fail("unexpected bytes after the simulation state");
   // What was saved replaces the forces set before (none, from an older format).
-  if (m.external || !force_ids.empty()) set_external_forces(force_ids, forces);
+  if (!m.external && !force_ids.empty())
+    m.external = std::make_unique<ExternalForces>(*m.backend, m.layout, m.slot_id);
+  if (m.external) m.external->set(force_ids, forces);
   m.stepper->invalidate_cache();
   if (cache) m.stepper->restore_cache(*cache);
 }

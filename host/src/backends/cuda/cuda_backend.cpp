@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <string>
@@ -76,22 +77,56 @@ struct DeviceBuffer {
   DeviceBuffer& operator=(const DeviceBuffer&) = delete;
 };
 
-// A device buffer reused for the small host lists a step uploads (spawn records, kill
-// lists), grown on demand: a cudaMalloc + cudaFree per call would synchronise the device
-// every step an emitter fires. Reuse is ordered: the synchronous cudaMemcpy runs on the
-// legacy default stream, which waits for the kernels our blocking stream has queued.
-struct StagingBuffer {
-  DeviceBuffer buf;
-  std::size_t capacity = 0;
-  const void* upload(const void* host, std::size_t bytes, const char* what) {
-    if (bytes > capacity) {
-      const std::size_t grown = std::max(bytes, 2 * capacity);
-      buf = DeviceBuffer(nullptr, grown, what);
-      capacity = grown;
-    }
-    check(cudaMemcpy(buf.ptr, host, bytes, cudaMemcpyHostToDevice), "cudaMemcpy (upload)");
-    return buf.ptr;
+// The small host lists a step uploads (spawn records, kill lists): copied into pinned
+// host memory, and from there into a device buffer by a cudaMemcpyAsync on the backend's
+// stream, so an emitting step queues its upload like a kernel and the host goes on (a
+// pageable cudaMemcpy would wait for the stream, and a cudaMalloc + cudaFree per call
+// would synchronise the device). Both buffers grow on demand; a grow frees the old ones,
+// which waits for the device (rare). Reuse is ordered: the kernels that read the device
+// buffer are queued on the same stream before the next copy into it, and the pinned
+// buffer is rewritten only after the event behind the last copy says it has been read.
+class StagingBuffer {
+ public:
+  StagingBuffer() = default;
+  ~StagingBuffer() {  // errors at teardown are ignored, as DeviceBuffer's
+    if (done_) cudaEventSynchronize(done_);  // the last copy may still be reading host_
+    if (done_) cudaEventDestroy(done_);
+    if (host_) cudaFreeHost(host_);
   }
+  StagingBuffer(const StagingBuffer&) = delete;
+  StagingBuffer& operator=(const StagingBuffer&) = delete;
+
+  // Device address of `bytes` bytes of `data`, valid for the kernels queued next on `stream`.
+  const void* upload(cudaStream_t stream, const void* data, std::size_t bytes, const char* what) {
+    if (!done_) check(cudaEventCreateWithFlags(&done_, cudaEventDisableTiming), "cudaEventCreate (staging)");
+    check(cudaEventSynchronize(done_), "cudaEventSynchronize (staging)");  // the last copy has read host_
+    if (bytes > capacity_) {
+      const std::size_t grown = std::max(bytes, 2 * capacity_);
+      device_ = DeviceBuffer(nullptr, grown, what);
+      if (host_) cudaFreeHost(host_);
+      host_ = nullptr;
+      capacity_ = 0;
+      const cudaError_t e = cudaMallocHost(&host_, grown);
+      if (e == cudaErrorMemoryAllocation) {
+        cudaGetLastError();
+        host_ = nullptr;
+        throw Error(ExitCode::Failure, "cuda: out of host memory: pinning " + std::to_string(grown) + " bytes for " +
+                                           what + " failed. " + kOutOfHostMemoryRemedy);
+      }
+      check(e, "cudaMallocHost (staging)");
+      capacity_ = grown;
+    }
+    std::memcpy(host_, data, bytes);
+    check(cudaMemcpyAsync(device_.ptr, host_, bytes, cudaMemcpyHostToDevice, stream), "cudaMemcpyAsync (upload)");
+    check(cudaEventRecord(done_, stream), "cudaEventRecord (staging)");
+    return device_.ptr;
+  }
+
+ private:
+  DeviceBuffer device_;
+  void* host_ = nullptr;  // pinned
+  std::size_t capacity_ = 0;
+  cudaEvent_t done_ = nullptr;
 };
 
 class CudaVector final : public DeviceVector {
@@ -416,7 +451,7 @@ class CudaBackend final : public Backend {
     CudaVector& s = state_of(state);
     const std::vector<std::uint64_t> rec = devpack::pack_spawn(records, sys_.n, n_emitters_);
     if (rec.empty()) return;
-    const void* buf = staging_.upload(rec.data(), rec.size() * sizeof(std::uint64_t), "spawn records");
+    const void* buf = staging_.upload(stream_, rec.data(), rec.size() * sizeof(std::uint64_t), "spawn records");
     check(k_.spawn(sys_, static_cast<std::int64_t>(rec.size() / 3), static_cast<const std::uint64_t*>(buf), s.buf.ptr),
           "spawn kernel");
   }
@@ -425,7 +460,7 @@ class CudaBackend final : public Backend {
     CudaVector& s = state_of(state);
     if (slots.empty()) return;
     devpack::require_kill("cuda", slots, sys_.n);
-    const void* buf = staging_.upload(slots.data(), slots.size() * sizeof(std::int32_t), "kill list");
+    const void* buf = staging_.upload(stream_, slots.data(), slots.size() * sizeof(std::int32_t), "kill list");
     check(k_.kill(sys_, static_cast<std::int64_t>(slots.size()), static_cast<const std::int32_t*>(buf), s.buf.ptr),
           "kill kernel");
   }
@@ -558,7 +593,7 @@ class CudaBackend final : public Backend {
   void kill_ids(DeviceVector& state, const std::vector<std::int64_t>& sorted_ids) override {
     CudaVector& s = state_of(state);
     if (sorted_ids.empty() || sys_.n == 0) return;
-    const void* buf = staging_.upload(sorted_ids.data(), sorted_ids.size() * sizeof(std::int64_t), "kill ids");
+    const void* buf = staging_.upload(stream_, sorted_ids.data(), sorted_ids.size() * sizeof(std::int64_t), "kill ids");
     check(k_.kill_ids(sys_, s.buf.ptr, static_cast<const std::int64_t*>(buf),
                       static_cast<std::int64_t>(sorted_ids.size())),
           "kill_ids kernel");

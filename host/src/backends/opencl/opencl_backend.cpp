@@ -74,7 +74,15 @@ bool is_out_of_memory(cl_int e) {
 }
 
 void check(cl_int e, const char* what) {
-  if (e != CL_SUCCESS) throw Error(ExitCode::Failure, std::string("opencl: ") + what + " failed: " + cl_error_text(e));
+  if (e == CL_SUCCESS) return;
+  // A lazily allocating driver reports memory at the first use of a buffer, not at its creation.
+  if (e == CL_OUT_OF_HOST_MEMORY)
+    throw Error(ExitCode::Failure, std::string("opencl: out of host memory in ") + what + " (" + cl_error_text(e) +
+                                       "). " + kOutOfHostMemoryRemedy);
+  if (e == CL_MEM_OBJECT_ALLOCATION_FAILURE || e == CL_OUT_OF_RESOURCES)
+    throw Error(ExitCode::Failure, std::string("opencl: out of device memory or resources in ") + what + " (" +
+                                       cl_error_text(e) + "). " + kOutOfDeviceMemoryRemedy);
+  throw Error(ExitCode::Failure, std::string("opencl: ") + what + " failed: " + cl_error_text(e));
 }
 
 std::string device_string(cl_device_id d, cl_device_info what) {
@@ -1050,6 +1058,10 @@ class OpenClBackend final : public Backend {
   std::size_t bytes_of(std::int64_t count) const { return static_cast<std::size_t>(count) * 4 * real_size_; }
 
   [[noreturn]] void out_of_memory(std::size_t bytes, const char* what, cl_int e) const {
+    if (e == CL_OUT_OF_HOST_MEMORY)
+      throw Error(ExitCode::Failure, "opencl: out of host memory: allocating " + std::to_string(bytes) + " bytes for " +
+                                         what + " on \"" + dev_.label() + "\" failed (" + cl_error_text(e) + "). " +
+                                         kOutOfHostMemoryRemedy);
     throw Error(ExitCode::Failure, "opencl: out of device memory: allocating " + std::to_string(bytes) +
                                        " bytes for " + what + " on \"" + dev_.label() + "\" failed (" +
                                        cl_error_text(e) + "; device memory " + std::to_string(dev_.global_mem) +
