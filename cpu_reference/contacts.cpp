@@ -29,6 +29,10 @@ bool approaching_pair(const ContactView<Real>& cv, std::int64_t i, std::int64_t 
 
 }  // namespace
 
+// The DEM gather costs ~150 ns a sphere on one core, so a parallel region (a few µs to
+// start) pays from a few hundred spheres on.
+constexpr std::int64_t kDemParallelThreshold = 512;
+
 template <typename Real>
 const Vec4Of<Real>* dem_forces(const ContactView<Real>& cv, std::vector<Vec4Of<Real>>& pack,
                                std::vector<Vec4Of<Real>>& force) {
@@ -67,7 +71,7 @@ const Vec4Of<Real>* dem_forces(const ContactView<Real>& cv, std::vector<Vec4Of<R
   // key repeats is found twice: the repeat is dropped) and their forces summed in that
   // order, which is dem_force's order. More contacts than fit: dem_force's own loop.
   constexpr int kMaxHits = 64;
-#pragma omp parallel if (m >= 4096)
+#pragma omp parallel if (m >= kDemParallelThreshold)
   {
     std::int32_t hits[kMaxHits + 1];
     std::uint32_t keys[27];

@@ -324,7 +324,9 @@ void CpuBackend<Real>::collide(const DeviceVector& before_vec, DeviceVector& aft
   const auto& b = as_cpu<Real>(before_vec).data;
   auto& a = as_cpu<Real>(after_vec).data;
   const std::int64_t n = desc_.capacity;
-#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
+  // ~10 ns a particle and collider: a parallel region pays from a few thousand of those.
+  const auto colliders = static_cast<std::int64_t>(desc_.planes.size() + desc_.spheres.size() + desc_.boxes.size());
+#pragma omp parallel for schedule(static) if (n * colliders >= 4096)
   for (std::int64_t i = 0; i < n; ++i) {
     if (a[i][3] == Real(0) || a[n + i][3] == Real(0)) continue;  // pinned or dead
     ParticleMotion<Real> mo{xyz(b[i]), xyz(b[n + i]), xyz(a[i]), xyz(a[n + i])};
