@@ -41,15 +41,9 @@ DR_INLINE dr_real dr_cross_other_radius(dr_xside x, DR_GLOBAL const dr_real* rad
   return x.side == 1 ? DR_R(0.5) * radius[j] : radius[j];
 }
 
-/* The candidate runs around own position k's build-time cell, on the other side's grid
- * (dr_candidates_at, dr_candidate_run: brute force runs over the other side's range). */
-DR_INLINE void dr_cross_candidates(dr_grid g, DR_GLOBAL const dr_int* own_cells, dr_long k, dr_candidates* c) {
-  if (g.mode == DR_BROAD_BRUTE)
-    c->runs = 1;
-  else
-    dr_candidates_at(g, own_cells[4 * k], own_cells[4 * k + 1], own_cells[4 * k + 2], c);
-}
-/* ... and the slot at sorted position p. */
+/* Own position k's candidates are the runs around its build-time cell (own_cells) on the
+ * other side's grid (dr_candidates_around, dr_candidate_run: brute force runs over the
+ * other side's range); the other side's slot at sorted position p: */
 DR_INLINE dr_long dr_cross_slot(dr_grid g, dr_xside x, DR_GLOBAL const dr_int* oindex, dr_long p) {
   return x.ob + ((x.side == 1 && g.mode != DR_BROAD_BRUTE) ? (dr_long)oindex[p] : p);
 }
@@ -69,7 +63,7 @@ DR_INLINE int dr_cross_touch(DR_GLOBAL const dr_real4* state, dr_long n, dr_long
 #define DR_CROSS_FOR_EACH_CONTACT(state, n, radius, g, x, own_cells, k, ostart, oend, oindex, a, ra, ...) \
   do {                                                                                                    \
     dr_candidates cross_c_;                                                                               \
-    dr_cross_candidates(g, own_cells, k, &cross_c_);                                                      \
+    dr_candidates_around(g, own_cells, k, &cross_c_);                                                     \
     for (int cross_r_ = 0; cross_r_ < cross_c_.runs; ++cross_r_) {                                        \
       dr_long cross_s_, cross_e_;                                                                         \
       dr_candidate_run(g, &cross_c_, cross_r_, ostart, oend, x.om, &cross_s_, &cross_e_);                 \

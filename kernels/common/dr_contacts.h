@@ -156,12 +156,16 @@ typedef struct {
   dr_uint keys[27];       /* hashed grid */
 } dr_candidates;
 
-/* The runs around cell q (any grid of this mode: also the cloth's and the self-collision
- * grids) ... */
-DR_INLINE void dr_candidates_at(dr_grid g, dr_int qx, dr_int qy, dr_int qz, dr_candidates* c) {
+/* The runs around the cell cells[4k..4k+2] of position k of a grid (the sphere grid, or
+ * the cloth's and the self-collision grids on their own cells); brute force reads no
+ * cells (they may not exist). */
+DR_INLINE void dr_candidates_around(dr_grid g, DR_GLOBAL const dr_int* cells, dr_long k, dr_candidates* c) {
   if (g.mode == DR_BROAD_BRUTE) {
     c->runs = 1;
-  } else if (g.mode == DR_BROAD_GRID) {
+    return;
+  }
+  const dr_int qx = cells[4 * k], qy = cells[4 * k + 1], qz = cells[4 * k + 2];
+  if (g.mode == DR_BROAD_GRID) {
     /* clamping is monotone, so {clamp(q - 1), clamp(q), clamp(q + 1)} = [clamp(q - 1), clamp(q + 1)] */
     c->x0 = dr_clamp_dim(qx - 1, g.dx);
     c->x1 = dr_clamp_dim(qx + 1, g.dx);
@@ -172,14 +176,6 @@ DR_INLINE void dr_candidates_at(dr_grid g, dr_int qx, dr_int qy, dr_int qz, dr_c
   } else {
     c->runs = dr_neighbour_keys(g, qx, qy, qz, c->keys);
   }
-}
-/* ... and around the build-time cell of sortable slot i. */
-DR_INLINE void dr_candidates_of(dr_grid g, DR_GLOBAL const dr_int* cells, dr_long i, dr_candidates* c) {
-  const dr_long k = i - g.b;
-  if (g.mode == DR_BROAD_BRUTE)
-    c->runs = 1;
-  else
-    dr_candidates_at(g, cells[4 * k], cells[4 * k + 1], cells[4 * k + 2], c);
 }
 
 /* The sorted positions [*s, *e) of run r in the grid whose cells have these start/end
@@ -228,7 +224,7 @@ DR_INLINE dr_int dr_contact_count_slot(DR_GLOBAL const dr_real4* state, dr_long 
                                   DR_GLOBAL const dr_int* end, dr_grid g, dr_long i, int all) {
   if (state[n + i].w == DR_R(0.0)) return 0;
   dr_candidates cand;
-  dr_candidates_of(g, cells, i, &cand);
+  dr_candidates_around(g, cells, i - g.b, &cand);
   dr_int c = 0;
   for (int r = 0; r < cand.runs; ++r) {
     dr_long s, e;
@@ -249,7 +245,7 @@ DR_INLINE void dr_contact_pairs_slot(DR_GLOBAL const dr_real4* state, dr_long n,
                                 DR_GLOBAL dr_int* out) {
   if (state[n + i].w == DR_R(0.0)) return;
   dr_candidates cand;
-  dr_candidates_of(g, cells, i, &cand);
+  dr_candidates_around(g, cells, i - g.b, &cand);
   dr_long w = offset;
   for (int r = 0; r < cand.runs; ++r) {
     dr_long s, e;
@@ -288,7 +284,7 @@ DR_INLINE void dr_impulse_counts_slot(DR_GLOBAL const dr_real4* state, dr_long n
   *a = 0;
   if (state[n + i].w == DR_R(0.0)) return;
   dr_candidates cand;
-  dr_candidates_of(g, cells, i, &cand);
+  dr_candidates_around(g, cells, i - g.b, &cand);
   for (int r = 0; r < cand.runs; ++r) {
     dr_long s, e;
     dr_candidate_run(g, &cand, r, start, end, g.m, &s, &e);
@@ -328,7 +324,7 @@ DR_INLINE dr_vec3 dr_dem_force(DR_GLOBAL const dr_real4* state, dr_long n, DR_GL
   const dr_real k = cp.x, damp = cp.y, mu = cp.z;
   dr_vec3 f = dr_v3_zero();
   dr_candidates cand;
-  dr_candidates_of(g, cells, i, &cand);
+  dr_candidates_around(g, cells, i - g.b, &cand);
   for (int r = 0; r < cand.runs; ++r) {
     dr_long s, e;
     dr_candidate_run(g, &cand, r, start, end, g.m, &s, &e);
@@ -396,7 +392,7 @@ DR_INLINE void dr_impulse_slot(DR_GLOBAL const dr_real4* old, DR_GLOBAL dr_real4
   const dr_int ai = approach[i - g.b];
   dr_vec3 dv = dr_v3_zero(), dxs = dr_v3_zero();
   dr_candidates cand;
-  dr_candidates_of(g, cells, i, &cand);
+  dr_candidates_around(g, cells, i - g.b, &cand);
   for (int r = 0; r < cand.runs; ++r) {
     dr_long s0, e0;
     dr_candidate_run(g, &cand, r, start, end, g.m, &s0, &e0);

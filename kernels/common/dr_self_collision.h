@@ -120,7 +120,7 @@ DR_INLINE void dr_self_gather(dr_self_view_args s, dr_long k, DR_GLOBAL const dr
   const int corrections = count != 0;
   const dr_int ck = corrections ? count[k] : 0, ak = corrections ? approach[k] : 0;
   dr_candidates cand;
-  dr_candidates_at(s.g, s.cells[4 * k], s.cells[4 * k + 1], s.cells[4 * k + 2], &cand);
+  dr_candidates_around(s.g, s.cells, k, &cand);
   for (int r = 0; r < cand.runs; ++r) {
     dr_long b, e;
     dr_candidate_run(s.g, &cand, r, s.start, s.end, s.g.m, &b, &e);
