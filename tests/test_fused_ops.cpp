@@ -168,6 +168,61 @@ TEST_P(FusedOps, SymplecticStepEqualsDerivativeCopyKickDrift) {
   }
 }
 
+// Backend::broad_phase (on cuda one launch for a system this small) against its four ops
+// called one by one, on two backend objects built alike, for the bounded and the hashed
+// grid, with dead slots (the sentinel key): the same reordered state and ids, and the
+// same cell ranges as the DEM forces and the contact pairs read them; then once more
+// after a step from that sorted order (the pipeline's every later build).
+TEST_P(FusedOps, BroadPhaseEqualsItsFourOps) {
+  for (const BroadPhase broad : {BroadPhase::Grid, BroadPhase::HashedGrid}) {
+    Scene scene = dem_scene(false);
+    scene.contacts.broad_phase = broad;
+    System one = build(GetParam(), scene), four = build(GetParam(), scene);
+    const std::int64_t n = one.layout.capacity;
+    const std::vector<Real4> start = disturbed_state(one.layout, 5);
+    auto s1 = one.backend->allocate(2 * n), s4 = four.backend->allocate(2 * n);
+    auto w1 = one.backend->allocate(2 * n), w4 = four.backend->allocate(2 * n);
+    auto d1 = one.backend->allocate(2 * n), d4 = four.backend->allocate(2 * n);
+    one.backend->upload(*s1, start);
+    four.backend->upload(*s4, start);
+    const std::vector<std::int32_t> dead = {0, 17, 200, static_cast<std::int32_t>(n - 1)};
+    one.backend->kill(*s1, dead);
+    four.backend->kill(*s4, dead);
+    for (int build_no = 0; build_no < 2; ++build_no) {
+      SCOPED_TRACE(::testing::Message() << to_string(broad) << ", build " << build_no);
+      one.backend->broad_phase(*s1);
+      four.backend->grid_keys(*s4);
+      four.backend->grid_sort();
+      four.backend->grid_cells();
+      four.backend->grid_reorder(*s4);
+      const std::vector<Real4> sorted = read(*one.backend, *s1);
+      expect_bitwise(sorted, read(*four.backend, *s4), "reordered state");
+      std::vector<std::int64_t> ids1, ids4;
+      one.backend->download_ids(ids1);
+      four.backend->download_ids(ids4);
+      EXPECT_EQ(ids1, ids4);
+      std::vector<std::array<std::int64_t, 2>> p1, p4;
+      const std::int64_t c1 = one.backend->count_contacts(*s1, &p1), c4 = four.backend->count_contacts(*s4, &p4);
+      EXPECT_EQ(c1, c4);
+      EXPECT_EQ(p1, p4);
+      EXPECT_GT(c1, 50);  // a pile, not a gas: the ranges matter
+      one.backend->derivative(*s1, *d1);
+      four.backend->derivative(*s4, *d4);
+      expect_bitwise(read(*one.backend, *d1), read(*four.backend, *d4), "DEM derivative");
+      // The dead sort behind the live (sentinel key): the live slots come first.
+      std::int64_t live = 0;
+      for (std::size_t i = 0; i < static_cast<std::size_t>(n); ++i) live += sorted[static_cast<std::size_t>(n) + i][3] != 0.0;
+      for (std::size_t i = 0; i < static_cast<std::size_t>(n); ++i)
+        EXPECT_EQ(sorted[static_cast<std::size_t>(n) + i][3] != 0.0, static_cast<std::int64_t>(i) < live) << "slot " << i;
+      EXPECT_EQ(live, n - static_cast<std::int64_t>(dead.size()));
+      one.backend->symplectic_euler_step(*s1, *w1, *d1, 2e-3);
+      four.backend->symplectic_euler_step(*s4, *w4, *d4, 2e-3);
+      one.backend->copy(*s1, *w1);
+      four.backend->copy(*s4, *w4);
+    }
+  }
+}
+
 // The step with the colliders in its pass (Stepper's fixed-step path) against the step
 // followed by collide(u0, u1, h), on spheres (DEM) cut by a plane, a sphere and a box, and
 // on the cloth draped through a sphere: same bits, and the colliders did act.

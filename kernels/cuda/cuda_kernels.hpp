@@ -15,6 +15,10 @@
 namespace drape::cuda {
 
 inline constexpr int kElementBlock = 128;  // threads per block of the element-wise kernels
+// One thread block's sort (small_sort.cuh): up to kSmallSortPairs (key, index) pairs, which
+// is also the largest sortable range of the one-block broad phase (small_broad_phase).
+inline constexpr int kSmallSortThreads = 256, kSmallSortItems = 8;
+inline constexpr std::int64_t kSmallSortPairs = kSmallSortThreads * kSmallSortItems;
 
 // Device pointers to the static arrays, in the layout of kernels/common/dr_pack.hpp.
 struct SystemArgs {
@@ -158,6 +162,12 @@ struct Kernels {
   // squared speed (partial[groups + g]) of the live slots of a state of n slots.
   cudaError_t (*motion_partial)(cudaStream_t stream, std::int64_t n, const void* state, const void* ref,
                                 std::int64_t groups, double* partial);
+  // Backend::broad_phase of a small system in one launch (s.m <= kSmallSortPairs; no cloth
+  // grid): grid_keys into keys/index, start/end cleared, the stable sort in place over bits
+  // [0, end_bit), grid_cells, and grid_reorder into tmp (the caller swaps). The same
+  // results as the five separate operations.
+  cudaError_t (*small_broad_phase)(const SystemArgs& s, const void* state, std::uint32_t* keys, std::int32_t* index,
+                                   const ReorderScratch& tmp, int end_bit);
 };
 
 const Kernels& kernels_f32();

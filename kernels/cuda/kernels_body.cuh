@@ -213,11 +213,11 @@ __global__ void k_grid_cells(DevSystem s, const dr_uint* keys) {
 // swaps with the originals: one pass over each array, not the gather + copy back of the
 // shared dr_reorder_gather_entry / dr_reorder_scatter_entry (OpenCL), whose scratch is
 // sortable-range sized. Measured 1.9x faster at 10^6 spheres (kernels/cuda/PERFORMANCE.md).
-__global__ void k_reorder_swap(DevSystem s, const dr_real4* state, dr_int* index, dr_real4* to_state,
-                               dr_real* to_radius, dr_long* to_ids, int4* to_cells) {
-  const dr_long t = thread_index();
+// Slot t of k_reorder_swap (t < n).
+static __device__ __forceinline__ void reorder_swap_slot(const DevSystem& s, const dr_real4* state, dr_int* index,
+                                                         dr_real4* to_state, dr_real* to_radius, dr_long* to_ids,
+                                                         int4* to_cells, dr_long t) {
   const dr_long n = s.n, b = s.grid.b;
-  if (t >= n) return;
   dr_long from = t;
   if (t >= b) {
     const dr_long k = t - b, src = index[k];
@@ -229,6 +229,37 @@ __global__ void k_reorder_swap(DevSystem s, const dr_real4* state, dr_int* index
   to_state[n + t] = state[n + from];
   to_radius[t] = s.radius[from];
   to_ids[t] = s.ids[from];
+}
+
+__global__ void k_reorder_swap(DevSystem s, const dr_real4* state, dr_int* index, dr_real4* to_state,
+                               dr_real* to_radius, dr_long* to_ids, int4* to_cells) {
+  const dr_long t = thread_index();
+  if (t < s.n) reorder_swap_slot(s, state, index, to_state, to_radius, to_ids, to_cells, t);
+}
+
+// The whole broad phase of a small system in one thread block (m <= kSmallSortPairs):
+// keys, the cell ranges cleared, the block sort (in place: small_sort.cuh), the ranges,
+// and the reorder into the scratch copies. Five launches (keys, sort, memset, cells,
+// reorder) become one, through the same per-entry bodies, so the same bits; at 10^3
+// spheres a step is launches, not bytes. __syncthreads orders each phase's global
+// writes before the next phase's reads (they are all this block's).
+__global__ void __launch_bounds__(::drape::cuda::kSmallSortThreads)
+    k_small_broad_phase(DevSystem s, const dr_real4* state, dr_uint* keys, dr_int* index, dr_real4* to_state,
+                        dr_real* to_radius, dr_long* to_ids, int4* to_cells, int end_bit) {
+  __shared__ ::drape::cuda::SmallSort::TempStorage temp;
+  const dr_long m = s.grid.m, stride = blockDim.x, first = threadIdx.x;
+  for (dr_long k = first; k < m; k += stride)
+    dr_grid_keys_entry(state, s.n, s.grid, k, s.origin, s.inv_cell, s.sentinel, keys, index, s.cells);
+  for (dr_long c = first; c < static_cast<dr_long>(s.sentinel); c += stride) {
+    s.cell_start[c] = 0;
+    s.cell_end[c] = 0;
+  }
+  __syncthreads();
+  ::drape::cuda::block_sort_pairs(temp, keys, index, keys, index, static_cast<int>(m), end_bit);
+  __syncthreads();
+  for (dr_long k = first; k < m; k += stride) dr_grid_cells_entry(keys, m, k, s.sentinel, s.cell_start, s.cell_end);
+  for (dr_long t = first; t < s.n; t += stride)
+    reorder_swap_slot(s, state, index, to_state, to_radius, to_ids, to_cells, t);
 }
 
 __global__ void k_contact_count(DevSystem s, const dr_real4* state, int all, dr_int* count) {
@@ -569,6 +600,17 @@ static cudaError_t grid_reorder(const SystemArgs& s, void* state, std::int32_t* 
   return cudaGetLastError();
 }
 
+static cudaError_t small_broad_phase(const SystemArgs& s, const void* state, std::uint32_t* keys, std::int32_t* index,
+                                     const ReorderScratch& tmp, int end_bit) {
+  if (s.m <= 0) return cudaSuccess;
+  if (s.m > kSmallSortPairs) return cudaErrorInvalidValue;
+  k_small_broad_phase<<<1, kSmallSortThreads, 0, s.stream>>>(
+      dev_system(s), static_cast<const dr_real4*>(state), reinterpret_cast<dr_uint*>(keys),
+      reinterpret_cast<dr_int*>(index), static_cast<dr_real4*>(tmp.state), static_cast<dr_real*>(tmp.radius),
+      reinterpret_cast<dr_long*>(tmp.ids), reinterpret_cast<int4*>(tmp.cells), end_bit);
+  return cudaGetLastError();
+}
+
 static cudaError_t contact_count(const SystemArgs& s, const void* state, int all, std::int32_t* count) {
   if (s.m <= 0) return cudaSuccess;
   k_contact_count<<<blocks_for(s.m), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state), all,
@@ -682,6 +724,6 @@ static const Kernels& table() {
                             &cloth_grid_keys, &cloth_grid_cells, &cross_counts, &cross_pairs,
                             &cross_dem_add, &cross_impulse, &symplectic_euler, &implicit_diagonal,
                             &implicit_precondition_kept, &matvec_dot_partial, &cg_advance_partial,
-                            &motion_partial};
+                            &motion_partial, &small_broad_phase};
   return k;
 }

@@ -3,6 +3,7 @@
 #include <math_constants.h>
 
 #include "kernels/cuda/cuda_kernels.hpp"
+#include "kernels/cuda/small_sort.cuh"  // CUB's block sort, outside the precision namespace
 
 namespace drape::cuda::f64 {
 #define DR_REAL_IS_DOUBLE

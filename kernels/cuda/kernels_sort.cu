@@ -6,44 +6,23 @@
 // captured in a CUDA graph.
 //
 // Up to kSmallSortPairs pairs (10^3 spheres), one thread block sorts them in shared memory
-// (cub::BlockRadixSort, also stable, so the order is the same as DeviceRadixSort's): one
-// launch where DeviceRadixSort makes several (histogram, scan, a pass per 8 bits), and at
-// that size a step is launches, not bytes.
-#include <cub/block/block_radix_sort.cuh>
+// (small_sort.cuh: the same order as DeviceRadixSort's): one launch where DeviceRadixSort
+// makes several (histogram, scan, a pass per 8 bits), and at that size a step is
+// launches, not bytes. (A small broad phase does keys to reorder in one block:
+// kernels_body.cuh k_small_broad_phase.)
 #include <cub/device/device_radix_sort.cuh>
 
 #include "kernels/cuda/cuda_kernels.hpp"
+#include "kernels/cuda/small_sort.cuh"
 
 namespace drape::cuda {
 namespace {
 
-constexpr int kSmallSortThreads = 256, kSmallSortItems = 8;
-constexpr std::int64_t kSmallSortPairs = kSmallSortThreads * kSmallSortItems;
-using SmallSort = cub::BlockRadixSort<std::uint32_t, kSmallSortThreads, kSmallSortItems, std::int32_t>;
-
-// Blocked arrangement (thread t holds entries t·items ..), in which BlockRadixSort is
-// stable. The padding keys have every sorted bit set, so they tie at most with the largest
-// real key and, coming after every real entry, sort behind it.
 __global__ void __launch_bounds__(kSmallSortThreads)
     k_small_sort(const std::uint32_t* keys_in, const std::int32_t* values_in, std::uint32_t* keys_out,
                  std::int32_t* values_out, int m, int end_bit) {
-  __shared__ typename SmallSort::TempStorage temp;
-  std::uint32_t k[kSmallSortItems];
-  std::int32_t v[kSmallSortItems];
-  const int first = static_cast<int>(threadIdx.x) * kSmallSortItems;
-  for (int j = 0; j < kSmallSortItems; ++j) {
-    const int i = first + j;
-    k[j] = i < m ? keys_in[i] : 0xFFFFFFFFu;
-    v[j] = i < m ? values_in[i] : 0;
-  }
-  SmallSort(temp).Sort(k, v, 0, end_bit);
-  for (int j = 0; j < kSmallSortItems; ++j) {
-    const int i = first + j;
-    if (i < m) {
-      keys_out[i] = k[j];
-      values_out[i] = v[j];
-    }
-  }
+  __shared__ SmallSort::TempStorage temp;
+  block_sort_pairs(temp, keys_in, values_in, keys_out, values_out, m, end_bit);
 }
 
 }  // namespace

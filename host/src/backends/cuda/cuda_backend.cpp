@@ -644,13 +644,44 @@ class CudaBackend final : public Backend {
     require_contacts("grid_reorder");
     CudaVector& s = state_of(state);
     if (c_.mode == kBrute || c_.m == 0 || !keys_done_) return;
+    check(k_.grid_reorder(sys_, s.buf.ptr, index(cur_), reorder_scratch()), "grid_reorder kernel");
+    take_reordered(s);
+  }
+
+  // The four ops above in one launch where the system is small enough for one thread
+  // block (kernels_body.cuh k_small_broad_phase): at 10^3 spheres the five launches of the
+  // composition (keys, sort, memset, cells, reorder) cost more than their work. The same
+  // keys, order, ranges and reordered arrays. Not with a cloth grid (its own keys and sort).
+  void broad_phase(DeviceVector& state) override {
+    if (!one_block_broad_phase()) {
+      Backend::broad_phase(state);
+      return;
+    }
+    CudaVector& s = state_of(state);
+    cur_ = 0;  // sorted in place
+    keys_done_ = true;
+    check(k_.small_broad_phase(sys_, s.buf.ptr, keys(0), index(0), reorder_scratch(), c_.end_bit),
+          "small_broad_phase kernel");
+    built_ = true;
+    take_reordered(s);
+  }
+  bool one_block_broad_phase() const {
+    // Bounds keep the one block's loops short: the cleared ranges (key_count) and the
+    // copied slots (capacity, the unsorted ones included).
+    constexpr std::int64_t kMaxKeys = 1 << 16, kMaxSlots = 4 * cuda::kSmallSortPairs;
+    return c_.enabled && c_.mode != kBrute && c_.m > 0 && c_.m <= cuda::kSmallSortPairs && c_.cm == 0 &&
+           c_.key_count <= kMaxKeys && sys_.n <= kMaxSlots;
+  }
+  cuda::ReorderScratch reorder_scratch() {
     cuda::ReorderScratch tmp;
     tmp.state = tmp_state_.ptr;
     tmp.radius = tmp_radius_.ptr;
     tmp.ids = static_cast<std::int64_t*>(tmp_ids_.ptr);
     tmp.cells = static_cast<std::int32_t*>(tmp_cells_.ptr);
-    check(k_.grid_reorder(sys_, s.buf.ptr, index(cur_), tmp), "grid_reorder kernel");
-    // The reordered copies become the arrays; the old ones are the next reorder's scratch.
+    return tmp;
+  }
+  // The reordered copies become the arrays; the old ones are the next reorder's scratch.
+  void take_reordered(CudaVector& s) {
     std::swap(s.buf, tmp_state_);
     std::swap(radius_, tmp_radius_);
     std::swap(ids_, tmp_ids_);
