@@ -15,6 +15,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "backend_matrix.hpp"
@@ -305,6 +306,76 @@ TEST_P(FusedOps, ConjugateGradientPassesEqualTheComposedOps) {
     // The sums are those of the vectors: r·r and r·z against dot().
     EXPECT_EQ(sf[0], b.dot(*f.r, *f.r));
     EXPECT_EQ(sf[1], b.dot(*f.r, *f.z));
+  }
+}
+
+// Backend's CG loop with its scalars on the device (cuda, opencl: cg_start / cg_iterate /
+// cg_outcome) against the default loop on the host over the same ops, from a real start
+// (r = b = the implicit Euler right-hand side, z = P⁻¹ r, p = z): the same x, r, z, p
+// bits, iterations, final |r| and stop, for a solve that converges inside a batch (the
+// queued iterations after the stop must do nothing), one stopped by max_iterations, and
+// batches of odd sizes. The converged x solves the system (|b − A x| against |b|).
+TEST_P(FusedOps, ConjugateGradientLoopEqualsTheHostLoop) {
+  if (composes_cg()) GTEST_SKIP() << "the cpu backend runs Backend's host CG loop";
+  System sys = build(GetParam(), windy_cloth_scene());
+  Backend& b = *sys.backend;
+  const std::int64_t n = sys.layout.capacity;
+  auto state = b.allocate(2 * n);
+  b.upload(*state, disturbed_state(sys.layout, 5));
+  const double h = 1.0 / 240;
+  struct Cg {
+    std::unique_ptr<DeviceVector> rhs, x, r, z, p, ap;
+    CgLoop loop;
+  };
+  auto start = [&](double tolerance, std::int64_t max_iterations) {
+    Cg c{b.allocate(n), b.allocate(n), b.allocate(n), b.allocate(n), b.allocate(n), b.allocate(n), {}};
+    b.implicit_rhs(*state, h, *c.rhs);
+    b.combine(*c.x, *c.rhs, {-1.0}, {c.rhs.get()});  // x = 0
+    b.copy(*c.r, *c.rhs);
+    b.implicit_precondition(*state, h, *c.r, *c.z);
+    b.copy(*c.p, *c.z);
+    c.loop = CgLoop{b.dot(*c.r, *c.z), std::sqrt(b.dot(*c.rhs, *c.rhs)), tolerance, max_iterations};
+    return c;
+  };
+  struct Case {
+    const char* what;
+    double tolerance;
+    std::int64_t max_iterations, batch;
+    CgStop stop;
+  };
+  const Case cases[] = {{"converges", 1e-4, 1000, 8, CgStop::Converged},
+                        {"max_iterations", 1e-30, 13, 5, CgStop::MaxIterations},
+                        {"batches of 3", 1e-4, 1000, 3, CgStop::Converged}};
+  for (const Case& k : cases) {
+    SCOPED_TRACE(k.what);
+    Cg dev = start(k.tolerance, k.max_iterations), host = start(k.tolerance, k.max_iterations);
+    ASSERT_GT(dev.loop.b_norm, 0.0);
+    b.cg_start(dev.loop);
+    b.Backend::cg_start(host.loop);
+    CgOutcome d = b.cg_outcome(), o = b.Backend::cg_outcome();
+    for (std::int64_t queued = 0; d.stop == CgStop::Running && queued < k.max_iterations; queued += k.batch) {
+      b.cg_iterate(*state, h, *dev.x, *dev.r, *dev.z, *dev.p, *dev.ap, k.batch);
+      b.Backend::cg_iterate(*state, h, *host.x, *host.r, *host.z, *host.p, *host.ap, k.batch);
+      d = b.cg_outcome();
+      o = b.Backend::cg_outcome();
+      ASSERT_EQ(d.stop, o.stop);
+      ASSERT_EQ(d.iterations, o.iterations);
+      ASSERT_EQ(d.r_norm, o.r_norm);
+    }
+    EXPECT_EQ(d.stop, k.stop);
+    if (k.stop == CgStop::MaxIterations) {
+      EXPECT_EQ(d.iterations, k.max_iterations);
+    }
+    EXPECT_GT(d.iterations, 3);
+    for (const auto& [what, a, c] : {std::tuple{"x", dev.x.get(), host.x.get()}, {"r", dev.r.get(), host.r.get()},
+                                     {"z", dev.z.get(), host.z.get()}, {"p", dev.p.get(), host.p.get()}})
+      expect_bitwise(read(b, *a), read(b, *c), what);
+    if (k.stop == CgStop::Converged) {
+      EXPECT_LE(d.r_norm, k.tolerance * dev.loop.b_norm);
+      b.implicit_matvec(*state, h, *dev.x, *dev.ap);
+      b.combine(*dev.ap, *dev.rhs, {-1.0}, {dev.ap.get()});  // b − A x
+      EXPECT_LE(std::sqrt(b.dot(*dev.ap, *dev.ap)), 3.0 * k.tolerance * dev.loop.b_norm) << "the true residual";
+    }
   }
 }
 

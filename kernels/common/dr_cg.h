@@ -48,4 +48,77 @@ DR_INLINE void dr_cg_advance_group(DR_GLOBAL const dr_real4* blocks, dr_long n, 
   }
 }
 
+/* ---- the CG loop with its scalars on the device (Backend::cg_start / cg_iterate /
+ * cg_outcome): per iteration matvec_dot, dr_cg_curvature, cg_advance, dr_cg_residual and
+ * the direction update, queued without a host wait. The scalars live in one array of
+ * DR_CG_SCALARS accumulators (indices mirrored by devpack::kCg* in dr_pack.hpp); the
+ * finishers fold the partials in group order and do the host loop's arithmetic in the
+ * same order (conjugate_gradient.cpp, Backend's defaults), so the same bits. Once
+ * cg[DR_CG_STOP] is not DR_CG_RUNNING every pass of the loop does nothing. */
+#define DR_CG_RZ 0     /* r . z of the current direction */
+#define DR_CG_B_NORM 1 /* |b| */
+#define DR_CG_TOL 2    /* the relative tolerance */
+#define DR_CG_MAX 3    /* max_iterations */
+#define DR_CG_ITER 4   /* iterations done */
+#define DR_CG_STOP 5   /* DR_CG_* below (Backend's CgStop) */
+#define DR_CG_ALPHA 6  /* rz / p.Ap of this iteration */
+#define DR_CG_R_NORM 7 /* |r| after the last iteration (|b| before the first) */
+#define DR_CG_BETA 8   /* rz' / rz of this iteration */
+#define DR_CG_PAP 9    /* p . Ap of this iteration */
+#define DR_CG_SCALARS 10
+#define DR_CG_RUNNING 0
+#define DR_CG_CONVERGED 1
+#define DR_CG_MAX_ITERATIONS 2
+#define DR_CG_NON_POSITIVE_CURVATURE 3
+#define DR_CG_NON_FINITE_CURVATURE 4
+#define DR_CG_NON_FINITE_RESIDUAL 5
+
+DR_INLINE int dr_cg_running(DR_GLOBAL const dr_acc* cg) { return cg[DR_CG_STOP] == (dr_acc)DR_CG_RUNNING; }
+
+/* After matvec_dot's `groups` partials (one work-item): p . Ap, a stop on a curvature
+ * that is not finite or not positive, else alpha = rz / p.Ap. */
+DR_INLINE void dr_cg_curvature(DR_GLOBAL dr_acc* cg, DR_GLOBAL const dr_acc* partial, dr_long groups) {
+  if (!dr_cg_running(cg)) return;
+  dr_acc pap = (dr_acc)0;
+  for (dr_long g = 0; g < groups; ++g) pap += partial[g];
+  cg[DR_CG_PAP] = pap;
+  if (!dr_isfinite(pap))
+    cg[DR_CG_STOP] = (dr_acc)DR_CG_NON_FINITE_CURVATURE;
+  else if (!(pap > (dr_acc)0))
+    cg[DR_CG_STOP] = (dr_acc)DR_CG_NON_POSITIVE_CURVATURE;
+  else
+    cg[DR_CG_ALPHA] = cg[DR_CG_RZ] / pap;
+}
+
+/* After cg_advance's 2 x `groups` partials (one work-item): |r|, the iteration counted,
+ * a stop when |r| is not finite or <= tol |b|; else beta = rz' / rz, rz = rz', and a stop
+ * once max_iterations are done (the direction is then not updated). */
+DR_INLINE void dr_cg_residual(DR_GLOBAL dr_acc* cg, DR_GLOBAL const dr_acc* partial, dr_long groups) {
+  if (!dr_cg_running(cg)) return;
+  dr_acc rr = (dr_acc)0, rz = (dr_acc)0;
+  for (dr_long g = 0; g < groups; ++g) rr += partial[g];
+  for (dr_long g = 0; g < groups; ++g) rz += partial[groups + g];
+  const dr_acc r_norm = dr_sqrt_acc(rr);
+  cg[DR_CG_ITER] += (dr_acc)1;
+  cg[DR_CG_R_NORM] = r_norm;
+  if (!dr_isfinite(r_norm)) {
+    cg[DR_CG_STOP] = (dr_acc)DR_CG_NON_FINITE_RESIDUAL;
+  } else if (r_norm <= cg[DR_CG_TOL] * cg[DR_CG_B_NORM]) {
+    cg[DR_CG_STOP] = (dr_acc)DR_CG_CONVERGED;
+  } else {
+    cg[DR_CG_BETA] = rz / cg[DR_CG_RZ];
+    cg[DR_CG_RZ] = rz;
+    if (cg[DR_CG_ITER] >= cg[DR_CG_MAX]) cg[DR_CG_STOP] = (dr_acc)DR_CG_MAX_ITERATIONS;
+  }
+}
+
+/* The direction update p = z + beta p of entry i (combine's arithmetic). */
+DR_INLINE void dr_cg_direction_entry(DR_GLOBAL const dr_acc* cg, DR_GLOBAL const dr_real4* z, DR_GLOBAL dr_real4* p,
+                                     dr_long i) {
+  const dr_real beta = (dr_real)cg[DR_CG_BETA];
+  DR_GLOBAL const dr_real4* terms[1];
+  terms[0] = p;
+  p[i] = dr_combine_entry(z[i], &beta, terms, 1, i);
+}
+
 #endif

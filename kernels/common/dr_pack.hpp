@@ -25,6 +25,18 @@ inline constexpr int kReduceWg = 256;         // DR_REDUCE_WG default (dr_reduce
 inline constexpr int kReduceMaxGroups = 1024;  // DR_REDUCE_MAX_GROUPS (dr_reduce.h)
 inline constexpr int kMaxCombineTerms = 8;     // DR_MAX_COMBINE_TERMS (dr_particles.h)
 
+// The CG loop's device scalars (Backend::cg_start .. cg_outcome): indices into the array of
+// DR_CG_SCALARS doubles, = DR_CG_* of dr_cg.h; the stop codes are CgStop's values.
+inline constexpr int kCgRz = 0, kCgBNorm = 1, kCgTolerance = 2, kCgMaxIterations = 3, kCgIterations = 4,
+                     kCgStop = 5, kCgRNorm = 7, kCgScalars = 10;
+inline CgOutcome cg_outcome_of(const double* scalars) {
+  CgOutcome out;
+  out.iterations = static_cast<std::int64_t>(scalars[kCgIterations]);
+  out.r_norm = scalars[kCgRNorm];
+  out.stop = static_cast<CgStop>(static_cast<int>(scalars[kCgStop]));
+  return out;
+}
+
 // Groups of a reduction over `count` entries: a function of count only (determinism).
 inline std::int64_t reduce_groups(std::int64_t count, int wg) {
   const std::int64_t g = (count + wg - 1) / wg;

@@ -168,6 +168,13 @@ struct Kernels {
   // results as the five separate operations.
   cudaError_t (*small_broad_phase)(const SystemArgs& s, const void* state, std::uint32_t* keys, std::int32_t* index,
                                    const ReorderScratch& tmp, int end_bit);
+  // One iteration of the CG loop with its scalars on the device (Backend::cg_iterate,
+  // dr_cg.h): matvec_dot, curvature, cg_advance, residual and direction, each doing
+  // nothing once cg (DR_CG_SCALARS doubles) says the loop has stopped; `partial` holds
+  // 2 × groups.
+  cudaError_t (*cg_loop_iteration)(const SystemArgs& s, const void* state, double h, const void* blocks, void* x,
+                                   void* r, void* z, void* p, void* ap, double* cg, std::int64_t groups,
+                                   double* partial);
 };
 
 const Kernels& kernels_f32();

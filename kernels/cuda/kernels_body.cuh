@@ -357,6 +357,41 @@ __global__ void __launch_bounds__(DR_REDUCE_WG) k_cg_advance_partial(dr_long n, 
   dr_cg_advance_group(blocks, n, alpha, nalpha, x, r, z, p, ap, blockIdx.x, gridDim.x, threadIdx.x, buf, partial);
 }
 
+// ---- the CG loop with its scalars on the device (dr_cg.h): every pass returns at once
+// when the loop has stopped (a uniform branch: cg is the same for every thread).
+__global__ void __launch_bounds__(DR_REDUCE_WG) k_cg_loop_matvec_dot(DevSystem s, const dr_real4* state, dr_real h,
+                                                                     const dr_real4* p, dr_real4* out,
+                                                                     const dr_acc* cg, dr_acc* partial) {
+  __shared__ dr_acc buf[DR_REDUCE_WG];
+  if (!dr_cg_running(cg)) return;
+  dr_matvec_dot_group(state, s.n, h, s.drag, p, out, s.link_offsets, s.link_other, s.link_param, blockIdx.x,
+                      gridDim.x, threadIdx.x, buf, partial);
+}
+
+__global__ void k_cg_loop_curvature(dr_acc* cg, const dr_acc* partial, dr_long groups) {
+  dr_cg_curvature(cg, partial, groups);
+}
+
+__global__ void __launch_bounds__(DR_REDUCE_WG) k_cg_loop_advance(dr_long n, const dr_real4* blocks, const dr_acc* cg,
+                                                                  dr_real4* x, dr_real4* r, dr_real4* z,
+                                                                  const dr_real4* p, const dr_real4* ap,
+                                                                  dr_acc* partial) {
+  __shared__ dr_acc buf[2 * DR_REDUCE_WG];
+  if (!dr_cg_running(cg)) return;
+  const dr_acc alpha = cg[DR_CG_ALPHA];  // cast as implicit_cg_advance's launcher casts its alpha
+  dr_cg_advance_group(blocks, n, (dr_real)alpha, (dr_real)(-alpha), x, r, z, p, ap, blockIdx.x, gridDim.x,
+                      threadIdx.x, buf, partial);
+}
+
+__global__ void k_cg_loop_residual(dr_acc* cg, const dr_acc* partial, dr_long groups) {
+  dr_cg_residual(cg, partial, groups);
+}
+
+__global__ void k_cg_loop_direction(dr_long n, const dr_acc* cg, const dr_real4* z, dr_real4* p) {
+  const dr_long i = thread_index();
+  if (i < n && dr_cg_running(cg)) dr_cg_direction_entry(cg, z, p, i);
+}
+
 __global__ void k_implicit_update(DevSystem s, dr_real4* state, const dr_real4* dv, dr_real h) {
   const dr_long i = thread_index();
   if (i < s.n) dr_implicit_update_slot(state, dv, s.n, i, h);
@@ -566,6 +601,23 @@ static cudaError_t cg_advance_partial(const SystemArgs& s, const void* blocks, d
   return cudaGetLastError();
 }
 
+static cudaError_t cg_loop_iteration(const SystemArgs& s, const void* state, double h, const void* blocks, void* x,
+                                     void* r, void* z, void* p, void* ap, double* cg, std::int64_t groups,
+                                     double* partial) {
+  const auto g = static_cast<unsigned>(groups);
+  k_cg_loop_matvec_dot<<<g, DR_REDUCE_WG, 0, s.stream>>>(dev_system(s), static_cast<const dr_real4*>(state),
+                                                         static_cast<dr_real>(h), static_cast<const dr_real4*>(p),
+                                                         static_cast<dr_real4*>(ap), cg, partial);
+  k_cg_loop_curvature<<<1, 1, 0, s.stream>>>(cg, partial, groups);
+  k_cg_loop_advance<<<g, DR_REDUCE_WG, 0, s.stream>>>(
+      s.n, static_cast<const dr_real4*>(blocks), cg, static_cast<dr_real4*>(x), static_cast<dr_real4*>(r),
+      static_cast<dr_real4*>(z), static_cast<const dr_real4*>(p), static_cast<const dr_real4*>(ap), partial);
+  k_cg_loop_residual<<<1, 1, 0, s.stream>>>(cg, partial, groups);
+  k_cg_loop_direction<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(s.n, cg, static_cast<const dr_real4*>(z),
+                                                                      static_cast<dr_real4*>(p));
+  return cudaGetLastError();
+}
+
 static cudaError_t implicit_update(const SystemArgs& s, void* state, const void* dv, double h) {
   k_implicit_update<<<blocks_for(s.n), kElementBlock, 0, s.stream>>>(dev_system(s), static_cast<dr_real4*>(state),
                                                         static_cast<const dr_real4*>(dv), static_cast<dr_real>(h));
@@ -724,6 +776,6 @@ static const Kernels& table() {
                             &cloth_grid_keys, &cloth_grid_cells, &cross_counts, &cross_pairs,
                             &cross_dem_add, &cross_impulse, &symplectic_euler, &implicit_diagonal,
                             &implicit_precondition_kept, &matvec_dot_partial, &cg_advance_partial,
-                            &motion_partial, &small_broad_phase};
+                            &motion_partial, &small_broad_phase, &cg_loop_iteration};
   return k;
 }

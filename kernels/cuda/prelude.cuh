@@ -52,6 +52,7 @@ typedef float4 dr_real4;
 typedef double dr_acc;
 #define DR_ACC_INF CUDART_INF
 #define dr_fabs_acc(x) fabs(x)
+#define dr_sqrt_acc(x) sqrt(x)
 #define dr_isfinite(x) isfinite(x)
 #define dr_isnan(x) isnan(x)
 #define dr_mulhi_u32(a, b) __umulhi((a), (b))

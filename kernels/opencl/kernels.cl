@@ -163,6 +163,42 @@ __kernel __attribute__((reqd_work_group_size(DR_REDUCE_WG, 1, 1))) void dr_cg_ad
                       get_local_id(0), buf, partial);
 }
 
+/* ---- the CG loop with its scalars on the device (dr_cg.h): every pass returns at once
+ * when the loop has stopped (uniformly: cg is the same for every work-item). */
+__kernel __attribute__((reqd_work_group_size(DR_REDUCE_WG, 1, 1))) void dr_cg_loop_matvec_dot(
+    long n, __global const dr_real4* state, dr_real h, dr_real drag, __global const dr_real4* p,
+    __global dr_real4* out, __global const long* link_offsets, __global const int* link_other,
+    __global const dr_real4* link_param, __global const dr_acc* cg, __global dr_acc* partial) {
+  __local dr_acc buf[DR_REDUCE_WG];
+  if (!dr_cg_running(cg)) return;
+  dr_matvec_dot_group(state, n, h, drag, p, out, link_offsets, link_other, link_param, get_group_id(0),
+                      get_num_groups(0), get_local_id(0), buf, partial);
+}
+
+__kernel void dr_cg_loop_curvature(__global dr_acc* cg, __global const dr_acc* partial, long groups) {
+  if (get_global_id(0) == 0) dr_cg_curvature(cg, partial, groups);
+}
+
+__kernel __attribute__((reqd_work_group_size(DR_REDUCE_WG, 1, 1))) void dr_cg_loop_advance(
+    long n, __global const dr_real4* blocks, __global const dr_acc* cg, __global dr_real4* x, __global dr_real4* r,
+    __global dr_real4* z, __global const dr_real4* p, __global const dr_real4* ap, __global dr_acc* partial) {
+  __local dr_acc buf[2 * DR_REDUCE_WG];
+  if (!dr_cg_running(cg)) return;
+  const dr_acc alpha = cg[DR_CG_ALPHA]; /* cast as implicit_cg_advance's host casts its alpha */
+  dr_cg_advance_group(blocks, n, (dr_real)alpha, (dr_real)(-alpha), x, r, z, p, ap, get_group_id(0),
+                      get_num_groups(0), get_local_id(0), buf, partial);
+}
+
+__kernel void dr_cg_loop_residual(__global dr_acc* cg, __global const dr_acc* partial, long groups) {
+  if (get_global_id(0) == 0) dr_cg_residual(cg, partial, groups);
+}
+
+__kernel void dr_cg_loop_direction(long n, __global const dr_acc* cg, __global const dr_real4* z,
+                                   __global dr_real4* p) {
+  const long i = get_global_id(0);
+  if (i < n && dr_cg_running(cg)) dr_cg_direction_entry(cg, z, p, i);
+}
+
 __kernel void dr_implicit_update(long n, __global dr_real4* state, __global const dr_real4* dv, dr_real h) {
   const long i = get_global_id(0);
   if (i >= n) return;

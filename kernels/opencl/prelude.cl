@@ -47,6 +47,7 @@ typedef float dr_acc;
 #define dr_fabs(x) fabs(x)
 #define dr_floor(x) floor(x)
 #define dr_fabs_acc(x) fabs(x)
+#define dr_sqrt_acc(x) sqrt(x)
 #define dr_isfinite(x) isfinite(x)
 #define dr_isnan(x) isnan(x)
 #define dr_mulhi_u32(a, b) mul_hi((uint)(a), (uint)(b))

@@ -3,6 +3,8 @@
 // tests/test_fused_ops.cpp checks by calling these against the overrides).
 #include "backends/backend.hpp"
 
+#include <cmath>
+
 namespace drape {
 
 void Backend::symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h) {
@@ -29,6 +31,47 @@ std::array<double, 2> Backend::implicit_cg_advance(const DeviceVector& state, do
   combine(r, r, {-alpha}, {&ap});
   implicit_precondition(state, h, r, z);
   return {dot(r, r), dot(r, z)};
+}
+
+void Backend::cg_start(const CgLoop& loop) {
+  cg_loop_ = loop;
+  cg_host_ = CgOutcome{};
+  cg_host_.r_norm = loop.b_norm;
+  if (loop.max_iterations <= 0) cg_host_.stop = CgStop::MaxIterations;
+}
+
+void Backend::cg_iterate(const DeviceVector& state, double h, DeviceVector& x, DeviceVector& r, DeviceVector& z,
+                         DeviceVector& p, DeviceVector& ap, std::int64_t count) {
+  for (std::int64_t k = 0; k < count && cg_host_.stop == CgStop::Running; ++k) {
+    const double pap = implicit_matvec_dot(state, h, p, ap);
+    if (!std::isfinite(pap)) {
+      cg_host_.stop = CgStop::NonFiniteCurvature;
+      return;
+    }
+    if (!(pap > 0.0)) {
+      cg_host_.stop = CgStop::NonPositiveCurvature;
+      return;
+    }
+    const double alpha = cg_loop_.rz / pap;
+    const std::array<double, 2> sums = implicit_cg_advance(state, h, alpha, x, r, z, p, ap);
+    cg_host_.r_norm = std::sqrt(sums[0]);
+    ++cg_host_.iterations;
+    if (!std::isfinite(cg_host_.r_norm)) {
+      cg_host_.stop = CgStop::NonFiniteResidual;
+      return;
+    }
+    if (cg_host_.r_norm <= cg_loop_.tolerance * cg_loop_.b_norm) {
+      cg_host_.stop = CgStop::Converged;
+      return;
+    }
+    const double beta = sums[1] / cg_loop_.rz;
+    cg_loop_.rz = sums[1];
+    if (cg_host_.iterations >= cg_loop_.max_iterations) {
+      cg_host_.stop = CgStop::MaxIterations;
+      return;
+    }
+    combine(p, z, {beta}, {&p});
+  }
 }
 
 }  // namespace drape

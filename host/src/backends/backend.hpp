@@ -193,6 +193,28 @@ struct InstabilityReport {
   bool non_finite = false;  // else: too far from the initial bounding box
 };
 
+// Conjugate gradients' loop (Backend::cg_start / cg_iterate / cg_outcome): its scalars at
+// the start, and where it stands. CgStop's values are the kernels' DR_CG_* (dr_cg.h).
+struct CgLoop {
+  double rz = 0.0;      // r · z at the start (r = b, z = P⁻¹ r, p = z)
+  double b_norm = 0.0;  // |b| > 0
+  double tolerance = 0.0;
+  std::int64_t max_iterations = 0;
+};
+enum class CgStop {
+  Running = 0,
+  Converged = 1,             // |r| ≤ tolerance · |b|
+  MaxIterations = 2,
+  NonPositiveCurvature = 3,  // p · Ap ≤ 0 (finite): A is not positive definite here
+  NonFiniteCurvature = 4,
+  NonFiniteResidual = 5,
+};
+struct CgOutcome {
+  std::int64_t iterations = 0;
+  double r_norm = 0.0;  // |r| after the last iteration (|b| before the first)
+  CgStop stop = CgStop::Running;
+};
+
 class Backend {
  public:
   virtual ~Backend() = default;
@@ -327,6 +349,24 @@ class Backend {
                                                     DeviceVector& x, DeviceVector& r, DeviceVector& z,
                                                     const DeviceVector& p, const DeviceVector& ap);
 
+  // Conjugate gradients' loop for implicit Euler (integrators/conjugate_gradient.cpp), after
+  // its start (x = 0, r = b, z = P⁻¹ r, p = z): cg_start sets the loop's scalars;
+  // cg_iterate queues `count` iterations, each
+  //   pap = implicit_matvec_dot(p → ap); stop NonFiniteCurvature if pap is not finite,
+  //   NonPositiveCurvature if pap ≤ 0; α = rz / pap; {rr, rz'} = implicit_cg_advance(α);
+  //   |r| = √rr, one more iteration; stop NonFiniteResidual if |r| is not finite,
+  //   Converged if |r| ≤ tolerance · |b|; β = rz' / rz, rz = rz'; stop MaxIterations
+  //   once max_iterations are done; else p = z + β p (combine),
+  // where an iteration after a stop does nothing; cg_outcome says where the loop stands
+  // (it waits for the device). The defaults run the iterations at once, with the scalars
+  // on the host (a read-back per reduction); a device backend keeps them on the device,
+  // so that the host waits only in cg_outcome — the same arithmetic in the same order,
+  // so the same bits (tests/test_fused_ops.cpp).
+  virtual void cg_start(const CgLoop& loop);
+  virtual void cg_iterate(const DeviceVector& state, double h, DeviceVector& x, DeviceVector& r, DeviceVector& z,
+                          DeviceVector& p, DeviceVector& ap, std::int64_t count);
+  virtual CgOutcome cg_outcome() { return cg_host_; }
+
   // ---- particle ids (per slot, on the device) ---------------------------------------
   // ids[s] = id of slot s, or −1 (unused or dead). Size capacity. The pipeline reads it
   // only after slots were reordered (contacts on); without contacts it mirrors ids itself.
@@ -438,6 +478,8 @@ class Backend {
 
  private:
   InstabilityReport queued_report_;  // the default queue/take_unstable_check
+  CgLoop cg_loop_;                   // the default CG loop: its scalars (rz as it evolves)
+  CgOutcome cg_host_;
 };
 
 }  // namespace drape

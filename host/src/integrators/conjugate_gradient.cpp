@@ -1,5 +1,6 @@
 #include "integrators/conjugate_gradient.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -31,32 +32,34 @@ ConjugateGradientResult solve_implicit_euler_system(Backend& backend, const Devi
   backend.implicit_precondition(state, h, r, z);
   backend.copy(p, z);
   double rz = backend.dot(r, z);
-  double r_norm = b_norm;
-  // Each iteration is two fused backend passes (the product with its curvature, then the
-  // update with the preconditioner and both norms) and a combine: Backend's defaults
-  // compose them from the single ops, with the same bits.
-  for (std::int64_t it = 0; it < max_iterations; ++it) {
-    const double pap = backend.implicit_matvec_dot(state, h, p, ap);
-    if (!(pap > 0.0) || !std::isfinite(pap)) {
-      // A is SPD by construction; a non-positive curvature means non-finite input.
-      result.iterations = it;
-      result.relative_residual = r_norm / b_norm;
-      if (!std::isfinite(pap)) throw UnstableError("implicit Euler: conjugate gradients met a non-finite value");
-      return result;
-    }
-    const double alpha = rz / pap;
-    const std::array<double, 2> sums = backend.implicit_cg_advance(state, h, alpha, x, r, z, p, ap);
-    r_norm = std::sqrt(sums[0]);
-    result.iterations = it + 1;
-    if (!std::isfinite(r_norm)) throw UnstableError("implicit Euler: conjugate gradients diverged (non-finite residual)");
-    if (r_norm <= tolerance * b_norm) break;
-    const double rz_next = sums[1];
-    const double beta = rz_next / rz;
-    rz = rz_next;
-    backend.combine(p, z, {beta}, {&p});
+  // The iterations run in Backend's CG loop: two fused passes (the product with its
+  // curvature, then the update with the preconditioner and both norms) and the direction
+  // update each, with the scalars on the device where the backend keeps them there. The
+  // host looks at the loop every kIterationsPerWait iterations: a backend that queues them
+  // waits once per batch, not twice per iteration, at the price of at most
+  // kIterationsPerWait − 1 queued iterations that find the loop stopped and do nothing.
+  constexpr std::int64_t kIterationsPerWait = 8;
+  backend.cg_start(CgLoop{rz, b_norm, tolerance, max_iterations});
+  CgOutcome out = backend.cg_outcome();
+  for (std::int64_t queued = 0; out.stop == CgStop::Running && queued < max_iterations;) {
+    const std::int64_t batch = std::min(kIterationsPerWait, max_iterations - queued);
+    backend.cg_iterate(state, h, x, r, z, p, ap, batch);
+    queued += batch;
+    out = backend.cg_outcome();
   }
-  result.relative_residual = r_norm / b_norm;
-  result.converged = result.relative_residual <= tolerance;
+  result.iterations = out.iterations;
+  result.relative_residual = out.r_norm / b_norm;
+  switch (out.stop) {
+    case CgStop::NonFiniteCurvature:
+      throw UnstableError("implicit Euler: conjugate gradients met a non-finite value");
+    case CgStop::NonFiniteResidual:
+      throw UnstableError("implicit Euler: conjugate gradients diverged (non-finite residual)");
+    case CgStop::NonPositiveCurvature:  // A is SPD by construction: a breakdown, not convergence
+      result.converged = false;
+      break;
+    default:
+      result.converged = result.relative_residual <= tolerance;
+  }
   return result;
 }
 

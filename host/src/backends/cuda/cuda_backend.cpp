@@ -564,6 +564,47 @@ class CudaBackend final : public Backend {
     return devpack::fold_two_sums(read_partials<double>(2 * groups), groups);
   }
 
+  // The CG loop with its scalars on the device (dr_cg.h): five launches an iteration and
+  // no host wait until cg_outcome.
+  void cg_start(const CgLoop& loop) override {
+    double scalars[devpack::kCgScalars] = {};
+    scalars[devpack::kCgRz] = loop.rz;
+    scalars[devpack::kCgBNorm] = loop.b_norm;
+    scalars[devpack::kCgTolerance] = loop.tolerance;
+    scalars[devpack::kCgMaxIterations] = static_cast<double>(loop.max_iterations);
+    scalars[devpack::kCgRNorm] = loop.b_norm;
+    if (loop.max_iterations <= 0) scalars[devpack::kCgStop] = static_cast<double>(CgStop::MaxIterations);
+    if (!cg_scalars_.ptr) cg_scalars_ = DeviceBuffer(nullptr, sizeof scalars, "CG scalars");
+    check(cudaMemcpy(cg_scalars_.ptr, scalars, sizeof scalars, cudaMemcpyHostToDevice), "cudaMemcpy (CG scalars)");
+    cg_outcome_ = devpack::cg_outcome_of(scalars);
+    cg_queued_ = false;
+  }
+  void cg_iterate(const DeviceVector& state, double h, DeviceVector& x, DeviceVector& r, DeviceVector& z,
+                  DeviceVector& p, DeviceVector& ap, std::int64_t count) override {
+    const CudaVector& s = state_of(state);
+    CudaVector &xv = cu_vec(x), &rv = cu_vec(r), &zv = cu_vec(z), &pv = cu_vec(p), &qv = cu_vec(ap);
+    for (const CudaVector* v : {&xv, &rv, &pv}) velocity_sized(*v);  // size checks
+    ensure_size(zv, sys_.n);
+    ensure_size(qv, sys_.n);
+    if (sys_.n == 0 || count <= 0 || cg_outcome_.stop != CgStop::Running) return;
+    const void* blocks = kept_diagonal(s, h);
+    const std::int64_t groups = devpack::reduce_groups(sys_.n, devpack::kReduceWg);
+    for (std::int64_t k = 0; k < count; ++k)
+      check(k_.cg_loop_iteration(sys_, s.buf.ptr, h, blocks, xv.buf.ptr, rv.buf.ptr, zv.buf.ptr, pv.buf.ptr,
+                                 qv.buf.ptr, static_cast<double*>(cg_scalars_.ptr), groups, partials()),
+            "CG iteration kernels");
+    cg_queued_ = true;
+  }
+  CgOutcome cg_outcome() override {
+    if (cg_queued_) {
+      double scalars[devpack::kCgScalars];
+      check(cudaMemcpy(scalars, cg_scalars_.ptr, sizeof scalars, cudaMemcpyDeviceToHost), "cudaMemcpy (CG scalars)");
+      cg_outcome_ = devpack::cg_outcome_of(scalars);
+      cg_queued_ = false;
+    }
+    return cg_outcome_;
+  }
+
   // The preconditioner's diagonal blocks of (state, h) (dr_implicit_diagonal_slot), built
   // when a solve first asks and kept while the state's stamp and h are unchanged: every
   // CG iteration's preconditioning then reads 3 entries a slot instead of every spring.
@@ -941,6 +982,10 @@ class CudaBackend final : public Backend {
   DeviceBuffer diagonal_;
   std::uint64_t diagonal_stamp_ = 0;
   double diagonal_h_ = 0.0;
+  // The CG loop's scalars on the device (devpack::kCg*), and the host's last look at them.
+  DeviceBuffer cg_scalars_;
+  CgOutcome cg_outcome_;
+  bool cg_queued_ = false;  // iterations queued since the last look
 };
 
 }  // namespace

@@ -263,6 +263,11 @@ enum Kernel {
   kMatvecDotPartial,
   kCgAdvancePartial,
   kMotionPartial,
+  kCgLoopMatvecDot,
+  kCgLoopCurvature,
+  kCgLoopAdvance,
+  kCgLoopResidual,
+  kCgLoopDirection,
   kKernelCount
 };
 const char* const kKernelNames[kKernelCount] = {
@@ -274,7 +279,8 @@ const char* const kKernelNames[kKernelCount] = {
     "dr_rs_histogram", "dr_rs_scan", "dr_rs_scatter", "dr_self_keys", "dr_self_counts", "dr_self_sweep",
     "dr_cross_counts", "dr_cross_pairs", "dr_cross_dem_add", "dr_cross_impulse",
     "dr_symplectic_euler", "dr_implicit_diagonal", "dr_implicit_precondition_apply", "dr_matvec_dot_partial",
-    "dr_cg_advance_partial", "dr_motion_partial"};
+    "dr_cg_advance_partial", "dr_motion_partial", "dr_cg_loop_matvec_dot", "dr_cg_loop_curvature",
+    "dr_cg_loop_advance", "dr_cg_loop_residual", "dr_cg_loop_direction"};
 
 // The radix sort's launch shape (kernels/opencl/radix_sort.cl).
 constexpr int kRsWg = 128;                  // DR_RS_WG
@@ -660,6 +666,57 @@ class OpenClBackend final : public Backend {
     return devpack::fold_two_sums(read_partials_acc(2 * groups), groups);
   }
 
+  // The CG loop with its scalars on the device (dr_cg.h): five launches an iteration and
+  // no host wait until cg_outcome. A device without fp64 reduces in float, where the host
+  // sums in double: it keeps Backend's host loop, so every device gives the same bits.
+  void cg_start(const CgLoop& loop) override {
+    if (!acc_dbl_) return Backend::cg_start(loop);
+    double scalars[devpack::kCgScalars] = {};
+    scalars[devpack::kCgRz] = loop.rz;
+    scalars[devpack::kCgBNorm] = loop.b_norm;
+    scalars[devpack::kCgTolerance] = loop.tolerance;
+    scalars[devpack::kCgMaxIterations] = static_cast<double>(loop.max_iterations);
+    scalars[devpack::kCgRNorm] = loop.b_norm;
+    if (loop.max_iterations <= 0) scalars[devpack::kCgStop] = static_cast<double>(CgStop::MaxIterations);
+    if (!cg_scalars_) cg_scalars_ = make_buffer(nullptr, sizeof scalars, "CG scalars");
+    check(clEnqueueWriteBuffer(queue_, cg_scalars_, CL_TRUE, 0, sizeof scalars, scalars, 0, nullptr, nullptr),
+          "clEnqueueWriteBuffer (CG scalars)");
+    cg_outcome_ = devpack::cg_outcome_of(scalars);
+    cg_queued_ = false;
+  }
+  void cg_iterate(const DeviceVector& state, double h, DeviceVector& x, DeviceVector& r, DeviceVector& z,
+                  DeviceVector& p, DeviceVector& ap, std::int64_t count) override {
+    if (!acc_dbl_) return Backend::cg_iterate(state, h, x, r, z, p, ap, count);
+    const OpenClVector& s = state_of(state);
+    OpenClVector &xv = cl_vec(x), &rv = cl_vec(r), &zv = cl_vec(z), &pv = cl_vec(p), &qv = cl_vec(ap);
+    for (const OpenClVector* v : {&xv, &rv, &pv}) velocity_sized(*v);  // size checks
+    ensure_size(zv, n_);
+    ensure_size(qv, n_);
+    if (n_ == 0 || count <= 0 || cg_outcome_.stop != CgStop::Running) return;
+    const cl_mem blocks = kept_diagonal(s, h);
+    const std::int64_t groups = devpack::reduce_groups(n_, reduce_wg_);
+    for (std::int64_t k = 0; k < count; ++k) {
+      launch_groups(kCgLoopMatvecDot, groups, n_, s.mem, RealArg{h}, RealArg{drag_}, pv.mem, qv.mem, offsets_, other_,
+                    params_, cg_scalars_, partial_);
+      launch(kCgLoopCurvature, 1, cg_scalars_, partial_, groups);
+      launch_groups(kCgLoopAdvance, groups, n_, blocks, cg_scalars_, xv.mem, rv.mem, zv.mem, pv.mem, qv.mem, partial_);
+      launch(kCgLoopResidual, 1, cg_scalars_, partial_, groups);
+      launch(kCgLoopDirection, n_, n_, cg_scalars_, zv.mem, pv.mem);
+    }
+    cg_queued_ = true;
+  }
+  CgOutcome cg_outcome() override {
+    if (!acc_dbl_) return Backend::cg_outcome();
+    if (cg_queued_) {
+      double scalars[devpack::kCgScalars];
+      check(clEnqueueReadBuffer(queue_, cg_scalars_, CL_TRUE, 0, sizeof scalars, scalars, 0, nullptr, nullptr),
+            "clEnqueueReadBuffer (CG scalars)");
+      cg_outcome_ = devpack::cg_outcome_of(scalars);
+      cg_queued_ = false;
+    }
+    return cg_outcome_;
+  }
+
   // The preconditioner's diagonal blocks of (state, h) (dr_implicit_diagonal_slot), built
   // when a solve first asks and kept while the state's stamp and h are unchanged: every
   // CG iteration's preconditioning then reads 3 entries a slot instead of every spring.
@@ -987,7 +1044,7 @@ class OpenClBackend final : public Backend {
                       &sc_excl_offsets_, &sc_excl_, &sc_old_, &sc_keys_[0], &sc_keys_[1], &sc_index_[0],
                       &sc_index_[1], &sc_cells_, &sc_start_, &sc_end_, &sc_counts_, &sc_approach_, &sc_hist_,
                       &ckeys_[0], &ckeys_[1], &cindex_[0], &cindex_[1], &ccells_, &cstart_, &cend_, &ccount_,
-                      &capproach_, &diagonal_})
+                      &capproach_, &diagonal_, &cg_scalars_})
       if (*m) clReleaseMemObject(*m), *m = nullptr;
   }
 
@@ -1277,6 +1334,10 @@ class OpenClBackend final : public Backend {
   cl_mem diagonal_ = nullptr;
   std::uint64_t diagonal_stamp_ = 0;
   double diagonal_h_ = 0.0;
+  // The CG loop's scalars on the device (devpack::kCg*), and the host's last look at them.
+  cl_mem cg_scalars_ = nullptr;
+  CgOutcome cg_outcome_;
+  bool cg_queued_ = false;  // iterations queued since the last look
 };
 
 }  // namespace
