@@ -9,6 +9,10 @@
 //   cloth/cg_iteration/...   one CG iteration's device work, as conjugate_gradient.cpp
 //                            runs it: implicit_matvec_dot, implicit_cg_advance (x, r, the
 //                            kept preconditioner, r·r, r·z) and the combine for p
+//   cloth/cg_loop/...        8 iterations of Backend's CG loop (cg_iterate + cg_outcome), as
+//                            conjugate_gradient.cpp runs a solve: on cuda and opencl the
+//                            scalars stay on the device and the host waits once per 8;
+//                            counter seconds_per_cg_iteration (tolerance 0: it never stops)
 //   cloth/substep_composed/..., cloth/cg_iteration_composed/...  (opencl, cuda) the same
 //                            through Backend's composed defaults (derivative, copy,
 //                            kick_drift; matvec, 3 dots, 3 combines, precondition): the
@@ -24,7 +28,9 @@
 #include <benchmark/benchmark.h>
 
 #include <array>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
@@ -159,6 +165,42 @@ void whole_step(benchmark::State& st, BackendKind kind, Precision p, std::int64_
   st.SetLabel(sim->device());
 }
 
+void cg_loop(benchmark::State& st, BackendKind kind, Precision p, std::int64_t side) {
+  constexpr std::int64_t kBatch = 8;  // conjugate_gradient.cpp's kIterationsPerWait
+  DeviceCloth d;
+  if (!make_device_cloth(st, kind, p, side, d)) return;
+  const double h = 1.0 / 240;
+  Backend& b = *d.backend;
+  DeviceVector &rhs = *d.a, &x = *d.b, &r = *d.c, &z = *d.d, &pv = *d.e;
+  const auto ap = b.allocate(d.layout.capacity);
+  auto restart = [&] {  // a solve's start: x = 0, r = b, z = P⁻¹ r, p = z
+    b.implicit_rhs(*d.state, h, rhs);
+    b.combine(x, rhs, {-1.0}, {&rhs});
+    b.copy(r, rhs);
+    b.implicit_precondition(*d.state, h, r, z);
+    b.copy(pv, z);
+    b.cg_start(CgLoop{b.dot(r, z), std::sqrt(b.dot(rhs, rhs)), 0.0, std::numeric_limits<std::int64_t>::max()});
+  };
+  restart();
+  b.cg_iterate(*d.state, h, x, r, z, pv, *ap, kBatch);  // warm-up: kernels built, blocks kept
+  b.cg_outcome();
+  std::int64_t restarts = 0;
+  for (auto _ : st) {
+    b.cg_iterate(*d.state, h, x, r, z, pv, *ap, kBatch);
+    if (b.cg_outcome().stop != CgStop::Running) {  // a breakdown in rounding: start again, untimed
+      st.PauseTiming();
+      restart();
+      ++restarts;
+      st.ResumeTiming();
+    }
+  }
+  st.SetItemsProcessed(st.iterations() * kBatch * side * side);
+  st.counters["seconds_per_cg_iteration"] = benchmark::Counter(
+      static_cast<double>(kBatch * st.iterations()), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  st.counters["restarts"] = static_cast<double>(restarts);
+  st.SetLabel(b.device());
+}
+
 struct Registration {
   Registration() {
     std::vector<std::pair<std::string, BackendKind>> backends = {{"cpu", BackendKind::Cpu}};
@@ -183,6 +225,8 @@ struct Registration {
                                          composed)
                 ->Unit(benchmark::kMicrosecond)->UseRealTime();
           }
+          benchmark::RegisterBenchmark(("cloth/cg_loop" + tail).c_str(), cg_loop, kind, p, side)
+              ->Unit(benchmark::kMicrosecond)->UseRealTime();
           benchmark::RegisterBenchmark(("cloth/explicit_step" + tail).c_str(), whole_step, kind, p, side,
                                        Integrator::SymplecticEuler)
               ->Unit(benchmark::kMicrosecond)->UseRealTime();
