@@ -69,8 +69,8 @@ def main(argv):
             print(f"| {k} | {fmt(t)} | {listed} | {t - device:.3g} µs |")
     cloth = sorted({k for k in new if k.startswith("cloth/")})
     if cloth:
-        ops = ["gather", "substep", "substep_composed", "cg_iteration", "cg_iteration_composed", "explicit_step",
-               "implicit_step"]
+        ops = ["gather", "substep", "substep_composed", "cg_iteration", "cg_iteration_composed", "cg_loop",
+               "explicit_step", "implicit_step"]
         sizes = sorted({int(k.split("/")[-1]) for k in cloth})
         for prec in ["float32", "float64"]:
             if not any(f"/cuda/{prec}/" in k for k in cloth):
@@ -87,6 +87,9 @@ def main(argv):
                         extra = f" ({new[key][1]['cg_iterations_per_step']:.0f} CG it.)"
                     if key in new and base and key in base:
                         extra += f" (was {fmt(base[key][0])}, ×{base[key][0] / new[key][0]:.2g})"
+                    if key in new and "seconds_per_cg_iteration" in new[key][1]:  # a row is 8 iterations
+                        row.append(fmt(1e6 * new[key][1]["seconds_per_cg_iteration"]) + " an iteration" + extra)
+                        continue
                     row.append(fmt(new[key][0]) + extra if key in new else "–")
                 print(f"| {op} | " + " | ".join(row) + " |")
     for k, (t, b) in sorted(new.items()):
