@@ -29,6 +29,16 @@ inline constexpr int kMaxCombineTerms = 8;     // DR_MAX_COMBINE_TERMS (dr_parti
 // DR_CG_SCALARS doubles, = DR_CG_* of dr_cg.h; the stop codes are CgStop's values.
 inline constexpr int kCgRz = 0, kCgBNorm = 1, kCgTolerance = 2, kCgMaxIterations = 3, kCgIterations = 4,
                      kCgStop = 5, kCgRNorm = 7, kCgScalars = 10;
+inline std::array<double, kCgScalars> cg_scalars_of(const CgLoop& loop) {  // at cg_start
+  std::array<double, kCgScalars> s{};
+  s[kCgRz] = loop.rz;
+  s[kCgBNorm] = loop.b_norm;
+  s[kCgTolerance] = loop.tolerance;
+  s[kCgMaxIterations] = static_cast<double>(loop.max_iterations);
+  s[kCgRNorm] = loop.b_norm;
+  if (loop.max_iterations <= 0) s[kCgStop] = static_cast<double>(CgStop::MaxIterations);
+  return s;
+}
 inline CgOutcome cg_outcome_of(const double* scalars) {
   CgOutcome out;
   out.iterations = static_cast<std::int64_t>(scalars[kCgIterations]);

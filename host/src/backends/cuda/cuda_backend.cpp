@@ -567,16 +567,12 @@ class CudaBackend final : public Backend {
   // The CG loop with its scalars on the device (dr_cg.h): five launches an iteration and
   // no host wait until cg_outcome.
   void cg_start(const CgLoop& loop) override {
-    double scalars[devpack::kCgScalars] = {};
-    scalars[devpack::kCgRz] = loop.rz;
-    scalars[devpack::kCgBNorm] = loop.b_norm;
-    scalars[devpack::kCgTolerance] = loop.tolerance;
-    scalars[devpack::kCgMaxIterations] = static_cast<double>(loop.max_iterations);
-    scalars[devpack::kCgRNorm] = loop.b_norm;
-    if (loop.max_iterations <= 0) scalars[devpack::kCgStop] = static_cast<double>(CgStop::MaxIterations);
-    if (!cg_scalars_.ptr) cg_scalars_ = DeviceBuffer(nullptr, sizeof scalars, "CG scalars");
-    check(cudaMemcpy(cg_scalars_.ptr, scalars, sizeof scalars, cudaMemcpyHostToDevice), "cudaMemcpy (CG scalars)");
-    cg_outcome_ = devpack::cg_outcome_of(scalars);
+    const std::array<double, devpack::kCgScalars> scalars = devpack::cg_scalars_of(loop);
+    constexpr std::size_t kCgBytes = devpack::kCgScalars * sizeof(double);
+    if (!cg_scalars_.ptr) cg_scalars_ = DeviceBuffer(nullptr, kCgBytes, "CG scalars");
+    check(cudaMemcpy(cg_scalars_.ptr, scalars.data(), kCgBytes, cudaMemcpyHostToDevice),
+          "cudaMemcpy (CG scalars)");
+    cg_outcome_ = devpack::cg_outcome_of(scalars.data());
     cg_queued_ = false;
   }
   void cg_iterate(const DeviceVector& state, double h, DeviceVector& x, DeviceVector& r, DeviceVector& z,

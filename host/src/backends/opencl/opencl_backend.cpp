@@ -671,17 +671,12 @@ class OpenClBackend final : public Backend {
   // sums in double: it keeps Backend's host loop, so every device gives the same bits.
   void cg_start(const CgLoop& loop) override {
     if (!acc_dbl_) return Backend::cg_start(loop);
-    double scalars[devpack::kCgScalars] = {};
-    scalars[devpack::kCgRz] = loop.rz;
-    scalars[devpack::kCgBNorm] = loop.b_norm;
-    scalars[devpack::kCgTolerance] = loop.tolerance;
-    scalars[devpack::kCgMaxIterations] = static_cast<double>(loop.max_iterations);
-    scalars[devpack::kCgRNorm] = loop.b_norm;
-    if (loop.max_iterations <= 0) scalars[devpack::kCgStop] = static_cast<double>(CgStop::MaxIterations);
-    if (!cg_scalars_) cg_scalars_ = make_buffer(nullptr, sizeof scalars, "CG scalars");
-    check(clEnqueueWriteBuffer(queue_, cg_scalars_, CL_TRUE, 0, sizeof scalars, scalars, 0, nullptr, nullptr),
+    const std::array<double, devpack::kCgScalars> scalars = devpack::cg_scalars_of(loop);
+    constexpr std::size_t kCgBytes = devpack::kCgScalars * sizeof(double);
+    if (!cg_scalars_) cg_scalars_ = make_buffer(nullptr, kCgBytes, "CG scalars");
+    check(clEnqueueWriteBuffer(queue_, cg_scalars_, CL_TRUE, 0, kCgBytes, scalars.data(), 0, nullptr, nullptr),
           "clEnqueueWriteBuffer (CG scalars)");
-    cg_outcome_ = devpack::cg_outcome_of(scalars);
+    cg_outcome_ = devpack::cg_outcome_of(scalars.data());
     cg_queued_ = false;
   }
   void cg_iterate(const DeviceVector& state, double h, DeviceVector& x, DeviceVector& r, DeviceVector& z,
