@@ -317,22 +317,25 @@ TEST_P(FusedOps, ConjugateGradientPassesEqualTheComposedOps) {
 // batches of odd sizes. The converged x solves the system (|b − A x| against |b|).
 TEST_P(FusedOps, ConjugateGradientLoopEqualsTheHostLoop) {
   if (composes_cg()) GTEST_SKIP() << "the cpu backend runs Backend's host CG loop";
-  System sys = build(GetParam(), windy_cloth_scene());
-  Backend& b = *sys.backend;
-  const std::int64_t n = sys.layout.capacity;
-  auto state = b.allocate(2 * n);
-  b.upload(*state, disturbed_state(sys.layout, 5));
+  // Two backend objects built alike: the loop's override on one, Backend's default on the
+  // other (on one object, a backend that keeps the default — OpenCL without fp64 — would
+  // share the default's state between the two runs).
+  System dev_sys = build(GetParam(), windy_cloth_scene()), host_sys = build(GetParam(), windy_cloth_scene());
+  const std::int64_t n = dev_sys.layout.capacity;
+  const std::vector<Real4> start_state = disturbed_state(dev_sys.layout, 5);
   const double h = 1.0 / 240;
   struct Cg {
-    std::unique_ptr<DeviceVector> rhs, x, r, z, p, ap;
+    std::unique_ptr<DeviceVector> state, rhs, x, r, z, p, ap;
     CgLoop loop;
   };
-  auto start = [&](double tolerance, std::int64_t max_iterations) {
-    Cg c{b.allocate(n), b.allocate(n), b.allocate(n), b.allocate(n), b.allocate(n), b.allocate(n), {}};
-    b.implicit_rhs(*state, h, *c.rhs);
+  auto start = [&](Backend& b, double tolerance, std::int64_t max_iterations) {
+    Cg c{b.allocate(2 * n), b.allocate(n), b.allocate(n), b.allocate(n), b.allocate(n), b.allocate(n),
+         b.allocate(n), {}};
+    b.upload(*c.state, start_state);
+    b.implicit_rhs(*c.state, h, *c.rhs);
     b.combine(*c.x, *c.rhs, {-1.0}, {c.rhs.get()});  // x = 0
     b.copy(*c.r, *c.rhs);
-    b.implicit_precondition(*state, h, *c.r, *c.z);
+    b.implicit_precondition(*c.state, h, *c.r, *c.z);
     b.copy(*c.p, *c.z);
     c.loop = CgLoop{b.dot(*c.r, *c.z), std::sqrt(b.dot(*c.rhs, *c.rhs)), tolerance, max_iterations};
     return c;
@@ -346,18 +349,20 @@ TEST_P(FusedOps, ConjugateGradientLoopEqualsTheHostLoop) {
   const Case cases[] = {{"converges", 1e-4, 1000, 8, CgStop::Converged},
                         {"max_iterations", 1e-30, 13, 5, CgStop::MaxIterations},
                         {"batches of 3", 1e-4, 1000, 3, CgStop::Converged}};
+  Backend &db = *dev_sys.backend, &hb = *host_sys.backend;
   for (const Case& k : cases) {
     SCOPED_TRACE(k.what);
-    Cg dev = start(k.tolerance, k.max_iterations), host = start(k.tolerance, k.max_iterations);
+    Cg dev = start(db, k.tolerance, k.max_iterations), host = start(hb, k.tolerance, k.max_iterations);
     ASSERT_GT(dev.loop.b_norm, 0.0);
-    b.cg_start(dev.loop);
-    b.Backend::cg_start(host.loop);
-    CgOutcome d = b.cg_outcome(), o = b.Backend::cg_outcome();
+    ASSERT_EQ(dev.loop.rz, host.loop.rz);
+    db.cg_start(dev.loop);
+    hb.Backend::cg_start(host.loop);
+    CgOutcome d = db.cg_outcome(), o = hb.Backend::cg_outcome();
     for (std::int64_t queued = 0; d.stop == CgStop::Running && queued < k.max_iterations; queued += k.batch) {
-      b.cg_iterate(*state, h, *dev.x, *dev.r, *dev.z, *dev.p, *dev.ap, k.batch);
-      b.Backend::cg_iterate(*state, h, *host.x, *host.r, *host.z, *host.p, *host.ap, k.batch);
-      d = b.cg_outcome();
-      o = b.Backend::cg_outcome();
+      db.cg_iterate(*dev.state, h, *dev.x, *dev.r, *dev.z, *dev.p, *dev.ap, k.batch);
+      hb.Backend::cg_iterate(*host.state, h, *host.x, *host.r, *host.z, *host.p, *host.ap, k.batch);
+      d = db.cg_outcome();
+      o = hb.Backend::cg_outcome();
       ASSERT_EQ(d.stop, o.stop);
       ASSERT_EQ(d.iterations, o.iterations);
       ASSERT_EQ(d.r_norm, o.r_norm);
@@ -369,12 +374,12 @@ TEST_P(FusedOps, ConjugateGradientLoopEqualsTheHostLoop) {
     EXPECT_GT(d.iterations, 3);
     for (const auto& [what, a, c] : {std::tuple{"x", dev.x.get(), host.x.get()}, {"r", dev.r.get(), host.r.get()},
                                      {"z", dev.z.get(), host.z.get()}, {"p", dev.p.get(), host.p.get()}})
-      expect_bitwise(read(b, *a), read(b, *c), what);
+      expect_bitwise(read(db, *a), read(hb, *c), what);
     if (k.stop == CgStop::Converged) {
       EXPECT_LE(d.r_norm, k.tolerance * dev.loop.b_norm);
-      b.implicit_matvec(*state, h, *dev.x, *dev.ap);
-      b.combine(*dev.ap, *dev.rhs, {-1.0}, {dev.ap.get()});  // b − A x
-      EXPECT_LE(std::sqrt(b.dot(*dev.ap, *dev.ap)), 3.0 * k.tolerance * dev.loop.b_norm) << "the true residual";
+      db.implicit_matvec(*dev.state, h, *dev.x, *dev.ap);
+      db.combine(*dev.ap, *dev.rhs, {-1.0}, {dev.ap.get()});  // b − A x
+      EXPECT_LE(std::sqrt(db.dot(*dev.ap, *dev.ap)), 3.0 * k.tolerance * dev.loop.b_norm) << "the true residual";
     }
   }
 }
