@@ -28,7 +28,6 @@
 #include <benchmark/benchmark.h>
 
 #include <array>
-#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -39,6 +38,7 @@
 #include "backends/registry.hpp"
 #include "drape/config.hpp"
 #include "drape/simulation.hpp"
+#include "integrators/conjugate_gradient.hpp"
 #include "pipeline/cloth_builder.hpp"
 #include "pipeline/system_builder.hpp"
 #include "bench/bench_scenes.hpp"
@@ -166,20 +166,16 @@ void whole_step(benchmark::State& st, BackendKind kind, Precision p, std::int64_
 }
 
 void cg_loop(benchmark::State& st, BackendKind kind, Precision p, std::int64_t side) {
-  constexpr std::int64_t kBatch = 8;  // conjugate_gradient.cpp's kIterationsPerWait
+  constexpr std::int64_t kBatch = kConjugateGradientIterationsPerWait;
   DeviceCloth d;
   if (!make_device_cloth(st, kind, p, side, d)) return;
   const double h = 1.0 / 240;
   Backend& b = *d.backend;
-  DeviceVector &rhs = *d.a, &x = *d.b, &r = *d.c, &z = *d.d, &pv = *d.e;
+  DeviceVector &x = *d.b, &r = *d.c, &z = *d.d, &pv = *d.e;
   const auto ap = b.allocate(d.layout.capacity);
-  auto restart = [&] {  // a solve's start: x = 0, r = b, z = P⁻¹ r, p = z
-    b.implicit_rhs(*d.state, h, rhs);
-    b.combine(x, rhs, {-1.0}, {&rhs});
-    b.copy(r, rhs);
-    b.implicit_precondition(*d.state, h, r, z);
-    b.copy(pv, z);
-    b.cg_start(CgLoop{b.dot(r, z), std::sqrt(b.dot(rhs, rhs)), 0.0, std::numeric_limits<std::int64_t>::max()});
+  const ConjugateGradientWorkspace ws{&x, d.a.get(), &r, &z, &pv, ap.get()};
+  auto restart = [&] {  // a solve's start, with tolerance 0: the loop never converges
+    b.cg_start(start_conjugate_gradient(b, *d.state, h, 0.0, std::numeric_limits<std::int64_t>::max(), ws));
   };
   restart();
   b.cg_iterate(*d.state, h, x, r, z, pv, *ap, kBatch);  // warm-up: kernels built, blocks kept

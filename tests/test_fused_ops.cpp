@@ -21,6 +21,7 @@
 #include "backend_matrix.hpp"
 #include "backends/backend.hpp"
 #include "backends/registry.hpp"
+#include "integrators/conjugate_gradient.hpp"
 #include "pipeline/cloth_builder.hpp"
 #include "pipeline/system_builder.hpp"
 
@@ -332,12 +333,8 @@ TEST_P(FusedOps, ConjugateGradientLoopEqualsTheHostLoop) {
     Cg c{b.allocate(2 * n), b.allocate(n), b.allocate(n), b.allocate(n), b.allocate(n), b.allocate(n),
          b.allocate(n), {}};
     b.upload(*c.state, start_state);
-    b.implicit_rhs(*c.state, h, *c.rhs);
-    b.combine(*c.x, *c.rhs, {-1.0}, {c.rhs.get()});  // x = 0
-    b.copy(*c.r, *c.rhs);
-    b.implicit_precondition(*c.state, h, *c.r, *c.z);
-    b.copy(*c.p, *c.z);
-    c.loop = CgLoop{b.dot(*c.r, *c.z), std::sqrt(b.dot(*c.rhs, *c.rhs)), tolerance, max_iterations};
+    const ConjugateGradientWorkspace ws{c.x.get(), c.rhs.get(), c.r.get(), c.z.get(), c.p.get(), c.ap.get()};
+    c.loop = start_conjugate_gradient(b, *c.state, h, tolerance, max_iterations, ws);
     return c;
   };
   struct Case {

@@ -30,13 +30,15 @@ inline constexpr int kMaxCombineTerms = 8;     // DR_MAX_COMBINE_TERMS (dr_parti
 inline constexpr int kCgRz = 0, kCgBNorm = 1, kCgTolerance = 2, kCgMaxIterations = 3, kCgIterations = 4,
                      kCgStop = 5, kCgRNorm = 7, kCgScalars = 10;
 inline std::array<double, kCgScalars> cg_scalars_of(const CgLoop& loop) {  // at cg_start
+  const CgOutcome start = cg_start_outcome(loop);
   std::array<double, kCgScalars> s{};
   s[kCgRz] = loop.rz;
   s[kCgBNorm] = loop.b_norm;
   s[kCgTolerance] = loop.tolerance;
   s[kCgMaxIterations] = static_cast<double>(loop.max_iterations);
-  s[kCgRNorm] = loop.b_norm;
-  if (loop.max_iterations <= 0) s[kCgStop] = static_cast<double>(CgStop::MaxIterations);
+  s[kCgIterations] = static_cast<double>(start.iterations);
+  s[kCgRNorm] = start.r_norm;
+  s[kCgStop] = static_cast<double>(start.stop);
   return s;
 }
 inline CgOutcome cg_outcome_of(const double* scalars) {

@@ -35,9 +35,7 @@ std::array<double, 2> Backend::implicit_cg_advance(const DeviceVector& state, do
 
 void Backend::cg_start(const CgLoop& loop) {
   cg_loop_ = loop;
-  cg_host_ = CgOutcome{};
-  cg_host_.r_norm = loop.b_norm;
-  if (loop.max_iterations <= 0) cg_host_.stop = CgStop::MaxIterations;
+  cg_host_ = cg_start_outcome(loop);
 }
 
 void Backend::cg_iterate(const DeviceVector& state, double h, DeviceVector& x, DeviceVector& r, DeviceVector& z,

@@ -214,6 +214,13 @@ struct CgOutcome {
   double r_norm = 0.0;  // |r| after the last iteration (|b| before the first)
   CgStop stop = CgStop::Running;
 };
+// Where a loop stands at cg_start: no iteration, |r| = |b|, stopped if it may run none.
+inline CgOutcome cg_start_outcome(const CgLoop& loop) {
+  CgOutcome out;
+  out.r_norm = loop.b_norm;
+  if (loop.max_iterations <= 0) out.stop = CgStop::MaxIterations;
+  return out;
+}
 
 class Backend {
  public:
