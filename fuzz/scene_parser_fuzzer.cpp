@@ -11,8 +11,12 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
-    // Relative "file" paths resolve against the run's scratch folder (.ci/fuzz.sh).
-    const drape::Scene scene = drape::parse_scene(text, "fuzz", ".");
+    // Relative "file" paths resolve against the run's scratch folder (.ci/fuzz.sh). The
+    // particle limit is the caller's (SceneLimits): at the built-in 2e8 a legal lattice
+    // allocates gigabytes, over libFuzzer's memory limit, and the limit checks themselves
+    // are the same code at any value.
+    constexpr drape::SceneLimits kFuzzLimits{1'000'000};
+    const drape::Scene scene = drape::parse_scene(text, "fuzz", ".", kFuzzLimits);
     (void)scene.declared_particle_count();
   } catch (const drape::SceneError&) {
     // The contract for bad input.

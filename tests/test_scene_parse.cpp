@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -448,6 +449,56 @@ TEST(SceneParse, LatticeJitterIsReproducibleAndBounded) {
     }
   }
   EXPECT_GT(largest, 0.02);  // the jitter really spreads over its range
+}
+
+// A caller's SceneLimits::max_particles holds for every source of particles, and the
+// message names the caller's limit, not the built-in one.
+TEST(SceneParse, CallerParticleLimitHoldsForEverySource) {
+  const drape::SceneLimits limits{1000};
+  const auto error_under_limit = [&](const std::string& text) -> std::string {
+    try {
+      drape::parse_scene(text, "test", ".", limits);
+    } catch (const SceneError& error) {
+      return error.what();
+    }
+    return "(no error)";
+  };
+  const std::string lattice_10 =
+      R"({"lattice": {"min": [0, 0, 0], "max": [9, 9, 9], "spacing": 1}, "mass": 1, "radius": 0})";
+  const std::string lattice_11 =
+      R"({"lattice": {"min": [0, 0, 0], "max": [10, 10, 10], "spacing": 1}, "mass": 1, "radius": 0})";
+  // Exactly at the limit parses; one more lattice layer does not.
+  EXPECT_EQ(drape::parse_scene(scene_with_group(lattice_10), "test", ".", limits).declared_particle_count(), 1000);
+  EXPECT_EQ(error_under_limit(scene_with_group(lattice_11)),
+            "particles[0].lattice: would make 1331 particles, over the limit of 1000");
+  // Earlier groups use up part of it.
+  EXPECT_EQ(error_under_limit(scene_of({kTime, R"("particles": [)" + lattice_10 + ", " +
+                                                   R"({"positions": [[0, 0, 0]], "mass": 1, "radius": 0}])"})),
+            "particles[1].positions: 1 points, over the limit of 1000 together with the 1000 particles declared "
+            "before");
+  // Cloth vertices and emitters count against it too.
+  EXPECT_NE(error_under_limit(scene_of({kTime, R"("cloth": [{"grid": {"rows": 40, "cols": 40, "spacing": 0.1},
+                                                  "total_mass": 1, "structural": {"stiffness": 10}}])"}))
+                .find("1600 vertices, over the limit of 1000 particles"),
+            std::string::npos);
+  EXPECT_EQ(error_under_limit(scene_of({kTime, R"("emitters": [{"rate": 1, "max_particles": 1001, "mass": 1}])"})),
+            "emitters[0].max_particles: over the limit of 1000 particles, got 1001");
+  EXPECT_NE(error_under_limit(scene_of({kTime, kTwoParticles,
+                                        R"("emitters": [{"rate": 1, "max_particles": 999, "mass": 1}])"}))
+                .find("up to 1001 particles (2 declared + 999 from emitters' max_particles), over the limit of 1000"),
+            std::string::npos);
+  // load_scene_file passes the limit on.
+  const TempDir dir;
+  dir.write("big.json", scene_with_group(lattice_11));
+  EXPECT_THROW(drape::load_scene_file(dir.path() / "big.json", limits), SceneError);
+  EXPECT_EQ(drape::load_scene_file(dir.path() / "big.json").declared_particle_count(), 1331);
+  // The default is the built-in limit; a limit outside 1..kMaxParticles is the caller's error.
+  EXPECT_EQ(drape::SceneLimits{}.max_particles, drape::kMaxParticles);
+  EXPECT_THROW(drape::parse_scene(scene_of({kTime, kOneParticle}), "test", ".", drape::SceneLimits{0}),
+               std::invalid_argument);
+  EXPECT_THROW(drape::parse_scene(scene_of({kTime, kOneParticle}), "test", ".",
+                                  drape::SceneLimits{drape::kMaxParticles + 1}),
+               std::invalid_argument);
 }
 
 TEST(SceneParse, AsciiPlyWithExtraPropertiesAndElements) {

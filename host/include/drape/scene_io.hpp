@@ -2,6 +2,7 @@
 // values are refused with a SceneError that names the key path and the value).
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -10,13 +11,22 @@
 
 namespace drape {
 
+// Limits a caller may set below the built-in ones of scene.hpp: a program that embeds
+// drape and must refuse scenes larger than its memory, or the fuzzer, which must not spend
+// gigabytes on one legal 10^8-particle lattice. Checked before anything is allocated.
+struct SceneLimits {
+  // Declared particles + cloth vertices + the emitters' max_particles; 1..kMaxParticles.
+  std::int64_t max_particles = kMaxParticles;
+};
+
 // Parses scene JSON. `source_name` names the scene when it has no "name" key (a file
 // name without extension); relative "file" paths of particle groups resolve against
-// `base_dir`.
+// `base_dir`. A `limits.max_particles` outside 1..kMaxParticles is std::invalid_argument
+// (the caller's mistake, not the scene's).
 Scene parse_scene(const std::string& json_text, const std::string& source_name = "scene",
-                  const std::filesystem::path& base_dir = ".");
+                  const std::filesystem::path& base_dir = ".", const SceneLimits& limits = {});
 
 // Reads and parses a scene file. A missing or unreadable file is a SceneError too.
-Scene load_scene_file(const std::filesystem::path& path);
+Scene load_scene_file(const std::filesystem::path& path, const SceneLimits& limits = {});
 
 }  // namespace drape

@@ -46,7 +46,7 @@ ClothSprings read_springs(const ObjectReader& cloth, const char* key, bool* diag
   return result;
 }
 
-void read_grid(const Node& node, std::int64_t room, Cloth& cloth) {
+void read_grid(const Node& node, std::int64_t room, std::int64_t limit, Cloth& cloth) {
   const ObjectReader grid(node, {"rows", "cols", "spacing", "origin", "u", "v"});
   const Node rows = grid.require("rows"), cols = grid.require("cols");
   cloth.rows = rows.integer_at_least(2);
@@ -55,7 +55,7 @@ void read_grid(const Node& node, std::int64_t room, Cloth& cloth) {
   if (cloth.cols > kMaxClothSide) cols.fail(fmt::format("must be at most {}, {}", kMaxClothSide, cols.got()));
   if (cloth.rows * cloth.cols > room) {
     node.fail(fmt::format("{} x {} = {} vertices, over the limit of {} particles in a scene", cloth.rows, cloth.cols,
-                          cloth.rows * cloth.cols, kMaxParticles));
+                          cloth.rows * cloth.cols, limit));
   }
   cloth.spacing = grid.require("spacing").positive();
   cloth.origin = grid.vec3_or("origin", cloth.origin);
@@ -90,7 +90,8 @@ void read_mesh(const Node& node, const SceneContext& context, std::int64_t room,
   const auto& xyz = reader.GetAttrib().vertices;
   const auto vertex_count = static_cast<std::int64_t>(xyz.size() / 3);
   if (vertex_count > room)
-    node.fail(fmt::format("\"{}\" has {} vertices, over the limit of {} particles", written, vertex_count, kMaxParticles));
+    node.fail(fmt::format("\"{}\" has {} vertices, over the limit of {} particles", written, vertex_count,
+                          context.max_particles));
   cloth.mesh_path = written;
   cloth.mesh_vertices.reserve(static_cast<std::size_t>(vertex_count));
   for (std::int64_t i = 0; i < vertex_count; ++i) {
@@ -148,7 +149,7 @@ Cloth parse_one_cloth(const Node& node, const SceneContext& context, std::int64_
   Cloth result;
   const std::string source = cloth.require_one_of({"grid", "mesh"});
   if (source == "grid") {
-    read_grid(cloth.require("grid"), room, result);
+    read_grid(cloth.require("grid"), room, context.max_particles, result);
   } else {
     read_mesh(cloth.require("mesh"), context, room, result);
   }
@@ -176,7 +177,7 @@ void parse_cloth(const Node& value, const SceneContext& context, Scene& scene) {
   std::int64_t used = scene.declared_particle_count();
   for (const auto& c : scene.cloths) used += c.vertex_count();
   for (std::size_t i = 0; i < items.size(); ++i) {
-    scene.cloths.push_back(parse_one_cloth(value.element(i), context, kMaxParticles - used));
+    scene.cloths.push_back(parse_one_cloth(value.element(i), context, context.max_particles - used));
     used += scene.cloths.back().vertex_count();
   }
 }

@@ -10,7 +10,7 @@ using scene_json::ObjectReader;
 
 namespace {
 
-Emitter parse_emitter(const Node& node) {
+Emitter parse_emitter(const Node& node, std::int64_t limit) {
   const ObjectReader emitter(node, {"position", "direction", "speed", "spread_deg", "rate", "lifetime",
                                     "max_particles", "mass", "radius", "seed"});
   Emitter result;
@@ -22,8 +22,8 @@ Emitter parse_emitter(const Node& node) {
   result.lifetime = emitter.positive_or("lifetime", result.lifetime);
   const Node max_particles = emitter.require("max_particles");
   result.max_particles = max_particles.integer_at_least(1);
-  if (result.max_particles > kMaxParticles) {
-    max_particles.fail(fmt::format("over the limit of {} particles, {}", kMaxParticles, max_particles.got()));
+  if (result.max_particles > limit) {
+    max_particles.fail(fmt::format("over the limit of {} particles, {}", limit, max_particles.got()));
   }
   result.mass = emitter.require("mass").positive();
   result.radius = emitter.non_negative_or("radius", result.radius);
@@ -33,12 +33,12 @@ Emitter parse_emitter(const Node& node) {
 
 }  // namespace
 
-void parse_emitters(const Node& value, const SceneContext&, Scene& scene) {
+void parse_emitters(const Node& value, const SceneContext& context, Scene& scene) {
   const auto& emitters = value.array("an array of emitters");
   if (static_cast<std::int64_t>(emitters.size()) > kMaxEmitters) {
     value.fail(fmt::format("{} emitters, over the limit of {}", emitters.size(), kMaxEmitters));
   }
-  for (std::size_t i = 0; i < emitters.size(); ++i) scene.emitters.push_back(parse_emitter(value.element(i)));
+  for (std::size_t i = 0; i < emitters.size(); ++i) scene.emitters.push_back(parse_emitter(value.element(i), context.max_particles));
 }
 
 }  // namespace drape::scene_sections

@@ -1,6 +1,8 @@
 // parse_scene / load_scene_file: strict JSON in, a validated Scene out. The scene's
 // top-level keys are a table (kTopLevelKeys) of key -> section parser; adding a key is
 // one function and one row.
+#include <stdexcept>
+
 #include <fmt/format.h>
 
 #include "drape/scene_io.hpp"
@@ -80,18 +82,18 @@ std::vector<std::string> top_level_key_names() {
 
 // ---- checks across sections -----------------------------------------------------------
 
-void check_whole_scene(const Scene& scene) {
+void check_whole_scene(const Scene& scene, std::int64_t max_particles) {
   if (scene.particles.empty() && scene.emitters.empty() && scene.cloths.empty()) {
     scene_json::fail("particles", "the scene has no particles and no emitters");
   }
-  std::int64_t emitted = 0;  // each emitter is <= kMaxParticles and there are <= kMaxEmitters: no overflow
+  std::int64_t emitted = 0;  // each emitter is <= max_particles and there are <= kMaxEmitters: no overflow
   for (const Emitter& emitter : scene.emitters) emitted += emitter.max_particles;
   std::int64_t declared = scene.declared_particle_count();
-  for (const Cloth& cloth : scene.cloths) declared += cloth.vertex_count();  // <= kMaxParticles (parse_cloth)
-  if (declared + emitted > kMaxParticles) {
+  for (const Cloth& cloth : scene.cloths) declared += cloth.vertex_count();  // <= max_particles (parse_cloth)
+  if (declared + emitted > max_particles) {
     scene_json::fail("emitters", fmt::format("the scene would hold up to {} particles ({} declared + {} from "
                                              "emitters' max_particles), over the limit of {}",
-                                             declared + emitted, declared, emitted, kMaxParticles));
+                                             declared + emitted, declared, emitted, max_particles));
   }
   const auto colliders = static_cast<std::int64_t>(scene.planes.size() + scene.spheres.size() + scene.boxes.size());
   if (colliders > kMaxColliders) {
@@ -103,9 +105,13 @@ void check_whole_scene(const Scene& scene) {
 }  // namespace
 
 Scene parse_scene(const std::string& json_text, const std::string& source_name,
-                  const std::filesystem::path& base_dir) {
+                  const std::filesystem::path& base_dir, const SceneLimits& limits) {
+  if (limits.max_particles < 1 || limits.max_particles > kMaxParticles) {
+    throw std::invalid_argument(fmt::format("parse_scene: SceneLimits::max_particles must be in 1..{}, got {}",
+                                            kMaxParticles, limits.max_particles));
+  }
   const SceneContext context{source_name.empty() ? std::string("scene") : source_name,
-                             base_dir.empty() ? std::filesystem::path(".") : base_dir};
+                             base_dir.empty() ? std::filesystem::path(".") : base_dir, limits.max_particles};
   const Json root = scene_json::parse_strict(json_text, context.source_name);
   if (!root.is_object()) {
     scene_json::fail(context.source_name, "the scene must be a JSON object, got " + scene_json::describe(root));
@@ -121,16 +127,16 @@ Scene parse_scene(const std::string& json_text, const std::string& source_name,
       scene_keys.require(entry.key);  // throws "time: required key is missing"
     }
   }
-  check_whole_scene(scene);
+  check_whole_scene(scene, limits.max_particles);
   return scene;
 }
 
-Scene load_scene_file(const std::filesystem::path& path) {
+Scene load_scene_file(const std::filesystem::path& path, const SceneLimits& limits) {
   std::string reason;
   const auto text = scene_io_detail::read_file_bytes(path, reason);
   if (!text) throw SceneError(fmt::format("cannot open scene file \"{}\": {}", path.string(), reason));
   const std::filesystem::path base_dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
-  return parse_scene(*text, path.stem().string(), base_dir);
+  return parse_scene(*text, path.stem().string(), base_dir, limits);
 }
 
 }  // namespace drape

@@ -22,18 +22,27 @@ std::string format_count(double count) {
   return count < 1e15 ? fmt::format("{:.0f}", count) : fmt::format("{:.3g}", count);
 }
 
-// "over the limit of 200000000", mentioning earlier groups when they use up part of it.
-std::string limit_clause(std::int64_t declared_before) {
-  if (declared_before == 0) return fmt::format("over the limit of {}", kMaxParticles);
-  return fmt::format("over the limit of {} together with the {} particles declared before", kMaxParticles,
-                     declared_before);
-}
+// How many particles a group may still add: the scene's limit (SceneLimits) less the
+// particles of the groups declared before it.
+struct Room {
+  std::int64_t limit;
+  std::int64_t declared_before;
 
-std::vector<Vec3> read_point_list(const Node& node, std::int64_t declared_before) {
+  std::int64_t left() const { return limit - declared_before; }
+
+  // "over the limit of 200000000", mentioning earlier groups when they use up part of it.
+  std::string clause() const {
+    if (declared_before == 0) return fmt::format("over the limit of {}", limit);
+    return fmt::format("over the limit of {} together with the {} particles declared before", limit,
+                       declared_before);
+  }
+};
+
+std::vector<Vec3> read_point_list(const Node& node, const Room& room) {
   const auto& items = node.array("an array of [x, y, z] points");
   if (items.empty()) node.fail("must not be empty (a group needs at least one particle)");
-  if (static_cast<std::int64_t>(items.size()) > kMaxParticles - declared_before) {
-    node.fail(fmt::format("{} points, {}", items.size(), limit_clause(declared_before)));
+  if (static_cast<std::int64_t>(items.size()) > room.left()) {
+    node.fail(fmt::format("{} points, {}", items.size(), room.clause()));
   }
   std::vector<Vec3> points;
   points.reserve(items.size());
@@ -41,7 +50,7 @@ std::vector<Vec3> read_point_list(const Node& node, std::int64_t declared_before
   return points;
 }
 
-std::vector<Vec3> read_lattice(const Node& node, std::int64_t declared_before) {
+std::vector<Vec3> read_lattice(const Node& node, const Room& room) {
   const ObjectReader lattice(node, {"min", "max", "spacing", "jitter", "seed"});
   scene_sources::LatticeSpec spec;
   const Node min = lattice.require("min");
@@ -59,19 +68,19 @@ std::vector<Vec3> read_lattice(const Node& node, std::int64_t declared_before) {
 
   // Counted before anything is allocated: a typo in spacing must not exhaust memory.
   const double count = scene_sources::lattice_point_count(spec);
-  if (!(count <= static_cast<double>(kMaxParticles - declared_before))) {
-    node.fail(fmt::format("would make {} particles, {}", format_count(count), limit_clause(declared_before)));
+  if (!(count <= static_cast<double>(room.left()))) {
+    node.fail(fmt::format("would make {} particles, {}", format_count(count), room.clause()));
   }
   return scene_sources::generate_lattice(spec);
 }
 
-scene_sources::PointCloud read_file(const Node& node, const SceneContext& context, std::int64_t declared_before) {
+scene_sources::PointCloud read_file(const Node& node, const SceneContext& context, const Room& room) {
   const std::string written = node.string();
   if (written.empty()) node.fail("must name a file, got \"\"");
   std::filesystem::path file(written);
   if (file.is_relative()) file = context.base_dir / file;
   try {
-    return scene_sources::read_point_file(file, written, kMaxParticles - declared_before);
+    return scene_sources::read_point_file(file, written, room.left());
   } catch (const scene_sources::PointFileError& error) {
     node.fail(error.what());
   }
@@ -88,7 +97,7 @@ std::vector<Vec3> read_velocity_list(const Node& node, std::size_t expected) {
   return velocities;
 }
 
-ParticleGroup parse_group(const Node& node, const SceneContext& context, std::int64_t declared_before) {
+ParticleGroup parse_group(const Node& node, const SceneContext& context, const Room& room) {
   const ObjectReader group(node, {"positions", "lattice", "file", "velocities", "velocity", "mass", "radius", "pinned"});
   const std::string source = group.require_one_of({"positions", "lattice", "file"});
   group.forbid_together("velocities", "velocity");
@@ -108,14 +117,14 @@ ParticleGroup parse_group(const Node& node, const SceneContext& context, std::in
   const Vec3 velocity = common_velocity ? common_velocity->vec3() : Vec3{0, 0, 0};
 
   if (source == "positions") {
-    result.positions = read_point_list(group.require("positions"), declared_before);
+    result.positions = read_point_list(group.require("positions"), room);
     if (const auto velocities = group.find("velocities")) {
       result.velocities = read_velocity_list(*velocities, result.positions.size());
     }
   } else if (source == "lattice") {
-    result.positions = read_lattice(group.require("lattice"), declared_before);
+    result.positions = read_lattice(group.require("lattice"), room);
   } else {
-    auto cloud = read_file(group.require("file"), context, declared_before);
+    auto cloud = read_file(group.require("file"), context, room);
     if (common_velocity && !cloud.velocities.empty()) {
       common_velocity->fail("cannot be combined with a file that has velocities (vx, vy, vz): remove one");
     }
@@ -133,7 +142,7 @@ ParticleGroup parse_group(const Node& node, const SceneContext& context, std::in
 void parse_particles(const Node& value, const SceneContext& context, Scene& scene) {
   const auto& groups = value.array("an array of particle groups");
   for (std::size_t i = 0; i < groups.size(); ++i) {
-    scene.particles.push_back(parse_group(value.element(i), context, scene.declared_particle_count()));
+    scene.particles.push_back(parse_group(value.element(i), context, Room{context.max_particles, scene.declared_particle_count()}));
   }
 }
 

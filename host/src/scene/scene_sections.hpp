@@ -3,6 +3,7 @@
 // parse_scene.cpp holds the table that maps key names to these functions.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -14,6 +15,7 @@ namespace drape::scene_sections {
 struct SceneContext {
   std::string source_name;         // the default scene name
   std::filesystem::path base_dir;  // where relative particle files are looked up
+  std::int64_t max_particles;      // SceneLimits::max_particles (drape/scene_io.hpp)
 };
 
 using SectionParser = void (*)(const scene_json::Node& value, const SceneContext& context, Scene& scene);
