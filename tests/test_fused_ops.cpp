@@ -381,6 +381,24 @@ TEST_P(FusedOps, ConjugateGradientLoopEqualsTheHostLoop) {
   }
 }
 
+// b = 0 (x = 0 solves it; an empty system has nothing else) stops at cg_start on every
+// backend: the device loops have no kernel that would set the stop later.
+TEST_P(FusedOps, ConjugateGradientLoopWithZeroRightHandSideStopsAtOnce) {
+  System sys = build(GetParam(), windy_cloth_scene());
+  Backend& b = *sys.backend;
+  const std::int64_t n = sys.layout.capacity;
+  auto state = b.allocate(2 * n), x = b.allocate(n), r = b.allocate(n), z = b.allocate(n), p = b.allocate(n),
+       ap = b.allocate(n);
+  b.upload(*state, disturbed_state(sys.layout, 5));
+  b.cg_start(CgLoop{0.0, 0.0, 1e-4, 100});
+  EXPECT_EQ(b.cg_outcome().stop, CgStop::Converged);
+  b.cg_iterate(*state, 1.0 / 240, *x, *r, *z, *p, *ap, 8);
+  const CgOutcome out = b.cg_outcome();
+  EXPECT_EQ(out.stop, CgStop::Converged);
+  EXPECT_EQ(out.iterations, 0);
+  EXPECT_EQ(out.r_norm, 0.0);
+}
+
 TEST_P(FusedOps, KeptPreconditionerFollowsTheStateAndTheStep) {
   if (composes_cg()) GTEST_SKIP() << "the cpu backend's block cache is tested in test_cpu_fast_paths.cpp";
   System sys = build(GetParam(), windy_cloth_scene());

@@ -215,10 +215,15 @@ struct CgOutcome {
   CgStop stop = CgStop::Running;
 };
 // Where a loop stands at cg_start: no iteration, |r| = |b|, stopped if it may run none.
+// |b| = 0 (x = 0 solves it; so does an empty system, whose device loop would otherwise
+// have no kernel to set a stop and leave its caller waiting) is converged at once.
 inline CgOutcome cg_start_outcome(const CgLoop& loop) {
   CgOutcome out;
   out.r_norm = loop.b_norm;
-  if (loop.max_iterations <= 0) out.stop = CgStop::MaxIterations;
+  if (!(loop.b_norm > 0.0))
+    out.stop = CgStop::Converged;
+  else if (loop.max_iterations <= 0)
+    out.stop = CgStop::MaxIterations;
   return out;
 }
 
