@@ -49,6 +49,23 @@ TEST_P(Energy, ExplicitEulerDriftsOnTheSameOscillator) {
   EXPECT_GT((st.kinetic_energy + st.potential_energy) / e0, 1e4);
 }
 
+// The reported spring energy reads each spring's ends by slot: with contacts the spring
+// ends take the first slots and the free particles (declared first here) come after.
+TEST_P(Energy, SpringEnergyFollowsTheSlotsWithContacts) {
+  for (const bool contacts : {false, true}) {
+    SCOPED_TRACE(contacts ? "contacts" : "no contacts");
+    Scene scene = empty_scene(0.001, 1, Integrator::SymplecticEuler);
+    scene.gravity = {0, 0, 0};
+    scene.contacts.enabled = contacts;
+    // ids 0..2, free, no two of them 2 m apart (the spring's length)
+    scene.particles.push_back({{{10, 0, 0}, {10, 5, 0}, {10, 0, 7}}, {}, 1.0, 0.1, false});
+    scene.particles.push_back({{{0, 0, 0}, {2, 0, 0}}, {}, 1.0, 0.1, false});  // ids 3, 4
+    scene.springs.push_back({3, 4, 100.0, 0.0, 1.0});  // stretched by 1 m: 0.5 k 1² = 50 J
+    Simulation sim(scene, options());
+    EXPECT_NEAR(sim.stats().potential_energy, 50.0, 1e-9);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(AllBackends, Energy, ::testing::ValuesIn(all_backend_cases()), case_name);
 
 }  // namespace

@@ -451,6 +451,22 @@ TEST(SceneParse, LatticeJitterIsReproducibleAndBounded) {
   EXPECT_GT(largest, 0.02);  // the jitter really spreads over its range
 }
 
+// "broad_phase" is a scene key of its own (issue 3) and a key of "contacts": one setting.
+TEST(SceneParse, BroadPhaseAtTheTopLevelOrInContacts) {
+  const auto broad_phase_of = [](const std::string& members) {
+    return drape::parse_scene(scene_of({kTime, kTwoParticles, members})).contacts.broad_phase;
+  };
+  EXPECT_EQ(broad_phase_of(R"("contacts": {})"), drape::BroadPhase::HashedGrid);  // the default
+  EXPECT_EQ(broad_phase_of(R"("broad_phase": "grid", "contacts": {})"), drape::BroadPhase::Grid);
+  EXPECT_EQ(broad_phase_of(R"("contacts": {"broad_phase": "brute_force"})"), drape::BroadPhase::BruteForce);
+  EXPECT_EQ(broad_phase_of(R"("broad_phase": "brute_force", "contacts": {"broad_phase": "brute_force"})"),
+            drape::BroadPhase::BruteForce);
+  EXPECT_EQ(error_of(scene_of({kTime, kTwoParticles, R"("broad_phase": "grid", "contacts": {"broad_phase": "hashed_grid"})"})),
+            "broad_phase: is \"grid\" but contacts.broad_phase is \"hashed_grid\": write the broad phase in one place");
+  EXPECT_NE(error_of(scene_of({kTime, kTwoParticles, R"("broad_phase": "octree", "contacts": {})"})).find("broad_phase: "),
+            std::string::npos);
+}
+
 // A caller's SceneLimits::max_particles holds for every source of particles, and the
 // message names the caller's limit, not the built-in one.
 TEST(SceneParse, CallerParticleLimitHoldsForEverySource) {

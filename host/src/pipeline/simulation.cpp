@@ -148,9 +148,10 @@ SimulationStats Simulation::stats() {
     for (int k = 0; k < 3; ++k) st.momentum[k] += mass * v[k];
   }
   for (std::size_t k = 0; k < m.scene.springs.size(); ++k) {
+    // Springs name ids; with contacts a spring end's slot is not its id (system_builder.hpp).
     const Spring& sp = m.scene.springs[k];
-    const Real4& a = host[static_cast<std::size_t>(sp.a)];
-    const Real4& b = host[static_cast<std::size_t>(sp.b)];
+    const Real4& a = host[static_cast<std::size_t>(m.layout.slot_of_id[static_cast<std::size_t>(sp.a)])];
+    const Real4& b = host[static_cast<std::size_t>(m.layout.slot_of_id[static_cast<std::size_t>(sp.b)])];
     const double l = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
     const double stretch = l - m.layout.rest_lengths[k];
     st.potential_energy += 0.5 * sp.stiffness * stretch * stretch;

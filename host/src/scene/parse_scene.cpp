@@ -47,6 +47,13 @@ void parse_gravity(const Node& value, const SceneContext&, Scene& scene) { scene
 
 void parse_drag(const Node& value, const SceneContext&, Scene& scene) { scene.drag = value.non_negative(); }
 
+// "broad_phase" at the top level (issue 3 names it a scene key of its own) is the same
+// setting as "contacts": {"broad_phase": ...}; check_one_broad_phase refuses the two when
+// they disagree.
+void parse_broad_phase(const Node& value, const SceneContext&, Scene& scene) {
+  scene.contacts.broad_phase = value.enumerated(scene_names::kBroadPhases);
+}
+
 // ---- the table ------------------------------------------------------------------------
 
 struct TopLevelKey {
@@ -70,6 +77,7 @@ constexpr TopLevelKey kTopLevelKeys[] = {
     {"spheres", false, scene_sections::parse_spheres},
     {"emitters", false, scene_sections::parse_emitters},
     {"contacts", false, scene_sections::parse_contacts},
+    {"broad_phase", false, parse_broad_phase},  // after contacts: it names the same setting
     {"boxes", false, scene_sections::parse_boxes},
     {"cloth", false, scene_sections::parse_cloth},
 };
@@ -81,6 +89,18 @@ std::vector<std::string> top_level_key_names() {
 }
 
 // ---- checks across sections -----------------------------------------------------------
+
+void check_one_broad_phase(const ObjectReader& scene_keys) {
+  const auto top = scene_keys.find("broad_phase");
+  const auto contacts = scene_keys.find("contacts");
+  if (!top || !contacts) return;
+  const Json& inner = contacts->json();  // an object: parse_contacts has read it
+  const auto written = inner.find("broad_phase");
+  if (written != inner.end() && *written != top->json()) {
+    top->fail(fmt::format("is {} but contacts.broad_phase is {}: write the broad phase in one place",
+                          scene_json::describe(top->json()), scene_json::describe(*written)));
+  }
+}
 
 void check_whole_scene(const Scene& scene, std::int64_t max_particles) {
   if (scene.particles.empty() && scene.emitters.empty() && scene.cloths.empty()) {
@@ -127,6 +147,7 @@ Scene parse_scene(const std::string& json_text, const std::string& source_name,
       scene_keys.require(entry.key);  // throws "time: required key is missing"
     }
   }
+  check_one_broad_phase(scene_keys);
   check_whole_scene(scene, limits.max_particles);
   return scene;
 }
