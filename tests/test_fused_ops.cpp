@@ -381,6 +381,36 @@ TEST_P(FusedOps, ConjugateGradientLoopEqualsTheHostLoop) {
   }
 }
 
+// The solve reports |b − A x| / |b| of its final x, not CG's recurrence residual: the
+// two agree while rounding is small and part in float32, whose true residual levels off
+// far above a tolerance of 1e-12 that the recurrence still reaches.
+TEST_P(FusedOps, ConjugateGradientReportsTheTrueResidual) {
+  System sys = build(GetParam(), windy_cloth_scene());
+  Backend& b = *sys.backend;
+  const std::int64_t n = sys.layout.capacity;
+  const double h = 1.0 / 60;
+  auto state = b.allocate(2 * n), rhs = b.allocate(n), x = b.allocate(n), r = b.allocate(n), z = b.allocate(n),
+       p = b.allocate(n), ap = b.allocate(n), check = b.allocate(n);
+  b.upload(*state, disturbed_state(sys.layout, 5));
+  const ConjugateGradientWorkspace ws{x.get(), rhs.get(), r.get(), z.get(), p.get(), ap.get()};
+  const auto true_residual = [&] {
+    b.implicit_matvec(*state, h, *x, *check);
+    b.combine(*check, *rhs, {-1.0}, {check.get()});
+    return std::sqrt(b.dot(*check, *check) / b.dot(*rhs, *rhs));
+  };
+  const ConjugateGradientResult loose = solve_implicit_euler_system(b, *state, h, 1e-4, 5000, ws);
+  EXPECT_TRUE(loose.converged);
+  EXPECT_DOUBLE_EQ(loose.relative_residual, true_residual());
+  EXPECT_LE(loose.relative_residual, 1e-4);
+  const ConjugateGradientResult tight = solve_implicit_euler_system(b, *state, h, 1e-12, 5000, ws);
+  EXPECT_TRUE(tight.converged) << "the recurrence reaches 1e-12 in both precisions";
+  EXPECT_DOUBLE_EQ(tight.relative_residual, true_residual());
+  if (b.precision() == Precision::Float32)
+    EXPECT_GT(tight.relative_residual, 1e-9) << "float32 cannot resolve 1e-12";
+  else
+    EXPECT_LE(tight.relative_residual, 1e-11);
+}
+
 // b = 0 (x = 0 solves it; an empty system has nothing else) stops at cg_start on every
 // backend: the device loops have no kernel that would set the stop later.
 TEST_P(FusedOps, ConjugateGradientLoopWithZeroRightHandSideStopsAtOnce) {

@@ -27,6 +27,20 @@ CgLoop start_conjugate_gradient(Backend& backend, const DeviceVector& state, dou
   return CgLoop{backend.dot(r, z), b_norm, tolerance, max_iterations};
 }
 
+namespace {
+
+// |b − A x| / |b| of the final iterate, in ws.product: what the solve reports. CG's
+// recurrence residual drifts from it once rounding dominates (float32), and one more
+// product a solve costs under 1% of its iterations.
+double true_relative_residual(Backend& backend, const DeviceVector& state, double h, double b_norm,
+                              const ConjugateGradientWorkspace& ws) {
+  backend.implicit_matvec(state, h, *ws.solution, *ws.product);
+  backend.combine(*ws.product, *ws.rhs, {-1.0}, {ws.product});
+  return std::sqrt(backend.dot(*ws.product, *ws.product)) / b_norm;
+}
+
+}  // namespace
+
 ConjugateGradientResult solve_implicit_euler_system(Backend& backend, const DeviceVector& state, double h,
                                                     double tolerance, std::int64_t max_iterations,
                                                     const ConjugateGradientWorkspace& ws) {
@@ -49,7 +63,8 @@ ConjugateGradientResult solve_implicit_euler_system(Backend& backend, const Devi
     out = backend.cg_outcome();
   }
   result.iterations = out.iterations;
-  result.relative_residual = out.r_norm / loop.b_norm;
+  const double recurrence_residual = out.r_norm / loop.b_norm;
+  result.relative_residual = true_relative_residual(backend, state, h, loop.b_norm, ws);
   switch (out.stop) {
     case CgStop::NonFiniteCurvature:
       throw UnstableError("implicit Euler: conjugate gradients met a non-finite value");
@@ -59,7 +74,10 @@ ConjugateGradientResult solve_implicit_euler_system(Backend& backend, const Devi
       result.converged = false;
       break;
     default:
-      result.converged = result.relative_residual <= tolerance;
+      // CG's own test, on the recurrence: in float32 the true residual levels off (near
+      // 3e-7 on a 391-vertex cloth) where the recurrence keeps falling, and a tolerance
+      // below that floor must not turn every solve into a failure.
+      result.converged = recurrence_residual <= tolerance;
   }
   return result;
 }

@@ -24,7 +24,10 @@ struct ConjugateGradientWorkspace {  // velocity-sized (N) vectors
 
 struct ConjugateGradientResult {
   std::int64_t iterations = 0;
-  double relative_residual = 0.0;  // |b − A x| / |b| at the end
+  double relative_residual = 0.0;  // |b − A x| / |b| of the final x, computed after the loop
+  // CG's test on its recurrence residual (≤ tolerance), or false at max_iterations above
+  // it or a breakdown. In float32 relative_residual can stay above a tolerance that the
+  // recurrence reaches: the tolerance is then below what float32 resolves.
   bool converged = false;
 };
 
