@@ -18,6 +18,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     constexpr drape::SceneLimits kFuzzLimits{1'000'000};
     const drape::Scene scene = drape::parse_scene(text, "fuzz", ".", kFuzzLimits);
     (void)scene.declared_particle_count();
+    (void)drape::scene_warnings(scene, drape::Precision::Float32);
   } catch (const drape::SceneError&) {
     // The contract for bad input.
   }

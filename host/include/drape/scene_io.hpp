@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "drape/error.hpp"
 #include "drape/scene.hpp"
@@ -25,6 +26,12 @@ struct SceneLimits {
 // (the caller's mistake, not the scene's).
 Scene parse_scene(const std::string& json_text, const std::string& source_name = "scene",
                   const std::filesystem::path& base_dir = ".", const SceneLimits& limits = {});
+
+// Settings that are valid but will likely give a wrong answer at `precision` (the one the
+// run will use: the scene's unless the caller overrides it), each a sentence naming the
+// keys, the numbers and the remedy. `drape run` and `drape validate` print them as
+// warnings; an empty list means none was found, not that the scene is sound.
+std::vector<std::string> scene_warnings(const Scene& scene, Precision precision);
 
 // Reads and parses a scene file. A missing or unreadable file is a SceneError too.
 Scene load_scene_file(const std::filesystem::path& path, const SceneLimits& limits = {});

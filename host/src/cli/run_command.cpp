@@ -235,6 +235,8 @@ class Run {
 
     Simulation sim(scene, options);
     if (resume) sim.restore_state(resume->simulation);
+    for (const std::string& warning : scene_warnings(scene, sim.precision()))
+      fmt::print(stderr, "drape: warning: {}\n", warning);
     if (args_.verbose) {
       fmt::print("scene {}: backend {} ({}), precision {}\nstages:\n", scene.name, sim.backend_name(), sim.device(),
                  to_string(sim.precision()));

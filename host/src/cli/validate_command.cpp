@@ -20,6 +20,8 @@ int validate_command(const std::string& scene_path) {
                scene.springs.size(), scene.planes.size(), scene.spheres.size(), scene.boxes.size(),
                scene.emitters.size(), emitted, to_string(scene.time.integrator),
                to_string(scene.backend), to_string(scene.precision));
+    for (const std::string& warning : scene_warnings(scene, scene.precision))
+      fmt::print(stderr, "drape: warning: {}\n", warning);
     return 0;
   } catch (const Error& e) {
     fmt::print(stderr, "drape: error: {}\n", e.what());
