@@ -56,7 +56,8 @@ TEST(SceneWarnings, DemStepAgainstTheContactDuration) {
   const Scene coarse = pressed_lattice(3, kContactDuration / 2.0, 1, {0, 0, 0});
   const auto warnings = scene_warnings(coarse, Precision::Float64);
   ASSERT_EQ(warnings.size(), 1u);
-  EXPECT_TRUE(mentions(warnings, "contacts: a DEM contact")) << warnings[0];
+  EXPECT_TRUE(mentions(warnings, "contacts: the explicit DEM contact of two of the lightest free particles"))
+      << warnings[0];
   EXPECT_NE(warnings[0].find("time.dt"), std::string::npos) << warnings[0];
 
   EXPECT_TRUE(scene_warnings(pressed_lattice(3, kContactDuration / 4.0, 1, {0, 0, 0}), Precision::Float64).empty());
@@ -67,6 +68,25 @@ TEST(SceneWarnings, DemStepAgainstTheContactDuration) {
   heavy_free.particles[0].pinned = true;
   heavy_free.particles.push_back(particles_at({{1, 1, 1}}, {}, 1.0, 0.01));
   EXPECT_TRUE(scene_warnings(heavy_free, Precision::Float64).empty());
+
+  // The dashpot counts too: q = h²k/m + 2hc/m, here 0.62 + 2 h c / m.
+  Scene damped = pressed_lattice(3, kContactDuration / 4.0, 1, {0, 0, 0});
+  damped.contacts.damping = 2.0;  // 2 h c / m = 2 · 5.55e-4 · 2 / 0.005 = 0.44: q = 1.06
+  EXPECT_TRUE(mentions(scene_warnings(damped, Precision::Float64), "contacts: the explicit DEM contact"));
+  damped.contacts.damping = 1.0;  // q = 0.84
+  EXPECT_TRUE(scene_warnings(damped, Precision::Float64).empty());
+
+  // A cloth vertex is lighter than the particles it touches (contacts.cloth).
+  Scene cloth = pressed_lattice(3, kContactDuration / 4.0, 1, {0, 0, 0});
+  Cloth sheet;
+  sheet.rows = sheet.cols = 10;
+  sheet.spacing = 0.05;
+  sheet.total_mass = 0.01;  // 0.1 g a vertex: q = 0.62 · 0.005 / 1e-4 · (1 + 1e-4 / 0.01) ≈ 31
+  sheet.structural.stiffness = 100.0;
+  cloth.cloths.push_back(sheet);
+  EXPECT_TRUE(mentions(scene_warnings(cloth, Precision::Float64), "contacts: the explicit DEM contact of a cloth vertex"));
+  cloth.contacts.cloth = false;
+  EXPECT_TRUE(scene_warnings(cloth, Precision::Float64).empty());
 }
 
 TEST(SceneWarnings, Float32ResolutionFarFromTheOrigin) {
@@ -94,10 +114,10 @@ TEST(SceneWarnings, NoneForTheShippedScenes) {
   EXPECT_GE(scenes, 10);
 }
 
-// The warning means something: released at 1.5 steps a contact (below the chain's limit
-// of 2.2) the packing's kinetic energy ends over 5× the elastic energy it held (at most
+// The warning means something: released at 1.5 steps a contact duration (q = 4.4, above
+// the chain's limit of 2) the packing's kinetic energy ends over 5× the elastic energy it held (at most
 // 0.5 k δ² per overlapping pair: the axis neighbours, δ <= 2.05 mm with the jitter); at 20
-// steps a contact it stays below that bound.
+// steps a contact (q = 0.025) it stays below that bound.
 TEST(SceneWarnings, FlaggedDemStepGainsEnergyAndAFineOneDoesNot) {
   const int n = 6;
   const double pairs = 3.0 * n * n * (n - 1);  // diagonal neighbours are 26.9 mm apart: no overlap

@@ -6,6 +6,7 @@
 //   - float32 far from the origin quantises positions coarser than contact overlaps.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include <fmt/format.h>
@@ -16,36 +17,78 @@ namespace drape {
 
 namespace {
 
-// Steps per contact duration T = π √(m / 2k) below which the explicit spring–dashpot is
-// likely unstable or far off. Symplectic Euler needs ω_max dt < 2, and a chain of
-// contacts has ω_max = 2 √(k/m): dt < √(m/k) = T / 2.2. A 16³ lattice pressed 1 mm
-// (spacing 0.019 m, radius 0.01 m, 0.01 kg, stiffness 1e4, dt 1 ms = T / 2.2) gained 10^5 J
-// in 0.05 s in float32; a jittered 8³ one released 10.7 J at T / 2.2, 8.33 J at T / 3,
-// 7.90 J at T / 6 and 7.82 J at T / 10 (float64 and float32 alike). 3 flags none of
-// scenes/*.json (6.3 steps and more).
-constexpr double kMinStepsPerContact = 3.0;
+// The explicit spring–dashpot of one contact, x'' = −(k/m) x − (c/m) x' with m the pair's
+// reduced mass, under symplectic Euler is stable iff q = h²k/m + 2hc/m < 4 (Jury's test on
+// its 2×2 step matrix); a chain of contacts has twice the stiffness and damping in its
+// highest mode, so q < 2. Warn above half that. Undamped, q = 1 is π steps a contact
+// duration π √(m/k). Measured: a 16³ lattice pressed 1 mm (0.01 kg, stiffness 1e4, no
+// damping, dt 1 ms: q = 2) gained 10^5 J in 0.05 s in float32; a jittered 8³ one released
+// 10.7 J at q = 2, 8.33 J at q = 1.1, 7.90 J at q = 0.27 and 7.82 J at q = 0.1. The cloth
+// vertices of balls_on_cloth.json (0.48 g against 50 g balls, k 2e4, c 5, dt 0.2 ms: q = 5.9)
+// were kicked to 16 m/s until the scene was mended. scenes/*.json now stay below 0.85.
+constexpr double kMaxContactStepMeasure = 1.0;
 // Position resolution, as a fraction of the smallest contact radius, above which contact
 // overlaps (typically ~1% of a radius) are no longer resolved.
 constexpr double kMaxResolutionPerRadius = 0.01;
-constexpr double kPi = 3.14159265358979323846;
+
+// The lightest pair that can touch: two free particles, a free particle and a pinned one,
+// a cloth vertex (contacts.cloth) and a free or pinned particle. Cloth vertices never touch
+// one another through the contacts.
+struct LightestPair {
+  double reduced_mass = std::numeric_limits<double>::infinity();
+  const char* what = "";
+};
+
+LightestPair lightest_pair(const Scene& scene) {
+  double free_mass = std::numeric_limits<double>::infinity(), vertex_mass = free_mass;
+  std::int64_t free_count = 0;
+  bool pinned = false;
+  for (const auto& g : scene.particles) {
+    if (g.positions.empty()) continue;
+    if (g.pinned) {
+      pinned = true;
+      continue;
+    }
+    free_mass = std::min(free_mass, g.mass);
+    free_count += static_cast<std::int64_t>(g.positions.size());
+  }
+  for (const auto& e : scene.emitters) {
+    free_mass = std::min(free_mass, e.mass);
+    free_count += e.max_particles;
+  }
+  if (scene.contacts.cloth)
+    for (const auto& c : scene.cloths)
+      if (c.vertex_count() > 0) vertex_mass = std::min(vertex_mass, c.total_mass / static_cast<double>(c.vertex_count()));
+  LightestPair best;
+  const auto consider = [&](double a, double b, const char* what) {  // b infinite: a pinned partner
+    if (!std::isfinite(a)) return;
+    const double m = std::isfinite(b) ? a * b / (a + b) : a;
+    if (m < best.reduced_mass) best = {m, what};
+  };
+  const double inf = std::numeric_limits<double>::infinity();
+  if (free_count >= 2) consider(free_mass, free_mass, "two of the lightest free particles");
+  if (free_count >= 1 && pinned) consider(free_mass, inf, "the lightest free particle against a pinned one");
+  if (free_count >= 1) consider(vertex_mass, free_mass, "a cloth vertex against the lightest free particle");
+  if (pinned) consider(vertex_mass, inf, "a cloth vertex against a pinned particle");
+  return best;
+}
 
 void check_dem_step(const Scene& scene, std::vector<std::string>& out) {
   const ContactSettings& c = scene.contacts;
-  if (!c.enabled || c.model != ContactModel::Dem || !(c.stiffness > 0.0)) return;
-  double lightest = std::numeric_limits<double>::infinity();
-  for (const auto& g : scene.particles)
-    if (!g.pinned && !g.positions.empty()) lightest = std::min(lightest, g.mass);
-  for (const auto& e : scene.emitters) lightest = std::min(lightest, e.mass);
-  if (!std::isfinite(lightest)) return;
-  // Two of the lightest free particles: reduced mass m/2, undamped half period π √(m_red / k).
-  const double duration = kPi * std::sqrt(0.5 * lightest / c.stiffness);
-  const double dt = scene.time.dt;
-  if (dt * kMinStepsPerContact <= duration) return;
+  if (!c.enabled || c.model != ContactModel::Dem) return;
+  const LightestPair pair = lightest_pair(scene);
+  const double m = pair.reduced_mass, k = c.stiffness, d = c.damping, h = scene.time.dt;
+  if (!std::isfinite(m) || !(k > 0.0 || d > 0.0)) return;
+  const double q = h * h * k / m + 2.0 * h * d / m;
+  if (q <= kMaxContactStepMeasure) return;
+  // The dt at which q = 1: h² k + 2 h c − m = 0.
+  const double h_max = k > 0.0 ? (std::sqrt(d * d + k * m) - d) / k : 0.5 * m / d;
   out.push_back(fmt::format(
-      "contacts: a DEM contact of two of the lightest particles ({:g} kg) at contacts.stiffness {:g} N/m lasts "
-      "{:.3g} s, only {:.2g} step(s) of time.dt = {:g} s: the explicit contact force is unstable (energy grows) "
-      "below ~2.2 steps a contact and inaccurate below ~10; use time.dt <= {:.2g} s or a lower stiffness",
-      lightest, c.stiffness, duration, duration / dt, dt, duration / 10.0));
+      "contacts: the explicit DEM contact of {} (reduced mass {:.3g} kg) at contacts.stiffness {:g} N/m and "
+      "contacts.damping {:g} N·s/m has h²k/m + 2hc/m = {:.2g} at time.dt = {:g} s: the step is unstable above 2 "
+      "for a chain of contacts and 4 for one (energy grows) and inaccurate near them; keep it below 1: time.dt "
+      "<= {:.2g} s, or a lower stiffness or damping",
+      pair.what, m, k, d, q, h, h_max));
 }
 
 void check_float32_resolution(const Scene& scene, Precision precision, std::vector<std::string>& out) {
