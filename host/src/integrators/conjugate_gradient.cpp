@@ -64,7 +64,6 @@ ConjugateGradientResult solve_implicit_euler_system(Backend& backend, const Devi
   }
   result.iterations = out.iterations;
   const double recurrence_residual = out.r_norm / loop.b_norm;
-  result.relative_residual = true_relative_residual(backend, state, h, loop.b_norm, ws);
   switch (out.stop) {
     case CgStop::NonFiniteCurvature:
       throw UnstableError("implicit Euler: conjugate gradients met a non-finite value");
@@ -79,6 +78,7 @@ ConjugateGradientResult solve_implicit_euler_system(Backend& backend, const Devi
       // below that floor must not turn every solve into a failure.
       result.converged = recurrence_residual <= tolerance;
   }
+  result.relative_residual = true_relative_residual(backend, state, h, loop.b_norm, ws);
   return result;
 }
 
