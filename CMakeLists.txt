@@ -78,6 +78,7 @@ if(DRAPE_HAVE_OPENCL)
   # also the order kernels/cuda includes them in.
   set(DRAPE_OPENCL_KERNEL_FILES
     ${PROJECT_SOURCE_DIR}/kernels/opencl/prelude.cl
+    ${PROJECT_SOURCE_DIR}/kernels/common/dr_constants.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_rng.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_vec.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_cloth.h
@@ -90,9 +91,9 @@ if(DRAPE_HAVE_OPENCL)
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_step.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_reduce.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_cg.h
-    ${PROJECT_SOURCE_DIR}/kernels/opencl/kernels.cl
-    ${PROJECT_SOURCE_DIR}/kernels/opencl/radix_sort.cl
-    ${PROJECT_SOURCE_DIR}/kernels/opencl/self_collision.cl)
+    ${PROJECT_SOURCE_DIR}/kernels/common/dr_kernels.h
+    ${PROJECT_SOURCE_DIR}/kernels/opencl/radix_sort.h
+    ${PROJECT_SOURCE_DIR}/kernels/opencl/radix_sort.cl)
   set(DRAPE_EMBEDDED_CL ${CMAKE_CURRENT_BINARY_DIR}/generated/drape_opencl_source.inc)
   add_custom_command(OUTPUT ${DRAPE_EMBEDDED_CL}
     COMMAND ${CMAKE_COMMAND} -DOUTPUT=${DRAPE_EMBEDDED_CL} -DLABEL_FILES=ON "-DINPUTS=${DRAPE_OPENCL_KERNEL_FILES}"

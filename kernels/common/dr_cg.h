@@ -51,27 +51,10 @@ DR_INLINE void dr_cg_advance_group(DR_GLOBAL const dr_real4* blocks, dr_long n, 
 /* ---- the CG loop with its scalars on the device (Backend::cg_start / cg_iterate /
  * cg_outcome): per iteration matvec_dot, dr_cg_curvature, cg_advance, dr_cg_residual and
  * the direction update, queued without a host wait. The scalars live in one array of
- * DR_CG_SCALARS accumulators (indices mirrored by devpack::kCg* in dr_pack.hpp); the
+ * DR_CG_SCALARS accumulators (indices: dr_constants.h, which the host includes too); the
  * finishers fold the partials in group order and do the host loop's arithmetic in the
  * same order (conjugate_gradient.cpp, Backend's defaults), so the same bits. Once
  * cg[DR_CG_STOP] is not DR_CG_RUNNING every pass of the loop does nothing. */
-#define DR_CG_RZ 0     /* r . z of the current direction */
-#define DR_CG_B_NORM 1 /* |b| */
-#define DR_CG_TOL 2    /* the relative tolerance */
-#define DR_CG_MAX 3    /* max_iterations */
-#define DR_CG_ITER 4   /* iterations done */
-#define DR_CG_STOP 5   /* DR_CG_* below (Backend's CgStop) */
-#define DR_CG_ALPHA 6  /* rz / p.Ap of this iteration */
-#define DR_CG_R_NORM 7 /* |r| after the last iteration (|b| before the first) */
-#define DR_CG_BETA 8   /* rz' / rz of this iteration */
-#define DR_CG_PAP 9    /* p . Ap of this iteration */
-#define DR_CG_SCALARS 10
-#define DR_CG_RUNNING 0
-#define DR_CG_CONVERGED 1
-#define DR_CG_MAX_ITERATIONS 2
-#define DR_CG_NON_POSITIVE_CURVATURE 3
-#define DR_CG_NON_FINITE_CURVATURE 4
-#define DR_CG_NON_FINITE_RESIDUAL 5
 
 DR_INLINE int dr_cg_running(DR_GLOBAL const dr_acc* cg) { return cg[DR_CG_STOP] == (dr_acc)DR_CG_RUNNING; }
 

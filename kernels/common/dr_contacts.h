@@ -13,10 +13,6 @@
 #ifndef DR_CONTACTS_H
 #define DR_CONTACTS_H
 
-#define DR_BROAD_HASHED 0
-#define DR_BROAD_GRID 1
-#define DR_BROAD_BRUTE 2
-
 typedef struct {
   int mode;             /* DR_BROAD_* */
   dr_long dx, dy, dz;   /* Grid: dims */
@@ -115,32 +111,26 @@ DR_INLINE void dr_grid_cells_entry(DR_GLOBAL const dr_uint* keys, dr_long m, dr_
   if (k + 1 == m || keys[k + 1] != key) end[key] = (dr_int)(k + 1);
 }
 
-/* grid_reorder, first half: gathers what goes to sorted position k into scratch, and
- * makes index the identity (the slots are then in sorted order). */
-DR_INLINE void dr_reorder_gather_entry(DR_GLOBAL const dr_real4* state, dr_long n, dr_grid g, dr_long k,
-                                 DR_GLOBAL dr_int* index, DR_GLOBAL const dr_real* radius,
-                                 DR_GLOBAL const dr_long* ids, DR_GLOBAL const dr_int* cells,
-                                 DR_GLOBAL dr_real4* tmp_state, DR_GLOBAL dr_real* tmp_radius,
-                                 DR_GLOBAL dr_long* tmp_ids, DR_GLOBAL dr_int* tmp_cells) {
-  const dr_long src = index[k];
-  tmp_state[k] = state[g.b + src];
-  tmp_state[g.m + k] = state[n + g.b + src];
-  tmp_radius[k] = radius[g.b + src];
-  tmp_ids[k] = ids[g.b + src];
-  for (int a = 0; a < 4; ++a) tmp_cells[4 * k + a] = cells[4 * src + a];
-  index[k] = (dr_int)k;
-}
-
-/* grid_reorder, second half: scratch -> slots b + k. */
-DR_INLINE void dr_reorder_scatter_entry(DR_GLOBAL dr_real4* state, dr_long n, dr_grid g, dr_long k, DR_GLOBAL dr_real* radius,
-                                  DR_GLOBAL dr_long* ids, DR_GLOBAL dr_int* cells,
-                                  DR_GLOBAL const dr_real4* tmp_state, DR_GLOBAL const dr_real* tmp_radius,
-                                  DR_GLOBAL const dr_long* tmp_ids, DR_GLOBAL const dr_int* tmp_cells) {
-  state[g.b + k] = tmp_state[k];
-  state[n + g.b + k] = tmp_state[g.m + k];
-  radius[g.b + k] = tmp_radius[k];
-  ids[g.b + k] = tmp_ids[k];
-  for (int a = 0; a < 4; ++a) cells[4 * k + a] = tmp_cells[4 * k + a];
+/* grid_reorder into second, full-size copies (to_*), slot t < n: slots below b are
+ * copied as they are, sortable position k = t - b receives slot b + index[k]; index
+ * becomes the identity (the slots are then in sorted order). One pass over each array,
+ * where a gather into sortable-range scratch and a scatter back would make two. */
+DR_INLINE void dr_reorder_swap_slot(DR_GLOBAL const dr_real4* state, dr_long n, dr_grid g, dr_long t,
+                                    DR_GLOBAL dr_int* index, DR_GLOBAL const dr_real* radius,
+                                    DR_GLOBAL const dr_long* ids, DR_GLOBAL const dr_int* cells,
+                                    DR_GLOBAL dr_real4* to_state, DR_GLOBAL dr_real* to_radius,
+                                    DR_GLOBAL dr_long* to_ids, DR_GLOBAL dr_int* to_cells) {
+  dr_long from = t;
+  if (t >= g.b) {
+    const dr_long k = t - g.b, src = index[k];
+    from = g.b + src;
+    dr_copy_int4(to_cells + 4 * k, cells + 4 * src);
+    index[k] = (dr_int)k;
+  }
+  to_state[t] = state[from];
+  to_state[n + t] = state[n + from];
+  to_radius[t] = radius[from];
+  to_ids[t] = ids[from];
 }
 
 /* The candidates of sortable slot i, as runs of sorted positions visited in ascending

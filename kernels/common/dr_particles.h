@@ -5,14 +5,15 @@
 #ifndef DR_PARTICLES_H
 #define DR_PARTICLES_H
 
-#define DR_MAX_COMBINE_TERMS 8
-
 /* out_i = base_i + sum_k coef[k] terms[k]_i on xyz (summed in k order), w of base. The
- * caller has read nothing of out_i before, so out may alias base or any term. */
+ * caller has read nothing of out_i before, so out may alias base or any term. The loop's
+ * fixed bound lets a compiler unroll it, so that the terms (kernel arguments gathered
+ * into a local array) stay in registers. */
 DR_INLINE dr_real4 dr_combine_entry(dr_real4 base, const dr_real* coef, DR_GLOBAL const dr_real4* const* terms,
                                     int nterms, dr_long i) {
   dr_real4 r = base;
-  for (int k = 0; k < nterms; ++k) {
+  for (int k = 0; k < DR_MAX_COMBINE_TERMS; ++k) {
+    if (k >= nterms) break;
     const dr_real4 t = terms[k][i];
     r.x += coef[k] * t.x;
     r.y += coef[k] * t.y;

@@ -9,11 +9,6 @@
 #ifndef DR_REDUCE_H
 #define DR_REDUCE_H
 
-#ifndef DR_REDUCE_WG
-#define DR_REDUCE_WG 256
-#endif
-#define DR_REDUCE_MAX_GROUPS 1024
-
 /* a.xyz . b.xyz in the accumulator precision: products of widened values, x + y + z. */
 DR_INLINE dr_acc dr_dot_entry(dr_real4 a, dr_real4 b) {
   return (dr_acc)a.x * (dr_acc)b.x + (dr_acc)a.y * (dr_acc)b.y + (dr_acc)a.z * (dr_acc)b.z;

@@ -9,4 +9,4 @@ namespace drape::cuda::f32 {
 #include "kernels/cuda/kernels_body.cuh"
 }  // namespace drape::cuda::f32
 
-const drape::cuda::Kernels& drape::cuda::kernels_f32() { return f32::table(); }
+const void* const* drape::cuda::kernel_table_f32() { return f32::table(); }

@@ -10,4 +10,4 @@ namespace drape::cuda::f64 {
 #include "kernels/cuda/kernels_body.cuh"
 }  // namespace drape::cuda::f64
 
-const drape::cuda::Kernels& drape::cuda::kernels_f64() { return f64::table(); }
+const void* const* drape::cuda::kernel_table_f64() { return f64::table(); }

@@ -9,7 +9,7 @@
 // (small_sort.cuh: the same order as DeviceRadixSort's): one launch where DeviceRadixSort
 // makes several (histogram, scan, a pass per 8 bits), and at that size a step is
 // launches, not bytes. (A small broad phase does keys to reorder in one block:
-// kernels_body.cuh k_small_broad_phase.)
+// small_broad_phase.cuh.)
 #include <cub/device/device_radix_sort.cuh>
 
 #include "kernels/cuda/cuda_kernels.hpp"

@@ -1,6 +1,7 @@
-// CUDA prelude of the shared kernel dialect (see DESIGN.md, "Sharing kernel code between
-// CUDA and OpenCL"). Included by kernels_body.cuh inside a per-precision namespace, after
-// <cuda_runtime.h> and <math_constants.h>: it includes nothing itself.
+// CUDA prelude of the kernel dialect that kernels/common is written in (the OpenCL side is
+// kernels/opencl/prelude.cl). Included by kernels_body.cuh inside a per-precision namespace, after
+// <cuda_runtime.h>, <math_constants.h> and kernels/common/dr_constants.h: it includes
+// nothing itself.
 //   DR_REAL_IS_DOUBLE defined: dr_real = double, else float.
 // Reductions always accumulate in double (every CUDA device has fp64), as the oracle does.
 // The CUDA sources are built with --fmad=false (CMakeLists.txt): no contraction into
@@ -13,6 +14,26 @@
 #define DR_LOCAL
 #define DR_INLINE static __device__ __forceinline__
 #define DR_LOCAL_BARRIER() __syncthreads()
+
+// Kernel entry points (kernels/common/dr_kernels.h): element-wise, the reductions (blocks
+// of exactly DR_REDUCE_WG threads), and the one-pass step. The step is capped at 56
+// registers in float32 (9 blocks of DR_ELEMENT_WG per SM): uncapped, the colliders' code
+// lifts it to 68 registers, and the DEM gather is latency bound; float64 stays uncapped
+// (a cap at 56 spills 1.4 kB a thread).
+#define DR_KERNEL __global__ void
+#define DR_REDUCE_KERNEL __global__ void __launch_bounds__(DR_REDUCE_WG)
+#ifdef DR_REAL_IS_DOUBLE
+#define DR_STEP_KERNEL __global__ void __launch_bounds__(DR_ELEMENT_WG, 1)
+#else
+#define DR_STEP_KERNEL __global__ void __launch_bounds__(DR_ELEMENT_WG, 9)
+#endif
+#define DR_GLOBAL_ID (static_cast<dr_long>(blockIdx.x) * blockDim.x + threadIdx.x)
+#define DR_GROUP_ID (static_cast<dr_long>(blockIdx.x))
+#define DR_NUM_GROUPS (static_cast<dr_long>(gridDim.x))
+#define DR_LOCAL_ID (static_cast<int>(threadIdx.x))
+#define DR_LOCAL_ARRAY(type, name, size) __shared__ type name[size]
+// Four ints at once (cell coordinates: 16-byte aligned).
+#define dr_copy_int4(to, from) (*reinterpret_cast<int4*>(to) = *reinterpret_cast<const int4*>(from))
 
 typedef int dr_int;
 typedef unsigned int dr_uint;

@@ -1,6 +1,6 @@
 // One thread block's stable (key, value) radix sort in shared memory, for the broad phase
 // of small systems (kernels_sort.cu's k_small_sort, and the whole small broad phase of
-// kernels_body.cuh). cub::BlockRadixSort over a blocked arrangement (thread t holds entries
+// small_broad_phase.cuh). cub::BlockRadixSort over a blocked arrangement (thread t holds entries
 // t·items ..) is stable, so the order is DeviceRadixSort's: equal keys keep ascending
 // index. Included outside the per-precision namespaces (it names no dr_real).
 #pragma once

@@ -1,11 +1,12 @@
-/* OpenCL C prelude of the shared kernel dialect (see DESIGN.md, "Sharing kernel code
- * between CUDA and OpenCL"). The host compiles prelude + the kernels/common headers + kernels.cl
- * as one source with:
+/* OpenCL C prelude of the kernel dialect that kernels/common is written in (the CUDA side
+ * is kernels/cuda/prelude.cuh). The host compiles this prelude, the kernels/common headers
+ * and radix_sort.cl as one source with:
  *   -DDR_REAL_IS_DOUBLE   dr_real = double (needs cl_khr_fp64), else float
  *   -DDR_ACC_IS_DOUBLE    reductions accumulate in double (set whenever the device has
  *                         fp64, also for float32 states: matches the oracle, which
  *                         reduces in double)
- *   -DDR_REDUCE_WG=<n>    work-group size of the reduction kernels (power of two) */
+ *   -DDR_REDUCE_WG=<n>    work-group size of the reduction kernels (power of two; default:
+ *                         dr_constants.h) */
 #if defined(DR_REAL_IS_DOUBLE) || defined(DR_ACC_IS_DOUBLE)
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
 #endif
@@ -17,6 +18,19 @@
 #define DR_LOCAL __local
 #define DR_INLINE static inline
 #define DR_LOCAL_BARRIER() barrier(CLK_LOCAL_MEM_FENCE)
+
+/* Kernel entry points (dr_kernels.h): element-wise, the reductions (groups of exactly
+ * DR_REDUCE_WG items), and the one-pass step (the CUDA side bounds its registers). */
+#define DR_KERNEL __kernel void
+#define DR_REDUCE_KERNEL __kernel __attribute__((reqd_work_group_size(DR_REDUCE_WG, 1, 1))) void
+#define DR_STEP_KERNEL __kernel void
+#define DR_GLOBAL_ID ((dr_long)get_global_id(0))
+#define DR_GROUP_ID ((dr_long)get_group_id(0))
+#define DR_NUM_GROUPS ((dr_long)get_num_groups(0))
+#define DR_LOCAL_ID ((int)get_local_id(0))
+#define DR_LOCAL_ARRAY(type, name, size) __local type name[size]
+/* Four ints at once (cell coordinates: 16-byte aligned). */
+#define dr_copy_int4(to, from) vstore4(vload4(0, (from)), 0, (to))
 
 typedef int dr_int;
 typedef uint dr_uint;

@@ -1,6 +1,6 @@
-/* LSD radix sort of (key, value) pairs for the broad phase (grid_sort), OpenCL only (the
- * CUDA backend uses CUB). 4-bit digits; one pass per digit over only the bits the keys
- * need. Each pass is three kernels:
+/* LSD radix sort of (key, value) pairs for the broad phase (grid_sort), OpenCL only: the
+ * CUDA side sorts with CUB, which OpenCL has no counterpart of. 4-bit digits; one pass per
+ * digit over only the bits the keys need. Each pass is three kernels:
  *   dr_rs_histogram: group g counts the digits of its block of DR_RS_BLOCK entries into
  *                    hist[d * groups + g] (digit-major, so that an exclusive scan of the
  *                    flat array gives every (digit, group) its first output position);
@@ -11,13 +11,7 @@
  * "before it" is "at a lower index": the sort is stable, and it is deterministic (integer
  * counts only, no atomics). */
 
-#define DR_RS_BITS 4
-#define DR_RS_BUCKETS 16
-#ifndef DR_RS_WG
-#define DR_RS_WG 128
-#endif
-#define DR_RS_IPT 8
-#define DR_RS_BLOCK (DR_RS_WG * DR_RS_IPT)
+/* DR_RS_BITS, DR_RS_BUCKETS, DR_RS_WG, DR_RS_IPT, DR_RS_BLOCK: radix_sort.h. */
 
 __kernel __attribute__((reqd_work_group_size(DR_RS_WG, 1, 1))) void dr_rs_histogram(long m, int shift,
                                                                                      __global const uint* keys,

@@ -2,7 +2,7 @@
 // row of each link, in order of first appearance: a grid cloth has a handful, a mesh at
 // most one per spring. Every backend stores a link as its other slot plus a row index
 // (8 bytes) instead of the three parameters (cpu_reference/packed_links.hpp,
-// kernels/common/dr_pack.hpp).
+// host/src/backends/device/device_pack.hpp).
 #pragma once
 
 #include <array>

@@ -1,5 +1,5 @@
 // The bytes one whole step moves per particle, counted from the kernels
-// (kernels/common/dr_step.h, dr_springs.h, dr_colliders.h; kernels/opencl/kernels.cl)
+// (kernels/common/dr_step.h, dr_springs.h, dr_colliders.h; kernels/common/dr_kernels.h)
 // for what a symplectic Euler step runs on a device backend: the fused pass (springs,
 // kick, drift, colliders) and the instability check. It is the compulsory traffic: each
 // array entry read or written once per kernel; a neighbour's position and velocity,

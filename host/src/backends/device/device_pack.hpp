@@ -1,7 +1,6 @@
 // Host side of the kernels' data layout: packs a SystemDesc into the flat arrays that
-// kernels/common/*.h read, and converts Real4 arrays to and from device precision.
-// Plain C++ (not the kernel dialect); shared by the OpenCL and CUDA hosts so the layout
-// is written once, next to the headers that read it.
+// kernels/common/*.h read, and converts Real4 arrays to and from device precision, for
+// the device backend (device_backend.hpp) of every device API.
 #pragma once
 
 #include <algorithm>
@@ -18,17 +17,25 @@
 #include "backends/link_rows.hpp"
 #include "backends/self_collision_grid.hpp"
 #include "drape/error.hpp"
+#include "kernels/common/dr_constants.h"
 
 namespace drape::devpack {
 
-inline constexpr int kReduceWg = 256;         // DR_REDUCE_WG default (dr_reduce.h)
-inline constexpr int kReduceMaxGroups = 1024;  // DR_REDUCE_MAX_GROUPS (dr_reduce.h)
-inline constexpr int kMaxCombineTerms = 8;     // DR_MAX_COMBINE_TERMS (dr_particles.h)
+inline constexpr int kReduceMaxGroups = DR_REDUCE_MAX_GROUPS;
+inline constexpr int kMaxCombineTerms = DR_MAX_COMBINE_TERMS;
 
 // The CG loop's device scalars (Backend::cg_start .. cg_outcome): indices into the array of
-// DR_CG_SCALARS doubles, = DR_CG_* of dr_cg.h; the stop codes are CgStop's values.
-inline constexpr int kCgRz = 0, kCgBNorm = 1, kCgTolerance = 2, kCgMaxIterations = 3, kCgIterations = 4,
-                     kCgStop = 5, kCgRNorm = 7, kCgScalars = 10;
+// DR_CG_SCALARS doubles; the stop codes are CgStop's values.
+inline constexpr int kCgRz = DR_CG_RZ, kCgBNorm = DR_CG_B_NORM, kCgTolerance = DR_CG_TOL,
+                     kCgMaxIterations = DR_CG_MAX, kCgIterations = DR_CG_ITER, kCgStop = DR_CG_STOP,
+                     kCgRNorm = DR_CG_R_NORM, kCgScalars = DR_CG_SCALARS;
+static_assert(static_cast<int>(CgStop::Converged) == DR_CG_CONVERGED &&
+                  static_cast<int>(CgStop::MaxIterations) == DR_CG_MAX_ITERATIONS &&
+                  static_cast<int>(CgStop::NonPositiveCurvature) == DR_CG_NON_POSITIVE_CURVATURE &&
+                  static_cast<int>(CgStop::NonFiniteCurvature) == DR_CG_NON_FINITE_CURVATURE &&
+                  static_cast<int>(CgStop::NonFiniteResidual) == DR_CG_NON_FINITE_RESIDUAL &&
+                  static_cast<int>(CgStop::Running) == DR_CG_RUNNING,
+              "CgStop's values are the kernels' stop codes");
 inline std::array<double, kCgScalars> cg_scalars_of(const CgLoop& loop) {  // at cg_start
   const CgOutcome start = cg_start_outcome(loop);
   std::array<double, kCgScalars> s{};
@@ -113,7 +120,7 @@ struct PackedSystem {
 // ContactDesc. mode: 0 hashed, 1 grid, 2 brute force (DR_BROAD_*).
 struct PackedContacts {
   bool enabled = false, dem = false;
-  int mode = 2;
+  int mode = DR_BROAD_BRUTE;
   std::int64_t dims[3] = {1, 1, 1};
   std::uint32_t mask = 0;
   std::int64_t b = 0, m = 0;      // sortable range [b, b + m)
@@ -139,7 +146,8 @@ inline PackedContacts pack_contacts(const SystemDesc& d) {
   p.enabled = c.enabled;
   if (!c.enabled) return p;
   p.dem = c.model == ContactModel::Dem;
-  p.mode = c.broad_phase == BroadPhase::HashedGrid ? 0 : (c.broad_phase == BroadPhase::Grid ? 1 : 2);
+  p.mode = c.broad_phase == BroadPhase::HashedGrid ? DR_BROAD_HASHED
+         : (c.broad_phase == BroadPhase::Grid ? DR_BROAD_GRID : DR_BROAD_BRUTE);
   if (c.sortable_begin < 0 || c.sortable_begin > d.capacity)
     throw Error(ExitCode::Failure, "backend: contacts.sortable_begin " + std::to_string(c.sortable_begin) + " out of range");
   if (!(c.cell_size > 0)) throw Error(ExitCode::Failure, "backend: contacts.cell_size must be > 0");
@@ -159,11 +167,11 @@ inline PackedContacts pack_contacts(const SystemDesc& d) {
     p.origin[a] = c.grid_origin[static_cast<std::size_t>(a)];
   }
   p.cell_size = c.cell_size;
-  if (p.mode != 2) {
+  if (p.mode != DR_BROAD_BRUTE) {
     p.key_count = c.key_count();
-    if (p.mode == 1 && (p.dims[0] < 1 || p.dims[1] < 1 || p.dims[2] < 1))
+    if (p.mode == DR_BROAD_GRID && (p.dims[0] < 1 || p.dims[1] < 1 || p.dims[2] < 1))
       throw Error(ExitCode::Failure, "backend: contacts.grid_dims must be >= 1");
-    if (p.mode == 0 && (c.hash_table_size < 1 || (c.hash_table_size & (c.hash_table_size - 1)) != 0))
+    if (p.mode == DR_BROAD_HASHED && (c.hash_table_size < 1 || (c.hash_table_size & (c.hash_table_size - 1)) != 0))
       throw Error(ExitCode::Failure, "backend: contacts.hash_table_size must be a power of two");
     if (p.key_count < 1 || p.key_count >= (std::int64_t(1) << 31))
       throw Error(ExitCode::Failure, "backend: contacts key count " + std::to_string(p.key_count) + " out of range");
@@ -327,7 +335,7 @@ inline std::vector<std::uint64_t> pack_spawn(const std::vector<SpawnRecord>& rec
   return out;
 }
 
-// Argument checks shared by the device backends (`who`: "opencl" | "cuda").
+// Argument checks of the device backend (`who`: its name, "opencl" | "cuda").
 inline void require_state(const char* who, const DeviceVector& v, std::int64_t capacity) {
   if (v.size() != 2 * capacity)
     throw Error(ExitCode::Failure, std::string(who) + ": a state vector must have 2 x capacity = " +
