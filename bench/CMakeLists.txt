@@ -1,3 +1,12 @@
+# A side-by-side comparison with Boost.Odeint's adaptive Dormand-Prince (headers only,
+# Debian libboost-dev), built where Boost is found: a comparison, not a drape dependency.
+find_package(Boost 1.66 QUIET)
+if(Boost_FOUND)
+  add_executable(drape_odeint_compare compare/odeint_oscillator.cpp)
+  target_link_libraries(drape_odeint_compare PRIVATE drape Boost::headers)
+  target_compile_options(drape_odeint_compare PRIVATE ${DRAPE_WARNINGS})
+endif()
+
 find_package(benchmark QUIET)
 if(NOT benchmark_FOUND)
   message(STATUS "drape: Google Benchmark not found (apt-get install libbenchmark-dev): benchmarks off")

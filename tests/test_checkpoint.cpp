@@ -192,6 +192,39 @@ TEST_F(Checkpoint, ResumeGivesByteIdenticalFrames) {
   }
 }
 
+// Format 5 appends the adaptive step controller's state (its previous error, whether the
+// last trial was rejected, the rejection count); a format-4 state, without it, restores
+// with the controller as a run starts it and runs to the end.
+TEST_F(Checkpoint, AdaptiveControllerStateIsSavedAndFormat4StillRestores) {
+  const drape::Scene scene = drape::parse_scene(kScene, "ckpt");
+  drape::RunOptions options;
+  options.backend = drape::BackendKind::Cpu;
+  drape::Simulation a(scene, options);
+  for (int k = 0; k < 40; ++k) a.advance();
+  const std::string saved = a.save_state();
+  ASSERT_EQ(saved.substr(0, 4), "5MIS");
+  const std::size_t controller_bytes = sizeof(double) + 1 + sizeof(std::int64_t);
+  std::string format4 = saved.substr(0, saved.size() - controller_bytes);
+  format4[0] = '4';
+  drape::Simulation b(scene, options), c(scene, options);
+  b.restore_state(saved);
+  c.restore_state(format4);
+  EXPECT_EQ(b.stats().rejected_steps, a.stats().rejected_steps);
+  EXPECT_EQ(c.stats().rejected_steps, 0);
+  // The saved previous error sets the next steps: without it the steps taken differ.
+  bool differs = false;
+  for (int k = 0; k < 10; ++k) {
+    a.advance();
+    b.advance();
+    c.advance();
+    ASSERT_EQ(b.time(), a.time());
+    differs = differs || c.time() != a.time();
+  }
+  EXPECT_TRUE(differs);
+  while (!c.done()) c.advance();
+  EXPECT_EQ(c.time(), a.scene().time.duration.value());
+}
+
 TEST_F(Checkpoint, SimulationStateRoundTripInProcess) {
   const drape::Scene scene = drape::parse_scene(kScene, "ckpt");
   drape::RunOptions options;
@@ -335,8 +368,8 @@ TEST_F(Checkpoint, ExternalForcesAreSavedAndReplacedOnRestore) {
       b.restore_state(saved);
       EXPECT_TRUE(b.save_state() == saved) << "the restored state saves the same bytes";
       // Format 3: tag "SIM3" (a little-endian u32, so "3MIS" in bytes), without the two
-      // empty vectors (ids, forces) at the end.
-      ASSERT_EQ(saved.substr(0, 4), "4MIS");
+      // empty vectors (ids, forces) at the end (fixed steps: format 5 adds nothing here).
+      ASSERT_EQ(saved.substr(0, 4), "5MIS");
       std::string format3 = saved.substr(0, saved.size() - 2 * sizeof(std::uint64_t));
       format3[0] = '3';
       drape::Simulation c(scene, options);

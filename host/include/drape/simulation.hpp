@@ -54,6 +54,7 @@ struct SimulationStats {
   // one a step unless contacts.skin > 0.
   std::int64_t broad_phase_builds = 0;
   std::int64_t force_evaluations = 0;    // cumulative
+  std::int64_t rejected_steps = 0;       // cumulative: adaptive trial steps rejected (retried)
   std::vector<std::pair<std::string, double>> stage_seconds;  // since the last stats() call
   std::int64_t cg_iterations = 0;        // since the last stats() call (implicit Euler)
   double cg_residual = 0.0;              // largest final relative residual since then

@@ -129,6 +129,7 @@ RunResult timed_run(const Scene& scene, const RunOptions& options, double min_se
     const SimulationStats st = sim.stats();
     r.steps = st.step;
     r.force_evaluations = st.force_evaluations;
+    r.rejected_steps = st.rejected_steps;
     r.cg_iterations = st.cg_iterations;
     r.final_state = sim.particles();
     total += r.wall_seconds;

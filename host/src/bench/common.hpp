@@ -46,6 +46,7 @@ struct RunResult {
   double wall_seconds = 0.0;  // stepping only: construction (kernel builds, uploads) excluded
   std::int64_t steps = 0;
   std::int64_t force_evaluations = 0;
+  std::int64_t rejected_steps = 0;  // adaptive: trial steps rejected and retried
   std::int64_t cg_iterations = 0;
 };
 

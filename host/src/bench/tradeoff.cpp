@@ -71,12 +71,12 @@ class RefinementStop {
 
 const std::vector<std::string> kColumns = {
     "problem", "backend", "precision", "method", "integrator", "adaptive", "dt", "tolerance", "mean_dt", "steps",
-    "force_evaluations", "cg_iterations", "wall_seconds", "error", "completed", "note"};
+    "rejected_steps", "force_evaluations", "cg_iterations", "wall_seconds", "error", "completed", "note"};
 
 struct Row {  // the typed view of a table row the summary and plots read
   std::string problem, backend, precision, method;
   double dt, tolerance, wall, error;
-  std::int64_t steps, evals;
+  std::int64_t steps, evals, rejected;
   bool completed;
 };
 
@@ -108,10 +108,10 @@ void sweep_one(const ReferenceProblem& p, const Method& m, const BackendChoice& 
     const double mean_dt = r.steps > 0 ? p.duration / static_cast<double>(r.steps) : 0.0;
     table.add({p.name, b.name, std::string(to_string(precision)), m.label, std::string(to_string(m.integrator)),
                std::string(m.adaptive ? to_string(m.controller) : "none"), dt, tol, mean_dt, r.steps,
-               r.force_evaluations, r.cg_iterations, r.wall_seconds, error, std::int64_t{r.completed ? 1 : 0},
+               r.rejected_steps, r.force_evaluations, r.cg_iterations, r.wall_seconds, error, std::int64_t{r.completed ? 1 : 0},
                r.failure});
     rows.push_back({p.name, b.name, to_string(precision), m.label, dt, tol, r.wall_seconds, error, r.steps,
-                    r.force_evaluations, r.completed});
+                    r.force_evaluations, r.rejected_steps, r.completed});
     if (!r.completed && m.adaptive) break;  // a tighter tolerance fails the same way
     if (stop.after(error, r.wall_seconds, plan.run_budget_s)) break;
   }
@@ -155,8 +155,8 @@ std::string choice_text(const Row& r) {
 // Per problem and target error: the cheapest run (wall time) reaching it, and the
 // cheapest of another method beside it, so the table says by how much the winner wins.
 void print_summary(const std::vector<ReferenceProblem>& problems, const std::vector<Row>& rows) {
-  fmt::print("{:<18} {:>7}  {:<44} {:>9} {:>10}   {}\n", "problem", "target", "cheapest choice", "evals", "time",
-             "runner-up (another method)");
+  fmt::print("{:<18} {:>7}  {:<44} {:>9} {:>8} {:>10}   {}\n", "problem", "target", "cheapest choice", "evals",
+             "rejected", "time", "runner-up (another method)");
   for (const auto& p : problems)
     for (double target : {1e-2, 1e-4, 1e-6, 1e-8}) {
       const Row* best = nullptr;
@@ -174,8 +174,8 @@ void print_summary(const std::vector<ReferenceProblem>& problems, const std::vec
       const std::string runner =
           second ? fmt::format("{}: {:.3g} ms ({:.1f}x)", choice_text(*second), second->wall * 1e3, second->wall / best->wall)
                  : "-";
-      fmt::print("{:<18} {:>7.0e}  {:<44} {:>9} {:>8.3g}ms   {}\n", p.name, target, choice_text(*best), best->evals,
-                 best->wall * 1e3, runner);
+      fmt::print("{:<18} {:>7.0e}  {:<44} {:>9} {:>8} {:>8.3g}ms   {}\n", p.name, target, choice_text(*best),
+                 best->evals, best->rejected, best->wall * 1e3, runner);
     }
 }
 

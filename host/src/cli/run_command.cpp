@@ -185,6 +185,7 @@ FrameStats frame_stats_from(const SimulationStats& s, const Scene& scene) {
   f.stage_seconds = s.stage_seconds;
   if (scene.time.integrator == Integrator::ImplicitEuler)
     f.extra = {{"cg_iterations", s.cg_iterations}, {"cg_residual", s.cg_residual}, {"cg_failures", s.cg_failures}};
+  if (scene.time.adaptive.enabled) f.extra["rejected_steps"] = s.rejected_steps;  // cumulative
   if (scene.contacts.enabled) {
     f.extra["contacts"] = s.contacts;  // pairs found by the last broad phase
     f.extra["broad_phase_builds"] = s.broad_phase_builds;  // since the last frame

@@ -43,6 +43,9 @@ bool Stepper::has_embedded_error() const {
 int Stepper::error_order() const { return has_embedded_error() ? 4 : order(); }
 
 void Stepper::accept() {
+  // Copied only now: until the step is accepted the cache still holds F(u0), which a
+  // retry of a rejected step (or step doubling's half step) starts from.
+  if (pending_cache_) backend_.copy(*cached_derivative_, *stages_[pending_stage_]);
   cache_valid_ = pending_cache_;
   pending_cache_ = false;
 }
@@ -109,8 +112,8 @@ void Stepper::verlet(const DeviceVector& u0, DeviceVector& u1, double h, StepCou
   ++c.force_evaluations;
   backend_.kick_drift(u1, a1, 0.5 * h, 0.0);
   if (!options_.velocity_dependent_forces) {
-    backend_.copy(*cached_derivative_, a1);
     pending_cache_ = true;
+    pending_stage_ = 1;
   }
 }
 
@@ -141,8 +144,8 @@ void Stepper::runge_kutta(const ButcherTableau& t, const DeviceVector& u0, Devic
   if (t.fsal) {
     backend_.derivative(u1, *stages_[t.stages - 1]);
     ++c.force_evaluations;
-    backend_.copy(*cached_derivative_, *stages_[t.stages - 1]);
     pending_cache_ = true;
+    pending_stage_ = t.stages - 1;
   }
   if (error) {
     weighted(t.b_error, t.stages, coef, terms);

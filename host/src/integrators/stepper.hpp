@@ -51,9 +51,14 @@ class Stepper {
 
   // The cached derivative at u0 (FSAL stage, verlet's acceleration) is valid only while
   // u0 is exactly the last accepted result; the pipeline calls this after it changes the
-  // state (collisions, emission, a rejected step's retry keeps it valid).
-  void invalidate_cache() { cache_valid_ = false; }
-  // Marks `u1` of the last step() as the new u0 (accepting it).
+  // state (collisions, emission; a rejected step's retry keeps it valid). Also drops
+  // the last step's F(u1), for a u1 that was changed before it is accepted.
+  void invalidate_cache() {
+    cache_valid_ = false;
+    pending_cache_ = false;
+  }
+  // Marks `u1` of the last step() as the new u0 (accepting it); its F(u1), where the
+  // step computed one, becomes the cache.
   void accept();
 
   // Checkpoints: the cached derivative (valid or not) and its restoration.
@@ -80,7 +85,8 @@ class Stepper {
   std::unique_ptr<DeviceVector> scratch_;              // stage argument (state-sized)
   std::unique_ptr<DeviceVector> cached_derivative_;    // F(u0) when cache_valid_
   bool cache_valid_ = false;
-  bool pending_cache_ = false;  // the last step computed F(u1) (FSAL / verlet)
+  bool pending_cache_ = false;  // the last step computed F(u1) (FSAL / verlet) ...
+  int pending_stage_ = 0;       // ... into this stage vector
   bool collided_in_pass_ = false;  // this step's fused pass resolved the colliders
   // Velocity-sized vectors of the conjugate-gradient solve.
   std::vector<std::unique_ptr<DeviceVector>> cg_;

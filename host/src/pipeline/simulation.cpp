@@ -157,6 +157,7 @@ SimulationStats Simulation::stats() {
     st.potential_energy += 0.5 * sp.stiffness * stretch * stretch;
   }
   st.force_evaluations = m.counters.force_evaluations;
+  st.rejected_steps = m.controller ? m.controller->rejected_steps() : 0;
   st.stage_seconds = m.timer.take();
   st.cg_iterations = m.counters.cg_iterations - m.cg_iterations_reported;
   m.cg_iterations_reported = m.counters.cg_iterations;

@@ -13,12 +13,16 @@
 namespace drape {
 namespace {
 
-// Format 4 ("SIM4") appends the external forces (set_external_forces). Format 3
+// Format 5 ("SIM5") appends, for adaptive steps, the step controller's state; a state
+// before it restores the controller as a run starts it (the first steps after such a
+// restore may differ from the run that saved it, then the controller has its history).
+// Format 4 ("SIM4") appended the external forces (set_external_forces). Format 3
 // ("SIM3") added, for scenes with contacts, the grid's build counters, the emitted
 // particles' emitters and the grid's build positions; without contacts formats 1
 // ("SIM1") and 2 (an interim "SIM2" of the same day) hold format 3's bytes. A state
 // before format 4 restores with no external forces (it could not be saved with any).
-constexpr std::uint32_t kStateTag = 0x53494d34;
+constexpr std::uint32_t kStateTag = 0x53494d35;
+constexpr std::uint32_t kFormat4Tag = 0x53494d34;
 constexpr std::uint32_t kFormat3Tag = 0x53494d33;
 constexpr std::uint32_t kBeforeContactsTags[] = {0x53494d31, 0x53494d32};
 
@@ -90,6 +94,7 @@ std::string Simulation::save_state() const {
     }
   w.put_vector(force_ids);
   w.put_vector(forces);
+  if (m.controller) m.controller->save(w);
   return w.bytes();
 }
 
@@ -103,7 +108,8 @@ void Simulation::restore_state(const std::string& bytes) {
   if (before_contacts && m.contacts)
     r.fail("saved by an older drape (a state format before the contacts' grid and emitters were captured); start "
            "the run again from its scene");
-  if (tag != kStateTag && tag != kFormat3Tag && !before_contacts) r.fail("not a simulation state");
+  if (tag != kStateTag && tag != kFormat4Tag && tag != kFormat3Tag && !before_contacts)
+    r.fail("not a simulation state");
   const std::string backend = r.get_string();
   const auto precision = static_cast<Precision>(r.get<std::int32_t>());
   if (backend != m.backend->name() || precision != m.backend->precision())
@@ -217,7 +223,7 @@ void Simulation::restore_state(const std::string& bytes) {
   }
   std::vector<std::int64_t> force_ids;
   std::vector<Vec3> forces;
-  if (tag == kStateTag) {
+  if (tag == kStateTag || tag == kFormat4Tag) {
     force_ids = r.get_vector<std::int64_t>();
     const auto flat = r.get_vector<double>();
     if (flat.size() != 3 * force_ids.size()) r.fail("the external forces do not match their ids");
@@ -230,6 +236,12 @@ void Simulation::restore_state(const std::string& bytes) {
         r.fail("an external force is not finite");
       forces.push_back({flat[3 * k], flat[3 * k + 1], flat[3 * k + 2]});
     }
+  }
+  if (m.controller) {
+    if (tag == kStateTag)
+      m.controller->restore(r);
+    else
+      m.controller = std::make_unique<StepController>(m.stepper->error_order());
   }
   if (!r.at_end()) r.fail("unexpected bytes after the simulation state");
   // What was saved replaces the forces set before (none, from an older format).

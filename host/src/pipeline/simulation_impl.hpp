@@ -12,6 +12,7 @@
 #include <unordered_map>
 
 #include "backends/registry.hpp"
+#include "integrators/step_controller.hpp"
 #include "integrators/stepper.hpp"
 #include "pipeline/cloth_builder.hpp"
 #include "pipeline/emission_schedule.hpp"
@@ -29,6 +30,7 @@ struct Simulation::Impl {
   std::int64_t n = 0;  // slots
   std::unique_ptr<DeviceVector> state, next, error, half, scratch;
   std::unique_ptr<Stepper> stepper;
+  std::unique_ptr<StepController> controller;  // adaptive steps only
   std::unique_ptr<EmissionSchedule> emission;
   std::vector<std::int64_t> slot_id;  // -1: unused slot
   // Contacts (scene.contacts): the broad phase reorders the sortable range every step, so
@@ -126,6 +128,7 @@ struct Simulation::Impl {
     so.colliders_in_step = has_colliders && !adaptive;
     colliders_in_step = so.colliders_in_step;
     stepper = std::make_unique<Stepper>(*backend, so);
+    if (adaptive) controller = std::make_unique<StepController>(stepper->error_order());
 
     slot_id = layout.desc.slot_id;
     contacts = scene.contacts.enabled;
@@ -337,17 +340,13 @@ struct Simulation::Impl {
     return backend->scaled_max_error(*error, *state, *next) / tol;
   }
 
-  double controller_factor(double err) const {
-    const double q = stepper->error_order();
-    if (err <= 0.0) return 5.0;
-    return std::clamp(0.9 * std::pow(err, -1.0 / (q + 1.0)), 0.2, 5.0);
-  }
-
   void advance() {
     if (finished) throw Error(ExitCode::Failure, "Simulation::advance called after the run finished");
     bool lands = false;
     double target = 0.0;
     double h = choose_step(lands, target);
+    // The controller's size, before a landing on a frame or the end shortened it.
+    double h_free = adaptive ? std::min(dt_nominal, scene.time.adaptive.max_dt) : h;
     if (contacts && external && external->active()) sync_slots();  // its refresh reads slot ids
     {
       auto scope = timer.time(stage_integrate);
@@ -355,16 +354,13 @@ struct Simulation::Impl {
         if (external && external->kick_first_half(*state, h)) stepper->invalidate_cache();
         const double err = take_trial_step(h);
         if (!adaptive) break;
-        if (!std::isfinite(err)) {
-          h *= 0.2;
-        } else if (err <= 1.0) {
-          const double proposal = h * controller_factor(err);
-          // A step shortened to land on a frame says nothing against the previous size.
-          dt_nominal = lands ? std::max(proposal, dt_nominal) : proposal;
+        const StepController::Decision d = controller->judge(err, h);
+        if (d.accept) {
+          // A step shortened to land on a frame says nothing against the size it was cut from.
+          dt_nominal = lands ? std::max(d.next_h, h_free) : d.next_h;
           break;
-        } else {
-          h *= controller_factor(err);
         }
+        h = h_free = d.next_h;
         lands = false;
         if (h < scene.time.adaptive.min_dt)
           throw UnstableError(fmt::format(
