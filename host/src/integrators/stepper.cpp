@@ -43,6 +43,7 @@ bool Stepper::has_embedded_error() const {
 int Stepper::error_order() const { return has_embedded_error() ? 4 : order(); }
 
 void Stepper::accept() {
+  start_stage_of_ = nullptr;
   // Copied only now: until the step is accepted the cache still holds F(u0), which a
   // retry of a rejected step (or step doubling's half step) starts from.
   if (pending_cache_) backend_.copy(*cached_derivative_, *stages_[pending_stage_]);
@@ -51,12 +52,14 @@ void Stepper::accept() {
 }
 
 void Stepper::derivative_at_start(const DeviceVector& u0, DeviceVector& k, StepCounters& c) {
+  if (start_stage_of_ == &u0 && &k == stages_[0].get()) return;  // k already holds F(u0)
   if (cache_valid_) {
     backend_.copy(k, *cached_derivative_);
-    return;
+  } else {
+    backend_.derivative(u0, k);
+    ++c.force_evaluations;
   }
-  backend_.derivative(u0, k);
-  ++c.force_evaluations;
+  start_stage_of_ = &k == stages_[0].get() ? &u0 : nullptr;
 }
 
 void Stepper::step(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& counters,
@@ -85,6 +88,7 @@ void Stepper::explicit_euler(const DeviceVector& u0, DeviceVector& u1, double h,
 void Stepper::symplectic_euler(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c) {
   DeviceVector& k = *stages_[0];
   if (!cache_valid_) {  // one fused pass where the backend has it, colliders included
+    start_stage_of_ = nullptr;
     if (options_.colliders_in_step) {
       backend_.symplectic_euler_collide_step(u0, u1, k, h);
       collided_in_pass_ = true;

@@ -56,6 +56,7 @@ class Stepper {
   void invalidate_cache() {
     cache_valid_ = false;
     pending_cache_ = false;
+    start_stage_of_ = nullptr;
   }
   // Marks `u1` of the last step() as the new u0 (accepting it); its F(u1), where the
   // step computed one, becomes the cache.
@@ -68,6 +69,7 @@ class Stepper {
     backend_.upload(*cached_derivative_, derivative);
     cache_valid_ = true;
     pending_cache_ = false;
+    start_stage_of_ = nullptr;
   }
 
  private:
@@ -87,6 +89,9 @@ class Stepper {
   bool cache_valid_ = false;
   bool pending_cache_ = false;  // the last step computed F(u1) (FSAL / verlet) ...
   int pending_stage_ = 0;       // ... into this stage vector
+  // The state whose F stages_[0] holds since the last accept() or invalidate_cache():
+  // a rejected step's retry, and step doubling's h/2 step, start from it again.
+  const DeviceVector* start_stage_of_ = nullptr;
   bool collided_in_pass_ = false;  // this step's fused pass resolved the colliders
   // Velocity-sized vectors of the conjugate-gradient solve.
   std::vector<std::unique_ptr<DeviceVector>> cg_;
