@@ -43,17 +43,23 @@ bool Stepper::has_embedded_error() const {
 int Stepper::error_order() const { return has_embedded_error() ? 4 : order(); }
 
 void Stepper::accept() {
+  start_stage_of_ = nullptr;
+  // Copied only now: until the step is accepted the cache still holds F(u0), which a
+  // retry of a rejected step (or step doubling's half step) starts from.
+  if (pending_cache_) backend_.copy(*cached_derivative_, *stages_[pending_stage_]);
   cache_valid_ = pending_cache_;
   pending_cache_ = false;
 }
 
 void Stepper::derivative_at_start(const DeviceVector& u0, DeviceVector& k, StepCounters& c) {
+  if (start_stage_of_ == &u0 && &k == stages_[0].get()) return;  // k already holds F(u0)
   if (cache_valid_) {
     backend_.copy(k, *cached_derivative_);
-    return;
+  } else {
+    backend_.derivative(u0, k);
+    ++c.force_evaluations;
   }
-  backend_.derivative(u0, k);
-  ++c.force_evaluations;
+  start_stage_of_ = &k == stages_[0].get() ? &u0 : nullptr;
 }
 
 void Stepper::step(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& counters,
@@ -82,6 +88,7 @@ void Stepper::explicit_euler(const DeviceVector& u0, DeviceVector& u1, double h,
 void Stepper::symplectic_euler(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c) {
   DeviceVector& k = *stages_[0];
   if (!cache_valid_) {  // one fused pass where the backend has it, colliders included
+    start_stage_of_ = nullptr;
     if (options_.colliders_in_step) {
       backend_.symplectic_euler_collide_step(u0, u1, k, h);
       collided_in_pass_ = true;
@@ -109,8 +116,8 @@ void Stepper::verlet(const DeviceVector& u0, DeviceVector& u1, double h, StepCou
   ++c.force_evaluations;
   backend_.kick_drift(u1, a1, 0.5 * h, 0.0);
   if (!options_.velocity_dependent_forces) {
-    backend_.copy(*cached_derivative_, a1);
     pending_cache_ = true;
+    pending_stage_ = 1;
   }
 }
 
@@ -141,8 +148,8 @@ void Stepper::runge_kutta(const ButcherTableau& t, const DeviceVector& u0, Devic
   if (t.fsal) {
     backend_.derivative(u1, *stages_[t.stages - 1]);
     ++c.force_evaluations;
-    backend_.copy(*cached_derivative_, *stages_[t.stages - 1]);
     pending_cache_ = true;
+    pending_stage_ = t.stages - 1;
   }
   if (error) {
     weighted(t.b_error, t.stages, coef, terms);
