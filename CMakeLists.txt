@@ -70,6 +70,13 @@ target_include_directories(drape
 target_link_libraries(drape PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(drape PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${DRAPE_WARNINGS}>)
 set_target_properties(drape PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
+# The cpu backend's DEM pair loop vectorises only without errno from sqrt and without
+# assuming that floating-point arithmetic may trap (its masked lanes compute values they
+# discard); neither option changes a result.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/cpu_reference/dem_list.cpp PROPERTIES
+    COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+endif()
 
 if(DRAPE_HAVE_OPENCL)
   # Kernel sources are embedded as strings and compiled at run time (with the precision

@@ -7,6 +7,8 @@ file(GLOB DRAPE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
 add_executable(drape_tests ${DRAPE_TEST_SOURCES})
 target_include_directories(drape_tests PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR})
 target_link_libraries(drape_tests PRIVATE drape GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
+# The OpenMP runtime only (omp_set_num_threads: results on 1 and 2 threads), no -fopenmp.
+target_link_libraries(drape_tests PRIVATE ${OpenMP_CXX_LIBRARIES})
 target_compile_options(drape_tests PRIVATE ${DRAPE_WARNINGS})
 target_compile_definitions(drape_tests PRIVATE
   DRAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DRAPE_CLI_PATH="$<TARGET_FILE:drape_cli>")
