@@ -54,7 +54,7 @@ inline Scene cloth_scene(std::int64_t side, Integrator integrator) {
   Scene s;
   s.name = "bench_cloth";
   s.time.dt = integrator == Integrator::ImplicitEuler ? 1.0 / 240 : 2e-5;
-  s.time.steps = std::int64_t{1} << 40;  // never done
+  s.time.steps = drape::kMaxSteps;  // never done (the most validate accepts)
   s.time.output_every = *s.time.steps;
   s.time.integrator = integrator;
   s.time.cg_tolerance = 1e-6;

@@ -21,7 +21,7 @@ void step_benchmark(benchmark::State& state, BackendKind backend, Precision prec
                     std::int64_t particles) {
   Scene s = bench::spring_network(particles, integrator);
   s.time.dt = 1e-4;
-  s.time.steps = std::int64_t{1} << 40;  // never done
+  s.time.steps = drape::kMaxSteps;  // never done (the most validate accepts)
   s.time.output_every = s.time.steps.value();
   RunOptions o;
   o.backend = backend;

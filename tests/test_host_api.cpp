@@ -35,7 +35,7 @@ TEST_P(HostApi, ConstantExternalForceMatchesClosedForm) {
 }
 
 TEST_P(HostApi, ExternalForceUnderAdaptiveSteppingMatchesClosedForm) {
-  Scene scene = empty_scene(0.05, 0, Integrator::Dopri5);
+  Scene scene = empty_scene(0.05, 1, Integrator::Dopri5);
   scene.time.steps.reset();
   scene.time.duration = 1.0;
   scene.time.adaptive.enabled = true;

@@ -27,6 +27,15 @@ struct SceneLimits {
 Scene parse_scene(const std::string& json_text, const std::string& source_name = "scene",
                   const std::filesystem::path& base_dir = ".", const SceneLimits& limits = {});
 
+// Checks a Scene, whether read from JSON or built in code, against every rule the JSON
+// reader enforces, with the reader's messages: a SceneError naming the field by its
+// scene-file path and the value ("springs[3].b: no particle with id 100000000 (the scene
+// declares 4 particles)", "time.dt: must be > 0, got 0"). Directions (plane normals,
+// emitter directions, cloth grid axes) must be unit vectors, as the reader stores them;
+// numbers must be finite. Simulation's constructor calls it, so a bad scene never reaches
+// a backend. A `limits.max_particles` outside 1..kMaxParticles is std::invalid_argument.
+void validate(const Scene& scene, const SceneLimits& limits = {});
+
 // Settings that are valid but will likely give a wrong answer at `precision` (the one the
 // run will use: the scene's unless the caller overrides it), each a sentence naming the
 // keys, the numbers and the remedy. `drape run` and `drape validate` print them as

@@ -17,11 +17,23 @@
 #include "pipeline/stage_timer.hpp"
 #include "pipeline/system_builder.hpp"
 #include "pipeline/simulation_impl.hpp"
+#include "scene/validate_scene.hpp"
 
 namespace drape {
 
+namespace {
+
+// drape::validate before anything is built: no scene reaches a backend unchecked. A step
+// count fixed by the caller replaces time.steps / time.duration.
+const Scene& validated(const Scene& scene, const RunOptions& options) {
+  scene_rules::validate_scene(scene, SceneLimits{}, !options.steps);
+  return scene;
+}
+
+}  // namespace
+
 Simulation::Simulation(const Scene& scene, const RunOptions& options)
-    : impl_(std::make_unique<Impl>(scene, options)) {}
+    : impl_(std::make_unique<Impl>(validated(scene, options), options)) {}
 Simulation::~Simulation() = default;
 
 std::string Simulation::backend_name() const { return impl_->backend->name(); }

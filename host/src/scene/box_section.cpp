@@ -2,6 +2,7 @@
 //   { "center": [0, 0.5, 0], "half_extents": [0.5, 0.5, 0.5], "restitution": 0, "friction": 0 }
 #include <fmt/format.h>
 
+#include "scene/scene_rules.hpp"
 #include "scene/scene_sections.hpp"
 
 namespace drape::scene_sections {
@@ -11,18 +12,15 @@ using scene_json::ObjectReader;
 
 namespace {
 
-constexpr double kMaxFriction = 10.0;  // as for planes and spheres: catches typos only
-
+// Reads the keys with their types; the values' rules are scene_rules::check_box's.
 Box parse_box(const Node& node) {
   const ObjectReader box(node, {"center", "half_extents", "restitution", "friction"});
   Box result;
   result.center = box.vec3_or("center", result.center);
-  const Node half = box.require("half_extents");
-  result.half_extents = half.vec3();
-  for (double h : result.half_extents)
-    if (!(h > 0.0)) half.fail("must be > 0 in every component, " + half.got());
-  result.restitution = box.in_range_or("restitution", 0.0, 1.0, 0.0);
-  result.friction = box.in_range_or("friction", 0.0, kMaxFriction, 0.0);
+  result.half_extents = box.require("half_extents").vec3();
+  result.restitution = box.number_or("restitution", 0.0);
+  result.friction = box.number_or("friction", 0.0);
+  scene_rules::check_box(result, node.path());
   return result;
 }
 

@@ -1,6 +1,7 @@
 // "planes" and "spheres": static colliders.
 #include <fmt/format.h>
 
+#include "scene/scene_rules.hpp"
 #include "scene/scene_sections.hpp"
 
 namespace drape::scene_sections {
@@ -10,22 +11,20 @@ using scene_json::ObjectReader;
 
 namespace {
 
-// Friction is a Coulomb coefficient: above 1 is unusual but physical (rubber on rubber),
-// so the bound only catches typos.
-constexpr double kMaxFriction = 10.0;
-
+// The readers take the keys with their types; the values' rules are scene_rules'.
 template <class Collider>
 void read_surface(const ObjectReader& reader, Collider& collider) {
-  collider.restitution = reader.in_range_or("restitution", 0.0, 1.0, 0.0);
-  collider.friction = reader.in_range_or("friction", 0.0, kMaxFriction, 0.0);
+  collider.restitution = reader.number_or("restitution", 0.0);
+  collider.friction = reader.number_or("friction", 0.0);
 }
 
 Plane parse_plane(const Node& node) {
   const ObjectReader plane(node, {"point", "normal", "restitution", "friction"});
   Plane result;
   result.point = plane.vec3_or("point", result.point);
-  result.normal = plane.direction_or("normal", result.normal);
+  if (const auto normal = plane.find("normal")) result.normal = scene_rules::normalised(normal->vec3(), normal->path());
   read_surface(plane, result);
+  scene_rules::check_plane(result, node.path());
   return result;
 }
 
@@ -33,8 +32,9 @@ Sphere parse_sphere(const Node& node) {
   const ObjectReader sphere(node, {"center", "radius", "restitution", "friction"});
   Sphere result;
   result.center = sphere.vec3_or("center", result.center);
-  result.radius = sphere.positive_or("radius", result.radius);
+  result.radius = sphere.number_or("radius", result.radius);
   read_surface(sphere, result);
+  scene_rules::check_sphere(result, node.path());
   return result;
 }
 

@@ -8,9 +8,8 @@
 // Every key is optional; the section's presence turns contacts on. "cloth" (default true):
 // the cloths' vertices collide with the free particles too (sphere radius: half the
 // cloth's thickness); false keeps the cloths out of the contacts.
-#include <fmt/format.h>
-
 #include "scene/scene_names.hpp"
+#include "scene/scene_rules.hpp"
 #include "scene/scene_sections.hpp"
 
 namespace drape::scene_sections {
@@ -18,24 +17,23 @@ namespace drape::scene_sections {
 using scene_json::Node;
 using scene_json::ObjectReader;
 
+// Reads the keys with their types; the values' rules are scene_rules::check_contacts'.
 void parse_contacts(const Node& value, const SceneContext&, Scene& scene) {
   const ObjectReader c(value, {"model", "restitution", "friction", "stiffness", "damping", "iterations",
                                "broad_phase", "cell_size", "skin", "cloth"});
   ContactSettings& s = scene.contacts;
   s.enabled = true;
   if (const auto m = c.find("model")) s.model = m->enumerated(scene_names::kContactModels);
-  s.restitution = c.in_range_or("restitution", 0.0, 1.0, s.restitution);
-  s.friction = c.non_negative_or("friction", s.friction);
-  s.stiffness = c.non_negative_or("stiffness", s.stiffness);
-  s.damping = c.non_negative_or("damping", s.damping);
-  if (const auto it = c.find("iterations")) {
-    s.iterations = it->integer_at_least(1);
-    if (s.iterations > 1000) it->fail(fmt::format("must be <= 1000, {}", it->got()));
-  }
+  s.restitution = c.number_or("restitution", s.restitution);
+  s.friction = c.number_or("friction", s.friction);
+  s.stiffness = c.number_or("stiffness", s.stiffness);
+  s.damping = c.number_or("damping", s.damping);
+  if (const auto it = c.find("iterations")) s.iterations = it->integer();
   if (const auto b = c.find("broad_phase")) s.broad_phase = b->enumerated(scene_names::kBroadPhases);
-  if (const auto cs = c.find("cell_size")) s.cell_size = cs->positive();
-  s.skin = c.non_negative_or("skin", s.skin);
+  if (const auto cs = c.find("cell_size")) s.cell_size = cs->number();
+  s.skin = c.number_or("skin", s.skin);
   s.cloth = c.boolean_or("cloth", s.cloth);
+  scene_rules::check_contacts(s, value.path());
 }
 
 }  // namespace drape::scene_sections

@@ -1,6 +1,7 @@
 // "emitters": sources that spawn particles in a cone at a steady rate.
 #include <fmt/format.h>
 
+#include "scene/scene_rules.hpp"
 #include "scene/scene_sections.hpp"
 
 namespace drape::scene_sections {
@@ -10,24 +11,23 @@ using scene_json::ObjectReader;
 
 namespace {
 
+// Reads the keys with their types; the values' rules are scene_rules::check_emitter's.
 Emitter parse_emitter(const Node& node, std::int64_t limit) {
   const ObjectReader emitter(node, {"position", "direction", "speed", "spread_deg", "rate", "lifetime",
                                     "max_particles", "mass", "radius", "seed"});
   Emitter result;
   result.position = emitter.vec3_or("position", result.position);
-  result.direction = emitter.direction_or("direction", result.direction);
-  result.speed = emitter.non_negative_or("speed", result.speed);
-  result.spread_deg = emitter.in_range_or("spread_deg", 0.0, 180.0, result.spread_deg);
-  result.rate = emitter.require("rate").positive();
-  result.lifetime = emitter.positive_or("lifetime", result.lifetime);
-  const Node max_particles = emitter.require("max_particles");
-  result.max_particles = max_particles.integer_at_least(1);
-  if (result.max_particles > limit) {
-    max_particles.fail(fmt::format("over the limit of {} particles, {}", limit, max_particles.got()));
-  }
-  result.mass = emitter.require("mass").positive();
-  result.radius = emitter.non_negative_or("radius", result.radius);
+  if (const auto direction = emitter.find("direction"))
+    result.direction = scene_rules::normalised(direction->vec3(), direction->path());
+  result.speed = emitter.number_or("speed", result.speed);
+  result.spread_deg = emitter.number_or("spread_deg", result.spread_deg);
+  result.rate = emitter.require("rate").number();
+  result.lifetime = emitter.number_or("lifetime", result.lifetime);
+  result.max_particles = emitter.require("max_particles").integer();
+  result.mass = emitter.require("mass").number();
+  result.radius = emitter.number_or("radius", result.radius);
   result.seed = emitter.unsigned_or("seed", result.seed);
+  scene_rules::check_emitter(result, node.path(), limit);
   return result;
 }
 

@@ -9,6 +9,7 @@
 #include "scene/json_reader.hpp"
 #include "scene/read_file.hpp"
 #include "scene/scene_names.hpp"
+#include "scene/scene_rules.hpp"
 #include "scene/scene_sections.hpp"
 
 namespace drape {
@@ -24,15 +25,8 @@ using scene_sections::SectionParser;
 // ---- the small sections ---------------------------------------------------------------
 
 void parse_name(const Node& value, const SceneContext&, Scene& scene) {
-  const std::string name = value.string();
-  // The name may become an output folder or file prefix: keep it a single plain path part.
-  if (name.empty() || name == "." || name == "..") value.fail("must be a non-empty name, " + value.got());
-  for (const char c : name) {
-    if (c == '/' || c == '\\' || static_cast<unsigned char>(c) < 0x20) {
-      value.fail("must not contain path separators or control characters, " + value.got());
-    }
-  }
-  scene.name = name;
+  scene.name = value.string();
+  scene_rules::check_name(scene.name, value.path());
 }
 
 void parse_backend(const Node& value, const SceneContext&, Scene& scene) {
@@ -45,7 +39,10 @@ void parse_precision(const Node& value, const SceneContext&, Scene& scene) {
 
 void parse_gravity(const Node& value, const SceneContext&, Scene& scene) { scene.gravity = value.vec3(); }
 
-void parse_drag(const Node& value, const SceneContext&, Scene& scene) { scene.drag = value.non_negative(); }
+void parse_drag(const Node& value, const SceneContext&, Scene& scene) {
+  scene.drag = value.number();
+  scene_rules::check_drag(scene.drag, value.path());
+}
 
 // "broad_phase" at the top level (issue 3 names it a scene key of its own) is the same
 // setting as "contacts": {"broad_phase": ...}; check_one_broad_phase refuses the two when
@@ -102,26 +99,6 @@ void check_one_broad_phase(const ObjectReader& scene_keys) {
   }
 }
 
-void check_whole_scene(const Scene& scene, std::int64_t max_particles) {
-  if (scene.particles.empty() && scene.emitters.empty() && scene.cloths.empty()) {
-    scene_json::fail("particles", "the scene has no particles and no emitters");
-  }
-  std::int64_t emitted = 0;  // each emitter is <= max_particles and there are <= kMaxEmitters: no overflow
-  for (const Emitter& emitter : scene.emitters) emitted += emitter.max_particles;
-  std::int64_t declared = scene.declared_particle_count();
-  for (const Cloth& cloth : scene.cloths) declared += cloth.vertex_count();  // <= max_particles (parse_cloth)
-  if (declared + emitted > max_particles) {
-    scene_json::fail("emitters", fmt::format("the scene would hold up to {} particles ({} declared + {} from "
-                                             "emitters' max_particles), over the limit of {}",
-                                             declared + emitted, declared, emitted, max_particles));
-  }
-  const auto colliders = static_cast<std::int64_t>(scene.planes.size() + scene.spheres.size() + scene.boxes.size());
-  if (colliders > kMaxColliders) {
-    scene_json::fail("spheres", fmt::format("the scene has {} colliders (planes, spheres and boxes), over the limit of {}",
-                                            colliders, kMaxColliders));
-  }
-}
-
 }  // namespace
 
 Scene parse_scene(const std::string& json_text, const std::string& source_name,
@@ -148,7 +125,7 @@ Scene parse_scene(const std::string& json_text, const std::string& source_name,
     }
   }
   check_one_broad_phase(scene_keys);
-  check_whole_scene(scene, limits.max_particles);
+  scene_rules::check_totals(scene, limits.max_particles);
   return scene;
 }
 

@@ -5,6 +5,7 @@
 
 #include "scene/lattice.hpp"
 #include "scene/point_file.hpp"
+#include "scene/scene_rules.hpp"
 #include "scene/scene_sections.hpp"
 
 namespace drape::scene_sections {
@@ -40,7 +41,6 @@ struct Room {
 
 std::vector<Vec3> read_point_list(const Node& node, const Room& room) {
   const auto& items = node.array("an array of [x, y, z] points");
-  if (items.empty()) node.fail("must not be empty (a group needs at least one particle)");
   if (static_cast<std::int64_t>(items.size()) > room.left()) {
     node.fail(fmt::format("{} points, {}", items.size(), room.clause()));
   }
@@ -86,11 +86,8 @@ scene_sources::PointCloud read_file(const Node& node, const SceneContext& contex
   }
 }
 
-std::vector<Vec3> read_velocity_list(const Node& node, std::size_t expected) {
+std::vector<Vec3> read_velocity_list(const Node& node) {
   const auto& items = node.array("an array of [vx, vy, vz] velocities");
-  if (items.size() != expected) {
-    node.fail(fmt::format("must have one entry per position ({} positions), got {}", expected, items.size()));
-  }
   std::vector<Vec3> velocities;
   velocities.reserve(items.size());
   for (std::size_t i = 0; i < items.size(); ++i) velocities.push_back(node.element(i).vec3());
@@ -109,9 +106,11 @@ ParticleGroup parse_group(const Node& node, const SceneContext& context, const R
   }
 
   // The cheap checks first, so that a bad mass is reported without generating a lattice.
+  // The values' rules are scene_rules'.
   ParticleGroup result;
-  result.mass = group.require("mass").positive();
-  result.radius = group.require("radius").non_negative();
+  result.mass = group.require("mass").number();
+  result.radius = group.require("radius").number();
+  scene_rules::check_group_properties(result, node.path());
   result.pinned = group.boolean_or("pinned", false);
   const auto common_velocity = group.find("velocity");
   const Vec3 velocity = common_velocity ? common_velocity->vec3() : Vec3{0, 0, 0};
@@ -119,7 +118,7 @@ ParticleGroup parse_group(const Node& node, const SceneContext& context, const R
   if (source == "positions") {
     result.positions = read_point_list(group.require("positions"), room);
     if (const auto velocities = group.find("velocities")) {
-      result.velocities = read_velocity_list(*velocities, result.positions.size());
+      result.velocities = read_velocity_list(*velocities);
     }
   } else if (source == "lattice") {
     result.positions = read_lattice(group.require("lattice"), room);
@@ -134,6 +133,7 @@ ParticleGroup parse_group(const Node& node, const SceneContext& context, const R
 
   // An all-zero velocity stays an empty list, which means the same (scene.hpp).
   if (velocity != Vec3{0, 0, 0}) result.velocities.assign(result.positions.size(), velocity);
+  scene_rules::check_group_points(result, node.path());
   return result;
 }
 

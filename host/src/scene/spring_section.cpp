@@ -2,6 +2,7 @@
 // of the particle across all groups, in order).
 #include <fmt/format.h>
 
+#include "scene/scene_rules.hpp"
 #include "scene/scene_sections.hpp"
 
 namespace drape::scene_sections {
@@ -11,26 +12,16 @@ using scene_json::ObjectReader;
 
 namespace {
 
-std::int64_t read_particle_id(const ObjectReader& spring, std::string_view key, std::int64_t particle_count) {
-  const Node node = spring.require(key);
-  const std::int64_t id = node.integer();
-  if (id < 0 || id >= particle_count) {
-    node.fail(fmt::format("no particle with id {} (the scene declares {} particles)", id, particle_count));
-  }
-  return id;
-}
-
+// Reads the keys with their types; the values' rules are scene_rules::check_spring's.
 Spring parse_spring(const Node& node, std::int64_t particle_count) {
   const ObjectReader spring(node, {"a", "b", "stiffness", "damping", "rest_length"});
   Spring result;
-  result.a = read_particle_id(spring, "a", particle_count);
-  result.b = read_particle_id(spring, "b", particle_count);
-  if (result.a == result.b) {
-    spring.require("b").fail(fmt::format("must differ from a (a spring joins two particles), got {}", result.b));
-  }
-  result.stiffness = spring.require("stiffness").non_negative();
-  result.damping = spring.non_negative_or("damping", 0.0);
-  if (const auto rest_length = spring.find("rest_length")) result.rest_length = rest_length->non_negative();
+  result.a = spring.require("a").integer();
+  result.b = spring.require("b").integer();
+  result.stiffness = spring.require("stiffness").number();
+  result.damping = spring.number_or("damping", 0.0);
+  if (const auto rest_length = spring.find("rest_length")) result.rest_length = rest_length->number();
+  scene_rules::check_spring(result, node.path(), particle_count);
   return result;
 }
 
