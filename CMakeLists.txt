@@ -70,6 +70,8 @@ target_include_directories(drape
 target_link_libraries(drape PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(drape PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${DRAPE_WARNINGS}>)
 set_target_properties(drape PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
+# drape_version() of the C API; on that one file, so that a version bump rebuilds nothing else.
+set_property(SOURCE host/src/c_api/drape_c.cpp APPEND PROPERTY COMPILE_DEFINITIONS DRAPE_VERSION_STRING="${PROJECT_VERSION}")
 
 if(DRAPE_HAVE_OPENCL)
   # Kernel sources are embedded as strings and compiled at run time (with the precision

@@ -12,6 +12,7 @@ target_compile_definitions(drape_tests PRIVATE
   DRAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DRAPE_CLI_PATH="$<TARGET_FILE:drape_cli>")
 add_dependencies(drape_tests drape_cli)
 target_include_directories(drape_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+set_property(SOURCE test_c_api.cpp APPEND PROPERTY COMPILE_DEFINITIONS DRAPE_PROJECT_VERSION="${PROJECT_VERSION}")
 gtest_discover_tests(drape_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 file(GLOB DRAPE_LONG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/long/*.cpp)

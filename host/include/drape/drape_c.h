@@ -1,6 +1,6 @@
 /* drape's C API: for programs in C and for other languages' foreign-function
- * interfaces. Create a simulation from scene JSON text, step it, copy the particle
- * positions out (in id order), destroy it.
+ * interfaces. Create a simulation from scene JSON text or a scene file, step it, read
+ * and write the particles by id, read the stats, destroy it.
  *
  *   drape_sim* sim = drape_create(json_text, NULL);
  *   if (!sim) { fprintf(stderr, "%s\n", drape_last_error()); return 2; }
@@ -29,6 +29,22 @@ typedef struct drape_sim drape_sim;
  * paths resolve against the working directory. NULL on failure. */
 drape_sim* drape_create(const char* scene_json, const char* backend);
 
+/* drape_create with a precision ("float32", "float64"; NULL: the scene's choice) and the
+ * folder relative mesh and point files resolve against (NULL: the working directory). */
+drape_sim* drape_create_ex(const char* scene_json, const char* backend, const char* precision, const char* base_dir);
+
+/* Reads the scene file at `path` (relative files it names resolve against its folder)
+ * and sets it up as drape_create_ex does. NULL on failure. */
+drape_sim* drape_load(const char* path, const char* backend, const char* precision);
+
+/* "MAJOR.MINOR.PATCH" of the library (not of the header the caller was built with). */
+const char* drape_version(void);
+
+/* The backend ("cpu", "opencl", "cuda") and precision ("float32", "float64") the
+ * simulation runs on; "" for NULL. Valid as long as `sim`. */
+const char* drape_backend(const drape_sim* sim);
+const char* drape_precision(const drape_sim* sim);
+
 /* Advances up to `n` steps (n >= 0), stopping early where the scene's run ends
  * (time.steps or time.duration; see drape_done). Stepping a finished run is an error
  * (2). */
@@ -45,6 +61,42 @@ int64_t drape_particle_count(const drape_sim* sim);
  * is written. drape_copy_velocities likewise. */
 int drape_copy_positions(const drape_sim* sim, double* xyz, int64_t capacity);
 int drape_copy_velocities(const drape_sim* sim, double* xyz, int64_t capacity);
+
+/* Particle ids (ascending, the order of every copy above) into `ids`, which holds
+ * `capacity` entries: at least drape_particle_count(sim), else 2. Radii likewise (one
+ * double per particle). */
+int drape_copy_ids(const drape_sim* sim, int64_t* ids, int64_t capacity);
+int drape_copy_radii(const drape_sim* sim, double* radii, int64_t capacity);
+
+/* Writes `count` particles by id (any order, each at most once, live particles only):
+ * positions, velocities, or external forces in newtons (these replace all earlier ones
+ * and stay until the next call; count 0 removes them). `xyz` holds 3 * count doubles. A
+ * bad id or a non-finite value is 2 and changes nothing. */
+int drape_set_positions(drape_sim* sim, const int64_t* ids, const double* xyz, int64_t count);
+int drape_set_velocities(drape_sim* sim, const int64_t* ids, const double* xyz, int64_t count);
+int drape_set_external_forces(drape_sim* sim, const int64_t* ids, const double* xyz, int64_t count);
+
+/* The numbers of a stats.json frame record (the README lists them). Counters marked
+ * "since" count since the previous drape_get_stats call on this simulation. */
+typedef struct drape_stats {
+  int64_t step;
+  double time, dt;
+  double kinetic_energy, potential_energy; /* J; potential: gravity + springs */
+  double momentum[3];
+  double max_speed;
+  int64_t particles;          /* alive */
+  int64_t force_evaluations;  /* cumulative */
+  int64_t contacts;           /* pairs found by the last broad phase (0 without contacts) */
+  int64_t broad_phase_builds; /* since */
+  int64_t cg_iterations;      /* since (implicit Euler) */
+  double cg_residual;         /* largest since */
+  int64_t cg_failures;        /* since */
+} drape_stats;
+
+int drape_get_stats(drape_sim* sim, drape_stats* out);
+
+/* Steps taken so far. -1 for NULL. */
+int64_t drape_step_index(const drape_sim* sim);
 
 /* Simulated time in seconds (NaN for NULL). */
 double drape_time(const drape_sim* sim);

@@ -9,12 +9,14 @@
 #include <new>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "drape/scene_io.hpp"
 #include "drape/simulation.hpp"
 
 struct drape_sim {
   std::unique_ptr<drape::Simulation> simulation;
+  std::string backend;  // for drape_backend's pointer
   // The last particles() download, reused by the count and copy calls until the next
   // step (a download may cross a PCIe bus).
   mutable std::optional<drape::ParticleSnapshot> snapshot;
@@ -61,18 +63,76 @@ std::optional<drape::BackendKind> backend_named(const std::string& name) {
   return std::nullopt;
 }
 
-using Component = std::vector<drape::Vec3> drape::ParticleSnapshot::*;
+std::optional<drape::Precision> precision_named(const std::string& name) {
+  if (name == "float32") return drape::Precision::Float32;
+  if (name == "float64") return drape::Precision::Float64;
+  return std::nullopt;
+}
 
-int copy_out(const drape_sim* sim, Component component, double* xyz, int64_t capacity, const char* call) {
-  if (!sim || !xyz) return bad_input(std::string(call) + ": sim and xyz must not be NULL");
+// RunOptions from the C strings; NULL keeps the scene's choice. Returns 0 or a status.
+int options_from(const char* backend, const char* precision, const char* call, drape::RunOptions& options) {
+  if (backend) {
+    options.backend = backend_named(backend);
+    if (!options.backend)
+      return bad_input(std::string(call) + ": unknown backend \"" + backend + "\" (auto, cpu, opencl, cuda)");
+  }
+  if (precision) {
+    options.precision = precision_named(precision);
+    if (!options.precision)
+      return bad_input(std::string(call) + ": unknown precision \"" + precision + "\" (float32, float64)");
+  }
+  return 0;
+}
+
+drape_sim* create(const char* call, const char* backend, const char* precision, drape::Scene (*read)(const void*),
+                  const void* source) {
+  drape_sim* created = nullptr;
+  guarded([&] {
+    drape::RunOptions options;
+    if (const int status = options_from(backend, precision, call, options)) return status;
+    auto sim = std::make_unique<drape_sim>();
+    sim->simulation = std::make_unique<drape::Simulation>(read(source), options);
+    sim->backend = sim->simulation->backend_name();
+    created = sim.release();
+    return 0;
+  });
+  return created;
+}
+
+// Copies `per` values of each live particle, in id order, into `out`.
+template <typename T, typename Row>
+int copy_rows(const drape_sim* sim, T* out, int64_t capacity, int64_t per, const char* call, Row&& row) {
+  if (!sim || !out) return bad_input(std::string(call) + ": sim and the output array must not be NULL");
   return guarded([&] {
-    const auto& values = sim->particles().*component;
-    const auto needed = static_cast<int64_t>(3 * values.size());
+    const auto& p = sim->particles();
+    const auto needed = static_cast<int64_t>(per * static_cast<int64_t>(p.ids.size()));
     if (capacity < needed)
-      return bad_input(std::string(call) + ": capacity " + std::to_string(capacity) + " doubles, " +
-                       std::to_string(needed) + " needed");
-    for (std::size_t i = 0; i < values.size(); ++i)
-      for (std::size_t c = 0; c < 3; ++c) xyz[3 * i + c] = values[i][c];
+      return bad_input(std::string(call) + ": capacity " + std::to_string(capacity) + ", " + std::to_string(needed) +
+                       " needed");
+    for (std::size_t i = 0; i < p.ids.size(); ++i) row(p, i, out + per * static_cast<int64_t>(i));
+    return 0;
+  });
+}
+
+int copy_out(const drape_sim* sim, std::vector<drape::Vec3> drape::ParticleSnapshot::*component, double* xyz,
+             int64_t capacity, const char* call) {
+  return copy_rows(sim, xyz, capacity, 3, call, [&](const drape::ParticleSnapshot& p, std::size_t i, double* row) {
+    for (std::size_t c = 0; c < 3; ++c) row[c] = (p.*component)[i][c];
+  });
+}
+
+using Write = void (drape::Simulation::*)(const std::vector<std::int64_t>&, const std::vector<drape::Vec3>&);
+
+int write_rows(drape_sim* sim, const int64_t* ids, const double* xyz, int64_t count, Write write, const char* call) {
+  if (!sim) return bad_input(std::string(call) + ": sim must not be NULL");
+  if (count < 0) return bad_input(std::string(call) + ": count must be >= 0, got " + std::to_string(count));
+  if (count > 0 && (!ids || !xyz)) return bad_input(std::string(call) + ": ids and xyz must not be NULL");
+  return guarded([&] {
+    std::vector<std::int64_t> id_list(ids, ids + count);
+    std::vector<drape::Vec3> values(static_cast<std::size_t>(count));
+    for (int64_t i = 0; i < count; ++i) values[static_cast<std::size_t>(i)] = {xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]};
+    (sim->simulation.get()->*write)(id_list, values);
+    sim->snapshot.reset();
     return 0;
   });
 }
@@ -82,22 +142,42 @@ int copy_out(const drape_sim* sim, Component component, double* xyz, int64_t cap
 extern "C" {
 
 drape_sim* drape_create(const char* scene_json, const char* backend) {
-  drape_sim* created = nullptr;
-  guarded([&] {
-    if (!scene_json) return bad_input("drape_create: scene_json must not be NULL");
-    drape::RunOptions options;
-    if (backend) {
-      options.backend = backend_named(backend);
-      if (!options.backend)
-        return bad_input(std::string("drape_create: unknown backend \"") + backend +
-                         "\" (auto, cpu, opencl, cuda)");
-    }
-    auto sim = std::make_unique<drape_sim>();
-    sim->simulation = std::make_unique<drape::Simulation>(drape::parse_scene(scene_json), options);
-    created = sim.release();
-    return 0;
-  });
-  return created;
+  return drape_create_ex(scene_json, backend, nullptr, nullptr);
+}
+
+drape_sim* drape_create_ex(const char* scene_json, const char* backend, const char* precision, const char* base_dir) {
+  if (!scene_json) {
+    bad_input("drape_create: scene_json must not be NULL");
+    return nullptr;
+  }
+  struct Text {
+    const char* json;
+    const char* base_dir;
+  } text{scene_json, base_dir ? base_dir : "."};
+  return create("drape_create", backend, precision,
+                [](const void* source) {
+                  const auto* t = static_cast<const Text*>(source);
+                  return drape::parse_scene(t->json, "scene", t->base_dir);
+                },
+                &text);
+}
+
+drape_sim* drape_load(const char* path, const char* backend, const char* precision) {
+  if (!path) {
+    bad_input("drape_load: path must not be NULL");
+    return nullptr;
+  }
+  return create("drape_load", backend, precision,
+                [](const void* source) { return drape::load_scene_file(static_cast<const char*>(source)); }, path);
+}
+
+const char* drape_version(void) { return DRAPE_VERSION_STRING; }  // CMakeLists.txt defines it
+
+const char* drape_backend(const drape_sim* sim) { return sim ? sim->backend.c_str() : ""; }
+
+const char* drape_precision(const drape_sim* sim) {
+  if (!sim) return "";
+  return sim->simulation->precision() == drape::Precision::Float32 ? "float32" : "float64";
 }
 
 int drape_step(drape_sim* sim, int64_t n) {
@@ -134,6 +214,54 @@ int drape_copy_positions(const drape_sim* sim, double* xyz, int64_t capacity) {
 int drape_copy_velocities(const drape_sim* sim, double* xyz, int64_t capacity) {
   return copy_out(sim, &drape::ParticleSnapshot::velocities, xyz, capacity, "drape_copy_velocities");
 }
+
+int drape_copy_ids(const drape_sim* sim, int64_t* ids, int64_t capacity) {
+  return copy_rows(sim, ids, capacity, 1, "drape_copy_ids",
+                   [](const drape::ParticleSnapshot& p, std::size_t i, int64_t* row) { *row = p.ids[i]; });
+}
+
+int drape_copy_radii(const drape_sim* sim, double* radii, int64_t capacity) {
+  return copy_rows(sim, radii, capacity, 1, "drape_copy_radii",
+                   [](const drape::ParticleSnapshot& p, std::size_t i, double* row) { *row = p.radii[i]; });
+}
+
+int drape_set_positions(drape_sim* sim, const int64_t* ids, const double* xyz, int64_t count) {
+  return write_rows(sim, ids, xyz, count, &drape::Simulation::set_positions, "drape_set_positions");
+}
+
+int drape_set_velocities(drape_sim* sim, const int64_t* ids, const double* xyz, int64_t count) {
+  return write_rows(sim, ids, xyz, count, &drape::Simulation::set_velocities, "drape_set_velocities");
+}
+
+int drape_set_external_forces(drape_sim* sim, const int64_t* ids, const double* xyz, int64_t count) {
+  return write_rows(sim, ids, xyz, count, &drape::Simulation::set_external_forces, "drape_set_external_forces");
+}
+
+int drape_get_stats(drape_sim* sim, drape_stats* out) {
+  if (!sim || !out) return bad_input("drape_get_stats: sim and out must not be NULL");
+  return guarded([&] {
+    const drape::SimulationStats s = sim->simulation->stats();
+    drape_stats r{};
+    r.step = s.step;
+    r.time = s.time;
+    r.dt = s.dt;
+    r.kinetic_energy = s.kinetic_energy;
+    r.potential_energy = s.potential_energy;
+    for (int c = 0; c < 3; ++c) r.momentum[c] = s.momentum[c];
+    r.max_speed = s.max_speed;
+    r.particles = s.particles;
+    r.force_evaluations = s.force_evaluations;
+    r.contacts = s.contacts;
+    r.broad_phase_builds = s.broad_phase_builds;
+    r.cg_iterations = s.cg_iterations;
+    r.cg_residual = s.cg_residual;
+    r.cg_failures = s.cg_failures;
+    *out = r;
+    return 0;
+  });
+}
+
+int64_t drape_step_index(const drape_sim* sim) { return sim ? sim->simulation->step_index() : -1; }
 
 double drape_time(const drape_sim* sim) {
   return sim ? sim->simulation->time() : std::numeric_limits<double>::quiet_NaN();
