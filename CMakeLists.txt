@@ -13,6 +13,7 @@ option(DRAPE_ENABLE_CUDA "Build the cuda backend when nvcc is found" ON)
 option(DRAPE_ENABLE_OPENCL "Build the opencl backend when OpenCL is found" ON)
 option(DRAPE_BUILD_TESTS "Build the tests" ON)
 option(DRAPE_BUILD_BENCH "Build the benchmarks" ON)
+option(DRAPE_BUILD_PYTHON "Build the Python module when pybind11 and Python's headers are found" ON)
 
 include(GNUInstallDirs)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -152,6 +153,9 @@ if(DRAPE_BUILD_TESTS)
 endif()
 if(DRAPE_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(DRAPE_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 
 # ---- install: headers, libdrape.so and the CMake package ------------------------------
