@@ -13,6 +13,7 @@ option(DRAPE_ENABLE_CUDA "Build the cuda backend when nvcc is found" ON)
 option(DRAPE_ENABLE_OPENCL "Build the opencl backend when OpenCL is found" ON)
 option(DRAPE_BUILD_TESTS "Build the tests" ON)
 option(DRAPE_BUILD_BENCH "Build the benchmarks" ON)
+option(DRAPE_BUILD_PYTHON "Build the Python module when pybind11 and Python's headers are found" ON)
 
 include(GNUInstallDirs)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -77,6 +78,8 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   set_source_files_properties(${PROJECT_SOURCE_DIR}/cpu_reference/dem_list.cpp PROPERTIES
     COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 endif()
+# drape_version() of the C API; on that one file, so that a version bump rebuilds nothing else.
+set_property(SOURCE host/src/c_api/drape_c.cpp APPEND PROPERTY COMPILE_DEFINITIONS DRAPE_VERSION_STRING="${PROJECT_VERSION}")
 
 if(DRAPE_HAVE_OPENCL)
   # Kernel sources are embedded as strings and compiled at run time (with the precision
@@ -158,6 +161,9 @@ if(DRAPE_BUILD_TESTS)
 endif()
 if(DRAPE_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(DRAPE_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 
 # ---- install: headers, libdrape.so and the CMake package ------------------------------
