@@ -55,21 +55,48 @@ configure_file(${PROJECT_SOURCE_DIR}/cmake/config.hpp.in ${CMAKE_CURRENT_BINARY_
 set(DRAPE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-unknown-pragmas)
 
 # ---- the library --------------------------------------------------------------------
+# Three targets share one compilation of the simulator's sources:
+#   drape_objects   the sources, compiled once, with hidden visibility;
+#   drape           libdrape.so, made of those objects: it exports what the public
+#                   headers mark DRAPE_API (drape/export.h) and nothing else;
+#   drape_internal  a static library of the same objects, for the CLI, the tests and the
+#                   benchmarks, which also reach internals (backends, stepper, output
+#                   writers, the checkpoint format) that the .so no longer exports.
+# Linking the internals statically keeps them out of the .so's ABI without compiling
+# anything twice; no program links both, so there is one copy of each symbol in each.
 file(GLOB_RECURSE DRAPE_HOST_SOURCES CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/host/src/*.cpp ${PROJECT_SOURCE_DIR}/cpu_reference/*.cpp)
-list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/cli/")
+list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/(cli|bench|preview)/")
 list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/backends/opencl/")
 list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/backends/cuda/")
 
-add_library(drape SHARED ${DRAPE_HOST_SOURCES})
-add_library(drape::drape ALIAS drape)
-target_include_directories(drape
+add_library(drape_objects OBJECT ${DRAPE_HOST_SOURCES})
+target_include_directories(drape_objects
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/host/include> $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
-         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(drape PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json fmt::fmt)
-target_compile_options(drape PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${DRAPE_WARNINGS}>)
-set_target_properties(drape PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
+target_link_libraries(drape_objects PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json fmt::fmt)
+target_compile_options(drape_objects PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${DRAPE_WARNINGS}>)
+set_target_properties(drape_objects PROPERTIES
+  CXX_VISIBILITY_PRESET hidden CUDA_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+
+add_library(drape SHARED)
+add_library(drape::drape ALIAS drape)
+target_link_libraries(drape PRIVATE drape_objects)
+target_include_directories(drape INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/host/include> $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# The public headers use std::optional: a consumer compiles them as C++17 at least.
+target_compile_features(drape INTERFACE cxx_std_17)
+# Hidden visibility leaves out the library's own internals; the version script also
+# keeps out the template instantiations of the standard library (declared with default
+# visibility in its headers) and whatever the static CUDA runtime exports.
+set(DRAPE_EXPORT_MAP ${PROJECT_SOURCE_DIR}/cmake/libdrape.map)
+target_link_options(drape PRIVATE "LINKER:--version-script=${DRAPE_EXPORT_MAP}")
+set_target_properties(drape PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0 LINK_DEPENDS ${DRAPE_EXPORT_MAP})
+
+add_library(drape_internal STATIC)
+target_link_libraries(drape_internal PUBLIC drape_objects)
+target_include_directories(drape_internal INTERFACE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR})
 
 if(DRAPE_HAVE_OPENCL)
   # Kernel sources are embedded as strings and compiled at run time (with the precision
@@ -101,34 +128,43 @@ if(DRAPE_HAVE_OPENCL)
     COMMENT "Embedding OpenCL kernel sources"
     VERBATIM)  # keeps the ;-list INPUTS one argument (else the shell splits it at ';')
   file(GLOB DRAPE_OPENCL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/host/src/backends/opencl/*.cpp)
-  target_sources(drape PRIVATE ${DRAPE_OPENCL_SOURCES} ${DRAPE_EMBEDDED_CL})
-  target_compile_definitions(drape PRIVATE DRAPE_HAVE_OPENCL=1 CL_TARGET_OPENCL_VERSION=120)
-  target_link_libraries(drape PRIVATE OpenCL::OpenCL)
+  target_sources(drape_objects PRIVATE ${DRAPE_OPENCL_SOURCES} ${DRAPE_EMBEDDED_CL})
+  target_compile_definitions(drape_objects PRIVATE DRAPE_HAVE_OPENCL=1 CL_TARGET_OPENCL_VERSION=120)
+  target_link_libraries(drape_objects PRIVATE OpenCL::OpenCL)
 endif()
 
 if(DRAPE_HAVE_CUDA)
   file(GLOB DRAPE_CUDA_SOURCES CONFIGURE_DEPENDS
     ${PROJECT_SOURCE_DIR}/kernels/cuda/*.cu ${PROJECT_SOURCE_DIR}/host/src/backends/cuda/*.cpp)
-  target_sources(drape PRIVATE ${DRAPE_CUDA_SOURCES})
-  target_compile_definitions(drape PRIVATE DRAPE_HAVE_CUDA=1)
+  target_sources(drape_objects PRIVATE ${DRAPE_CUDA_SOURCES})
+  target_compile_definitions(drape_objects PRIVATE DRAPE_HAVE_CUDA=1)
   # Static runtime, no libcuda link: the binary starts on machines without a driver and
   # reports "no CUDA device" at run time.
-  set_target_properties(drape PROPERTIES CUDA_RUNTIME_LIBRARY Static CUDA_SEPARABLE_COMPILATION OFF)
-  target_link_libraries(drape PRIVATE CUDA::cudart_static)
-  set_target_properties(drape PROPERTIES CUDA_STANDARD 17 CUDA_STANDARD_REQUIRED ON)
+  set_target_properties(drape_objects PROPERTIES CUDA_RUNTIME_LIBRARY Static CUDA_SEPARABLE_COMPILATION OFF
+                                                 CUDA_STANDARD 17 CUDA_STANDARD_REQUIRED ON)
+  target_link_libraries(drape_objects PRIVATE CUDA::cudart_static)
   # --fmad=false: no contraction into fused multiply-add, as the cpu oracle and the OpenCL
   # prelude (FP_CONTRACT OFF) have none, so float64 agrees with the oracle to the ulp. The
   # kernels are memory bound; the cost is small.
-  target_compile_options(drape PRIVATE
+  target_compile_options(drape_objects PRIVATE
     $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr --fmad=false -Xcompiler=-Wall,-Wextra>)
 endif()
+
+# ---- the tools: the benchmark driver and the preview renderer ------------------------
+# What `drape bench` and `drape run --preview` need, and no library user does: linked by
+# the CLI and the tests, never part of libdrape.so.
+file(GLOB DRAPE_TOOLS_SOURCES CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/host/src/bench/*.cpp ${PROJECT_SOURCE_DIR}/host/src/preview/*.cpp)
+add_library(drape_tools STATIC ${DRAPE_TOOLS_SOURCES})
+target_link_libraries(drape_tools PUBLIC drape_internal PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+target_compile_options(drape_tools PRIVATE ${DRAPE_WARNINGS})
 
 # ---- the CLI --------------------------------------------------------------------------
 file(GLOB DRAPE_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/host/src/cli/*.cpp)
 add_executable(drape_cli ${DRAPE_CLI_SOURCES})
 set_target_properties(drape_cli PROPERTIES OUTPUT_NAME drape)
 target_include_directories(drape_cli PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(drape_cli PRIVATE drape nlohmann_json::nlohmann_json fmt::fmt)
+target_link_libraries(drape_cli PRIVATE drape_tools drape_internal nlohmann_json::nlohmann_json fmt::fmt)
 if(TARGET CLI11::CLI11)
   target_link_libraries(drape_cli PRIVATE CLI11::CLI11)
 endif()
@@ -160,7 +196,6 @@ endif()
 include(CMakePackageConfigHelpers)
 set(DRAPE_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/drape)
 set_target_properties(drape PROPERTIES EXPORT_NAME drape)
-set_target_properties(drape_cli PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 install(TARGETS drape EXPORT drapeTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

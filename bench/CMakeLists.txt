@@ -7,6 +7,6 @@ file(GLOB DRAPE_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cp
 if(DRAPE_BENCH_SOURCES)
   add_executable(drape_bench ${DRAPE_BENCH_SOURCES})
   target_include_directories(drape_bench PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR})
-  target_link_libraries(drape_bench PRIVATE drape benchmark::benchmark)
+  target_link_libraries(drape_bench PRIVATE drape_tools drape_internal benchmark::benchmark)
   target_compile_options(drape_bench PRIVATE ${DRAPE_WARNINGS})
 endif()

@@ -6,7 +6,7 @@ include(GoogleTest)
 file(GLOB DRAPE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(drape_tests ${DRAPE_TEST_SOURCES})
 target_include_directories(drape_tests PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR})
-target_link_libraries(drape_tests PRIVATE drape GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
+target_link_libraries(drape_tests PRIVATE drape_tools drape_internal GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
 target_compile_options(drape_tests PRIVATE ${DRAPE_WARNINGS})
 target_compile_definitions(drape_tests PRIVATE
   DRAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DRAPE_CLI_PATH="$<TARGET_FILE:drape_cli>")
@@ -18,7 +18,7 @@ file(GLOB DRAPE_LONG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
 if(DRAPE_LONG_TEST_SOURCES)
   add_executable(drape_long_tests ${DRAPE_LONG_TEST_SOURCES})
   target_include_directories(drape_long_tests PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(drape_long_tests PRIVATE drape GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
+  target_link_libraries(drape_long_tests PRIVATE drape_tools drape_internal GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
   target_compile_options(drape_long_tests PRIVATE ${DRAPE_WARNINGS})
   target_compile_definitions(drape_long_tests PRIVATE
     DRAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DRAPE_CLI_PATH="$<TARGET_FILE:drape_cli>")
@@ -38,3 +38,10 @@ foreach(consumer cpp c)
             -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
   set_tests_properties(consumer_${consumer} PROPERTIES TIMEOUT 120 LABELS consumer)
 endforeach()
+
+# ---- what libdrape.so exports: its API and nothing else ---------------------------------
+# Label consumer: it checks the library as a program linking it sees it (a sanitizer
+# build adds its own instrumentation symbols, and leaves this label out).
+add_test(NAME library_exports
+  COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:drape> -DNM=${CMAKE_NM} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_exports.cmake)
+set_tests_properties(library_exports PROPERTIES LABELS consumer)

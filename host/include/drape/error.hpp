@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "drape/export.h"
+
 namespace drape {
 
 enum class ExitCode : int {
@@ -15,7 +17,7 @@ enum class ExitCode : int {
   Interrupted = 130,
 };
 
-class Error : public std::runtime_error {
+class DRAPE_API Error : public std::runtime_error {
  public:
   Error(ExitCode code, const std::string& message) : std::runtime_error(message), code_(code) {}
   ExitCode code() const { return code_; }
@@ -26,12 +28,12 @@ class Error : public std::runtime_error {
 
 // An invalid scene or argument. The message starts with the JSON path of the key:
 // "time.dt: must be > 0, got -0.01".
-class SceneError : public Error {
+class DRAPE_API SceneError : public Error {
  public:
   explicit SceneError(const std::string& message) : Error(ExitCode::BadInput, message) {}
 };
 
-class UnstableError : public Error {
+class DRAPE_API UnstableError : public Error {
  public:
   explicit UnstableError(const std::string& message) : Error(ExitCode::Unstable, message) {}
 };

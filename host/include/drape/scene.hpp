@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "drape/export.h"
+
 namespace drape {
 
 using Vec3 = std::array<double, 3>;
@@ -197,11 +199,11 @@ inline constexpr std::int64_t kMaxColliders = 4096;
 inline constexpr std::int64_t kMaxEmitters = 1024;
 inline constexpr std::int64_t kMaxSteps = 1'000'000'000'000;
 
-const char* to_string(BackendKind);
-const char* to_string(Precision);
-const char* to_string(Integrator);
-const char* to_string(AdaptiveMethod);
-const char* to_string(ContactModel);
-const char* to_string(BroadPhase);
+DRAPE_API const char* to_string(BackendKind);
+DRAPE_API const char* to_string(Precision);
+DRAPE_API const char* to_string(Integrator);
+DRAPE_API const char* to_string(AdaptiveMethod);
+DRAPE_API const char* to_string(ContactModel);
+DRAPE_API const char* to_string(BroadPhase);
 
 }  // namespace drape

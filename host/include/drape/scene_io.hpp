@@ -24,16 +24,16 @@ struct SceneLimits {
 // name without extension); relative "file" paths of particle groups resolve against
 // `base_dir`. A `limits.max_particles` outside 1..kMaxParticles is std::invalid_argument
 // (the caller's mistake, not the scene's).
-Scene parse_scene(const std::string& json_text, const std::string& source_name = "scene",
-                  const std::filesystem::path& base_dir = ".", const SceneLimits& limits = {});
+DRAPE_API Scene parse_scene(const std::string& json_text, const std::string& source_name = "scene",
+                            const std::filesystem::path& base_dir = ".", const SceneLimits& limits = {});
 
 // Settings that are valid but will likely give a wrong answer at `precision` (the one the
 // run will use: the scene's unless the caller overrides it), each a sentence naming the
 // keys, the numbers and the remedy. `drape run` and `drape validate` print them as
 // warnings; an empty list means none was found, not that the scene is sound.
-std::vector<std::string> scene_warnings(const Scene& scene, Precision precision);
+DRAPE_API std::vector<std::string> scene_warnings(const Scene& scene, Precision precision);
 
 // Reads and parses a scene file. A missing or unreadable file is a SceneError too.
-Scene load_scene_file(const std::filesystem::path& path, const SceneLimits& limits = {});
+DRAPE_API Scene load_scene_file(const std::filesystem::path& path, const SceneLimits& limits = {});
 
 }  // namespace drape

@@ -61,7 +61,7 @@ struct SimulationStats {
                                          // above cg_tolerance
 };
 
-class Simulation {
+class DRAPE_API Simulation {
  public:
   explicit Simulation(const Scene& scene, const RunOptions& options = {});
   ~Simulation();
