@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # One GPU call for a short lease, most important first: device facts, the CUDA tests, the
 # side-by-side table against NVIDIA's particles sample, the benchmarks, then
-# compute-sanitizer memcheck and racecheck over the kernels that matter most. Each stage
+# compute-sanitizer memcheck and racecheck over the kernels that matter most (and, with
+# BASE_CARRY, the same benchmarks of a baseline build). Each stage
 # has its own time limit; logs under /tmp/o are packed into $OUT/all.tgz after every
 # stage, so a call cut at its limit still brings back what ran.
 #   here:  tools/gpu/pack.sh build && tools/gpu/anchor_pack.sh
@@ -37,10 +38,15 @@ fi
 stage "bench"
 f='^copy/cuda_float32/|^(grid|grid_bounded)/(hash|sort|cells|reorder|collide|step|step_skin)/cuda_float32/(1000|1000000)/'
 f="$f|^cloth/(gather|substep|cg_iteration|cg_loop|explicit_step)/cuda/float32/1000000/"
-timeout "${T_BENCH:-120}" "$C/lib/ld-linux-x86-64.so.2" --library-path "$C/lib" "$C/bin/drape_bench" \
-  --benchmark_filter="${DRAPE_BENCH_FILTER:-$f}" --benchmark_min_time="${DRAPE_BENCH_MIN_TIME:-0.1}" \
-  --benchmark_out=$O/bench.json --benchmark_out_format=json > $O/bench.log 2>&1
-echo "bench rc=$?"; grep -E "^(grid|copy|cloth)" $O/bench.log | awk '{printf "%-58s %12s %s\n", $1, $2, $3}'; pack
+bench() {  # pack, log name: the same rows for each pack, one after the other on this card
+  timeout "${T_BENCH:-120}" "$1/lib/ld-linux-x86-64.so.2" --library-path "$1/lib" "$1/bin/drape_bench" \
+    --benchmark_filter="${DRAPE_BENCH_FILTER:-$f}" --benchmark_min_time="${DRAPE_BENCH_MIN_TIME:-0.1}" \
+    --benchmark_out=$O/$2.json --benchmark_out_format=json > $O/$2.log 2>&1
+  echo "$2 rc=$?"; grep -E "^(grid|copy|cloth)" $O/$2.log | awk '{printf "%-58s %12s %s\n", $1, $2, $3}'
+}
+bench "$C" bench; pack
+# BASE_CARRY: a baseline build's pack, benchmarked after the current one in the same call.
+if [ -n "${BASE_CARRY:-}" ]; then bench "$BASE_CARRY" bench_base; pack; fi
 
 stage "memcheck"
 sanitize memcheck "${T_MEMCHECK:-100}" "${MEMCHECK_FILTER:-*BackendContacts*cuda_float32*:*ClothContact*cuda_float32*:*InstabilityCheck*cuda_float32*:*FusedOps*cuda_float32*:*BackendOps*cuda_float32*:*Cloth.*cuda_float32*}"
