@@ -20,7 +20,7 @@ foreach(line IN LISTS lines)
   # The API: the C functions, the classes and free functions of drape/*.hpp (a new public
   # name belongs here too), and the type information of the exported classes.
   if(name MATCHES "^drape::Simulation::Impl" OR NOT name MATCHES
-     "^(drape_[a-z_]+|drape::(Simulation|Error|SceneError|UnstableError)::.*|drape::(to_string|parse_scene|load_scene_file|scene_warnings)[[(].*|(typeinfo|typeinfo name|vtable) for drape::(Simulation|Error|SceneError|UnstableError))$")
+     "^(drape_[a-z_]+|drape::(Simulation|Error|SceneError|UnstableError)::.*|drape::(to_string|parse_scene|load_scene_file|scene_warnings|validate)[[(].*|(typeinfo|typeinfo name|vtable) for drape::(Simulation|Error|SceneError|UnstableError))$")
     string(APPEND bad "\n  ${name}")
   endif()
 endforeach()
