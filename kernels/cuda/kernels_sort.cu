@@ -1,6 +1,7 @@
 // The broad phase's key sort on CUDA: CUB's stable LSD radix sort of (key, index) pairs
-// over only the bits the keys need. CUB lives here only (DESIGN.md); the host side sees
-// the plain functions of cuda_kernels.hpp. The DoubleBuffer form sorts in place between
+// over only the bits the keys need. CUDA only: OpenCL has no CUB, and sorts with
+// kernels/opencl/radix_sort.cl. The host side sees the plain functions of
+// cuda_kernels.hpp. The DoubleBuffer form sorts in place between
 // the two given buffers (no third copy); which one holds the result is known on the host
 // from the number of passes, so nothing here waits for the device: the sequence can be
 // captured in a CUDA graph.
