@@ -4,7 +4,10 @@
 // error falls with the cost at about the pair's order. Also the controller's own rules.
 #include <cmath>
 
+#include "backends/registry.hpp"
 #include "integrators/step_controller.hpp"
+#include "integrators/stepper.hpp"
+#include "pipeline/system_builder.hpp"
 #include "oscillators.hpp"
 
 namespace drape::testing {
@@ -112,6 +115,36 @@ TEST_P(StepControl, EvaluationsCountEveryTrialAndRejectionsAreCounted) {
     EXPECT_GT(r.rejected, 0);
     EXPECT_EQ(r.evaluations, c.first + c.per_step * r.steps + c.per_retry * r.rejected);
   }
+}
+
+// A rejected step is retried from its own start. Mid-run, with the FSAL stage cached from
+// the step before, a trial that the controller rejects must leave that cache alone: the
+// retry equals the same step taken by a fresh stepper, bit for bit. (dopri5 once took
+// the rejected trial's last stage F(u1) as the retry's first; its estimate weights the
+// first stage by 71/57600, the solution by 35/384, so the damage went unseen.)
+TEST_P(StepControl, ARetryAfterARejectionEqualsAFreshStep) {
+  const Scene s = issue_scene(Integrator::Dopri5, AdaptiveMethod::Embedded, 1e-9);
+  auto backend = create_backend(GetParam().backend, GetParam().precision);
+  const SystemLayout layout = build_system(s, backend->precision());
+  backend->initialize(layout.desc);
+  const std::int64_t size = 2 * layout.capacity;
+  auto s0 = backend->allocate(size), s1 = backend->allocate(size), trial = backend->allocate(size),
+       retry = backend->allocate(size), fresh = backend->allocate(size), err = backend->allocate(size);
+  backend->upload(*s0, layout.initial_state);
+  StepperOptions so;
+  so.integrator = Integrator::Dopri5;
+  so.size = size;
+  Stepper running(*backend, so), restarted(*backend, so);
+  StepCounters c;
+  running.step(*s0, *s1, 0.01, c, err.get());
+  running.accept();                              // the cache now holds F(s1)
+  running.step(*s1, *trial, 0.3, c, err.get());  // too long: rejected, not accepted
+  running.step(*s1, *retry, 0.01, c, err.get());
+  restarted.step(*s1, *fresh, 0.01, c, err.get());
+  std::vector<Real4> a, b;
+  backend->download(*retry, a);
+  backend->download(*fresh, b);
+  EXPECT_TRUE(a == b) << "the retry did not start from F(s1)";
 }
 
 INSTANTIATE_TEST_SUITE_P(AllBackends, StepControl, ::testing::ValuesIn(all_backend_cases()), case_name);
