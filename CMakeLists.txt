@@ -58,6 +58,7 @@ set(DRAPE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-unknown-pragmas)
 file(GLOB_RECURSE DRAPE_HOST_SOURCES CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/host/src/*.cpp ${PROJECT_SOURCE_DIR}/cpu_reference/*.cpp)
 list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/cli/")
+list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/omp_defaults/")
 list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/backends/opencl/")
 list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/backends/cuda/")
 
@@ -68,6 +69,14 @@ target_include_directories(drape
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(drape PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json fmt::fmt)
+# libgomp's spin default for programs that link libdrape (host/src/omp_defaults/): it
+# must be needed after libgomp, so that its initializer runs before libgomp's.
+add_library(drape_omp_defaults SHARED ${PROJECT_SOURCE_DIR}/host/src/omp_defaults/omp_defaults.cpp)
+set_target_properties(drape_omp_defaults PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
+target_include_directories(drape_omp_defaults PRIVATE ${PROJECT_SOURCE_DIR}/host/src)
+target_compile_options(drape_omp_defaults PRIVATE ${DRAPE_WARNINGS})
+target_link_libraries(drape PRIVATE "-Wl,--push-state,--no-as-needed" gomp drape_omp_defaults "-Wl,--pop-state")
+set_target_properties(drape PROPERTIES INSTALL_RPATH "$ORIGIN")
 target_compile_options(drape PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${DRAPE_WARNINGS}>)
 set_target_properties(drape PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 
@@ -161,7 +170,7 @@ include(CMakePackageConfigHelpers)
 set(DRAPE_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/drape)
 set_target_properties(drape PROPERTIES EXPORT_NAME drape)
 set_target_properties(drape_cli PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
-install(TARGETS drape EXPORT drapeTargets
+install(TARGETS drape drape_omp_defaults EXPORT drapeTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

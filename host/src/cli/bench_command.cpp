@@ -12,6 +12,7 @@
 #include "bench/stability.hpp"
 #include "bench/tradeoff.hpp"
 #include "cli/commands.hpp"
+#include "cli/load_warning.hpp"
 #include "drape/error.hpp"
 
 namespace drape::cli {
@@ -34,6 +35,7 @@ int bench_command(const BenchArguments& args) {
     o.backends.push_back(b == "opencl" ? BackendKind::OpenCL : b == "cuda" ? BackendKind::Cuda : BackendKind::Cpu);
   try {
     std::filesystem::create_directories(o.out);
+    if (const auto warning = load_warning_now()) fmt::print(stderr, "{}\n", *warning);
     if (o.plots && !bench::gnuplot_available())
       fmt::print(stderr, "drape bench: gnuplot not found (apt-get install gnuplot-nox): writing .dat/.gp, no PNG\n");
     int rc = 0;
