@@ -68,6 +68,7 @@ set(DRAPE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-unknown-pragmas)
 file(GLOB_RECURSE DRAPE_HOST_SOURCES CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/host/src/*.cpp ${PROJECT_SOURCE_DIR}/cpu_reference/*.cpp)
 list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/(cli|bench|preview)/")
+list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/omp_defaults/")
 list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/backends/opencl/")
 list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/backends/cuda/")
 
@@ -107,6 +108,16 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
 endif()
 # drape_version() of the C API; on that one file, so that a version bump rebuilds nothing else.
 set_property(SOURCE host/src/c_api/drape_c.cpp APPEND PROPERTY COMPILE_DEFINITIONS DRAPE_VERSION_STRING="${PROJECT_VERSION}")
+# libgomp's spin default for programs that link drape (host/src/omp_defaults/): it must
+# be needed after libgomp, so that its initializer runs before libgomp's. Both the .so and
+# the static internals carry it, so the CLI, the tests and the benchmarks get it too.
+add_library(drape_omp_defaults SHARED ${PROJECT_SOURCE_DIR}/host/src/omp_defaults/omp_defaults.cpp)
+set_target_properties(drape_omp_defaults PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
+target_include_directories(drape_omp_defaults PRIVATE ${PROJECT_SOURCE_DIR}/host/src)
+target_compile_options(drape_omp_defaults PRIVATE ${DRAPE_WARNINGS})
+target_link_libraries(drape PRIVATE "-Wl,--push-state,--no-as-needed" gomp drape_omp_defaults "-Wl,--pop-state")
+set_target_properties(drape PROPERTIES INSTALL_RPATH "$ORIGIN")
+target_link_libraries(drape_internal INTERFACE "-Wl,--push-state,--no-as-needed" gomp drape_omp_defaults "-Wl,--pop-state")
 
 if(DRAPE_HAVE_OPENCL)
   # Kernel sources are embedded as strings and compiled at run time (with the precision
@@ -210,7 +221,8 @@ endif()
 include(CMakePackageConfigHelpers)
 set(DRAPE_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/drape)
 set_target_properties(drape PROPERTIES EXPORT_NAME drape)
-install(TARGETS drape EXPORT drapeTargets
+set_target_properties(drape_cli PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+install(TARGETS drape drape_omp_defaults EXPORT drapeTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
