@@ -20,118 +20,137 @@ namespace {
 
 using drape::Vec3;
 
-// Values that break code: the edges of each type, then anything.
-double any_double(FuzzedDataProvider& in) {
+// Each field is its typical valid value most of the time and an edge or random value
+// otherwise, so that most inputs get past the first rule and every rule is reached
+// (with uniform values no scene was ever accepted). Exhausted input reads as 0: the
+// typical value.
+bool mutate(FuzzedDataProvider& in) { return in.ConsumeIntegralInRange<int>(0, 7) >= 6; }
+
+double any_double(FuzzedDataProvider& in, double typical) {
   constexpr double kEdges[] = {0.0, -0.0, 1.0, -1.0, 0.5, 2.0, 1e-300, 1e300, -1e300,
                                std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
                                -std::numeric_limits<double>::infinity(), std::numeric_limits<double>::denorm_min()};
+  if (!mutate(in)) return typical;
   if (in.ConsumeBool()) return in.PickValueInArray(kEdges);
   return in.ConsumeFloatingPointInRange(-10.0, 10.0);
 }
 
-std::int64_t any_integer(FuzzedDataProvider& in) {
+std::int64_t any_integer(FuzzedDataProvider& in, std::int64_t typical) {
   constexpr std::int64_t kEdges[] = {0, 1, 2, 3, -1, 1'000'000'000, std::numeric_limits<std::int64_t>::max(),
                                      std::numeric_limits<std::int64_t>::min(), 100'000, 100'001};
+  if (!mutate(in)) return typical;
   if (in.ConsumeBool()) return in.PickValueInArray(kEdges);
   return in.ConsumeIntegralInRange<std::int64_t>(-4, 40);
 }
 
-Vec3 any_vec3(FuzzedDataProvider& in) { return {any_double(in), any_double(in), any_double(in)}; }
-
-template <class E>
-E any_enum(FuzzedDataProvider& in) {
-  return static_cast<E>(in.ConsumeIntegralInRange<int>(-1, 8));
+Vec3 any_vec3(FuzzedDataProvider& in, const Vec3& typical) {
+  return {any_double(in, typical[0]), any_double(in, typical[1]), any_double(in, typical[2])};
 }
 
-std::size_t small_count(FuzzedDataProvider& in, std::size_t most) { return in.ConsumeIntegralInRange<std::size_t>(0, most); }
+template <class E>
+E any_enum(FuzzedDataProvider& in, E typical) {
+  return mutate(in) ? static_cast<E>(in.ConsumeIntegralInRange<int>(-1, 8)) : typical;
+}
+
+// 0..most items, `typical` of them when the input says nothing.
+std::size_t count(FuzzedDataProvider& in, std::size_t most, std::size_t typical) {
+  return (in.ConsumeIntegralInRange<std::size_t>(0, most) + typical) % (most + 1);
+}
 
 drape::Scene any_scene(FuzzedDataProvider& in) {
   drape::Scene s;
-  s.name = in.ConsumeBool() ? "fuzz" : in.ConsumeRandomLengthString(8);
-  s.backend = any_enum<drape::BackendKind>(in);
-  s.precision = any_enum<drape::Precision>(in);
-  s.time.dt = any_double(in);
-  if (in.ConsumeBool()) s.time.steps = any_integer(in);
-  if (in.ConsumeBool()) s.time.duration = any_double(in);
-  s.time.output_every = any_integer(in);
-  if (in.ConsumeBool()) s.time.frame_dt = any_double(in);
-  s.time.integrator = any_enum<drape::Integrator>(in);
-  s.time.adaptive.enabled = in.ConsumeBool();
-  s.time.adaptive.method = any_enum<drape::AdaptiveMethod>(in);
-  s.time.adaptive.tolerance = any_double(in);
-  s.time.adaptive.min_dt = any_double(in);
-  s.time.adaptive.max_dt = any_double(in);
-  s.time.cg_tolerance = any_double(in);
-  s.time.cg_max_iterations = any_integer(in);
-  s.gravity = any_vec3(in);
-  s.drag = any_double(in);
-  for (std::size_t g = small_count(in, 3); g > 0; --g) {
+  s.name = mutate(in) ? in.ConsumeRandomLengthString(8) : "fuzz";
+  s.backend = any_enum(in, drape::BackendKind::Cpu);
+  s.precision = any_enum(in, drape::Precision::Float64);
+  s.time.dt = any_double(in, 0.01);
+  switch (in.ConsumeIntegralInRange<int>(0, 3)) {  // steps, duration, both, neither
+    case 0: s.time.steps = any_integer(in, 10); break;
+    case 1: s.time.duration = any_double(in, 0.1); break;
+    case 2: s.time.steps = any_integer(in, 10); s.time.duration = any_double(in, 0.1); break;
+    default: break;
+  }
+  s.time.output_every = any_integer(in, 1);
+  if (mutate(in)) s.time.frame_dt = any_double(in, 0.05);
+  s.time.integrator = any_enum(in, drape::Integrator::SymplecticEuler);
+  s.time.adaptive.enabled = mutate(in);
+  s.time.adaptive.method = any_enum(in, drape::AdaptiveMethod::StepDoubling);
+  s.time.adaptive.tolerance = any_double(in, 1e-6);
+  s.time.adaptive.min_dt = any_double(in, 1e-9);
+  s.time.adaptive.max_dt = any_double(in, 1e300);
+  s.time.cg_tolerance = any_double(in, 1e-8);
+  s.time.cg_max_iterations = any_integer(in, 500);
+  s.gravity = any_vec3(in, {0, -9.81, 0});
+  s.drag = any_double(in, 0.0);
+  for (std::size_t g = count(in, 3, 1); g > 0; --g) {
     drape::ParticleGroup group;
-    for (std::size_t i = small_count(in, 6); i > 0; --i) group.positions.push_back(any_vec3(in));
-    for (std::size_t i = small_count(in, 6); i > 0; --i) group.velocities.push_back(any_vec3(in));
-    group.mass = any_double(in);
-    group.radius = any_double(in);
-    group.pinned = in.ConsumeBool();
+    for (std::size_t i = count(in, 6, 2); i > 0; --i) group.positions.push_back(any_vec3(in, {double(i), 1, 0}));
+    for (std::size_t i = count(in, 6, 0); i > 0; --i) group.velocities.push_back(any_vec3(in, {1, 0, 0}));
+    group.mass = any_double(in, 1.0);
+    group.radius = any_double(in, 0.05);
+    group.pinned = mutate(in);
     s.particles.push_back(group);
   }
-  for (std::size_t i = small_count(in, 4); i > 0; --i) {
+  for (std::size_t i = count(in, 4, 1); i > 0; --i) {
     drape::Spring spring;
-    spring.a = any_integer(in);
-    spring.b = any_integer(in);
-    spring.stiffness = any_double(in);
-    spring.damping = any_double(in);
-    if (in.ConsumeBool()) spring.rest_length = any_double(in);
+    spring.a = any_integer(in, 0);
+    spring.b = any_integer(in, 1);
+    spring.stiffness = any_double(in, 10.0);
+    spring.damping = any_double(in, 0.0);
+    if (mutate(in)) spring.rest_length = any_double(in, 1.0);
     s.springs.push_back(spring);
   }
-  for (std::size_t i = small_count(in, 2); i > 0; --i)
-    s.planes.push_back(drape::Plane{any_vec3(in), any_vec3(in), any_double(in), any_double(in)});
-  for (std::size_t i = small_count(in, 2); i > 0; --i)
-    s.spheres.push_back(drape::Sphere{any_vec3(in), any_double(in), any_double(in), any_double(in)});
-  for (std::size_t i = small_count(in, 2); i > 0; --i)
-    s.boxes.push_back(drape::Box{any_vec3(in), any_vec3(in), any_double(in), any_double(in)});
-  for (std::size_t i = small_count(in, 2); i > 0; --i) {
+  for (std::size_t i = count(in, 2, 1); i > 0; --i)
+    s.planes.push_back(drape::Plane{any_vec3(in, {0, 0, 0}), any_vec3(in, {0, 1, 0}), any_double(in, 0.5),
+                                    any_double(in, 0.1)});
+  for (std::size_t i = count(in, 2, 0); i > 0; --i)
+    s.spheres.push_back(drape::Sphere{any_vec3(in, {0, 0, 0}), any_double(in, 1.0), any_double(in, 0.0),
+                                      any_double(in, 0.0)});
+  for (std::size_t i = count(in, 2, 0); i > 0; --i)
+    s.boxes.push_back(drape::Box{any_vec3(in, {0, 0, 0}), any_vec3(in, {0.5, 0.5, 0.5}), any_double(in, 0.0),
+                                 any_double(in, 0.0)});
+  for (std::size_t i = count(in, 2, 0); i > 0; --i) {
     drape::Emitter e;
-    e.position = any_vec3(in);
-    e.direction = any_vec3(in);
-    e.speed = any_double(in);
-    e.spread_deg = any_double(in);
-    e.rate = any_double(in);
-    e.lifetime = any_double(in);
-    e.max_particles = any_integer(in);
-    e.mass = any_double(in);
-    e.radius = any_double(in);
+    e.position = any_vec3(in, {0, 1, 0});
+    e.direction = any_vec3(in, {0, 1, 0});
+    e.speed = any_double(in, 1.0);
+    e.spread_deg = any_double(in, 10.0);
+    e.rate = any_double(in, 10.0);
+    e.lifetime = any_double(in, 1.0);
+    e.max_particles = any_integer(in, 10);
+    e.mass = any_double(in, 1.0);
+    e.radius = any_double(in, 0.01);
     s.emitters.push_back(e);
   }
-  s.contacts.enabled = in.ConsumeBool();
-  s.contacts.model = any_enum<drape::ContactModel>(in);
-  s.contacts.broad_phase = any_enum<drape::BroadPhase>(in);
-  s.contacts.restitution = any_double(in);
-  s.contacts.iterations = any_integer(in);
-  if (in.ConsumeBool()) s.contacts.cell_size = any_double(in);
-  s.contacts.skin = any_double(in);
-  for (std::size_t i = small_count(in, 2); i > 0; --i) {
+  s.contacts.enabled = mutate(in);
+  s.contacts.model = any_enum(in, drape::ContactModel::Dem);
+  s.contacts.broad_phase = any_enum(in, drape::BroadPhase::HashedGrid);
+  s.contacts.restitution = any_double(in, 0.9);
+  s.contacts.iterations = any_integer(in, 4);
+  if (mutate(in)) s.contacts.cell_size = any_double(in, 0.2);
+  s.contacts.skin = any_double(in, 0.0);
+  for (std::size_t i = count(in, 2, 0); i > 0; --i) {
     drape::Cloth c;
-    if (in.ConsumeBool()) {
-      c.rows = any_integer(in);
-      c.cols = any_integer(in);
-      c.spacing = any_double(in);
-      c.u = any_vec3(in);
-      c.v = any_vec3(in);
+    if (!mutate(in)) {
+      c.rows = any_integer(in, 3);
+      c.cols = any_integer(in, 3);
+      c.spacing = any_double(in, 0.1);
+      c.u = any_vec3(in, {1, 0, 0});
+      c.v = any_vec3(in, {0, 0, 1});
     } else {
       c.mesh_path = "fuzz.obj";
-      for (std::size_t k = small_count(in, 5); k > 0; --k) c.mesh_vertices.push_back(any_vec3(in));
-      for (std::size_t k = small_count(in, 4); k > 0; --k)
-        c.mesh_triangles.push_back({any_integer(in), any_integer(in), any_integer(in)});
-      if (in.ConsumeBool()) c.rows = any_integer(in);
+      for (std::size_t k = count(in, 5, 3); k > 0; --k) c.mesh_vertices.push_back(any_vec3(in, {double(k), 0, 0.5 * k * k}));
+      for (std::size_t k = count(in, 4, 1); k > 0; --k)
+        c.mesh_triangles.push_back({any_integer(in, 0), any_integer(in, 1), any_integer(in, 2)});
+      if (mutate(in)) c.rows = any_integer(in, 3);
     }
-    c.total_mass = any_double(in);
-    c.structural = {any_double(in), any_double(in)};
-    c.shear = {any_double(in), 0.0};
-    c.bend_diagonal = in.ConsumeBool();
-    for (std::size_t k = small_count(in, 3); k > 0; --k) c.pins.push_back(any_integer(in));
-    c.thickness = any_double(in);
-    c.wind = any_vec3(in);
-    c.drag = any_double(in);
+    c.total_mass = any_double(in, 1.0);
+    c.structural = {any_double(in, 100.0), any_double(in, 0.0)};
+    c.shear = {any_double(in, 0.0), 0.0};
+    c.bend_diagonal = mutate(in);
+    for (std::size_t k = count(in, 3, 0); k > 0; --k) c.pins.push_back(any_integer(in, 0));
+    c.thickness = any_double(in, 0.0);
+    c.wind = any_vec3(in, {0, 0, 0});
+    c.drag = any_double(in, 0.0);
     s.cloths.push_back(c);
   }
   return s;

@@ -68,7 +68,7 @@ struct Spring {
 
 struct Plane {
   Vec3 point{0, 0, 0};
-  Vec3 normal{0, 1, 0};  // normalised by the parser
+  Vec3 normal{0, 1, 0};  // unit length: the parser normalises, drape::validate checks
   double restitution = 0.0;
   double friction = 0.0;
 };
@@ -125,7 +125,7 @@ struct Cloth {
 
 struct Emitter {
   Vec3 position{0, 0, 0};
-  Vec3 direction{0, 1, 0};  // normalised by the parser
+  Vec3 direction{0, 1, 0};  // unit length: the parser normalises, drape::validate checks
   double speed = 0.0;
   double spread_deg = 0.0;  // half-angle of the emission cone
   double rate = 0.0;        // particles per second

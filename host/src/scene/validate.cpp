@@ -19,9 +19,11 @@ namespace {
 
 std::string item(const char* array, std::size_t index) { return fmt::format("{}[{}]", array, index); }
 
-void check_count(std::size_t count, std::int64_t limit, const char* array, const char* noun) {
+// The reader's message for an array over its limit ("planes: 5000 entries, over the
+// limit of 4096 colliders").
+void check_count(std::size_t count, std::int64_t limit, const char* array, const char* noun, const char* unit = "") {
   if (static_cast<std::uint64_t>(count) > static_cast<std::uint64_t>(limit)) {
-    throw SceneError(fmt::format("{}: {} {}, over the limit of {}", array, count, noun, limit));
+    throw SceneError(fmt::format("{}: {} {}, over the limit of {}{}", array, count, noun, limit, unit));
   }
 }
 
@@ -54,9 +56,9 @@ void validate_scene(const Scene& scene, const SceneLimits& limits, bool run_leng
 
   // Counts first: they bound the loops below.
   check_count(scene.springs.size(), kMaxSprings, "springs", "springs");
-  check_count(scene.planes.size(), kMaxColliders, "planes", "entries, colliders");
-  check_count(scene.spheres.size(), kMaxColliders, "spheres", "entries, colliders");
-  check_count(scene.boxes.size(), kMaxColliders, "boxes", "entries, colliders");
+  check_count(scene.planes.size(), kMaxColliders, "planes", "entries", " colliders");
+  check_count(scene.spheres.size(), kMaxColliders, "spheres", "entries", " colliders");
+  check_count(scene.boxes.size(), kMaxColliders, "boxes", "entries", " colliders");
   check_count(scene.emitters.size(), kMaxEmitters, "emitters", "emitters");
 
   std::int64_t declared = 0;
