@@ -11,6 +11,8 @@
 #   - label `consumer`: those build a separate, uninstrumented program against the
 #     installed libdrape.so, which cannot load an ASan-instrumented library (ASan's
 #     runtime must come first); the C API they use runs in-tree in CApi.* instead;
+#   - the Python module (DRAPE_BUILD_PYTHON=OFF, so no python_tests): the same reason,
+#     the interpreter is not instrumented; the C++ API it wraps is what the suite runs;
 #   - Stability.ExplicitLimitsMatchTheory: bisects each scheme's stability limit over
 #     thousands of short runs of the same few code paths the other tests cover; under
 #     ASan it runs past its 300 s timeout (DRAPE_SANITIZER_SKIP: a ctest -E regex);
@@ -32,7 +34,7 @@ flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-fr
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
   -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" \
-  -DDRAPE_ENABLE_CUDA=OFF -DDRAPE_BUILD_BENCH=OFF ${DRAPE_SANITIZER_CMAKE_ARGS:-}
+  -DDRAPE_ENABLE_CUDA=OFF -DDRAPE_BUILD_BENCH=OFF -DDRAPE_BUILD_PYTHON=OFF ${DRAPE_SANITIZER_CMAKE_ARGS:-}
 cmake --build "$build" -j "$jobs"
 built=$(date +%s)
 
