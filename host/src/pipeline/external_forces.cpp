@@ -19,13 +19,13 @@ void ExternalForces::refresh(std::int64_t entries) {
   const std::int64_t n = entries / 2;
   std::vector<Real4> host(static_cast<std::size_t>(entries), Real4{0, 0, 0, 0});
   for (std::int64_t s = 0; s < n; ++s) {
-    const std::int64_t id = slot_id_[static_cast<std::size_t>(s)];
+    const std::int64_t id = slots_.slot_id()[static_cast<std::size_t>(s)];
     if (id < 0) continue;
     const auto it = std::lower_bound(by_id_.begin(), by_id_.end(), id,
                                      [](const auto& entry, std::int64_t key) { return entry.first < key; });
     if (it == by_id_.end() || it->first != id) continue;
-    // The per-slot inverse mass (0: pinned), kept in step with slot_id by the pipeline.
-    const double w = layout_.slot_inv_mass[static_cast<std::size_t>(s)];
+    // The per-slot inverse mass (0: pinned), kept in step with the ids by the pipeline.
+    const double w = slots_.inv_mass()[static_cast<std::size_t>(s)];
     Real4& a = host[static_cast<std::size_t>(n + s)];
     for (int k = 0; k < 3; ++k) a[static_cast<std::size_t>(k)] = it->second[static_cast<std::size_t>(k)] * w;
   }

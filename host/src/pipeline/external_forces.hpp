@@ -15,16 +15,15 @@
 
 #include "backends/backend.hpp"
 #include "drape/scene.hpp"
-#include "pipeline/system_builder.hpp"
+#include "pipeline/slot_map.hpp"
 
 namespace drape {
 
 class ExternalForces {
  public:
-  // Reads the slot layout (masses, pins) and the slot → id map of the simulation that
-  // owns it, which outlives it.
-  ExternalForces(Backend& backend, const SystemLayout& layout, const std::vector<std::int64_t>& slot_id)
-      : backend_(backend), layout_(layout), slot_id_(slot_id) {}
+  // Reads the slot map (ids, inverse masses: 0 for pinned) of the simulation that owns
+  // it, which outlives it.
+  ExternalForces(Backend& backend, const SlotMap& slots) : backend_(backend), slots_(slots) {}
 
   // Replaces all forces (N, by particle id), between steps. Empty: none. Ids must be
   // distinct; set_external_forces has checked that they are live (a restored checkpoint
@@ -50,8 +49,7 @@ class ExternalForces {
   void kick(DeviceVector& state, double h);
 
   Backend& backend_;
-  const SystemLayout& layout_;
-  const std::vector<std::int64_t>& slot_id_;
+  const SlotMap& slots_;
   std::vector<std::pair<std::int64_t, Vec3>> by_id_;  // ascending id
   std::unique_ptr<DeviceVector> acceleration_;       // state-sized: 0 for positions, F/m for velocities
   bool stale_ = true;

@@ -1,21 +1,12 @@
-// The pipeline: owns the backend, the state vectors, the stepper and the emission
-// schedule, and runs only the stages the scene needs.
+// Simulation's public interface over its Impl (pipeline/simulation_impl.hpp): the
+// stage descriptions, the snapshots and stats, and a host program's writes.
 #include "drape/simulation.hpp"
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
-#include <unordered_map>
 
-#include "backends/registry.hpp"
-#include "integrators/stepper.hpp"
-#include "pipeline/cloth_builder.hpp"
-#include "pipeline/emission_schedule.hpp"
-#include "pipeline/external_forces.hpp"
-#include "pipeline/stage_timer.hpp"
-#include "pipeline/system_builder.hpp"
 #include "pipeline/simulation_impl.hpp"
 
 namespace drape {
@@ -28,11 +19,11 @@ std::string Simulation::backend_name() const { return impl_->backend->name(); }
 std::string Simulation::device() const { return impl_->backend->device(); }
 Precision Simulation::precision() const { return impl_->backend->precision(); }
 const Scene& Simulation::scene() const { return impl_->scene; }
-bool Simulation::done() const { return impl_->finished; }
+bool Simulation::done() const { return impl_->time.finished(); }
 void Simulation::advance() { impl_->advance(); }
-bool Simulation::frame_due() const { return impl_->frame_is_due; }
-std::int64_t Simulation::step_index() const { return impl_->step; }
-double Simulation::time() const { return impl_->t; }
+bool Simulation::frame_due() const { return impl_->time.frame_is_due(); }
+std::int64_t Simulation::step_index() const { return impl_->time.step(); }
+double Simulation::time() const { return impl_->time.time(); }
 
 std::vector<std::string> Simulation::stage_list() const {
   const Scene& s = impl_->scene;
@@ -53,7 +44,7 @@ std::vector<std::string> Simulation::stage_list() const {
   if (!s.planes.empty() || !s.spheres.empty() || !s.boxes.empty())
     stages.push_back(fmt::format("collide: {} plane(s), {} sphere(s), {} box(es), backtracking to the time of impact{}",
                                  s.planes.size(), s.spheres.size(), s.boxes.size(),
-                                 impl_->colliders_in_step ? " (inside the integrate stage, as the end of each step)" : ""));
+                                 impl_->stages.colliders_in_step ? " (inside the integrate stage, as the end of each step)" : ""));
   if (s.contacts.enabled) {
     const ContactDesc& c = impl_->layout.desc.contacts;
     const std::int64_t m = impl_->n - c.sortable_begin;
@@ -96,7 +87,7 @@ ParticleSnapshot Simulation::particles() const {
   const std::int64_t n = impl_->n;
   std::vector<std::pair<std::int64_t, std::int64_t>> order;  // (id, slot)
   for (std::int64_t s = 0; s < n; ++s) {
-    const std::int64_t id = impl_->slot_id[static_cast<std::size_t>(s)];
+    const std::int64_t id = impl_->slots.slot_id()[static_cast<std::size_t>(s)];
     if (id >= 0) order.emplace_back(id, s);
   }
   std::sort(order.begin(), order.end());
@@ -107,7 +98,7 @@ ParticleSnapshot Simulation::particles() const {
     snap.ids.push_back(id);
     snap.positions.push_back({x[0], x[1], x[2]});
     snap.velocities.push_back({v[0], v[1], v[2]});
-    snap.radii.push_back(impl_->layout.desc.radius[static_cast<std::size_t>(s)]);
+    snap.radii.push_back(impl_->slots.radius()[static_cast<std::size_t>(s)]);
   }
   // Cloth surfaces: vertex ids -> indices into the arrays above (cloth vertices never die).
   snap.triangles.reserve(impl_->cloth.triangles.size());
@@ -127,18 +118,17 @@ SimulationStats Simulation::stats() {
   const auto host = m.download_state();
   const std::int64_t n = m.n;
   SimulationStats st;
-  st.step = m.step;
-  st.time = m.t;
-  st.dt = m.last_dt;
+  st.step = m.time.step();
+  st.time = m.time.time();
+  st.dt = m.time.last_dt();
   st.contacts = m.last_contacts;
-  st.broad_phase_builds = m.broad_phase_builds - m.broad_phase_builds_reported;
-  m.broad_phase_builds_reported = m.broad_phase_builds;
+  if (m.grid) st.broad_phase_builds = m.grid->take_builds_since_report();
   const Vec3 g = m.scene.gravity;
   for (std::int64_t s = 0; s < n; ++s) {
-    if (m.slot_id[static_cast<std::size_t>(s)] < 0) continue;
+    if (m.slots.slot_id()[static_cast<std::size_t>(s)] < 0) continue;
     const Real4& x = host[static_cast<std::size_t>(s)];
     const Real4& v = host[static_cast<std::size_t>(n + s)];
-    const double mass = m.layout.slot_mass[static_cast<std::size_t>(s)];
+    const double mass = m.slots.mass()[static_cast<std::size_t>(s)];
     const double v2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     ++st.particles;
     st.max_speed = std::max(st.max_speed, std::sqrt(v2));
@@ -203,7 +193,7 @@ void Simulation::set_positions(const std::vector<std::int64_t>& ids, const std::
   Impl& m = *impl_;
   m.settle_queued_check();
   m.sync_slots();
-  const auto slots = slots_of("set_positions", m.slot_id, ids, positions);
+  const auto slots = slots_of("set_positions", m.slots.slot_id(), ids, positions);
   auto host = m.download_state();
   for (std::size_t k = 0; k < slots.size(); ++k)
     for (std::size_t c = 0; c < 3; ++c) host[static_cast<std::size_t>(slots[k])][c] = positions[k][c];
@@ -216,7 +206,7 @@ void Simulation::set_velocities(const std::vector<std::int64_t>& ids, const std:
   Impl& m = *impl_;
   m.settle_queued_check();
   m.sync_slots();
-  const auto slots = slots_of("set_velocities", m.slot_id, ids, velocities);
+  const auto slots = slots_of("set_velocities", m.slots.slot_id(), ids, velocities);
   auto host = m.download_state();
   for (std::size_t k = 0; k < slots.size(); ++k) {
     const auto s = static_cast<std::size_t>(slots[k]);
@@ -233,8 +223,8 @@ void Simulation::set_external_forces(const std::vector<std::int64_t>& ids, const
   Impl& m = *impl_;
   m.settle_queued_check();
   m.sync_slots();
-  slots_of("set_external_forces", m.slot_id, ids, forces);
-  if (!m.external) m.external = std::make_unique<ExternalForces>(*m.backend, m.layout, m.slot_id);
+  slots_of("set_external_forces", m.slots.slot_id(), ids, forces);
+  if (!m.external) m.external = std::make_unique<ExternalForces>(*m.backend, m.slots);
   m.external->set(ids, forces);
 }
 

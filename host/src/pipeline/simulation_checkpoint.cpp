@@ -34,20 +34,9 @@ std::string Simulation::save_state() const {
   w.put<std::int32_t>(static_cast<std::int32_t>(m.backend->precision()));
   w.put<std::int64_t>(m.n);
   w.put_vector(m.download_state());
-  w.put_vector(m.slot_id);
-  w.put_vector(m.layout.slot_mass);
-  w.put_vector(m.layout.slot_inv_mass);
-  w.put_vector(m.layout.desc.radius);
-  w.put<std::int64_t>(m.live_end);
+  m.slots.save(w);
   w.put<std::int64_t>(m.last_contacts);
-  w.put<double>(m.dt_nominal);
-  w.put<double>(m.last_dt);
-  w.put<std::int64_t>(m.step);
-  w.put<double>(m.t);
-  w.put<std::int64_t>(m.frames_written);
-  w.put<std::int64_t>(m.steps_since_frame);
-  w.put<std::uint8_t>(m.frame_is_due);
-  w.put<std::uint8_t>(m.finished);
+  m.time.save(w);
   w.put<std::int64_t>(m.counters.force_evaluations);
   w.put<std::int64_t>(m.counters.cg_iterations);
   w.put<double>(m.counters.cg_residual);
@@ -63,22 +52,16 @@ std::string Simulation::save_state() const {
   }
   w.put<std::uint8_t>(m.emission != nullptr);
   if (m.emission) m.emission->save(w);
-  if (m.contacts) {
-    w.put<std::int64_t>(m.broad_phase_builds);
-    w.put<std::int64_t>(m.broad_phase_builds_reported);
-    // The live emitted particles' emitters (their slots move with the broad phase), by id.
-    std::vector<std::int64_t> emitted;
-    for (const auto& [id, emitter] : m.emitted_of) emitted.push_back(id);
-    std::sort(emitted.begin(), emitted.end());
-    std::vector<std::int64_t> emitters;
-    for (const auto id : emitted) emitters.push_back(m.emitted_of.at(id));
-    w.put_vector(emitted);
-    w.put_vector(emitters);
-  }
-  if (m.grid_reference) {  // the grid is that of the last build's positions
-    std::vector<Real4> reference;
-    m.backend->download(*m.grid_reference, reference);
-    w.put_vector(reference);
+  if (m.grid) {
+    const GridSchedule::Counters builds = m.grid->counters();
+    w.put<std::int64_t>(builds.builds);
+    w.put<std::int64_t>(builds.reported);
+    m.slots.save_emitted(w);
+    if (m.grid->reference()) {  // the grid is that of the last build's positions
+      std::vector<Real4> reference;
+      m.backend->download(*m.grid->reference(), reference);
+      w.put_vector(reference);
+    }
   }
   // External forces by id (slots move with the broad phase and with emission).
   std::vector<std::int64_t> force_ids;
@@ -112,13 +95,10 @@ void Simulation::restore_state(const std::string& bytes) {
   if (r.get<std::int64_t>() != m.n) r.fail("the slot count does not match the scene");
   const auto n = static_cast<std::size_t>(m.n);
   auto host = r.get_vector<Real4>();
-  auto slot_id = r.get_vector<std::int64_t>();
-  auto mass = r.get_vector<double>();
-  auto inv_mass = r.get_vector<double>();
-  auto radius = r.get_vector<double>();
-  if (host.size() != 2 * n || slot_id.size() != n || mass.size() != m.layout.slot_mass.size() ||
-      inv_mass.size() != m.layout.slot_inv_mass.size() || radius.size() != m.layout.desc.radius.size())
-    r.fail("the per-slot arrays do not match the scene");
+  SlotMap::Saved saved = m.slots.read(r);
+  if (host.size() != 2 * n) r.fail("the per-slot arrays do not match the scene");
+  const std::vector<std::int64_t>& slot_id = saved.slot_id;
+  const std::vector<double>& radius = saved.radius;
 
   // The device keeps a per-slot radius and id for emitted particles: replay a spawn into
   // every emitter slot that was ever used (its radius changed or it is live), then kill
@@ -133,7 +113,7 @@ void Simulation::restore_state(const std::string& bytes) {
       const std::int64_t count = m.scene.emitters[e].max_particles;
       for (std::int64_t s = base; s < base + count && s < m.n; ++s) {
         const auto k = static_cast<std::size_t>(s);
-        if (slot_id[k] < 0 && radius[k] == m.layout.desc.radius[k]) continue;
+        if (slot_id[k] < 0 && radius[k] == m.slots.radius()[k]) continue;
         SpawnRecord rec;
         rec.slot = static_cast<std::int32_t>(s);
         rec.emitter = static_cast<std::int32_t>(e);
@@ -155,20 +135,9 @@ void Simulation::restore_state(const std::string& bytes) {
     m.backend->initialize(desc);
   }
   m.backend->upload(*m.state, host);
-  m.slot_id = std::move(slot_id);
-  m.layout.slot_mass = std::move(mass);
-  m.layout.slot_inv_mass = std::move(inv_mass);
-  m.layout.desc.radius = std::move(radius);
-  m.live_end = r.get<std::int64_t>();
+  m.slots.adopt(std::move(saved));
   m.last_contacts = r.get<std::int64_t>();
-  m.dt_nominal = r.get<double>();
-  m.last_dt = r.get<double>();
-  m.step = r.get<std::int64_t>();
-  m.t = r.get<double>();
-  m.frames_written = r.get<std::int64_t>();
-  m.steps_since_frame = r.get<std::int64_t>();
-  m.frame_is_due = r.get<std::uint8_t>() != 0;
-  m.finished = r.get<std::uint8_t>() != 0;
+  m.time.restore(r);
   m.counters.force_evaluations = r.get<std::int64_t>();
   m.counters.cg_iterations = r.get<std::int64_t>();
   m.counters.cg_residual = r.get<double>();
@@ -189,31 +158,21 @@ void Simulation::restore_state(const std::string& bytes) {
   // the state itself, built at the end of every step). Those are in the order the broad
   // phase sorted them into, so the stable sort keeps every slot where it is and the run
   // goes on as it would have.
-  if (m.contacts) {
-    const auto builds = r.get<std::int64_t>();
-    const auto reported = r.get<std::int64_t>();
-    const auto emitted = r.get_vector<std::int64_t>();
-    const auto emitters = r.get_vector<std::int64_t>();
-    if (emitted.size() != emitters.size() ||
-        m.live_end != m.layout.declared + static_cast<std::int64_t>(emitted.size()))
-      r.fail("the emitted particles do not match their emitters");
-    m.emitted_of.clear();
-    for (std::size_t k = 0; k < emitted.size(); ++k) {
-      if (emitters[k] < 0 || emitters[k] >= static_cast<std::int64_t>(m.scene.emitters.size()))
-        r.fail("an emitted particle names an emitter the scene does not have");
-      m.emitted_of[emitted[k]] = static_cast<std::int32_t>(emitters[k]);
-    }
-    if (m.grid_reference) {
+  if (m.grid) {
+    GridSchedule::Counters builds;
+    builds.builds = r.get<std::int64_t>();
+    builds.reported = r.get<std::int64_t>();
+    m.slots.restore_emitted(r);
+    if (m.grid->reference()) {
       const auto reference = r.get_vector<Real4>();
       if (reference.size() != 2 * n) r.fail("the grid's reference positions do not match the scene");
       m.backend->upload(*m.state, reference);
-      m.run_broad_phase();  // also copies the reference into grid_reference
+      m.run_broad_phase();  // also copies the reference into the grid's
       m.backend->upload(*m.state, host);
     } else {
       m.run_broad_phase();
     }
-    m.broad_phase_builds = builds;  // the rebuild above is not one of the run's
-    m.broad_phase_builds_reported = reported;
+    m.grid->set_counters(builds);  // the rebuild above is not one of the run's
   }
   std::vector<std::int64_t> force_ids;
   std::vector<Vec3> forces;
@@ -234,7 +193,7 @@ void Simulation::restore_state(const std::string& bytes) {
   if (!r.at_end()) r.fail("unexpected bytes after the simulation state");
   // What was saved replaces the forces set before (none, from an older format).
   if (!m.external && !force_ids.empty())
-    m.external = std::make_unique<ExternalForces>(*m.backend, m.layout, m.slot_id);
+    m.external = std::make_unique<ExternalForces>(*m.backend, m.slots);
   if (m.external) m.external->set(force_ids, forces);
   m.stepper->invalidate_cache();
   if (cache) m.stepper->restore_cache(*cache);
