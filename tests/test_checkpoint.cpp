@@ -170,6 +170,15 @@ class Checkpoint : public ::testing::Test {
       if (!fs::exists(res / e.path().filename())) fs::copy_file(e.path(), res / e.path().filename());
     return res;
   }
+  // kScene on cpu, 40 steps in (the in-process round trips start from it).
+  static drape::RunOptions cpu_options() {
+    drape::RunOptions options;
+    options.backend = drape::BackendKind::Cpu;
+    return options;
+  }
+  static void advance_steps(drape::Simulation& sim, int steps) {
+    for (int k = 0; k < steps; ++k) sim.advance();
+  }
   fs::path root_, scene_;
 };
 
@@ -197,10 +206,9 @@ TEST_F(Checkpoint, ResumeGivesByteIdenticalFrames) {
 // with the controller as a run starts it and runs to the end.
 TEST_F(Checkpoint, AdaptiveControllerStateIsSavedAndFormat4StillRestores) {
   const drape::Scene scene = drape::parse_scene(kScene, "ckpt");
-  drape::RunOptions options;
-  options.backend = drape::BackendKind::Cpu;
+  const drape::RunOptions options = cpu_options();
   drape::Simulation a(scene, options);
-  for (int k = 0; k < 40; ++k) a.advance();
+  advance_steps(a, 40);
   const std::string saved = a.save_state();
   ASSERT_EQ(saved.substr(0, 4), "5MIS");
   const std::size_t controller_bytes = sizeof(double) + 1 + sizeof(std::int64_t);
@@ -227,10 +235,9 @@ TEST_F(Checkpoint, AdaptiveControllerStateIsSavedAndFormat4StillRestores) {
 
 TEST_F(Checkpoint, SimulationStateRoundTripInProcess) {
   const drape::Scene scene = drape::parse_scene(kScene, "ckpt");
-  drape::RunOptions options;
-  options.backend = drape::BackendKind::Cpu;
+  const drape::RunOptions options = cpu_options();
   drape::Simulation a(scene, options);
-  for (int k = 0; k < 40; ++k) a.advance();
+  advance_steps(a, 40);
   const std::string saved = a.save_state();
   drape::Simulation b(scene, options);
   b.restore_state(saved);

@@ -152,8 +152,10 @@ struct Emitter {
 // cells are larger than the largest diameter by at least the skin, and a rebuild comes
 // once a particle has moved half that margin, counting the next step's reach 2·dt·|v|);
 // skin 0 rebuilds every step.
-struct ContactSettings {
-  bool enabled = false;  // the scene has a "contacts" section
+//
+// ContactLaw is the part the backends run as given; the scene's grid choices (cell_size,
+// skin, cloth) are resolved by the pipeline into the backends' own description.
+struct ContactLaw {
   ContactModel model = ContactModel::Impulse;
   double restitution = 0.9;     // [0, 1]
   double friction = 0.1;        // Coulomb coefficient, >= 0
@@ -161,6 +163,10 @@ struct ContactSettings {
   double damping = 10.0;        // dem, N·s/m (normal dashpot and tangential viscous friction)
   std::int64_t iterations = 4;  // impulse: sweeps per step, >= 1
   BroadPhase broad_phase = BroadPhase::HashedGrid;
+};
+
+struct ContactSettings : ContactLaw {
+  bool enabled = false;             // the scene has a "contacts" section
   std::optional<double> cell_size;  // > 0; at least the largest diameter + skin
   double skin = 0.0;                // >= 0, m
   // Cloth vertices (contact radius: half the thickness) collide with the free particles

@@ -100,15 +100,10 @@ inline constexpr const char* kFeatureClothSelfCollision = "cloth_self_collision"
 //   BruteForce: no keys; contact ops test all pairs (the O(N²) oracle).
 // Dead slots (velocity.w == 0) get the sentinel key key_count: after a sort they sit at
 // the end of the sortable range, in no cell.
-struct ContactDesc {
-  bool enabled = false;  // false: no grid or contact op is ever called
-  ContactModel model = ContactModel::Impulse;
-  double restitution = 0.9;  // impulse
-  double friction = 0.1;     // Coulomb coefficient (both models)
-  double stiffness = 1e4;    // dem: N/m
-  double damping = 10.0;     // dem: N·s/m (normal dashpot; tangential viscous coefficient)
-  std::int32_t iterations = 4;  // impulse: Jacobi sweeps per resolve_contacts()
-  BroadPhase broad_phase = BroadPhase::HashedGrid;
+// The law (model, coefficients, Jacobi sweeps per resolve_contacts(), broad phase) is the
+// scene's ContactLaw as given; the rest is the grid the pipeline resolved.
+struct ContactDesc : ContactLaw {
+  bool enabled = false;    // false: no grid or contact op is ever called
   double cell_size = 1.0;  // > 0 and >= the largest diameter
   Vec3 grid_origin{0, 0, 0};
   std::array<std::int64_t, 3> grid_dims{1, 1, 1};  // Grid only

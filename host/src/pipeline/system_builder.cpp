@@ -33,13 +33,7 @@ void setup_contacts(const Scene& scene, SystemLayout& out) {
   ContactDesc& c = out.desc.contacts;
   if (!cs.enabled) return;
   c.enabled = true;
-  c.model = cs.model;
-  c.restitution = cs.restitution;
-  c.friction = cs.friction;
-  c.stiffness = cs.stiffness;
-  c.damping = cs.damping;
-  c.iterations = static_cast<std::int32_t>(cs.iterations);
-  c.broad_phase = cs.broad_phase;
+  static_cast<ContactLaw&>(c) = cs;
   c.sortable_begin = out.sortable_begin;
   double r_max = 0.0;
   for (const auto& g : scene.particles) r_max = std::max(r_max, g.radius);

@@ -152,6 +152,13 @@ const DeviceArray& DeviceBackend::velocity_sized(const DeviceVector& v) const {
   return array_of(v);
 }
 
+DeviceBackend::VelocityOperands DeviceBackend::velocity_operands(const DeviceVector& state, const DeviceVector& in,
+                                                                 DeviceVector& out) {
+  VelocityOperands v{state_of(state), velocity_sized(in), array_of(out)};
+  ensure_size(v.out, v.in.count);
+  return v;
+}
+
 // ---- storage -----------------------------------------------------------------------------
 
 std::unique_ptr<DeviceVector> DeviceBackend::allocate(std::int64_t size) {
@@ -338,11 +345,9 @@ std::int64_t DeviceBackend::launch_unstable_partial(const DeviceVector& state, c
 // ---- implicit Euler ------------------------------------------------------------------------
 
 void DeviceBackend::implicit_matvec(const DeviceVector& state, double h, const DeviceVector& in, DeviceVector& out) {
-  const DeviceArray& s = state_of(state);
-  const DeviceArray& p = velocity_sized(in);
-  DeviceArray& o = array_of(out);
-  ensure_size(o, p.count);
-  launch(K::dr_implicit_matvec, n_, n_, s.buf, RealArg{h}, RealArg{drag_}, p.buf, o.buf, offsets_, other_, params_);
+  const VelocityOperands v = velocity_operands(state, in, out);
+  launch(K::dr_implicit_matvec, n_, n_, v.state.buf, RealArg{h}, RealArg{drag_}, v.in.buf, v.out.buf, offsets_, other_,
+         params_);
 }
 
 void DeviceBackend::implicit_rhs(const DeviceVector& state, double h, DeviceVector& rhs) {
@@ -358,24 +363,18 @@ void DeviceBackend::implicit_rhs(const DeviceVector& state, double h, DeviceVect
 
 void DeviceBackend::implicit_precondition(const DeviceVector& state, double h, const DeviceVector& in,
                                           DeviceVector& out) {
-  const DeviceArray& s = state_of(state);
-  const DeviceArray& p = velocity_sized(in);
-  DeviceArray& o = array_of(out);
-  ensure_size(o, p.count);
+  const VelocityOperands v = velocity_operands(state, in, out);
   if (n_ == 0) return;
-  launch(K::dr_implicit_precondition_apply, n_, n_, kept_diagonal(s, h), p.buf, o.buf);
+  launch(K::dr_implicit_precondition_apply, n_, n_, kept_diagonal(v.state, h), v.in.buf, v.out.buf);
 }
 
 double DeviceBackend::implicit_matvec_dot(const DeviceVector& state, double h, const DeviceVector& in,
                                           DeviceVector& out) {
-  const DeviceArray& s = state_of(state);
-  const DeviceArray& p = velocity_sized(in);
-  DeviceArray& o = array_of(out);
-  ensure_size(o, p.count);
+  const VelocityOperands v = velocity_operands(state, in, out);
   if (n_ == 0) return 0.0;
   const std::int64_t groups = devpack::reduce_groups(n_, reduce_wg_);
-  launch_groups(K::dr_matvec_dot_partial, groups, n_, s.buf, RealArg{h}, RealArg{drag_}, p.buf, o.buf, offsets_,
-                other_, params_, partial_);
+  launch_groups(K::dr_matvec_dot_partial, groups, n_, v.state.buf, RealArg{h}, RealArg{drag_}, v.in.buf, v.out.buf,
+                offsets_, other_, params_, partial_);
   double total = 0.0;
   for (double q : read_partials(groups)) total += q;  // fixed order, as dot()
   return total;

@@ -122,6 +122,14 @@ class DeviceBackend final : public Backend {
   DeviceArray& state_of(DeviceVector& v);
   const DeviceArray& state_of(const DeviceVector& v) const;
   const DeviceArray& velocity_sized(const DeviceVector& v) const;
+  // The operands of a velocity-space operator out = A(state) in, checked, with `out`
+  // sized as `in`: the prologue every implicit-Euler op shares.
+  struct VelocityOperands {
+    const DeviceArray& state;
+    const DeviceArray& in;
+    DeviceArray& out;
+  };
+  VelocityOperands velocity_operands(const DeviceVector& state, const DeviceVector& in, DeviceVector& out);
 
   // ---- pieces of the ops
   void launch_symplectic_euler(const DeviceVector& u0, DeviceVector& u1, double h, bool with_colliders);

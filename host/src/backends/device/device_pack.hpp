@@ -186,7 +186,7 @@ inline PackedContacts pack_contacts(const SystemDesc& d) {
     p.param[0] = c.restitution;
     p.param[1] = c.friction;
   }
-  p.iterations = c.iterations;
+  p.iterations = static_cast<std::int32_t>(c.iterations);  // <= the scene rules' maximum
   return p;
 }
 
