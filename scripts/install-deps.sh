@@ -8,7 +8,7 @@ packages=(
   opencl-headers ocl-icd-opencl-dev pocl-opencl-icd clinfo
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
-  pybind11-dev python3-dev python3-numpy python3-pytest
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-jsonschema
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -48,3 +48,16 @@ endforeach()
 add_test(NAME library_exports
   COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:drape> -DNM=${CMAKE_NM} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_exports.cmake)
 set_tests_properties(library_exports PROPERTIES LABELS consumer)
+
+# ---- the scene schema: shipped scenes, broken copies, the README's key table ----------
+# tests/check_scene_schema.py; exit 77 (skipped) without python3-jsonschema. Given the CLI
+# it also checks that `drape validate` refuses the same broken copies (exit 2).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME scene_schema
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_scene_schema.py ${PROJECT_SOURCE_DIR} $<TARGET_FILE:drape_cli>)
+  set_tests_properties(scene_schema PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77 LABELS schema
+    ENVIRONMENT "OMP_WAIT_POLICY=passive")
+else()
+  message(STATUS "drape: scene_schema test off (no python3)")
+endif()
