@@ -1,4 +1,4 @@
-// Particle–collider response by backtracking to the time of impact (ERRATA item 6):
+// Particle–collider response by backtracking to the time of impact (docs/numerics.md, correction 6):
 // the straight segment a particle travels in a step is intersected with each collider,
 // the velocity at the impact is reflected (normal part scaled by -restitution,
 // tangential part reduced by Coulomb friction), and the rest of the step is replayed from

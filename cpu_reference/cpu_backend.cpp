@@ -471,7 +471,7 @@ void CpuBackend<Real>::implicit_rhs(const DeviceVector& state_vec, double h, Dev
       // h ∂f/∂x v: the filtered stiffness block acts on the relative velocity.
       f -= hr * spring_stiffness_block<Real>(xyz(s[i]), xj, L) * (v - vj);
     }
-    if (dem_ && i >= desc_.contacts.sortable_begin) {  // contacts: explicit (ERRATA item 7)
+    if (dem_ && i >= desc_.contacts.sortable_begin) {  // contacts: explicit (docs/numerics.md, correction 7)
       const Vec4Of<Real>& fc = dem_f[i - desc_.contacts.sortable_begin];
       f += V3<Real>(fc[0], fc[1], fc[2]);
     }

@@ -1,10 +1,10 @@
 // One spring seen from its end i: force, and the blocks of its Jacobians that implicit
 // Euler (Baraff–Witkin) needs. With d = xi − xj, l = |d|, n = d / l:
-//   f_i     = k (L0 − l) n − c ((vi − vj)·n) n          (the slides' 3D spring + damping)
+//   f_i     = k (L0 − l) n − c ((vi − vj)·n) n          (the usual 3D spring + damping)
 //   ∂f_i/∂xi = −k [ n nᵀ + (1 − L0/l)(I − n nᵀ) ]  (exact, the damping term's x-derivative dropped)
 //   ∂f_i/∂vi = −c n nᵀ
 // For a compressed spring (l < L0) the second term is indefinite; dropping it (Choi & Ko
-// 2002, ERRATA item 7) keeps the system matrix symmetric positive definite.
+// 2002; docs/numerics.md, correction 7) keeps the system matrix symmetric positive definite.
 #pragma once
 
 #include <Eigen/Core>

@@ -1,6 +1,6 @@
 // `drape bench` smoke test: the stability and scaling code paths on a tiny configuration
 // write tables that parse, and the measured stability limits are the physics (within 2%
-// of ERRATA item 5). No timing is checked: timings are never a pass/fail condition.
+// of docs/numerics.md, correction 5). No timing is checked: timings are never a pass/fail condition.
 #include <gtest/gtest.h>
 
 #include <cmath>

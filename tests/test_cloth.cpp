@@ -172,7 +172,7 @@ TEST(ClothBuilder, GridSpringsTrianglesIdsAndMass) {
   EXPECT_EQ(shear, 2 * (R - 1) * (C - 1));
   EXPECT_EQ(bend, R * (C - 2) + C * (R - 2) + 2 * (R - 2) * (C - 2));
   EXPECT_EQ(static_cast<std::int64_t>(surf.triangles.size()), 2 * (R - 1) * (C - 1));
-  // An interior vertex gathers 4 + 4 + 8 springs (the slides' stencil).
+  // An interior vertex gathers 4 + 4 + 8 springs (structural, shear, bend with diagonals).
   const SystemLayout layout = build_system(s, Precision::Float64);
   const std::size_t mid = static_cast<std::size_t>(2 + 2 * C + 3);
   EXPECT_EQ(layout.desc.link_offsets[mid + 1] - layout.desc.link_offsets[mid], 16);

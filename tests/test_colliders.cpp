@@ -1,5 +1,5 @@
 // Particle–collider response (planes and static spheres) on every backend × precision:
-// bounce heights against e² h, energy with e = 1 (backtracking injects none, ERRATA 6),
+// bounce heights against e² h, energy with e = 1 (backtracking injects none, docs/numerics.md correction 6),
 // oblique impacts with Coulomb friction against the closed form, no tunnelling at any
 // speed, restitution on spheres, resting contact.
 #include <gtest/gtest.h>
@@ -149,7 +149,7 @@ TEST_P(ColliderTest, ObliqueImpactWithFrictionMatchesClosedForm) {
       {{0, 1, 0}, 0.5, 0.3, 3.0, 2.0},   // sliding: vt' = 3 - 0.3*1.5*2 = 2.1
       {{0, 1, 0}, 0.5, 2.0, 3.0, 2.0},   // friction would reverse it: stops (vt' = 0)
       {{0, 1, 0}, 1.0, 0.0, 1.0, 5.0},   // mirror
-      {{0, 1, 0}, 0.0, 0.1, 4.0, 2.0},   // perfectly inelastic: slides along
+      {{0, 1, 0}, 0.0, 0.1, 4.0, 2.0},   // perfectly inelastic: glides along
       {{1, 2, -0.5}, 0.7, 0.25, 2.5, 3.0},  // tilted plane
   };
   const double dt = 0.01;

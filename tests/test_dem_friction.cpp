@@ -1,5 +1,5 @@
 // The DEM contact's tangential force in closed form, on every backend: a sphere resting
-// on a pinned one (normal force m g) and pushed sideways at v0 slides with the Coulomb
+// on a pinned one (normal force m g) and pushed sideways at v0 skids with the Coulomb
 // cap's constant deceleration mu g until its speed falls to v_c = mu m g / c, where the
 // viscous friction c |u_t| drops below the cap; from there it slows exponentially at c/m
 // and stops v_c m / c further on.
@@ -20,9 +20,9 @@ constexpr double kDt = 1e-4;
 class DemFriction : public BackendTest {};
 
 // Radii of 10 m keep the contact normal within 2e-4 rad of vertical over the few
-// millimetres of the slide, so gravity's tangential pull and the centripetal loss of
+// millimetres of the skid, so gravity's tangential pull and the centripetal loss of
 // normal force stay below 0.1% of mu g.
-Scene slide_scene(std::int64_t steps) {
+Scene skid_scene(std::int64_t steps) {
   Scene s = contact_scene(ContactModel::Dem, kDt, steps);
   s.gravity = {0, -kG, 0};
   s.contacts.stiffness = kStiffness;
@@ -44,7 +44,7 @@ TEST_P(DemFriction, CoulombCapThenViscousStop) {
     return kV0 * t1 - 0.5 * kMu * kG * t1 * t1 + v_c / rate * (1.0 - std::exp(-rate * (t - t1)));
   };
   const std::int64_t steps = 600;
-  Simulation sim(slide_scene(steps), options());
+  Simulation sim(skid_scene(steps), options());
   double checked_coulomb = 0, checked_viscous = 0;
   for (std::int64_t k = 1; k <= steps; ++k) {
     DRAPE_OR_SKIP(sim.advance());
@@ -64,7 +64,7 @@ TEST_P(DemFriction, CoulombCapThenViscousStop) {
   EXPECT_GT(checked_viscous, 250);
   const ParticleSnapshot p = sim.particles();
   EXPECT_NEAR(p.positions[1][0], exact_x(sim.time()), 0.01 * exact_x(sim.time()));
-  // Nearly stopped (what is left of the slide, v m / c, is under 1% of it), and held on top
+  // Nearly stopped (what is left of the skid, v m / c, is under 1% of it), and held on top
   // of the pinned sphere.
   EXPECT_LT(std::abs(p.velocities[1][0]) / rate, 0.01 * exact_x(sim.time()));
   EXPECT_NEAR(p.positions[1][1], 2 * kRadius - kMass * kG / kStiffness, 1e-5);

@@ -1,6 +1,6 @@
-// Free fall, the slides' first example: explicit Euler's error is exactly (k/2) dt² |g|
-// (ERRATA item 4), implicit and symplectic Euler err by the same amount the other way
-// (ERRATA item 3), and the second-order-and-up schemes integrate a constant
+// Free fall, the textbook first example: explicit Euler's error is exactly (k/2) dt² |g|
+// (docs/numerics.md, correction 4), implicit and symplectic Euler err by the same amount the other way
+// (correction 3 there), and the second-order-and-up schemes integrate a constant
 // acceleration exactly.
 #include <cmath>
 

@@ -1,4 +1,4 @@
-// Stability limits of the explicit schemes (ERRATA item 5), measured in one run per
+// Stability limits of the explicit schemes (docs/numerics.md, correction 5), measured in one run per
 // scheme: a whole sweep of independent oscillators at one dt, each at its own h|λ|.
 // The measured limit is where the sweep turns from decaying to growing; it must lie
 // within 2% of theory. On the negative real axis (pure drag) the oscillators are

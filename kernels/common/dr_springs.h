@@ -114,7 +114,7 @@ DR_INLINE dr_real4 dr_implicit_matvec_slot(DR_GLOBAL const dr_real4* state, dr_l
 
 /* rhs_i = h (f_i + h K v): m (g - drag v) + triangle aerodynamics + springs, minus
  * h K (vi - vj) per link, + DEM contacts (dem != 0, sortable slots); aerodynamics and
- * contacts stay explicit (ERRATA item 7). */
+ * contacts stay explicit (docs/numerics.md, correction 7). */
 DR_INLINE dr_real4 dr_implicit_rhs_slot(DR_GLOBAL const dr_real4* state, dr_long n, dr_long i, dr_real h,
                                         dr_vec3 g, dr_real drag, DR_GLOBAL const dr_long* link_offsets,
                                         DR_GLOBAL const dr_int* link_other, DR_GLOBAL const dr_real4* link_param,

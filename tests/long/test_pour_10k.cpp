@@ -106,7 +106,7 @@ TEST_P(Pour10k, TenThousandSpheresPouredIntoABoxComeToRestInsideWithoutDeepOverl
     }
   }
   std::printf("[ pour 10k ] largest move over the last 0.1 s %.3g r (%d spheres over 0.2 r)\n", max_move / kR, movers);
-  EXPECT_LT(max_move, 0.5 * kR) << "at rest: nothing still rolls or slides";
+  EXPECT_LT(max_move, 0.5 * kR) << "at rest: nothing still rolls or skids";
   EXPECT_LT(movers, 10) << "at rest: all but a few creeping surface spheres stay put";
   EXPECT_LT(max_speed, 0.2) << "no sphere still flies about";
   EXPECT_LT(ke / 1e4, 1e-3 * kMass * kG * kR) << "mean kinetic energy a sphere";

@@ -5,7 +5,7 @@
 # BASE_CARRY, the same benchmarks of a baseline build). Each stage
 # has its own time limit; logs under /tmp/o are packed into $OUT/all.tgz after every
 # stage, so a call cut at its limit still brings back what ran.
-#   here:  tools/gpu/pack.sh build && tools/gpu/anchor_pack.sh
+#   here:  tools/gpu/pack.sh build && tools/gpu/anchor_pack.sh SAMPLE_DIR
 #   there: bash tools/gpu/session.sh       (carry .device-carry and .anchor)
 set -uo pipefail
 C="${DRAPE_CARRY:-.device-carry}"

@@ -24,7 +24,7 @@ enum class Integrator {
   Verlet,           // velocity Verlet (kick-drift-kick)
   Rk4,
   Dopri5,           // Dormand–Prince 5(4), FSAL
-  CashKarp,         // Cash–Karp 5(4) (the table printed on the slides)
+  CashKarp,         // Cash–Karp 5(4) (the table the lecture notes misname Dormand–Prince)
   ImplicitEuler,    // linearised backward Euler (Baraff–Witkin), solved by CG
 };
 enum class AdaptiveMethod { Embedded, StepDoubling };
@@ -139,8 +139,8 @@ struct Emitter {
 };
 
 // "contacts": sphere–sphere collisions between particles that are in no spring.
-//   impulse: after each step, hard spheres: restitution impulse along the normal (ERRATA
-//            item 1) with Coulomb friction, overlaps pushed apart by inverse mass,
+//   impulse: after each step, hard spheres: restitution impulse along the normal
+//            (docs/numerics.md, correction 1) with Coulomb friction, overlaps pushed apart by inverse mass,
 //            `iterations` Jacobi sweeps;
 //   dem:     a spring–dashpot force k·overlap − c·v_n plus viscous friction capped by
 //            Coulomb (friction · normal force), inside every force evaluation.

@@ -332,7 +332,7 @@ class Backend {
   virtual void implicit_matvec(const DeviceVector& state, double h, const DeviceVector& in,
                                DeviceVector& out) = 0;
   // rhs = h (f(x, v) + h K̃ v), zero on pinned and dead slots. f includes the triangle
-  // aerodynamics (explicit: the matrix does not, ERRATA item 7).
+  // aerodynamics (explicit: the matrix does not, docs/numerics.md correction 7).
   virtual void implicit_rhs(const DeviceVector& state, double h, DeviceVector& rhs) = 0;
   // out = (diagonal 3×3 blocks of A)^-1 · in (block-Jacobi preconditioner); zero on
   // pinned and dead slots.
@@ -446,7 +446,7 @@ class Backend {
   //     symmetric average: momentum is conserved exactly, and a slot's total correction
   //     is a convex combination of single-pair ones: nothing explodes; counting only
   //     approaching contacts for impulses lets a chain pass momentum on undiluted);
-  //     if un > 0 (approaching): jn = (1 + e) un / (wi + wj)  (ERRATA item 1),
+  //     if un > 0 (approaching): jn = (1 + e) un / (wi + wj)  (docs/numerics.md, correction 1),
   //           ut = u − un n, jt = min(friction · jn, |ut| / (wi + wj)) (Coulomb, sticking
   //           at most), vi −= sv wi (jn n + jt ut/|ut|), vj += sv wj (jn n + jt ut/|ut|);
   //     overlap p = ri + rj − |xi − xj|: xi −= sp p wi/(wi + wj) n, xj += sp p wj/(wi + wj) n.
@@ -486,7 +486,7 @@ class Backend {
   //   ut = u − un n;  ft = min(damping · |ut|, friction · fn) along ut/|ut| (0 when ut = 0)
   //   F_i = −fn n + ft ut/|ut|                            (F_j = −F_i exactly)
   // and a_i += w_i F_i. Coincident centres (d = 0) give no force. Contacts stay explicit
-  // in implicit Euler (ERRATA item 7): the matrix does not include them.
+  // in implicit Euler (docs/numerics.md, correction 7): the matrix does not include them.
 
  private:
   InstabilityReport queued_report_;  // the default queue/take_unstable_check

@@ -22,7 +22,7 @@ struct LimitCase {
   std::string system;
   Integrator integrator;
   double zeta;
-  double theory;  // in h|λ| (ERRATA 5); NaN: none useful
+  double theory;  // in h|λ| (docs/numerics.md, correction 5); NaN: none useful
 };
 
 std::vector<LimitCase> limit_cases() {

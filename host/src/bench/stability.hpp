@@ -1,6 +1,6 @@
 // `drape bench stability`: the largest stable dt of each explicit integrator on springs
 // and dampers whose rate |λ| (ω = √(K/m), or µ/m) spans 1 .. 1e4 s⁻¹ (K = 1 .. 1e8 N/m,
-// m = 1), beside the theory of ERRATA item 5; and the amplification per step of explicit
+// m = 1), beside the theory of docs/numerics.md, correction 5; and the amplification per step of explicit
 // and implicit Euler on an undamped spring (the energy one adds and the other removes).
 // Writes DIR/stability.{csv,json}, DIR/amplification.{csv,json}, and two figures.
 #pragma once

@@ -1,9 +1,9 @@
-// Butcher tableaus of the explicit Runge–Kutta schemes. Cash–Karp is the table printed
-// on the slides (with ERRATA items 2 and 8 applied, and a63 = +575/13824: the slide prints
-// it negative, which breaks the row-sum condition sum_j a6j = c6 = 7/8; Fehlberg-type
-// order conditions and our order-5 convergence test confirm the sign); Dormand–Prince
-// 5(4) is the one the
-// slides meant by "ode45" (FSAL: its last stage is the next step's first).
+// Butcher tableaus of the explicit Runge–Kutta schemes. Cash–Karp 5(4) is the table the
+// lecture notes print under the name "Dormand–Prince", corrected as docs/numerics.md
+// says (corrections 2 and 8: the Δt in stage 5, and a63 = +575/13824; printed negative it
+// breaks the row-sum condition sum_j a6j = c6 = 7/8; Fehlberg-type order conditions and
+// our order-5 convergence test confirm the sign); Dormand–Prince 5(4) is the pair the
+// notes meant by "ode45" (FSAL: its last stage is the next step's first).
 #pragma once
 
 #include <vector>

@@ -2,9 +2,9 @@
 // (particle ids after the declared particles, cloth by cloth, row-major r · cols + c for
 // a grid, the file's order for a mesh), its springs and its surface triangles.
 //
-// Grid springs (the slides' model): structural to the 4 direct neighbours, shear to the
+// Grid springs (the classic mass-spring cloth model): structural to the 4 direct neighbours, shear to the
 // 4 diagonal ones, bend to the 4 vertices two apart along rows and columns (and with
-// "diagonal": true also the 4 two apart along the diagonals: the slides' 8). Mesh
+// "diagonal": true also the 4 two apart along the diagonals: 8 in all). Mesh
 // springs: structural on every edge, bend across every interior edge (shared by exactly
 // two triangles) between the two opposite vertices. Rest lengths are the initial
 // distances. Each vertex weighs total_mass / vertex count; pinned vertices get inverse

@@ -326,7 +326,7 @@ struct Simulation::Impl {
       return backend->scaled_max_error(*error, *state, *next) / tol;
     }
     // Step doubling: one step of h against two of h/2; Richardson extrapolation of the
-    // pair gains an order (ERRATA item 10).
+    // pair gains an order (docs/numerics.md, correction 10).
     const double p = stepper->order();
     const double richardson = 1.0 / (std::pow(2.0, p) - 1.0);
     stepper->step(*state, *scratch, h, counters);
