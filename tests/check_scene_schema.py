@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The scene schema (scenes/scene.schema.json) against what it describes.
+"""The scene schema (scenes/schema/scene.schema.json) against what it describes.
 
   (a) every shipped scene (scenes/*.json) is valid under the schema;
   (b) broken copies of a shipped scene (an unknown key, a wrong type, a negative dt, an
@@ -117,12 +117,12 @@ def main():
         return 2
     source = pathlib.Path(sys.argv[1])
     drape = pathlib.Path(sys.argv[2]) if len(sys.argv) == 3 else None
-    schema = json.loads((source / "scenes" / "scene.schema.json").read_text())
+    schema = json.loads((source / "scenes" / "schema" / "scene.schema.json").read_text())
     jsonschema.Draft202012Validator.check_schema(schema)
     validator = jsonschema.Draft202012Validator(schema)
 
     # (a) every shipped scene
-    scenes = sorted(p for p in (source / "scenes").glob("*.json") if p.name != "scene.schema.json")
+    scenes = sorted((source / "scenes").glob("*.json"))
     check(len(scenes) >= 10, f"expected the shipped scenes under scenes/, found {len(scenes)}")
     for path in scenes:
         for error in validator.iter_errors(json.loads(path.read_text())):
