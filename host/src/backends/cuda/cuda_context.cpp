@@ -3,10 +3,12 @@
 // driver and reports why at run time. The kernels are kernels/cuda/kernels_f{32,64}.cu,
 // one launch table per precision; every launch, copy and fill goes to one stream of ours.
 #include <cuda_runtime_api.h>
+#include <dlfcn.h>
 
 #include <algorithm>
 #include <array>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -24,6 +26,27 @@ namespace drape {
 namespace cuda {
 namespace {
 
+// Whether an NVIDIA driver is installed: the kernel module announces itself in /proc,
+// and where it does not (WSL, some containers) the user-space driver libcuda.so.1 can
+// still be loaded. Only asked after a failure, so the dlopen costs a normal run nothing.
+bool nvidia_driver_present() {
+  std::error_code ec;
+  if (std::filesystem::exists("/proc/driver/nvidia/version", ec)) return true;
+  void* libcuda = ::dlopen("libcuda.so.1", RTLD_LAZY | RTLD_LOCAL);
+  if (libcuda == nullptr) return false;
+  ::dlclose(libcuda);
+  return true;
+}
+
+// Why cudaGetDeviceCount failed, in words a user can act on. The static runtime answers
+// cudaErrorInsufficientDriver ("CUDA driver version is insufficient for CUDA runtime
+// version") both for an old driver and for none at all; only the first is about versions.
+std::string device_count_failure(cudaError_t e) {
+  if (e == cudaErrorInsufficientDriver && !nvidia_driver_present())
+    return "no NVIDIA driver found (install the NVIDIA driver to use --backend cuda)";
+  return cudaGetErrorString(e);  // e.g. "no CUDA-capable device is detected"
+}
+
 class CudaContext final : public device::ComputeContext {
  public:
   explicit CudaContext(Precision precision)
@@ -32,7 +55,7 @@ class CudaContext final : public device::ComputeContext {
     const cudaError_t e = cudaGetDeviceCount(&count);
     if (e != cudaSuccess) {
       cudaGetLastError();
-      throw Error(ExitCode::Failure, "cuda: no usable device: " + std::string(cudaGetErrorString(e)));
+      throw Error(ExitCode::Failure, "cuda: no usable device: " + device_count_failure(e));
     }
     if (count == 0) throw Error(ExitCode::Failure, "cuda: no CUDA-capable device is detected");
     int device = 0;
@@ -236,7 +259,7 @@ BackendAvailability probe_cuda() {
   const cudaError_t e = cudaGetDeviceCount(&count);
   if (e != cudaSuccess) {
     cudaGetLastError();
-    a.reason = cudaGetErrorString(e);  // e.g. "no CUDA-capable device is detected"
+    a.reason = cuda::device_count_failure(e);
     return a;
   }
   if (count == 0) {
