@@ -192,6 +192,16 @@ TEST(Cli, SmallSceneRunsAndWritesFramesAndStats) {
   ASSERT_EQ(stats["frames"].size(), 5u);
   EXPECT_EQ(stats["frames"].back()["step"].get<int>(), 12);
   EXPECT_EQ(stats["backend"].get<std::string>(), "cpu");
+  // The run's description: the scene's "name" key, the integrator it asks for, the
+  // version `drape --version` prints, and a wall time.
+  EXPECT_EQ(stats["scene"].get<std::string>(), "small");
+  EXPECT_EQ(stats["integrator"].get<std::string>(), "verlet");
+  EXPECT_EQ(stats["precision"].get<std::string>(), "float64");
+  const auto version = drape(tmp, "--version");
+  ASSERT_EQ(version.code, 0);
+  EXPECT_EQ("drape " + stats["drape_version"].get<std::string>() + "\n", version.out);
+  ASSERT_TRUE(stats["wall_seconds"].is_number());
+  EXPECT_GT(stats["wall_seconds"].get<double>(), 0.0);
   // The last frame holds the emitted particles too: 12 steps of 5 ms at 400/s = 24.
   EXPECT_EQ(stats["frames"].back()["particles"].get<int>(), 3 + 24);
   EXPECT_EQ(read_ply(frames.back()).ids.size(), 27u);
@@ -210,14 +220,46 @@ TEST(Cli, CsvRowsAreSortedById) {
     std::istringstream in(read_file(frame));
     std::string line;
     ASSERT_TRUE(std::getline(in, line));
-    EXPECT_EQ(line, "id,x,y,z,vx,vy,vz");
+    EXPECT_EQ(line, "id,x,y,z,vx,vy,vz,radius");
     std::vector<long> ids;
     while (std::getline(in, line)) {
-      ASSERT_EQ(std::count(line.begin(), line.end(), ','), 6) << line;
+      ASSERT_EQ(std::count(line.begin(), line.end(), ','), 7) << line;
       ids.push_back(std::stol(line.substr(0, line.find(','))));
+      // The scene's two radii: its particles' and its emitter's.
+      const double radius = std::stod(line.substr(line.rfind(',') + 1));
+      EXPECT_TRUE(radius == 0.02 || radius == 0.005) << line;
     }
     ASSERT_GE(ids.size(), 3u) << frame;
     for (std::size_t i = 1; i < ids.size(); ++i) EXPECT_LT(ids[i - 1], ids[i]) << frame << " not sorted by id";
+  }
+}
+
+TEST(Cli, SummarySaysWhatWasWritten) {
+  TempDir tmp;
+  write_file(tmp / "small.json", kSmallScene);
+  const std::string scene = quote((tmp / "small.json").string()) + " --backend cpu --out ";
+  const auto none = drape(tmp, "run " + scene + quote((tmp / "none").string()) + " --format none");
+  ASSERT_EQ(none.code, 0) << none.err;
+  EXPECT_EQ(none.out.find("frame"), std::string::npos) << none.out;
+  EXPECT_NE(none.out.find("stats.json written to"), std::string::npos) << none.out;
+  EXPECT_TRUE(frame_files(tmp / "none", ".ply").empty());
+
+  const auto ply = drape(tmp, "run " + scene + quote((tmp / "ply").string()));
+  ASSERT_EQ(ply.code, 0) << ply.err;
+  const std::string count = std::to_string(frame_files(tmp / "ply", ".ply").size());
+  EXPECT_NE(ply.out.find(count + " ply frame(s), stats.json written to"), std::string::npos) << ply.out;
+}
+
+TEST(Cli, PreviewOptionsWithoutPreviewAreRefused) {
+  TempDir tmp;
+  for (const std::string option : {"--trails 3", "--preview-size 64x48"}) {
+    const fs::path out = tmp / "out";
+    const auto r = drape(tmp, "run --steps 3 --quiet " + option + " --out " + quote(out.string()));
+    EXPECT_EQ(r.code, 2) << option;
+    const std::string name = option.substr(0, option.find(' '));
+    EXPECT_NE(r.err.find(name), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("add --preview"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << option;  // refused before anything was written
   }
 }
 

@@ -11,10 +11,12 @@
 
 #include "drape/error.hpp"
 #include "drape/scene.hpp"
+#include "drape/simulation.hpp"
 #include "preview/contact_sheet.hpp"
 #include "preview/png_file.hpp"
 #include "preview/preview_writer.hpp"
 #include "preview/renderer.hpp"
+#include "preview/text_label.hpp"
 
 namespace drape::preview {
 namespace {
@@ -35,9 +37,8 @@ Scene one_sphere_scene() {
   return scene;
 }
 
-FrameData frame_of(const Scene& scene, std::int64_t index) {
-  FrameData f;
-  f.index = index;
+ParticleSnapshot frame_of(const Scene& scene) {
+  ParticleSnapshot f;
   f.ids = {0};
   f.positions = scene.particles[0].positions;
   f.velocities = {{0, 0, 0}};
@@ -62,7 +63,7 @@ bool has_png_signature(const fs::path& path) {
 TEST(PreviewRenderer, SphereInFrontOfTheCameraIsLitInTheCentreWithBackgroundCorners) {
   const Scene scene = one_sphere_scene();
   const Renderer renderer(scene, 160, 120);
-  const Image image = renderer.render(frame_of(scene, 0));
+  const Image image = renderer.render(frame_of(scene));
   ASSERT_EQ(image.width, 160);
   ASSERT_EQ(image.height, 120);
   const Rgb centre = image.at(80, 60);
@@ -78,7 +79,7 @@ TEST(PreviewRenderer, FloorIsDrawnBelowAndHiddenBehindTheSphere) {
   scene.particles[0].positions = {{0, 1, 0}};
   scene.planes.push_back(Plane{{0, 0, 0}, {0, 1, 0}, 0.0, 0.0});
   const Renderer renderer(scene, 160, 120);
-  const Image image = renderer.render(frame_of(scene, 0));
+  const Image image = renderer.render(frame_of(scene));
   EXPECT_NE(image.at(80, 118), kBackground);  // the floor in front, below
   const Rgb centre = image.at(80, 60);
   EXPECT_GT(centre[0], centre[2]);  // the orange sphere, not the grey floor behind it
@@ -86,7 +87,7 @@ TEST(PreviewRenderer, FloorIsDrawnBelowAndHiddenBehindTheSphere) {
 
 TEST(PreviewRenderer, ClothTrianglesAreShaded) {
   Scene scene = one_sphere_scene();
-  FrameData f = frame_of(scene, 0);
+  ParticleSnapshot f = frame_of(scene);
   f.ids = {0, 1, 2};
   f.positions = {{-1, -1, 0}, {1, -1, 0}, {0, 1, 0}};
   f.velocities.assign(3, {0, 0, 0});
@@ -106,7 +107,7 @@ TEST(PreviewFiles, FramesAndContactSheetArePngsOfTheRightSize) {
   options.height = 48;
   options.trail_length = 3;
   PreviewWriter writer(dir, scene, options);
-  for (std::int64_t i = 0; i < 4; ++i) writer.write(frame_of(scene, i));
+  for (std::int64_t i = 0; i < 4; ++i) writer.write(frame_of(scene), {i, i, 0.01 * static_cast<double>(i)});
   writer.finish();
   EXPECT_TRUE(has_png_signature(dir / "preview_000000.png"));
   EXPECT_TRUE(has_png_signature(dir / "preview_000003.png"));
@@ -116,7 +117,7 @@ TEST(PreviewFiles, FramesAndContactSheetArePngsOfTheRightSize) {
   EXPECT_EQ(sheet.height, 3 * 24);
   const Image frame = read_png(dir / "preview_000002.png");
   EXPECT_EQ(frame.width, 64);
-  EXPECT_EQ(frame.at(32, 24), Renderer(scene, 64, 48).render(frame_of(scene, 2)).at(32, 24));
+  EXPECT_EQ(frame.at(32, 24), Renderer(scene, 64, 48).render(frame_of(scene)).at(32, 24));
   fs::remove_all(dir);
 }
 
@@ -130,6 +131,97 @@ TEST(PreviewFiles, SizeOptionIsParsedOrRefused) {
   EXPECT_EQ(parse_preview_size("640x480"), (std::pair{640, 480}));
   for (const char* bad : {"640", "x480", "640x", "10x10", "640x480x3", "-5x10", "99999x100", ""})
     EXPECT_THROW(parse_preview_size(bad), SceneError) << bad;
+}
+
+// A ball thrown sideways out of the initial picture, beside one that stays put.
+Scene thrown_ball_scene() {
+  Scene scene;
+  scene.time.dt = 0.01;
+  scene.time.steps = 100;
+  ParticleGroup g;
+  g.positions = {{0, 0, 0}, {0, 1, 0}};
+  g.velocities = {{0, 0, 0}, {4, 3, -1}};
+  g.mass = 1.0;
+  g.radius = 0.05;
+  scene.particles.push_back(g);
+  scene.springs.clear();
+  return scene;
+}
+
+bool inside(const Camera& camera, const Vec3& p) {
+  const Projected q = camera.project(p);
+  return q.depth > camera.near && q.x >= 0 && q.x < camera.width && q.y >= 0 && q.y < camera.height;
+}
+
+TEST(PreviewCamera, FramesEveryParticleOfEveryFrameOfTheRun) {
+  const fs::path dir = fresh_dir("whole_run");
+  const Scene scene = thrown_ball_scene();
+  RunOptions run;
+  run.backend = BackendKind::Cpu;
+  Simulation sim(scene, run);
+  PreviewOptions options;
+  options.width = 80;
+  options.height = 60;
+  PreviewWriter writer(dir, scene, options);
+  std::vector<ParticleSnapshot> frames;
+  for (std::int64_t index = 0;; ++index) {
+    frames.push_back(sim.particles());
+    writer.write(frames.back(), {index, sim.step_index(), sim.time()});
+    if (sim.done()) break;
+    for (int k = 0; k < 10 && !sim.done(); ++k) sim.advance();
+  }
+  writer.finish();
+  ASSERT_GE(frames.size(), 10u);
+
+  // The scene's initial picture loses the thrown ball: the test means something.
+  const Camera initial = Renderer(scene, options.width, options.height).camera();
+  bool some_outside = false;
+  for (const auto& f : frames)
+    for (const Vec3& p : f.positions) some_outside = some_outside || !inside(initial, p);
+  EXPECT_TRUE(some_outside);
+
+  for (std::size_t k = 0; k < frames.size(); ++k)
+    for (std::size_t i = 0; i < frames[k].positions.size(); ++i)
+      EXPECT_TRUE(inside(writer.camera(), frames[k].positions[i])) << "frame " << k << ", particle " << i;
+  EXPECT_TRUE(fs::exists(dir / preview_frame_name(static_cast<std::int64_t>(frames.size()) - 1)));
+  EXPECT_FALSE(fs::exists(dir / "preview.spool"));  // removed once rendered
+  fs::remove_all(dir);
+}
+
+std::vector<Image> plain_frames(int width, int height) { return std::vector<Image>(9, Image(width, height, kBackground)); }
+
+TEST(PreviewContactSheet, EachPanelGetsItsTimeLabelAndNothingElseChanges) {
+  const int w = 320, h = 240;  // cells of 160 x 120
+  const Image bare = contact_sheet(plain_frames(w, h));
+  std::vector<std::string> labels;
+  for (int k = 0; k < 9; ++k) labels.push_back(time_label(0.125 * k));
+  const Image labelled = contact_sheet(plain_frames(w, h), labels);
+  const int cw = w / 2, ch = h / 2, scale = std::max(1, ch / 100);
+  for (int k = 0; k < 9; ++k) {
+    // The label's box: in the cell's top-left corner, 2 * scale in.
+    const int x0 = (k % 3) * cw + 2 * scale, y0 = (k / 3) * ch + 2 * scale;
+    const int x1 = std::min(x0 + label_width(labels[static_cast<std::size_t>(k)], scale), (k % 3 + 1) * cw);
+    const int y1 = y0 + label_height(scale);
+    int differing = 0;
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) differing += labelled.at(x, y) != bare.at(x, y);
+    EXPECT_EQ(differing, (x1 - x0) * (y1 - y0)) << "panel " << k;  // box and ink both differ from the background
+    // Outside the label, the panel is untouched.
+    EXPECT_EQ(labelled.at((k % 3 + 1) * cw - 1, (k / 3 + 1) * ch - 1), bare.at((k % 3 + 1) * cw - 1, (k / 3 + 1) * ch - 1));
+    EXPECT_EQ(labelled.at(x0, y1 + 1), bare.at(x0, y1 + 1));
+  }
+  // Different times draw differently (the glyphs are distinct).
+  Image a(64, 16, kBackground), b(64, 16, kBackground);
+  draw_label(a, 0, 0, time_label(0.1), 1);
+  draw_label(b, 0, 0, time_label(0.2), 1);
+  EXPECT_NE(a.rgb, b.rgb);
+}
+
+TEST(PreviewContactSheet, TimeLabelsUseOnlyCharactersTheFontHas) {
+  EXPECT_EQ(time_label(0.25), "t = 0.25 s");
+  const std::string font = kLabelCharacters;
+  for (double t : {0.0, 1e-5, 0.0125, 1.5, 2.0 / 3.0, 1234.5, 1e7, -3.0})
+    for (const char c : time_label(t)) EXPECT_NE(font.find(c), std::string::npos) << time_label(t);
 }
 
 // ---- through the command line ------------------------------------------------------

@@ -13,6 +13,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/progress.hpp"
+#include "drape/drape_c.h"
 #include "drape/scene_io.hpp"
 #include "drape/simulation.hpp"
 #include "output/checkpoint_file.hpp"
@@ -47,7 +48,9 @@ struct RunArguments {
 };
 
 // ---- checkpoints: the CLI's part of the payload (the simulation's is save_state) -----
-constexpr std::uint32_t kRunTag = 0x52554e31;  // "RUN1"
+// "RUN2"; "RUN1" payloads (before stats.json's wall_seconds) lack the elapsed time.
+constexpr std::uint32_t kRunTag = 0x52554e32;
+constexpr std::uint32_t kOldRunTag = 0x52554e31;
 const char* const kCheckpointName = "checkpoint.bin";
 const char* const kPreviousCheckpointName = "checkpoint.prev.bin";
 
@@ -104,6 +107,7 @@ struct ResumePoint {
   SceneSource scene;
   std::int64_t frame_index = 0;
   std::vector<double> frame_times;
+  double wall_seconds = 0.0;  // of the run up to the checkpoint
   std::vector<std::string> stats_records;
   std::string simulation;
 };
@@ -116,7 +120,9 @@ ResumePoint read_resume_point(const std::string& dir) {
   if (!std::filesystem::exists(path, ec) && std::filesystem::exists(previous, ec)) path = previous;
   const std::string payload = read_checkpoint_file(path);
   ByteReader r(payload, path.string());
-  if (r.get<std::uint32_t>() != kRunTag) r.fail("not a drape run checkpoint");
+  const auto tag = r.get<std::uint32_t>();
+  if (tag == kOldRunTag) r.fail("written by an older drape (checkpoint format RUN1); run the scene again without --resume");
+  if (tag != kRunTag) r.fail("not a drape run checkpoint");
   ResumePoint p;
   p.args = get_arguments(r);
   p.args.out_dir = dir;
@@ -125,6 +131,7 @@ ResumePoint read_resume_point(const std::string& dir) {
   p.scene.base_dir = r.get_string();
   p.frame_index = r.get<std::int64_t>();
   p.frame_times = r.get_vector<double>();
+  p.wall_seconds = r.get<double>();
   const auto records = r.get<std::uint64_t>();
   for (std::uint64_t k = 0; k < records; ++k) p.stats_records.push_back(r.get_string());
   p.simulation = r.get_string();
@@ -158,39 +165,26 @@ BackendKind backend_from(const std::string& s) {
   return BackendKind::Auto;
 }
 
-FrameData frame_from(const ParticleSnapshot& p, std::int64_t index, std::int64_t step, double time) {
-  FrameData f;
-  f.index = index;
-  f.step = step;
-  f.time = time;
-  f.ids = p.ids;
-  f.positions = p.positions;
-  f.velocities = p.velocities;
-  f.radii = p.radii;
-  f.triangles = p.triangles;
-  return f;
+// What stats.json says about the run as a whole.
+RunDescription describe_run(const Simulation& sim) {
+  RunDescription run;
+  run.scene = sim.scene().name;
+  run.drape_version = drape_version();
+  run.integrator = to_string(sim.scene().time.integrator);
+  run.backend = sim.backend_name();
+  run.device = sim.device();
+  run.precision = to_string(sim.precision());
+  return run;
 }
 
-FrameStats frame_stats_from(const SimulationStats& s, const Scene& scene) {
-  FrameStats f;
-  f.step = s.step;
-  f.time = s.time;
-  f.dt = s.dt;
-  f.kinetic_energy = s.kinetic_energy;
-  f.potential_energy = s.potential_energy;
-  f.momentum = s.momentum;
-  f.max_speed = s.max_speed;
-  f.particles = s.particles;
-  f.force_evaluations = s.force_evaluations;
-  f.stage_seconds = s.stage_seconds;
-  if (scene.time.integrator == Integrator::ImplicitEuler)
-    f.extra = {{"cg_iterations", s.cg_iterations}, {"cg_residual", s.cg_residual}, {"cg_failures", s.cg_failures}};
-  if (scene.time.adaptive.enabled) f.extra["rejected_steps"] = s.rejected_steps;  // cumulative
-  if (scene.contacts.enabled) {
-    f.extra["contacts"] = s.contacts;  // pairs found by the last broad phase
-    f.extra["broad_phase_builds"] = s.broad_phase_builds;  // since the last frame
-  }
-  return f;
+// What a run wrote, for the closing and the interrupted messages: only what is really
+// there ("stats.json" alone with --format none).
+std::string written_files(FrameFormat format, std::int64_t frames, bool preview, bool video) {
+  std::string text;
+  if (format != FrameFormat::None) text += fmt::format("{} {} frame(s), ", frames, to_string(format));
+  if (preview) text += fmt::format("{} preview image(s), preview.png, ", frames);
+  if (video) text += "preview.mp4, ";
+  return text + "stats.json";
 }
 
 // Once per frame: conjugate gradients that stopped at the iteration limit.
@@ -213,6 +207,7 @@ class Run {
   explicit Run(const RunArguments& args) : args_(args) {}
 
   int execute() {
+    const auto started = std::chrono::steady_clock::now();
     std::optional<ResumePoint> resume;
     if (!args_.resume_dir.empty()) {
       resume = read_resume_point(args_.resume_dir);
@@ -244,7 +239,13 @@ class Run {
       for (const auto& s : sim.stage_list()) fmt::print("  {}\n", s);
     }
     FrameSink frames(args_.out_dir, format);
-    StatsWriter stats(args_.out_dir, sim.backend_name(), sim.device(), to_string(sim.precision()));
+    StatsWriter stats(args_.out_dir, describe_run(sim), optional_stats_keys(scene));
+    // Wall-clock seconds of the whole run, a resumed one counting its time before the
+    // checkpoint too.
+    const double earlier_seconds = resume ? resume->wall_seconds : 0.0;
+    auto wall_seconds = [&] {
+      return earlier_seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    };
     std::optional<preview::PreviewWriter> preview;
     if (preview_opts) preview.emplace(args_.out_dir, scene, *preview_opts);
     std::int64_t frame_index = 0;
@@ -264,6 +265,7 @@ class Run {
       w.put_string(source.base_dir);
       w.put<std::int64_t>(frame_index);
       w.put_vector(frame_times);
+      w.put<double>(wall_seconds());
       w.put<std::uint64_t>(stats.records().size());
       for (const auto& rec : stats.records()) w.put_string(rec);
       w.put_string(sim.save_state());
@@ -272,14 +274,15 @@ class Run {
     };
     auto write_frame = [&] {
       if (format != FrameFormat::None || preview) {
-        const FrameData frame = frame_from(sim.particles(), frame_index, sim.step_index(), sim.time());
-        if (format != FrameFormat::None) frames.write(frame);
-        if (preview) preview->write(frame);
+        const ParticleSnapshot particles = sim.particles();
+        const FrameStamp stamp{frame_index, sim.step_index(), sim.time()};
+        if (format != FrameFormat::None) frames.write(particles, stamp);
+        if (preview) preview->write(particles, stamp);
       }
       const SimulationStats st = sim.stats();
       warn_cg_failures(st, scene);
-      stats.add(frame_stats_from(st, scene));
-      stats.flush();
+      stats.add(st);
+      stats.flush(wall_seconds());
       frame_times.push_back(sim.time());
       ++frame_index;
     };
@@ -293,9 +296,10 @@ class Run {
       while (!sim.done()) {
         if (g_interrupted.load()) {
           progress.finish();
-          stats.flush();
-          fmt::print(stderr, "drape: interrupted at step {} (t = {:g} s); {} frame(s) and stats.json written to {}\n",
-                     sim.step_index(), sim.time(), frame_index, args_.out_dir);
+          if (preview) preview->finish();  // the frames so far
+          stats.flush(wall_seconds());
+          fmt::print(stderr, "drape: interrupted at step {} (t = {:g} s); {} written to {}\n", sim.step_index(),
+                     sim.time(), written_files(format, frame_index, preview.has_value(), args_.video), args_.out_dir);
           return static_cast<int>(ExitCode::Interrupted);
         }
         sim.advance();
@@ -308,14 +312,16 @@ class Run {
       }
     } catch (const UnstableError&) {
       progress.finish();
-      stats.flush();
+      if (preview) preview->finish();  // the frames before it went unstable
+      stats.flush(wall_seconds());
       throw;
     }
     progress.finish();
     if (preview) preview->finish();
+    stats.flush(wall_seconds());  // the final time, with the preview and video
     if (!args_.quiet)
-      fmt::print("drape: {} steps, t = {:g} s, {} frame(s) written to {}\n", sim.step_index(), sim.time(),
-                 frame_index, args_.out_dir);
+      fmt::print("drape: {} steps, t = {:g} s, {} written to {}\n", sim.step_index(), sim.time(),
+                 written_files(format, frame_index, preview.has_value(), args_.video), args_.out_dir);
     return 0;
   }
 
@@ -349,8 +355,9 @@ Subcommand add_run_command(CLI::App& app) {
   cmd->add_option("--precision", args->precision, "float32 or float64 (default: the scene's)")
       ->check(CLI::IsMember({"float32", "float64"}));
   cmd->add_option("--out", args->out_dir, "Output folder")->capture_default_str();
-  cmd->add_option("--format", args->format, "Frame format: ply, vtk, csv, none")
-      ->check(CLI::IsMember({"ply", "vtk", "csv", "none"}))
+  cmd->add_option("--format", args->format,
+                  "Frame format: ply, vtk (VTK XML .vtp, binary), vtk-ascii (the same as text), csv, none")
+      ->check(CLI::IsMember({"ply", "vtk", "vtk-ascii", "csv", "none"}))
       ->capture_default_str();
   cmd->add_option("--steps", args->steps, "Number of steps (overrides the scene's steps/duration)")
       ->check(CLI::PositiveNumber);
@@ -359,16 +366,26 @@ Subcommand add_run_command(CLI::App& app) {
   cmd->add_flag("--verbose", args->verbose, "Print the backend, device and stage list")->excludes(quiet);
   cmd->add_flag("--preview", args->preview, "Also render each frame to OUT/preview_NNNNNN.png and a contact sheet OUT/preview.png");
   cmd->add_flag("--video", args->video, "With --preview: also OUT/preview.mp4 (needs ffmpeg on the PATH; implies --preview)");
-  cmd->add_option("--trails", args->trails, "Preview: draw each particle's last N frame positions as a line")
-      ->check(CLI::Range(0, 1000));
-  cmd->add_option("--preview-size", args->preview_size, "Preview image size WIDTHxHEIGHT")->capture_default_str();
+  auto* trails = cmd->add_option("--trails", args->trails,
+                                 "With --preview: draw each particle's last N frame positions as a line")
+                     ->check(CLI::Range(0, 1000));
+  auto* preview_size =
+      cmd->add_option("--preview-size", args->preview_size, "With --preview: image size WIDTHxHEIGHT")
+          ->capture_default_str();
   cmd->add_option("--checkpoint-every", args->checkpoint_every,
                   "Write OUT/checkpoint.bin every N steps (durably; the previous one is kept as OUT/checkpoint.prev.bin)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--resume", args->resume_dir,
                   "Continue the run whose checkpoint is in DIR (takes no other argument: the checkpoint holds the scene "
                   "and every option)");
-  return {cmd, [args, cmd] {
+  return {cmd, [args, cmd, trails, preview_size] {
+            // Options of a preview that was not asked for would be ignored: say so instead.
+            for (const CLI::Option* opt : {trails, preview_size})
+              if (opt->count() > 0 && !args->preview && !args->video) {
+                fmt::print(stderr, "drape: error: {} only applies to a preview: add --preview (or --video)\n",
+                           opt->get_name());
+                return static_cast<int>(ExitCode::BadInput);
+              }
             if (!args->resume_dir.empty())
               for (const CLI::Option* opt : cmd->get_options())
                 if (opt->count() > 0 && opt->get_name() != "--resume" && opt->get_name() != "--help") {

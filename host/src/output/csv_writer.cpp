@@ -6,18 +6,18 @@
 
 namespace drape {
 
-void write_csv(const std::filesystem::path& path, const FrameData& frame) {
-  check_frame_consistent(frame);  // also guarantees id order
+void write_csv(const std::filesystem::path& path, const ParticleSnapshot& particles, const FrameStamp& stamp) {
+  check_frame_consistent(particles, stamp.index);  // also guarantees id order
   AtomicFileWriter file(path);
-  file.write("id,x,y,z,vx,vy,vz\n");
+  file.write("id,x,y,z,vx,vy,vz,radius\n");
   // fmt's "{}" for double is the shortest round-trip representation (Dragonbox).
   fmt::memory_buffer row;
-  for (std::size_t i = 0; i < frame.ids.size(); ++i) {
+  for (std::size_t i = 0; i < particles.ids.size(); ++i) {
     row.clear();
-    const Vec3& x = frame.positions[i];
-    const Vec3& v = frame.velocities[i];
-    fmt::format_to(std::back_inserter(row), "{},{},{},{},{},{},{}\n", frame.ids[i], x[0], x[1],
-                   x[2], v[0], v[1], v[2]);
+    const Vec3& x = particles.positions[i];
+    const Vec3& v = particles.velocities[i];
+    fmt::format_to(std::back_inserter(row), "{},{},{},{},{},{},{},{}\n", particles.ids[i], x[0], x[1], x[2], v[0],
+                   v[1], v[2], particles.radii[i]);
     file.write(row.data(), row.size());
   }
   file.commit();

@@ -6,17 +6,20 @@
 #include <optional>
 #include <string>
 
-#include "output/frame_data.hpp"
+#include "output/frame.hpp"
 #include "output/vtk_writer.hpp"
 
 namespace drape {
 
-enum class FrameFormat { Ply, Vtk, Csv, None };
+// Vtk is VTK XML with binary (appended raw) arrays; VtkAscii the same file with the
+// numbers as text.
+enum class FrameFormat { Ply, Vtk, VtkAscii, Csv, None };
 
-// "ply", "vtk", "csv" or "none"; anything else throws SceneError naming --format.
+// "ply", "vtk", "vtk-ascii", "csv" or "none"; anything else throws SceneError naming
+// --format.
 FrameFormat parse_frame_format(const std::string& text);
 const char* to_string(FrameFormat format);
-// File extension without the dot ("ply", "vtp", "csv"); "" for None.
+// File extension without the dot ("ply", "vtp" for both VTK encodings, "csv"); "" for None.
 const char* frame_extension(FrameFormat format);
 // "frame_000042.vtp": the index zero-padded to 6 digits (more digits past 999999).
 std::string frame_file_name(FrameFormat format, std::int64_t index);
@@ -26,9 +29,9 @@ class FrameSink {
   // dir must exist (see prepare_output_dir).
   FrameSink(std::filesystem::path dir, FrameFormat format);
 
-  // Writes DIR/frame_<frame.index>.<ext> atomically (and, for VTK, rewrites frames.pvd)
+  // Writes DIR/frame_<stamp.index>.<ext> atomically (and, for VTK, rewrites frames.pvd)
   // and returns its path; with FrameFormat::None writes nothing and returns "".
-  std::filesystem::path write(const FrameData& frame);
+  std::filesystem::path write(const ParticleSnapshot& particles, const FrameStamp& stamp);
   // Resuming from a checkpoint: a frame written by the interrupted run (VTK: listed in
   // frames.pvd again; other formats: nothing to do).
   void note_existing(std::int64_t index, double time) {

@@ -99,7 +99,7 @@ bool is_drape_output_name(const std::string& file_name) {
   // An atomic write cut short leaves NAME.tmp-<pid>: it belongs to drape too.
   strip_temp_suffix(name);
   return is_frame_name(name) || name == "stats.json" || name == "frames.pvd" ||
-         name == "preview.png" || name == "preview.mp4" || is_preview_frame_name(name) ||
+         name == "preview.png" || name == "preview.mp4" || name == "preview.spool" || is_preview_frame_name(name) ||
          starts_with(name, "checkpoint");
 }
 

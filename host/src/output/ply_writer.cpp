@@ -39,7 +39,7 @@ void append_int32(std::string& out, std::int64_t value, const char* what) {
 
 }  // namespace
 
-std::string ply_header(const FrameData& frame) {
+std::string ply_header(const ParticleSnapshot& particles, const FrameStamp& stamp) {
   std::string header = fmt::format(
       "ply\n"
       "format binary_little_endian 1.0\n"
@@ -53,34 +53,34 @@ std::string ply_header(const FrameData& frame) {
       "property double vz\n"
       "property double radius\n"
       "property int id\n",
-      frame.index, frame.step, frame.time, frame.ids.size());
-  if (!frame.triangles.empty()) {
+      stamp.index, stamp.step, stamp.time, particles.ids.size());
+  if (!particles.triangles.empty()) {
     header += fmt::format(
         "element face {}\n"
         "property list uchar int vertex_indices\n",
-        frame.triangles.size());
+        particles.triangles.size());
   }
   header += "end_header\n";
   return header;
 }
 
-void write_ply(const std::filesystem::path& path, const FrameData& frame) {
-  check_frame_consistent(frame);
+void write_ply(const std::filesystem::path& path, const ParticleSnapshot& particles, const FrameStamp& stamp) {
+  check_frame_consistent(particles, stamp.index);
   AtomicFileWriter file(path);
-  file.write(ply_header(frame));
+  file.write(ply_header(particles, stamp));
 
   constexpr std::size_t kVertexBytes = 7 * sizeof(double) + sizeof(std::int32_t);
   std::string record;
   record.reserve(kVertexBytes);
-  for (std::size_t i = 0; i < frame.ids.size(); ++i) {
+  for (std::size_t i = 0; i < particles.ids.size(); ++i) {
     record.clear();
-    for (const double v : frame.positions[i]) append_double(record, v);
-    for (const double v : frame.velocities[i]) append_double(record, v);
-    append_double(record, frame.radii[i]);
-    append_int32(record, frame.ids[i], "id");
+    for (const double v : particles.positions[i]) append_double(record, v);
+    for (const double v : particles.velocities[i]) append_double(record, v);
+    append_double(record, particles.radii[i]);
+    append_int32(record, particles.ids[i], "id");
     file.write(record);
   }
-  for (const auto& triangle : frame.triangles) {
+  for (const auto& triangle : particles.triangles) {
     record.clear();
     record.push_back(static_cast<char>(3));  // uchar vertex count
     for (const std::int64_t v : triangle) append_int32(record, v, "vertex index");

@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 
-#include "drape/error.hpp"
 #include "output/atomic_file.hpp"
 
 namespace drape {
@@ -15,7 +14,15 @@ std::string dump_json(const nlohmann::ordered_json& value) {
 
 }  // namespace
 
-nlohmann::ordered_json stats_record(const FrameStats& stats) {
+OptionalStatsKeys optional_stats_keys(const Scene& scene) {
+  OptionalStatsKeys keys;
+  keys.cg = scene.time.integrator == Integrator::ImplicitEuler;
+  keys.rejected_steps = scene.time.adaptive.enabled;
+  keys.contacts = scene.contacts.enabled;
+  return keys;
+}
+
+nlohmann::ordered_json stats_record(const SimulationStats& stats, OptionalStatsKeys keys) {
   // ordered_json keeps the keys in the order listed here, which reads better than
   // alphabetical. nlohmann writes non-finite doubles as null and finite ones in
   // shortest round-trip form.
@@ -35,36 +42,36 @@ nlohmann::ordered_json stats_record(const FrameStats& stats) {
     stages[stage] = stages.contains(stage) ? stages[stage].get<double>() + seconds : seconds;
   }
   record["stage_seconds"] = std::move(stages);
-
-  if (stats.extra.is_null()) return record;
-  if (!stats.extra.is_object()) {
-    throw Error(ExitCode::Failure, fmt::format("internal: stats extra for step {} is not an object",
-                                               stats.step));
+  if (keys.cg) {  // since the last frame
+    record["cg_iterations"] = stats.cg_iterations;
+    record["cg_residual"] = stats.cg_residual;
+    record["cg_failures"] = stats.cg_failures;
   }
-  for (const auto& [key, value] : stats.extra.items()) {
-    if (record.contains(key)) {
-      throw Error(ExitCode::Failure,
-                  fmt::format("internal: stats extra key \"{}\" clashes with a standard key", key));
-    }
-    record[key] = value;
+  if (keys.rejected_steps) record["rejected_steps"] = stats.rejected_steps;  // cumulative
+  if (keys.contacts) {
+    record["contacts"] = stats.contacts;                      // pairs found by the last broad phase
+    record["broad_phase_builds"] = stats.broad_phase_builds;  // since the last frame
   }
   return record;
 }
 
-StatsWriter::StatsWriter(std::filesystem::path dir, std::string backend, std::string device,
-                         std::string precision)
-    : path_(std::move(dir) / "stats.json") {
-  header_ = fmt::format("{{\n  \"version\": 1,\n  \"backend\": {},\n  \"device\": {},\n  \"precision\": {},\n",
-                        dump_json(backend), dump_json(device), dump_json(precision));
+StatsWriter::StatsWriter(std::filesystem::path dir, const RunDescription& run, OptionalStatsKeys keys)
+    : path_(std::move(dir) / "stats.json"), keys_(keys) {
+  header_ = fmt::format(
+      "{{\n  \"version\": 1,\n  \"scene\": {},\n  \"drape_version\": {},\n  \"integrator\": {},\n"
+      "  \"backend\": {},\n  \"device\": {},\n  \"precision\": {},\n",
+      dump_json(run.scene), dump_json(run.drape_version), dump_json(run.integrator), dump_json(run.backend),
+      dump_json(run.device), dump_json(run.precision));
 }
 
-void StatsWriter::add(const FrameStats& stats) { records_.push_back(dump_json(stats_record(stats))); }
+void StatsWriter::add(const SimulationStats& stats) { records_.push_back(dump_json(stats_record(stats, keys_))); }
 
-void StatsWriter::flush() const {
+void StatsWriter::flush(double wall_seconds) const {
   // Written by hand around pre-serialised records: one frame per line stays readable
   // and a flush does not re-serialise the whole history.
   AtomicFileWriter file(path_);
   file.write(header_);
+  file.write(fmt::format("  \"wall_seconds\": {},\n", dump_json(wall_seconds)));
   if (records_.empty()) {
     file.write("  \"frames\": []\n}\n");
   } else {

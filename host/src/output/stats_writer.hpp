@@ -6,24 +6,45 @@
 #include <string>
 #include <vector>
 
-#include "output/frame_data.hpp"
+#include <nlohmann/json.hpp>
+
+#include "drape/scene.hpp"
+#include "drape/simulation.hpp"
 
 namespace drape {
 
+// What stats.json says about the run as a whole (all as printed, e.g. precision
+// "float64", integrator "rk4").
+struct RunDescription {
+  std::string scene;  // the scene's name (its "name" key, else the file's stem)
+  std::string drape_version;
+  std::string integrator;
+  std::string backend, device, precision;
+};
+
+// The keys a frame record has beyond the ones every record has: only those the scene
+// produces (a run without contacts has no "contacts"), so a reader can tell "none
+// counted" from "not counted".
+struct OptionalStatsKeys {
+  bool cg = false;              // cg_iterations, cg_residual, cg_failures (implicit Euler)
+  bool rejected_steps = false;  // adaptive steps
+  bool contacts = false;        // contacts, broad_phase_builds
+};
+OptionalStatsKeys optional_stats_keys(const Scene& scene);
+
 class StatsWriter {
  public:
-  // precision as printed, e.g. "float64".
-  StatsWriter(std::filesystem::path dir, std::string backend, std::string device,
-              std::string precision);
+  StatsWriter(std::filesystem::path dir, const RunDescription& run, OptionalStatsKeys keys);
 
-  // Records a frame (serialised now; nothing is written until flush()). Throws
-  // drape::Error(Failure) if stats.extra is not an object or reuses a standard key.
-  void add(const FrameStats& stats);
+  // Records a frame (serialised now; nothing is written until flush()).
+  void add(const SimulationStats& stats);
 
   // Rewrites DIR/stats.json atomically with every frame added so far:
-  // {"version": 1, "backend", "device", "precision", "frames": [records]}.
-  // Non-finite numbers are written as null, so the file is always valid JSON.
-  void flush() const;
+  // {"version": 1, "scene", "drape_version", "integrator", "backend", "device",
+  //  "precision", "wall_seconds", "frames": [records]}, wall_seconds being the run's
+  // wall-clock time so far. Non-finite numbers are written as null, so the file is
+  // always valid JSON.
+  void flush(double wall_seconds) const;
 
   const std::filesystem::path& path() const { return path_; }
   std::size_t frame_count() const { return records_.size(); }
@@ -34,11 +55,12 @@ class StatsWriter {
 
  private:
   std::filesystem::path path_;
-  std::string header_;                // everything before the frame records
+  OptionalStatsKeys keys_;
+  std::string header_;                // everything before wall_seconds
   std::vector<std::string> records_;  // one compact JSON object per frame
 };
 
 // One frame's record as written to stats.json (exposed for tests).
-nlohmann::ordered_json stats_record(const FrameStats& stats);
+nlohmann::ordered_json stats_record(const SimulationStats& stats, OptionalStatsKeys keys);
 
 }  // namespace drape

@@ -58,11 +58,23 @@ Bounds initial_bounds(const Scene& scene) {
     }
   }
   if (b.empty) b.add_sphere({0, 0, 0}, 1.0);
-  if (floor) {
-    const Vec3 center = 0.5 * (b.min + b.max);
-    b.add(center - dot(center - floor->point, floor->normal) * floor->normal);
-  }
+  add_floor_foot(b, scene);
   return b;
+}
+
+void add_particles(Bounds& bounds, const ParticleSnapshot& particles) {
+  for (std::size_t i = 0; i < particles.positions.size(); ++i) {
+    const Vec3& p = particles.positions[i];
+    const double r = i < particles.radii.size() ? particles.radii[i] : 0.0;
+    if (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]) && std::isfinite(r)) bounds.add_sphere(p, r);
+  }
+}
+
+void add_floor_foot(Bounds& bounds, const Scene& scene) {
+  if (scene.planes.empty() || bounds.empty) return;
+  const Plane& floor = scene.planes.front();
+  const Vec3 center = 0.5 * (bounds.min + bounds.max);
+  bounds.add(center - dot(center - floor.point, floor.normal) * floor.normal);
 }
 
 Camera frame_bounds(const Bounds& bounds, const Vec3& gravity, int width, int height) {

@@ -1,8 +1,9 @@
-// A pinhole camera that looks at the scene from above and in front, placed so that the
-// scene's initial extent fills the picture.
+// A pinhole camera that looks at the scene from above and in front, placed so that a
+// box (the whole run's extent, see Bounds) fills the picture.
 #pragma once
 
 #include "drape/scene.hpp"
+#include "drape/simulation.hpp"
 
 namespace drape::preview {
 
@@ -35,10 +36,18 @@ struct Bounds {
   void add_sphere(const Vec3& c, double r);
 };
 
-// What a picture of this scene must show: its declared particles, spheres, the paths of
-// what emitters emit, and the foot of all that on the first plane (the floor things
-// land on).
+// What a picture of this scene must show before it has run: its declared particles,
+// spheres, the paths of what emitters emit, and the foot of all that on the first plane
+// (the floor things land on).
 Bounds initial_bounds(const Scene& scene);
+
+// Grows `bounds` by every particle of a frame (as a sphere of its radius). Non-finite
+// positions (a run that blew up) are left out: they have no place in a picture.
+void add_particles(Bounds& bounds, const ParticleSnapshot& particles);
+
+// Grows `bounds` by the foot of its centre on the scene's first plane, if it has one,
+// so that the floor under everything is in the picture.
+void add_floor_foot(Bounds& bounds, const Scene& scene);
 
 // Looks at `bounds` across its longer horizontal side, from 25° above the horizon and
 // 30° round, "up" against gravity, with a 40° vertical field of view, as near as keeps

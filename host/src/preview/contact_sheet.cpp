@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "drape/error.hpp"
+#include "preview/text_label.hpp"
 
 namespace drape::preview {
 
@@ -35,14 +38,20 @@ Image downscale(const Image& image, int width, int height) {
   return out;
 }
 
-Image contact_sheet(const std::vector<Image>& frames) {
-  if (frames.size() != static_cast<std::size_t>(kSheetColumns * kSheetRows) || frames[0].width < 2 ||
-      frames[0].height < 2)
-    throw Error(ExitCode::Failure, "preview: a contact sheet needs nine frames of at least 2x2 pixels");
+std::string time_label(double seconds) { return fmt::format("t = {:.4g} s", seconds); }
+
+Image contact_sheet(const std::vector<Image>& frames, const std::vector<std::string>& labels) {
+  const auto cells = static_cast<std::size_t>(kSheetColumns * kSheetRows);
+  if (frames.size() != cells || frames[0].width < 2 || frames[0].height < 2 || (!labels.empty() && labels.size() != cells))
+    throw Error(ExitCode::Failure, "preview: a contact sheet needs nine frames of at least 2x2 pixels and none or nine labels");
   const int cw = frames[0].width / 2, ch = frames[0].height / 2;
   Image sheet(kSheetColumns * cw, kSheetRows * ch, kBackground);
   for (std::size_t k = 0; k < frames.size(); ++k) {
-    const Image cell = downscale(frames[k], cw, ch);
+    Image cell = downscale(frames[k], cw, ch);
+    // Drawn into the cell, so a label wider than a small cell is cut at its edge. The
+    // scale keeps it readable on a 320x240 panel without covering a small one.
+    const int scale = std::max(1, ch / 100);
+    if (!labels.empty()) draw_label(cell, 2 * scale, 2 * scale, labels[k], scale);
     const int ox = static_cast<int>(k % kSheetColumns) * cw, oy = static_cast<int>(k / kSheetColumns) * ch;
     for (int y = 0; y < ch; ++y)
       for (int x = 0; x < cw; ++x) sheet.set(ox + x, oy + y, cell.at(x, y));

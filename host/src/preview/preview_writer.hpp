@@ -1,16 +1,23 @@
 // `drape run --preview`: renders every output frame to DIR/preview_NNNNNN.png, and at
 // the end the contact sheet DIR/preview.png (and DIR/preview.mp4 with --video).
 // Constructed only when a preview was asked for: a run without one pays nothing.
+//
+// The camera frames the whole run (the flag's pins, the cradle's last ball, the
+// fountain's stream), which is known only at the end: so write() keeps each frame's
+// particles in a spool file, DIR/preview.spool, and finish() renders them all with one
+// camera on the union of every frame's extent, then removes the spool.
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <optional>
 #include <string>
 #include <unordered_map>
+#include <vector>
 
 #include "drape/scene.hpp"
-#include "output/frame_data.hpp"
+#include "output/frame.hpp"
 #include "preview/renderer.hpp"
 
 namespace drape::preview {
@@ -38,18 +45,26 @@ class PreviewWriter {
   // `dir` must exist (see prepare_output_dir).
   PreviewWriter(std::filesystem::path dir, const Scene& scene, PreviewOptions options);
 
-  // Renders DIR/preview_<frame.index>.png. Frames must come in index order from 0.
-  void write(const FrameData& frame);
-  // Writes the contact sheet (and the video). Call once, after the last frame.
+  // Keeps the frame for finish(). Frames must come in index order from 0.
+  void write(const ParticleSnapshot& particles, const FrameStamp& stamp);
+  // Renders every frame kept (DIR/preview_<index>.png), the contact sheet with each
+  // panel's time, and the video. Call once, after the last frame.
   void finish();
 
+  // The camera finish() rendered with (the initial scene's before it has run).
+  const Camera& camera() const { return camera_; }
+
  private:
-  void update_trails(const FrameData& frame);
+  void update_trails(const ParticleSnapshot& particles);
 
   std::filesystem::path dir_;
+  Scene scene_;
   PreviewOptions options_;
-  Renderer renderer_;
-  std::int64_t frames_ = 0;
+  Bounds bounds_;  // of the scene and every frame so far
+  Camera camera_;
+  std::filesystem::path spool_path_;
+  std::ofstream spool_;
+  std::vector<double> times_;                       // of the frames kept, by index
   std::unordered_map<std::int64_t, Trail> trails_;  // by particle id (live ones only)
 };
 

@@ -23,15 +23,14 @@ double checker_square(double radius) {
 
 }  // namespace
 
-Renderer::Renderer(const Scene& scene, int width, int height) : spheres_(scene.spheres) {
-  const Bounds bounds = initial_bounds(scene);
+Renderer::Renderer(const Scene& scene, const Bounds& bounds, int width, int height) : spheres_(scene.spheres) {
   camera_ = frame_bounds(bounds, scene.gravity, width, height);
   center_ = 0.5 * (bounds.min + bounds.max);
   extent_ = std::max(0.5 * norm(bounds.max - bounds.min), 1e-3);
   if (!scene.planes.empty()) floor_.push_back(scene.planes.front());
 }
 
-Image Renderer::render(const FrameData& frame, const std::vector<Trail>& trails) const {
+Image Renderer::render(const ParticleSnapshot& frame, const std::vector<Trail>& trails) const {
   Canvas canvas(camera_);
   for (const Plane& p : floor_) canvas.floor(p, center_, 3.0 * extent_, checker_square(extent_));
   for (const Sphere& s : spheres_) canvas.sphere(s.center, s.radius, kCollider);

@@ -5,7 +5,6 @@
 #include <vector>
 
 #include "drape/scene.hpp"
-#include "output/frame_data.hpp"
 #include "preview/camera.hpp"
 #include "preview/canvas.hpp"
 
@@ -16,10 +15,13 @@ using Trail = std::vector<Vec3>;
 
 class Renderer {
  public:
-  // The camera is fixed for the whole run, framed on the scene's initial extent.
-  Renderer(const Scene& scene, int width, int height);
+  // The camera is fixed for the whole run, framed on `bounds` (the preview writer gives
+  // it the extent of every frame of the run).
+  Renderer(const Scene& scene, const Bounds& bounds, int width, int height);
+  // Framed on the scene's initial extent.
+  Renderer(const Scene& scene, int width, int height) : Renderer(scene, initial_bounds(scene), width, height) {}
 
-  Image render(const FrameData& frame, const std::vector<Trail>& trails = {}) const;
+  Image render(const ParticleSnapshot& particles, const std::vector<Trail>& trails = {}) const;
   const Camera& camera() const { return camera_; }
 
  private:

@@ -1,4 +1,4 @@
-#include "output/frame_data.hpp"
+#include "output/frame.hpp"
 
 #include <fmt/format.h>
 
@@ -6,28 +6,28 @@
 
 namespace drape {
 
-void check_frame_consistent(const FrameData& frame) {
-  const std::size_t n = frame.ids.size();
-  if (frame.positions.size() != n || frame.velocities.size() != n || frame.radii.size() != n) {
+void check_frame_consistent(const ParticleSnapshot& particles, std::int64_t frame_index) {
+  const std::size_t n = particles.ids.size();
+  if (particles.positions.size() != n || particles.velocities.size() != n || particles.radii.size() != n) {
     throw Error(ExitCode::Failure,
                 fmt::format("internal: frame {} has {} ids but {} positions, {} velocities, {} radii",
-                            frame.index, n, frame.positions.size(), frame.velocities.size(),
-                            frame.radii.size()));
+                            frame_index, n, particles.positions.size(), particles.velocities.size(),
+                            particles.radii.size()));
   }
   for (std::size_t i = 1; i < n; ++i) {
-    if (frame.ids[i] <= frame.ids[i - 1]) {
+    if (particles.ids[i] <= particles.ids[i - 1]) {
       throw Error(ExitCode::Failure,
                   fmt::format("internal: frame {}: ids not strictly ascending ({} after {})",
-                              frame.index, frame.ids[i], frame.ids[i - 1]));
+                              frame_index, particles.ids[i], particles.ids[i - 1]));
     }
   }
   const auto count = static_cast<std::int64_t>(n);
-  for (const auto& tri : frame.triangles) {
+  for (const auto& tri : particles.triangles) {
     for (const std::int64_t v : tri) {
       if (v < 0 || v >= count) {
         throw Error(ExitCode::Failure,
                     fmt::format("internal: frame {}: triangle vertex {} outside [0, {})",
-                                frame.index, v, count));
+                                frame_index, v, count));
       }
     }
   }
