@@ -436,8 +436,10 @@ TEST(Cli, HugeStepIsUnstableToo) {
 
 // ---- determinism ----------------------------------------------------------------------------
 
+// stats.json without what a clock measured: the stage times and the run's wall time.
 nlohmann::json without_timings(nlohmann::json stats) {
   for (auto& frame : stats["frames"]) frame.erase("stage_seconds");
+  stats.erase("wall_seconds");
   return stats;
 }
 
@@ -457,6 +459,7 @@ TEST(Cli, SameRunTwiceIsByteIdentical) {
       const auto sa = nlohmann::json::parse(bytes), sb = nlohmann::json::parse(fb.at(name));
       EXPECT_EQ(without_timings(sa), without_timings(sb));
       EXPECT_TRUE(sa["frames"][0].contains("stage_seconds"));
+      EXPECT_TRUE(sa["wall_seconds"].is_number());
     } else {
       EXPECT_TRUE(bytes == fb.at(name)) << name << " differs between two identical runs";
     }

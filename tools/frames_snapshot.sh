@@ -15,7 +15,7 @@ if [[ "${1:-}" == "--compare" ]]; then
     files=$((files + 1))
     if [[ ! -f "$b/$f" ]]; then echo "missing in $b: $f"; status=1
     elif ! cmp -s "$a/$f" "$b/$f"; then echo "differs: $f"; status=1; fi
-  done < <(cd "$a" && find . -type f \( -name '*.ply' -o -name '*.vtk' -o -name '*.csv' \) | sort)
+  done < <(cd "$a" && find . -type f \( -name '*.ply' -o -name '*.vtp' -o -name '*.csv' \) | sort)
   [[ $files -gt 0 ]] || { echo "no frames in $a"; exit 1; }
   [[ $status -eq 0 ]] && echo "$files frame files identical"
   exit $status
