@@ -105,6 +105,7 @@ py::dict stats_record(drape::Simulation& sim) {
     r["cg_residual"] = s.cg_residual;
     r["cg_failures"] = s.cg_failures;
   }
+  if (sim.scene().time.adaptive.enabled) r["rejected_steps"] = s.rejected_steps;  // cumulative
   if (sim.scene().contacts.enabled) {
     r["contacts"] = s.contacts;
     r["broad_phase_builds"] = s.broad_phase_builds;

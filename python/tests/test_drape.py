@@ -95,6 +95,18 @@ def test_stats_has_the_stats_json_keys():
     assert record["particles"] == 2 and len(record["momentum"]) == 3
 
 
+def test_adaptive_runs_add_rejected_steps_as_stats_json_does():
+    fixed = drape.Simulation(oscillator("dopri5", 0.01, 50), backend="cpu")
+    scene = oscillator("dopri5", 0.01, 50)
+    scene["time"] = {"dt": 0.01, "duration": 0.5, "integrator": "dopri5", "adaptive": {"tolerance": 1e-3}}
+    adaptive = drape.Simulation(scene, backend="cpu")
+    adaptive.run()
+    fixed.run()
+    record = adaptive.stats()
+    assert set(record) == set(fixed.stats()) | {"rejected_steps"}
+    assert 0 <= record["rejected_steps"] <= record["step"]
+
+
 def test_float32_is_chosen_and_float32_accurate():
     sim = drape.Simulation(falling(), backend="cpu", precision="float32")
     assert sim.precision == "float32"

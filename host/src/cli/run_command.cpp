@@ -48,7 +48,8 @@ struct RunArguments {
 };
 
 // ---- checkpoints: the CLI's part of the payload (the simulation's is save_state) -----
-// "RUN2"; "RUN1" payloads (before stats.json's wall_seconds) lack the elapsed time.
+// "RUN2"; "RUN1" payloads (before stats.json's wall_seconds) lack the elapsed time: a run
+// resumed from one counts its wall time from the resume.
 constexpr std::uint32_t kRunTag = 0x52554e32;
 constexpr std::uint32_t kOldRunTag = 0x52554e31;
 const char* const kCheckpointName = "checkpoint.bin";
@@ -121,8 +122,7 @@ ResumePoint read_resume_point(const std::string& dir) {
   const std::string payload = read_checkpoint_file(path);
   ByteReader r(payload, path.string());
   const auto tag = r.get<std::uint32_t>();
-  if (tag == kOldRunTag) r.fail("written by an older drape (checkpoint format RUN1); run the scene again without --resume");
-  if (tag != kRunTag) r.fail("not a drape run checkpoint");
+  if (tag != kRunTag && tag != kOldRunTag) r.fail("not a drape run checkpoint");
   ResumePoint p;
   p.args = get_arguments(r);
   p.args.out_dir = dir;
@@ -131,7 +131,7 @@ ResumePoint read_resume_point(const std::string& dir) {
   p.scene.base_dir = r.get_string();
   p.frame_index = r.get<std::int64_t>();
   p.frame_times = r.get_vector<double>();
-  p.wall_seconds = r.get<double>();
+  p.wall_seconds = tag == kRunTag ? r.get<double>() : 0.0;
   const auto records = r.get<std::uint64_t>();
   for (std::uint64_t k = 0; k < records; ++k) p.stats_records.push_back(r.get_string());
   p.simulation = r.get_string();
