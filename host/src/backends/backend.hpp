@@ -191,7 +191,7 @@ struct InstabilityReport {
 // Conjugate gradients' loop (Backend::cg_start / cg_iterate / cg_outcome): its scalars at
 // the start, and where it stands. CgStop's values are the kernels' DR_CG_* (dr_cg.h).
 struct CgLoop {
-  double rz = 0.0;      // r · z at the start (r = b, z = P⁻¹ r, p = z)
+  double rz = 0.0;      // r · z at the start (r = b − A x0, z = P⁻¹ r, p = z)
   double b_norm = 0.0;  // |b| > 0
   double tolerance = 0.0;
   std::int64_t max_iterations = 0;
@@ -357,7 +357,7 @@ class Backend {
                                                     const DeviceVector& p, const DeviceVector& ap);
 
   // Conjugate gradients' loop for implicit Euler (integrators/conjugate_gradient.cpp), after
-  // its start (x = 0, r = b, z = P⁻¹ r, p = z): cg_start sets the loop's scalars;
+  // its start (x = x0, r = b − A x0, z = P⁻¹ r, p = z): cg_start sets the loop's scalars;
   // cg_iterate queues `count` iterations, each
   //   pap = implicit_matvec_dot(p → ap); stop NonFiniteCurvature if pap is not finite,
   //   NonPositiveCurvature if pap ≤ 0; α = rz / pap; {rr, rz'} = implicit_cg_advance(α);

@@ -161,8 +161,14 @@ void Stepper::runge_kutta(const ButcherTableau& t, const DeviceVector& u0, Devic
 
 void Stepper::implicit_euler(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c) {
   ConjugateGradientWorkspace ws{cg_[0].get(), cg_[1].get(), cg_[2].get(), cg_[3].get(), cg_[4].get(), cg_[5].get()};
-  const ConjugateGradientResult r =
-      solve_implicit_euler_system(backend_, u0, h, options_.cg_tolerance, options_.cg_max_iterations, ws);
+  const bool warm = options_.cg_warm_start && guess_valid_;
+  // Δv is about h times an acceleration: a guess from a step of another size (adaptive
+  // steps, step doubling's halves) is scaled to this one.
+  if (warm && h != guess_h_) backend_.combine(*ws.solution, *ws.solution, {h / guess_h_ - 1.0}, {ws.solution});
+  const ConjugateGradientResult r = solve_implicit_euler_system(
+      backend_, u0, h, options_.cg_tolerance, options_.cg_max_iterations, ws, warm ? CgStart::Guess : CgStart::Zero);
+  guess_valid_ = options_.cg_warm_start;
+  guess_h_ = h;
   ++c.force_evaluations;  // the right-hand side evaluates f once
   c.cg_iterations += r.iterations;
   c.cg_residual = std::max(c.cg_residual, r.relative_residual);

@@ -18,7 +18,7 @@ struct StepCounters {
   std::int64_t force_evaluations = 0;  // right-hand-side evaluations (a reused FSAL stage is not counted)
   std::int64_t cg_iterations = 0;
   double cg_residual = 0.0;            // largest final relative residual
-  std::int64_t cg_failures = 0;        // solves that stopped at the iteration limit
+  std::int64_t cg_failures = 0;        // solves that stopped at the iteration limit (above the floor)
 };
 
 struct StepperOptions {
@@ -27,6 +27,7 @@ struct StepperOptions {
   bool velocity_dependent_forces = false;  // drag or spring damping present
   double cg_tolerance = 1e-8;
   std::int64_t cg_max_iterations = 500;
+  bool cg_warm_start = true;  // CG starts from the last solve's Δv (scaled to h)
   // step() ends with the colliders over the step (Backend::collide(u0, u1, h)), inside
   // symplectic Euler's fused pass where the backend has one. Off with adaptive steps
   // (the error estimate and the step-doubling sub-steps come before any collision).
@@ -72,6 +73,21 @@ class Stepper {
     start_stage_of_ = nullptr;
   }
 
+  // Implicit Euler's warm start: the last solve's Δv and its step, kept for the next
+  // solve. forget_guess() after the slots move, die or are born: a guess must hold zeros
+  // on pinned and dead slots (CG's filter never corrects those rows), and a permuted one
+  // would be a poor start. Checkpoints save and restore it so that a resumed run repeats
+  // the same solves bit for bit.
+  bool has_guess() const { return guess_valid_; }
+  double guess_step() const { return guess_h_; }
+  const DeviceVector& guess() const { return *cg_[0]; }
+  void forget_guess() { guess_valid_ = false; }
+  void restore_guess(const std::vector<Real4>& dv, double h) {
+    backend_.upload(*cg_[0], dv);
+    guess_valid_ = true;
+    guess_h_ = h;
+  }
+
  private:
   void explicit_euler(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c);
   void symplectic_euler(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c);
@@ -95,6 +111,8 @@ class Stepper {
   bool collided_in_pass_ = false;  // this step's fused pass resolved the colliders
   // Velocity-sized vectors of the conjugate-gradient solve.
   std::vector<std::unique_ptr<DeviceVector>> cg_;
+  bool guess_valid_ = false;  // cg_[0] holds the Δv of the last solve, over guess_h_
+  double guess_h_ = 0.0;
 };
 
 }  // namespace drape

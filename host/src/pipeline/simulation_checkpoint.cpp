@@ -5,6 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <optional>
+#include <utility>
+#include <vector>
 
 #include "output/checkpoint_file.hpp"
 #include "pipeline/external_forces.hpp"
@@ -13,7 +16,10 @@
 namespace drape {
 namespace {
 
-// Format 5 ("SIM5") appends, for adaptive steps, the step controller's state; a state
+// Format 6 ("SIM6") appends implicit Euler's warm-start guess (the last solve's Δv and
+// its step), so that a resumed run starts its next solve where the saved run would; a
+// state before it restores with no guess (the next solve starts from zero, the run then
+// differs in rounding from the one that saved it). Format 5 ("SIM5") appends, for adaptive steps, the step controller's state; a state
 // before it restores the controller as a run starts it (the first steps after such a
 // restore may differ from the run that saved it, then the controller has its history).
 // Format 4 ("SIM4") appended the external forces (set_external_forces). Format 3
@@ -21,7 +27,8 @@ namespace {
 // particles' emitters and the grid's build positions; without contacts formats 1
 // ("SIM1") and 2 (an interim "SIM2" of the same day) hold format 3's bytes. A state
 // before format 4 restores with no external forces (it could not be saved with any).
-constexpr std::uint32_t kStateTag = 0x53494d35;
+constexpr std::uint32_t kStateTag = 0x53494d36;
+constexpr std::uint32_t kFormat5Tag = 0x53494d35;
 constexpr std::uint32_t kFormat4Tag = 0x53494d34;
 constexpr std::uint32_t kFormat3Tag = 0x53494d33;
 constexpr std::uint32_t kBeforeContactsTags[] = {0x53494d31, 0x53494d32};
@@ -78,6 +85,13 @@ std::string Simulation::save_state() const {
   w.put_vector(force_ids);
   w.put_vector(forces);
   m.time.save_controller(w);
+  w.put<std::uint8_t>(m.stepper->has_guess());
+  if (m.stepper->has_guess()) {
+    std::vector<Real4> dv;
+    m.backend->download(m.stepper->guess(), dv);
+    w.put<double>(m.stepper->guess_step());
+    w.put_vector(dv);
+  }
   return w.bytes();
 }
 
@@ -91,7 +105,7 @@ void Simulation::restore_state(const std::string& bytes) {
   if (before_contacts && m.contacts)
     r.fail("saved by an older drape (a state format before the contacts' grid and emitters were captured); start "
            "the run again from its scene");
-  if (tag != kStateTag && tag != kFormat4Tag && tag != kFormat3Tag && !before_contacts)
+  if (tag != kStateTag && tag != kFormat5Tag && tag != kFormat4Tag && tag != kFormat3Tag && !before_contacts)
     r.fail("not a simulation state");
   const std::string backend = r.get_string();
   const auto precision = static_cast<Precision>(r.get<std::int32_t>());
@@ -182,7 +196,7 @@ void Simulation::restore_state(const std::string& bytes) {
   }
   std::vector<std::int64_t> force_ids;
   std::vector<Vec3> forces;
-  if (tag == kStateTag || tag == kFormat4Tag) {
+  if (tag == kStateTag || tag == kFormat5Tag || tag == kFormat4Tag) {
     force_ids = r.get_vector<std::int64_t>();
     const auto flat = r.get_vector<double>();
     if (flat.size() != 3 * force_ids.size()) r.fail("the external forces do not match their ids");
@@ -196,10 +210,19 @@ void Simulation::restore_state(const std::string& bytes) {
       forces.push_back({flat[3 * k], flat[3 * k + 1], flat[3 * k + 2]});
     }
   }
-  if (tag == kStateTag)
+  if (tag == kStateTag || tag == kFormat5Tag)
     m.time.restore_controller(r);
   else
     m.time.restart_controller();
+  std::optional<std::pair<double, std::vector<Real4>>> guess;
+  if (tag == kStateTag && r.get<std::uint8_t>()) {
+    const double h = r.get<double>();
+    auto dv = r.get_vector<Real4>();
+    if (dv.size() != n) r.fail("the implicit solve's saved guess does not match the scene");
+    if (!(h > 0.0) || !std::isfinite(h)) r.fail("the implicit solve's saved guess has no valid step");
+    if (m.scene.time.integrator != Integrator::ImplicitEuler) r.fail("saved by an implicit Euler run, resumed on another");
+    guess.emplace(h, std::move(dv));
+  }
   if (!r.at_end()) r.fail("unexpected bytes after the simulation state");
   // What was saved replaces the forces set before (none, from an older format).
   if (!m.external && !force_ids.empty())
@@ -207,6 +230,9 @@ void Simulation::restore_state(const std::string& bytes) {
   if (m.external) m.external->set(force_ids, forces);
   m.stepper->invalidate_cache();
   if (cache) m.stepper->restore_cache(*cache);
+  // Last: the grid's rebuild above forgets the guess, as a rebuild in the run would.
+  m.stepper->forget_guess();
+  if (guess) m.stepper->restore_guess(guess->second, guess->first);
 }
 
 }  // namespace drape

@@ -105,6 +105,7 @@ void Simulation::Impl::recheck_grid_after_moves() {
 void Simulation::Impl::slots_changed() {
   slots.mark_stale();
   stepper->invalidate_cache();
+  stepper->forget_guess();
   if (external) external->mark_slots_changed();
 }
 
@@ -128,6 +129,7 @@ void Simulation::Impl::emit_fixed(const EmissionSchedule::Update& up) {
   if (!up.spawned.empty()) backend->spawn(*state, up.spawned);
   slots.apply_fixed(up);
   stepper->invalidate_cache();
+  stepper->forget_guess();
   if (external) external->mark_slots_changed();
 }
 
