@@ -210,9 +210,10 @@ TEST_F(Checkpoint, AdaptiveControllerStateIsSavedAndFormat4StillRestores) {
   drape::Simulation a(scene, options);
   advance_steps(a, 40);
   const std::string saved = a.save_state();
-  ASSERT_EQ(saved.substr(0, 4), "5MIS");
+  ASSERT_EQ(saved.substr(0, 4), "6MIS");
   const std::size_t controller_bytes = sizeof(double) + 1 + sizeof(std::int64_t);
-  std::string format4 = saved.substr(0, saved.size() - controller_bytes);
+  const std::size_t guess_bytes = 1;  // format 6: no implicit solve, no guess
+  std::string format4 = saved.substr(0, saved.size() - guess_bytes - controller_bytes);
   format4[0] = '4';
   drape::Simulation b(scene, options), c(scene, options);
   b.restore_state(saved);
@@ -410,6 +411,56 @@ TEST_F(Checkpoint, ContactSceneWithEmittersAndSkinResumesByteIdenticallyFromTheC
                    root_ / "run.log");
   ASSERT_EQ(r.code, 0) << r.output;
   expect_same(ref, resume_from_older_checkpoint(run, "res"));
+}
+
+// A hanging cloth under implicit Euler, each solve warm-started from the last one's Δv.
+const char* kImplicitClothScene = R"({
+  "name": "ckpt_cloth",
+  "time": { "dt": 0.004, "steps": 60, "output_every": 10, "integrator": "implicit_euler", "cg_tolerance": 1e-6 },
+  "gravity": [0, -9.81, 0],
+  "cloth": [ { "grid": { "rows": 12, "cols": 12, "spacing": 0.05, "origin": [-0.3, 1, -0.3], "u": [1, 0, 0], "v": [0, 0, 1] },
+               "total_mass": 0.2, "structural": { "stiffness": 800, "damping": 0.1 },
+               "shear": { "stiffness": 200 }, "bend": { "stiffness": 20 }, "pins": [0, 11] } ]
+})";
+
+// Format 6 saves the warm start's guess: a resumed run starts its next solve from the
+// same Δv and writes the same bytes. Without the guess (a format-5 state: the same bytes
+// less the guess) the next solves start from zero and the run differs in rounding, which
+// shows that the guess is what the resume depends on.
+TEST_F(Checkpoint, ImplicitClothWithWarmStartResumesByteIdentically) {
+  write_all(scene_, kImplicitClothScene);
+  const fs::path ref = reference("ply");
+  const fs::path run = root_ / "run";
+  const auto r = run_cli({"run", scene_.string(), "--backend", "cpu", "--format", "ply", "--quiet", "--out",
+                          run.string(), "--checkpoint-every", "17"},
+                         root_ / "run.log");
+  ASSERT_EQ(r.code, 0) << r.output;
+  expect_same(ref, resume_from_older_checkpoint(run, "res"));
+
+  const drape::Scene scene = drape::parse_scene(kImplicitClothScene, "ckpt_cloth");
+  drape::Simulation a(scene, cpu_options());
+  advance_steps(a, 20);
+  const std::string saved = a.save_state();
+  const std::size_t n = a.particles().ids.size();
+  const std::size_t guess_bytes = 1 + sizeof(double) + sizeof(std::uint64_t) + n * 4 * sizeof(double);
+  ASSERT_GT(saved.size(), guess_bytes);
+  std::string format5 = saved.substr(0, saved.size() - guess_bytes);
+  format5[0] = '5';
+  drape::Simulation b(scene, cpu_options()), c(scene, cpu_options());
+  b.restore_state(saved);
+  c.restore_state(format5);
+  bool cold_differs = false;
+  for (int k = 0; k < 10; ++k) {
+    a.advance();
+    b.advance();
+    c.advance();
+    const auto pa = a.particles(), pb = b.particles(), pc = c.particles();
+    for (std::size_t i = 0; i < pa.positions.size(); ++i) {
+      ASSERT_EQ(pa.positions[i], pb.positions[i]) << "step " << k << ", vertex " << i;
+      cold_differs = cold_differs || pa.positions[i] != pc.positions[i];
+    }
+  }
+  EXPECT_TRUE(cold_differs);
 }
 
 TEST_F(Checkpoint, SigkillMidRunThenResume) {
