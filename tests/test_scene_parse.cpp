@@ -144,6 +144,8 @@ std::vector<Malformed> malformed_scenes() {
        "got 1.5"},
       {"cg iterations zero", with_time(R"("dt": 0.01, "steps": 10, "cg_max_iterations": 0)"),
        "time.cg_max_iterations", "got 0"},
+      {"cg warm start not a boolean", with_time(R"("dt": 0.01, "steps": 10, "cg_warm_start": 1)"),
+       "time.cg_warm_start", "must be true or false"},
       // top-level values
       {"unknown top-level key", with(R"("metaballs": {})"), "metaballs", "unknown key"},
       {"top-level typo", scene_of({time, R"("partcles": [])"}), "partcles", "did you mean \"particles\"?"},
@@ -305,6 +307,7 @@ TEST(SceneParse, DefaultsAreApplied) {
   EXPECT_FALSE(scene.time.adaptive.enabled);
   EXPECT_DOUBLE_EQ(scene.time.cg_tolerance, 1e-8);
   EXPECT_EQ(scene.time.cg_max_iterations, 500);
+  EXPECT_TRUE(scene.time.cg_warm_start);
   EXPECT_EQ(scene.gravity, (Vec3{0, -9.81, 0}));
   EXPECT_EQ(scene.drag, 0.0);
   ASSERT_EQ(scene.particles.size(), 1u);

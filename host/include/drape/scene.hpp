@@ -51,6 +51,7 @@ struct TimeSettings {
   // Implicit Euler's conjugate-gradient solve.
   double cg_tolerance = 1e-8;         // relative residual
   std::int64_t cg_max_iterations = 500;
+  bool cg_warm_start = true;          // start each solve from the last step's Δv
 };
 
 struct ParticleGroup {

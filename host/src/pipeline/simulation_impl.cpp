@@ -69,6 +69,7 @@ Simulation::Impl::Impl(const Scene& s, const RunOptions& opts)
   so.velocity_dependent_forces = has_velocity_dependent_forces(scene) || !layout.desc.triangles.empty();
   so.cg_tolerance = scene.time.cg_tolerance;
   so.cg_max_iterations = scene.time.cg_max_iterations;
+  so.cg_warm_start = scene.time.cg_warm_start;
   so.colliders_in_step = stages.colliders_in_step;
   stepper = std::make_unique<Stepper>(*backend, so);
   if (time.adaptive()) time.start_controller(stepper->error_order());
