@@ -7,6 +7,19 @@ if(Boost_FOUND)
   target_compile_options(drape_odeint_compare PRIVATE ${DRAPE_WARNINGS})
 endif()
 
+# The same beside Bullet's btSoftBody cloth (Debian libbullet-dev, through pkg-config), built
+# where Bullet is found: bench/compare/bullet_cloth.cpp, never a drape dependency.
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(DRAPE_BULLET QUIET IMPORTED_TARGET bullet)
+endif()
+if(DRAPE_BULLET_FOUND)
+  add_executable(drape_bullet_compare compare/bullet_cloth.cpp)
+  target_include_directories(drape_bullet_compare PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR})
+  target_link_libraries(drape_bullet_compare PRIVATE drape_internal PkgConfig::DRAPE_BULLET)
+  target_compile_options(drape_bullet_compare PRIVATE ${DRAPE_WARNINGS})
+endif()
+
 find_package(benchmark QUIET)
 if(NOT benchmark_FOUND)
   message(STATUS "drape: Google Benchmark not found (apt-get install libbenchmark-dev): benchmarks off")

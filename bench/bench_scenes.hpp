@@ -73,4 +73,29 @@ inline Scene cloth_scene(std::int64_t side, Integrator integrator) {
   return s;
 }
 
+// Issue 16 part 2's cloth: 100 × 100 vertices over 1 m², 1 kg, structural and shear
+// springs k = 2000 N/m, bend 200 (no spring damping), hanging from two corners,
+// implicit Euler at dt = 1/600 s for 300 steps.
+inline Scene issue16_cloth_scene(double cg_tolerance = 1e-8) {
+  Scene s;
+  s.name = "issue16_cloth";
+  s.time.dt = 1.0 / 600;
+  s.time.steps = 300;
+  s.time.output_every = 300;
+  s.time.integrator = Integrator::ImplicitEuler;
+  s.time.cg_tolerance = cg_tolerance;
+  s.time.cg_max_iterations = 2000;
+  Cloth c;
+  c.rows = c.cols = 100;
+  c.spacing = 1.0 / 99;
+  c.origin = {-0.5, 1, -0.5};
+  c.total_mass = 1.0;
+  c.structural = {2000, 0.0};
+  c.shear = {2000, 0.0};
+  c.bend = {200, 0.0};
+  c.pins = {0, 99};
+  s.cloths.push_back(c);
+  return s;
+}
+
 }  // namespace drape::bench_scenes
