@@ -69,6 +69,7 @@ Simulation::Impl::Impl(const Scene& s, const RunOptions& opts)
   so.velocity_dependent_forces = has_velocity_dependent_forces(scene) || !layout.desc.triangles.empty();
   so.cg_tolerance = scene.time.cg_tolerance;
   so.cg_max_iterations = scene.time.cg_max_iterations;
+  so.cg_warm_start = scene.time.cg_warm_start;
   so.colliders_in_step = stages.colliders_in_step;
   stepper = std::make_unique<Stepper>(*backend, so);
   if (time.adaptive()) time.start_controller(stepper->error_order());
@@ -105,6 +106,7 @@ void Simulation::Impl::recheck_grid_after_moves() {
 void Simulation::Impl::slots_changed() {
   slots.mark_stale();
   stepper->invalidate_cache();
+  stepper->forget_guess();
   if (external) external->mark_slots_changed();
 }
 
@@ -128,6 +130,7 @@ void Simulation::Impl::emit_fixed(const EmissionSchedule::Update& up) {
   if (!up.spawned.empty()) backend->spawn(*state, up.spawned);
   slots.apply_fixed(up);
   stepper->invalidate_cache();
+  stepper->forget_guess();
   if (external) external->mark_slots_changed();
 }
 
