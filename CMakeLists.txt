@@ -99,6 +99,13 @@ set_target_properties(drape PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0 LI
 add_library(drape_internal STATIC)
 target_link_libraries(drape_internal PUBLIC drape_objects)
 target_include_directories(drape_internal INTERFACE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR})
+# The cpu backend's DEM pair loop vectorises only without errno from sqrt and without
+# assuming that floating-point arithmetic may trap (its masked lanes compute values they
+# discard); neither option changes a result.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/cpu_reference/dem_list.cpp PROPERTIES
+    COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+endif()
 # drape_version() of the C API; on that one file, so that a version bump rebuilds nothing else.
 set_property(SOURCE host/src/c_api/drape_c.cpp APPEND PROPERTY COMPILE_DEFINITIONS DRAPE_VERSION_STRING="${PROJECT_VERSION}")
 # libgomp's spin default for programs that link drape (host/src/omp_defaults/): it must

@@ -123,14 +123,11 @@ struct CpuGrid {
   std::vector<double> tmp_d;
   std::vector<Vec4Of<float>> tmp4_f;
   std::vector<Vec4Of<double>> tmp4_d;
-  // Scratch of the DEM force pass: packed {x, y, z, radius (NaN: dead)} per sortable
-  // position, and the per-position contact force.
-  std::vector<Vec4Of<float>> pack_f, force_f;
-  std::vector<Vec4Of<double>> pack_d, force_d;
+  // The DEM force pass's result: the contact force per sortable position.
+  std::vector<Vec4Of<float>> force_f;
+  std::vector<Vec4Of<double>> force_d;
   template <typename T>
   std::vector<T>& scratch();
-  template <typename Real>
-  std::vector<Vec4Of<Real>>& dem_pack();
   template <typename Real>
   std::vector<Vec4Of<Real>>& dem_force();
 };
@@ -140,8 +137,6 @@ template <> inline std::vector<float>& CpuGrid::scratch<float>() { return tmp_f;
 template <> inline std::vector<double>& CpuGrid::scratch<double>() { return tmp_d; }
 template <> inline std::vector<Vec4Of<float>>& CpuGrid::scratch<Vec4Of<float>>() { return tmp4_f; }
 template <> inline std::vector<Vec4Of<double>>& CpuGrid::scratch<Vec4Of<double>>() { return tmp4_d; }
-template <> inline std::vector<Vec4Of<float>>& CpuGrid::dem_pack<float>() { return pack_f; }
-template <> inline std::vector<Vec4Of<double>>& CpuGrid::dem_pack<double>() { return pack_d; }
 template <> inline std::vector<Vec4Of<float>>& CpuGrid::dem_force<float>() { return force_f; }
 template <> inline std::vector<Vec4Of<double>>& CpuGrid::dem_force<double>() { return force_d; }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "cpu_reference/cloth_contacts.hpp"
 
@@ -29,13 +30,8 @@ bool approaching_pair(const ContactView<Real>& cv, std::int64_t i, std::int64_t 
 
 }  // namespace
 
-// The DEM gather costs ~150 ns a sphere on one core, so a parallel region (a few µs to
-// start) pays from a few hundred spheres on.
-constexpr std::int64_t kDemParallelThreshold = 512;
-
 template <typename Real>
-const Vec4Of<Real>* dem_forces(const ContactView<Real>& cv, std::vector<Vec4Of<Real>>& pack,
-                               std::vector<Vec4Of<Real>>& force) {
+const Vec4Of<Real>* dem_forces(const ContactView<Real>& cv, DemScratch<Real>& scratch, std::vector<Vec4Of<Real>>& force) {
   const ContactDesc& c = *cv.desc;
   const std::int64_t b = c.sortable_begin, n = cv.n, m = n - b;
   force.resize(static_cast<std::size_t>(std::max<std::int64_t>(m, 0)));
@@ -51,88 +47,8 @@ const Vec4Of<Real>* dem_forces(const ContactView<Real>& cv, std::vector<Vec4Of<R
     }
     return out;
   }
-  // Packed candidates: a dead slot gets radius NaN, so that d2 < (ri + rj)² fails for it
-  // exactly where dem_force skips it.
-  pack.resize(static_cast<std::size_t>(m));
-  Vec4Of<Real>* pk = pack.data();
-  const Real* radius = cv.radius;
-  const Real nan = std::numeric_limits<Real>::quiet_NaN();
-#pragma omp parallel for schedule(static) if (m >= 4096)
-  for (std::int64_t k = 0; k < m; ++k) {
-    const Vec4Of<Real>& x = s[b + k];
-    pk[k] = {x[0], x[1], x[2], s[n + b + k][3] != Real(0) ? radius[b + k] : nan};
-  }
-  const Real kst = Real(c.stiffness), damp = Real(c.damping), mu = Real(c.friction);
-  const CpuGrid& g = *cv.grid;
-  const CellCoord* cells = g.cells.data();
-  const std::array<std::int32_t, 2>* range = g.range.data();
-  // Per slot: the candidates of the 27 cells are tested in the order their keys come
-  // (not sorted), the contacts found are then sorted by slot (a slot in a cell whose
-  // key repeats is found twice: the repeat is dropped) and their forces summed in that
-  // order, which is dem_force's order. More contacts than fit: dem_force's own loop.
-  constexpr int kMaxHits = 64;
-#pragma omp parallel if (m >= kDemParallelThreshold)
-  {
-    std::int32_t hits[kMaxHits + 1];
-    std::uint32_t keys[27];
-#pragma omp for schedule(static)
-    for (std::int64_t ki = 0; ki < m; ++ki) {
-      const std::int64_t i = b + ki;
-      if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;
-      const CellCoord q = cells[ki];
-      int nk;
-      if (c.broad_phase == BroadPhase::Grid) {
-        nk = neighbour_keys(q, c, keys);  // interior cells: no sort
-      } else {
-        hashed_neighbour_keys_unsorted(q, c, keys);
-        nk = 27;
-      }
-      const Vec4Of<Real> xi = pk[ki];
-      const Real ri = xi[3];
-      std::array<std::int32_t, 2> rs[27];
-      for (int t = 0; t < nk; ++t) rs[t] = range[keys[t]];  // independent loads first
-      int nh = 0;
-      for (int t = 0; t < nk; ++t) {
-        const std::array<std::int32_t, 2> r = rs[t];
-        for (std::int32_t p = r[0]; p < r[1]; ++p) {
-          const Vec4Of<Real>& xj = pk[p];
-          const Real dx = xj[0] - xi[0], dy = xj[1] - xi[1], dz = xj[2] - xi[2];
-          const Real rr = ri + xj[3];
-          const Real d2 = dx * dx + (dy * dy + dz * dz);  // = squaredNorm() of (dx, dy, dz), bit for bit
-          hits[nh] = p;
-          nh += (d2 < rr * rr) & (d2 != Real(0)) & (p != ki);
-          if (nh == kMaxHits) goto overflow;
-        }
-      }
-      {
-        // Insertion sort of the contacts by slot, repeats dropped.
-        int u = 0;
-        for (int h = 0; h < nh; ++h) {
-          const std::int32_t p = hits[h];
-          int at = u;
-          while (at > 0 && hits[at - 1] > p) --at;
-          if (at > 0 && hits[at - 1] == p) continue;
-          for (int r = u; r > at; --r) hits[r] = hits[r - 1];
-          hits[at] = p;
-          ++u;
-        }
-        const Vec4Of<Real>& vi = s[n + i];
-        V3<Real> f = V3<Real>::Zero();
-        for (int h = 0; h < u; ++h) {
-          const Vec4Of<Real>& xj = pk[hits[h]];
-          const V3<Real> dx(xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]);
-          const Real rr = ri + xj[3];
-          dem_pair_force<Real>(f, dx, rr, dx.squaredNorm(), vi, s[n + b + hits[h]], kst, damp, mu);
-        }
-        out[ki] = {f[0], f[1], f[2], Real(0)};
-        continue;
-      }
-    overflow : {
-      const V3<Real> f = dem_force<Real>(cv, i);
-      out[ki] = {f[0], f[1], f[2], Real(0)};
-    }
-    }
-  }
+  if (!cv.list || !cv.list->built) throw std::logic_error("dem_forces: no neighbour list (call broad_phase first)");
+  dem_list_forces<Real>(*cv.list, c, s, n, cv.radius, scratch, out);
   return out;
 }
 
@@ -225,9 +141,9 @@ void impulse_sweeps(const CpuGrid& grid, const ContactDesc& desc, std::vector<Ve
   }
 }
 
-template const Vec4Of<float>* dem_forces<float>(const ContactView<float>&, std::vector<Vec4Of<float>>&,
+template const Vec4Of<float>* dem_forces<float>(const ContactView<float>&, DemScratch<float>&,
                                                  std::vector<Vec4Of<float>>&);
-template const Vec4Of<double>* dem_forces<double>(const ContactView<double>&, std::vector<Vec4Of<double>>&,
+template const Vec4Of<double>* dem_forces<double>(const ContactView<double>&, DemScratch<double>&,
                                                   std::vector<Vec4Of<double>>&);
 template std::int64_t count_contacts<float>(const ContactView<float>&, const std::vector<std::int64_t>&,
                                             std::vector<std::array<std::int64_t, 2>>*);

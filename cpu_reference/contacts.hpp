@@ -13,11 +13,13 @@
 #include "backends/backend.hpp"
 #include "cpu_reference/broad_phase.hpp"
 #include "cpu_reference/cpu_vector.hpp"
+#include "cpu_reference/dem_list.hpp"
+#include "cpu_reference/dem_pair.hpp"
 
 namespace drape::reference {
 
 // Everything a contact kernel reads: the state (positions [0, n), velocities [n, 2n)),
-// per-slot radii, the grid and the contact parameters.
+// per-slot radii, the grid and the contact parameters, and for DEM the neighbour list.
 template <typename Real>
 struct ContactView {
   const Vec4Of<Real>* s = nullptr;
@@ -25,6 +27,7 @@ struct ContactView {
   const Real* radius = nullptr;
   const CpuGrid* grid = nullptr;
   const ContactDesc* desc = nullptr;
+  const NeighbourList* list = nullptr;
 };
 
 // The DEM force of one contact (i, j) added to f: dx = xj − xi, rr = ri + rj,
@@ -95,7 +98,7 @@ inline void impulse_pair(const Vec4Of<Real>& xi, const Vec4Of<Real>& vi, std::in
   dx -= (s * p * wi / wsum) * nrm;
 }
 
-// DEM force on live sortable slot i from all its contacts.
+// DEM force on live sortable slot i from all its contacts, in ascending slot order.
 template <typename Real>
 Eigen::Matrix<Real, 3, 1> dem_force(const ContactView<Real>& cv, std::int64_t i) {
   using V3 = Eigen::Matrix<Real, 3, 1>;
@@ -109,22 +112,23 @@ Eigen::Matrix<Real, 3, 1> dem_force(const ContactView<Real>& cv, std::int64_t i)
     const Vec4Of<Real>& vj = cv.s[cv.n + j];
     if (vj[3] == Real(0)) return;
     const Vec4Of<Real>& xj = cv.s[j];
-    const V3 dx(xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]);
+    const Real dx = xj[0] - xi[0], dy = xj[1] - xi[1], dz = xj[2] - xi[2];
     const Real rr = ri + cv.radius[j];
-    const Real d2 = dx.squaredNorm();
+    const Real d2 = dx * dx + (dy * dy + dz * dz);
     if (!(d2 < rr * rr) || d2 == Real(0)) return;
-    dem_pair_force<Real>(f, dx, rr, d2, vi, vj, k, damp, mu);
+    Real fx, fy, fz;
+    dem_pair<Real>(dx, dy, dz, rr, d2, vj[0] - vi[0], vj[1] - vi[1], vj[2] - vi[2], k, damp, mu, fx, fy, fz);
+    f += V3(fx, fy, fz);
   });
   return f;
 }
 
 // dem_force of every free (live, unpinned) sortable slot, at once: force[i − b] (other
-// entries are left as they are). Bit for bit the same sums as dem_force, but each cell's
-// candidate ranges are found once per run of slots in that cell, and candidates are
-// tested on a packed copy {x, y, z, r} of the sortable range. Returns force.data().
+// entries are left as they are). Brute force: dem_force slot by slot; a grid: over
+// cv.list, built at the last broad phase (dem_list.hpp), the same bits. Returns
+// force.data().
 template <typename Real>
-const Vec4Of<Real>* dem_forces(const ContactView<Real>& cv, std::vector<Vec4Of<Real>>& pack,
-                               std::vector<Vec4Of<Real>>& force);
+const Vec4Of<Real>* dem_forces(const ContactView<Real>& cv, DemScratch<Real>& scratch, std::vector<Vec4Of<Real>>& force);
 
 template <typename Real>
 std::int64_t count_contacts(const ContactView<Real>& cv, const std::vector<std::int64_t>& ids,

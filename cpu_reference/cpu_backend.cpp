@@ -113,6 +113,7 @@ void CpuBackend<Real>::initialize(const SystemDesc& desc) {
   grid_ = CpuGrid{};
   self_collision_setup(self_grid_, desc);
   dem_ = desc.contacts.enabled && desc.contacts.model == ContactModel::Dem;
+  dem_list_ = NeighbourList{};
   implicit_ = ImplicitBlocks<Real>{};
   cloth_contacts_ = desc.contacts.enabled && desc.contacts.cloth_count() > 0;
   cloth_grid_ = CpuGrid{};
@@ -263,8 +264,7 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
   const Real drag = Real(desc_.drag);
   if (dem_) require_grid("derivative (dem contacts)");
   const Vec4Of<Real>* dem_f =
-      dem_ ? dem_forces<Real>({s.data(), n, radius_.data(), &grid_, &desc_.contacts}, grid_.dem_pack<Real>(),
-                              grid_.dem_force<Real>())
+      dem_ ? dem_forces<Real>(dem_view(s), dem_scratch_, grid_.dem_force<Real>())
            : nullptr;
   // Slot i's derivative from its spring sum (fx, fy, fz) and the other forces.
   const auto finish = [&](std::int64_t i, Real fx, Real fy, Real fz) {
@@ -455,8 +455,7 @@ void CpuBackend<Real>::implicit_rhs(const DeviceVector& state_vec, double h, Dev
   const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
   const Real hr = Real(h), drag = Real(desc_.drag);
   const Vec4Of<Real>* dem_f =
-      dem_ ? dem_forces<Real>({s.data(), n, radius_.data(), &grid_, &desc_.contacts}, grid_.dem_pack<Real>(),
-                              grid_.dem_force<Real>())
+      dem_ ? dem_forces<Real>(dem_view(s), dem_scratch_, grid_.dem_force<Real>())
            : nullptr;
 #pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i) {
@@ -549,6 +548,7 @@ void CpuBackend<Real>::require_grid(const char* op) const {
 template <typename Real>
 void CpuBackend<Real>::grid_keys(const DeviceVector& state_vec) {
   if (desc_.contacts.broad_phase == BroadPhase::BruteForce) return;
+  dem_list_.built = false;
   grid_compute_keys<Real>(grid_, desc_.contacts, as_cpu<Real>(state_vec).data, desc_.capacity);
   if (cloth_contacts_) cloth_grid_keys<Real>(cloth_grid_, desc_.contacts, as_cpu<Real>(state_vec).data, desc_.capacity);
 }
@@ -580,6 +580,7 @@ void CpuBackend<Real>::grid_reorder(DeviceVector& state_vec) {
   const auto m = static_cast<std::int64_t>(grid_.index.size());
   std::int32_t* index = grid_.index.data();
   for (std::int64_t k = 0; k < m; ++k) index[k] = static_cast<std::int32_t>(k);
+  if (dem_) build_neighbour_list<Real>(dem_list_, grid_, desc_.contacts, s.data(), n);
 }
 
 template <typename Real>

@@ -11,6 +11,7 @@
 #include "cpu_reference/broad_phase.hpp"
 #include "cpu_reference/cloth_contacts.hpp"
 #include "cpu_reference/cloth_self_collision.hpp"
+#include "cpu_reference/contacts.hpp"
 #include "cpu_reference/implicit_blocks.hpp"
 
 namespace drape::reference {
@@ -76,6 +77,11 @@ class CpuBackend final : public Backend {
   ImplicitBlocks<Real> implicit_;  // implicit Euler's blocks for the last (state, h) (implicit_blocks.hpp)
   const ImplicitBlocks<Real>& implicit_blocks(const DeviceVector& state, double h);
   bool dem_ = false;  // contacts on with the dem model: derivative() adds contact forces
+  NeighbourList dem_list_;        // dem over a grid: the pairs of the last broad phase
+  DemScratch<Real> dem_scratch_;  // and dem_forces' scratch
+  ContactView<Real> dem_view(const std::vector<Vec4Of<Real>>& s) const {
+    return {s.data(), desc_.capacity, radius_.data(), &grid_, &desc_.contacts, &dem_list_};
+  }
   bool cloth_contacts_ = false;  // cloth vertices collide with the free particles
   CpuGrid cloth_grid_;           // their grid (cloth_contacts.hpp)
   CrossView<Real> cross_view(const std::vector<Vec4Of<Real>>& s) const {

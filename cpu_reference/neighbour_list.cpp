@@ -1,0 +1,84 @@
+#include "cpu_reference/neighbour_list.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <stdexcept>
+
+namespace drape::reference {
+namespace {
+
+// Calls fn(p) for every listed partner p > k of live position k, ascending.
+template <typename Real, typename Fn>
+void partners_above(const CpuGrid& g, const ContactDesc& c, const Vec4Of<Real>* x, std::int64_t k, Real cut2,
+                    Fn&& fn) {
+  CandidateRanges cr;
+  candidate_ranges(g, c, g.cells[static_cast<std::size_t>(k)], cr);
+  const Vec4Of<Real>& xi = x[k];
+  for (int t = 0; t < cr.n; ++t)
+    for (std::int64_t p = std::max<std::int64_t>(cr.s[t], k + 1); p < cr.e[t]; ++p) {
+      const Real dx = x[p][0] - xi[0], dy = x[p][1] - xi[1], dz = x[p][2] - xi[2];
+      if (dx * dx + (dy * dy + dz * dz) < cut2) fn(p);
+    }
+}
+
+}  // namespace
+
+template <typename Real>
+void build_neighbour_list(NeighbourList& nl, const CpuGrid& g, const ContactDesc& c, const Vec4Of<Real>* s,
+                          std::int64_t n) {
+  const std::int64_t b = c.sortable_begin, m = std::max<std::int64_t>(0, n - b);
+  if (m >= std::numeric_limits<std::int32_t>::max()) throw std::length_error("neighbour list: too many slots");
+  const Vec4Of<Real>* x = s + b;
+  const auto sentinel = static_cast<std::uint32_t>(c.key_count());
+  const std::uint32_t* keys = g.keys.data();  // sorted: position k's key; dead slots have the sentinel
+  // cell_size with room for the rounding of the distance (the cells' own 0.1% lies in
+  // cell_size already): a pair at exactly the limit is kept rather than lost.
+  const Real cut = Real(c.cell_size) * (Real(1) + Real(64) * std::numeric_limits<Real>::epsilon());
+  const Real cut2 = cut * cut;
+  nl.row.assign(static_cast<std::size_t>(m + 1), 0);
+  std::int32_t* row = nl.row.data();
+  // Two passes over the same candidates, counts then fill: no per-thread buffers, and
+  // the list does not depend on the number of threads.
+#pragma omp parallel for schedule(dynamic, 512) if (m >= 4096)
+  for (std::int64_t k = 0; k < m; ++k) {
+    if (keys[k] == sentinel) continue;
+    std::int32_t count = 0;
+    partners_above<Real>(g, c, x, k, cut2, [&](std::int64_t) { ++count; });
+    row[k + 1] = count;
+  }
+  for (std::int64_t k = 0; k < m; ++k) {
+    if (std::int64_t{row[k]} + row[k + 1] > std::numeric_limits<std::int32_t>::max())
+      throw std::length_error("neighbour list: too many pairs");
+    row[k + 1] += row[k];
+  }
+  const auto pairs = static_cast<std::size_t>(row[m]);
+  nl.first.resize(pairs);
+  nl.second.resize(pairs);
+  std::int32_t* first = nl.first.data();
+  std::int32_t* second = nl.second.data();
+#pragma omp parallel for schedule(dynamic, 512) if (m >= 4096)
+  for (std::int64_t k = 0; k < m; ++k) {
+    if (keys[k] == sentinel) continue;
+    std::int32_t at = row[k];
+    partners_above<Real>(g, c, x, k, cut2, [&](std::int64_t p) {
+      first[at] = static_cast<std::int32_t>(k);
+      second[at++] = static_cast<std::int32_t>(p);
+    });
+  }
+  // The transpose: a stable counting sort of the pairs by their higher position.
+  nl.below_row.assign(static_cast<std::size_t>(m + 1), 0);
+  std::int32_t* below_row = nl.below_row.data();
+  for (std::size_t p = 0; p < pairs; ++p) ++below_row[second[p] + 1];
+  for (std::int64_t k = 0; k < m; ++k) below_row[k + 1] += below_row[k];
+  nl.below.resize(pairs);
+  std::vector<std::int32_t> at(nl.below_row.begin(), nl.below_row.end() - 1);
+  for (std::size_t p = 0; p < pairs; ++p) nl.below[static_cast<std::size_t>(at[static_cast<std::size_t>(second[p])]++)] = static_cast<std::int32_t>(p);
+  nl.built = true;
+}
+
+template void build_neighbour_list<float>(NeighbourList&, const CpuGrid&, const ContactDesc&, const Vec4Of<float>*,
+                                          std::int64_t);
+template void build_neighbour_list<double>(NeighbourList&, const CpuGrid&, const ContactDesc&, const Vec4Of<double>*,
+                                           std::int64_t);
+
+}  // namespace drape::reference

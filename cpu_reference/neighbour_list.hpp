@@ -1,0 +1,37 @@
+// Verlet neighbour list of the cpu backend's DEM contacts: at each broad-phase build, every
+// pair of live sortable slots closer than cell_size, found through the 27 cells around
+// each sphere and stored once (lower position first) in sorted-slot order. Between builds
+// the pipeline keeps every sphere within (cell_size − ri − rj)/2 of where it was built
+// (Backend's contract for the grid), so every contact of any later state is in the list
+// and a step tests only listed pairs instead of the 27 cells.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "backends/backend.hpp"
+#include "cpu_reference/broad_phase.hpp"
+#include "cpu_reference/cpu_vector.hpp"
+
+namespace drape::reference {
+
+// Positions are relative to sortable_begin (position k is slot sortable_begin + k).
+struct NeighbourList {
+  // Pair p = (first[p], second[p]), first < second, sorted by first then second; the pairs
+  // of position k as the lower one are [row[k], row[k + 1]) (CSR, m + 1 entries).
+  std::vector<std::int32_t> first, second, row;
+  // The pairs where k is the higher one, by ascending first: below[below_row[k] ..
+  // below_row[k + 1]) are pair indices. With row, k's partners in ascending slot order.
+  std::vector<std::int32_t> below, below_row;
+  bool built = false;  // since the last broad phase
+  std::int64_t pairs() const { return static_cast<std::int64_t>(first.size()); }
+};
+
+// Builds the list from the grid after grid_reorder (cells are slot ranges, g.cells the
+// build-time cells) and the state s (positions [0, n), velocities [n, 2n)) it was built
+// from. Deterministic: the same list for any number of threads.
+template <typename Real>
+void build_neighbour_list(NeighbourList& nl, const CpuGrid& g, const ContactDesc& c, const Vec4Of<Real>* s,
+                          std::int64_t n);
+
+}  // namespace drape::reference

@@ -1,0 +1,243 @@
+// The cpu backend's DEM neighbour list (cpu_reference/neighbour_list.hpp, dem_list.hpp)
+// against the brute-force oracle, on clouds that stress the grid, both grids, both
+// precisions and skins from none to twice the largest diameter, after every sphere has
+// moved up to the half margin the pipeline allows between builds:
+// - the contacts among the listed pairs are exactly the brute-force O(N²) contacts;
+// - every free sphere's force is dem_force's (the brute-force sum) to the bit;
+// - through the backend, derivative() gives the same bits on 1 and 2 threads.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <random>
+#include <set>
+#include <vector>
+
+#include "backend_matrix.hpp"
+#include "backends/registry.hpp"
+#include "contact_helpers.hpp"
+#include "cpu_reference/contacts.hpp"
+#include "pipeline/system_builder.hpp"
+
+using namespace drape;
+using namespace drape::testing;
+using reference::CpuGrid;
+using reference::NeighbourList;
+using reference::Vec4Of;
+
+namespace {
+
+struct Cloud {
+  const char* name;
+  std::vector<Vec3> points;
+  double rmin, rmax;
+};
+
+std::vector<Cloud> clouds() {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Cloud> out;
+  auto cloud = [&](const char* name, int n, auto&& gen, double rmin, double rmax) {
+    Cloud c{name, {}, rmin, rmax};
+    for (int i = 0; i < n; ++i) c.points.push_back(gen(i));
+    out.push_back(std::move(c));
+  };
+  // Dense enough that most spheres touch a few others.
+  cloud("uniform", 900, [&](int) { return Vec3{0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng)}; }, 0.01, 0.03);
+  std::normal_distribution<double> g(0.0, 0.02);
+  cloud("clustered", 700, [&](int i) {
+    const double c = 0.3 * (i % 3);
+    return Vec3{c + g(rng), 0.5 * c + g(rng), g(rng)};
+  }, 0.004, 0.012);
+  cloud("lattice", 729, [&](int i) {  // 9³ spheres 2.05 r apart, jittered: the benchmark's packing
+    return Vec3{0.0205 * (i % 9) + 2e-4 * u(rng), 0.0205 * ((i / 9) % 9) + 2e-4 * u(rng), 0.0205 * (i / 81) + 2e-4 * u(rng)};
+  }, 0.01, 0.01);
+  cloud("one cell", 50, [&](int) { return Vec3{0.01 * u(rng), 0.01 * u(rng), 0.01 * u(rng)}; }, 0.02, 0.02);
+  cloud("centred at 1e3", 600, [&](int) { return Vec3{1e3 + 0.3 * u(rng), 1e3 + 0.3 * u(rng), 1e3 + 0.3 * u(rng)}; },
+        0.01, 0.03);
+  return out;
+}
+
+Scene cloud_scene(const Cloud& c, BroadPhase bp, double skin) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Scene s = contact_scene(ContactModel::Dem, 1e-4, 1);
+  s.contacts.broad_phase = bp;
+  s.contacts.skin = skin;
+  s.contacts.friction = 0.3;
+  s.contacts.damping = 2.0;
+  for (const Vec3& p : c.points)
+    s.particles.push_back(particles_at({p}, {}, 0.5 + u(rng), c.rmin + (c.rmax - c.rmin) * u(rng)));
+  if (!c.points.empty()) {  // two spheres with coincident centres: listed, but no force between them
+    const Vec3 p{c.points[0][0] - 1.0, c.points[0][1], c.points[0][2]};
+    s.particles.push_back(particles_at({p, p}, {}, 1.0, c.rmax));
+  }
+  Emitter e;  // never emits: dead slots at the end of the sortable range
+  e.rate = 1.0;
+  e.max_particles = 4;
+  e.mass = 1.0;
+  e.radius = c.rmax;
+  s.emitters.push_back(e);
+  return s;
+}
+
+// A system as the cpu backend holds it after a broad phase (slots in sorted order, the
+// list built), then moved as far as the pipeline lets it move before the next build.
+template <typename Real>
+struct Built {
+  ContactDesc desc;
+  std::int64_t n = 0;
+  std::vector<Vec4Of<Real>> s;
+  std::vector<Real> radius;
+  CpuGrid grid;
+  NeighbourList list;
+};
+
+template <typename Real>
+Built<Real> build_and_move(const Scene& scene) {
+  Built<Real> r;
+  const SystemLayout layout = build_system(scene, std::is_same_v<Real, float> ? Precision::Float32 : Precision::Float64);
+  r.desc = layout.desc.contacts;
+  r.n = layout.capacity;
+  for (const Real4& e : layout.initial_state) r.s.push_back({Real(e[0]), Real(e[1]), Real(e[2]), Real(e[3])});
+  for (double x : layout.desc.radius) r.radius.push_back(Real(x));
+  const std::int64_t b = r.desc.sortable_begin, n = r.n;
+  reference::grid_compute_keys<Real>(r.grid, r.desc, r.s, n);
+  reference::grid_counting_sort(r.grid, r.desc);
+  reference::grid_cell_ranges(r.grid, r.desc);
+  std::vector<Vec4Of<Real>> s4;
+  std::vector<Real> s1;
+  std::vector<reference::CellCoord> sc;
+  reference::permute_ranges(r.s, s4, {b, n + b}, r.grid.index);
+  reference::permute_ranges(r.radius, s1, {b}, r.grid.index);
+  reference::permute_ranges(r.grid.cells, sc, {0}, r.grid.index);
+  reference::build_neighbour_list<Real>(r.list, r.grid, r.desc, r.s.data(), n);
+  // Each live sphere moves by up to (cell_size − ri − rj)/2 for the largest pair (the
+  // grid's margin), by a function of where it is (so coincident spheres stay so), and
+  // gets a random velocity; some spheres are pinned, some die.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double half = 0.999 * 0.5 * layout.grid_margin / std::sqrt(3.0);
+  for (std::int64_t i = b; i < n; ++i) {
+    Vec4Of<Real>& x = r.s[static_cast<std::size_t>(i)];
+    Vec4Of<Real>& v = r.s[static_cast<std::size_t>(n + i)];
+    if (v[3] == Real(0)) continue;
+    const double phase = 1e3 * (double(x[0]) + 2.0 * double(x[1]) + 3.0 * double(x[2]));
+    for (int a = 0; a < 3; ++a) {
+      x[static_cast<std::size_t>(a)] += Real(half * std::sin(phase + a));
+      v[static_cast<std::size_t>(a)] = Real(u(rng));
+    }
+    if (i % 7 == 3) x[3] = 0;  // pinned: pushes others, takes no force
+    if (i % 13 == 5) v[3] = 0;  // died after the build
+  }
+  return r;
+}
+
+template <typename Real>
+bool touching(const Built<Real>& r, std::int64_t i, std::int64_t j) {
+  const std::int64_t n = r.n;
+  if (r.s[static_cast<std::size_t>(n + i)][3] == Real(0) || r.s[static_cast<std::size_t>(n + j)][3] == Real(0))
+    return false;
+  const auto& a = r.s[static_cast<std::size_t>(i)];
+  const auto& c = r.s[static_cast<std::size_t>(j)];
+  const Real dx = c[0] - a[0], dy = c[1] - a[1], dz = c[2] - a[2];
+  const Real rr = r.radius[static_cast<std::size_t>(i)] + r.radius[static_cast<std::size_t>(j)];
+  const Real d2 = dx * dx + (dy * dy + dz * dz);
+  return d2 < rr * rr && d2 != Real(0);
+}
+
+template <typename Real>
+void expect_list_equals_brute_force() {
+  int cases = 0, touching_cases = 0, pushed_cases = 0;
+  for (const Cloud& cloud : clouds())
+    for (BroadPhase bp : {BroadPhase::Grid, BroadPhase::HashedGrid})
+      for (double skin_per_diameter : {0.0, 0.1, 0.5, 2.0}) {
+        SCOPED_TRACE(::testing::Message() << cloud.name << ", " << to_string(bp) << ", skin "
+                                          << skin_per_diameter << " diameters");
+        const Built<Real> r = build_and_move<Real>(cloud_scene(cloud, bp, skin_per_diameter * 2.0 * cloud.rmax));
+        const std::int64_t b = r.desc.sortable_begin, n = r.n;
+        // Contacts: those among the listed pairs, and those of all pairs.
+        std::set<std::array<std::int64_t, 2>> listed, brute;
+        for (std::int64_t p = 0; p < r.list.pairs(); ++p) {
+          const std::int64_t i = b + r.list.first[static_cast<std::size_t>(p)];
+          const std::int64_t j = b + r.list.second[static_cast<std::size_t>(p)];
+          ASSERT_LT(i, j);
+          if (touching(r, i, j)) listed.insert({i, j});
+        }
+        for (std::int64_t i = b; i < n; ++i)
+          for (std::int64_t j = i + 1; j < n; ++j)
+            if (touching(r, i, j)) brute.insert({i, j});
+        EXPECT_EQ(listed, brute);
+        touching_cases += brute.size() > cloud.points.size() / 4;
+        // Forces: the list pass against dem_force over every slot.
+        ContactDesc bf = r.desc;
+        bf.broad_phase = BroadPhase::BruteForce;
+        const reference::ContactView<Real> brute_view{r.s.data(), n, r.radius.data(), &r.grid, &bf, nullptr};
+        const reference::ContactView<Real> list_view{r.s.data(), n, r.radius.data(), &r.grid, &r.desc, &r.list};
+        std::vector<Vec4Of<Real>> force;
+        reference::DemScratch<Real> scratch;
+        const Vec4Of<Real>* f = reference::dem_forces<Real>(list_view, scratch, force);
+        std::int64_t differ = 0, pushed = 0;
+        for (std::int64_t i = b; i < n; ++i) {
+          if (r.s[static_cast<std::size_t>(i)][3] == Real(0) || r.s[static_cast<std::size_t>(n + i)][3] == Real(0))
+            continue;
+          const auto want = reference::dem_force<Real>(brute_view, i);
+          for (int a = 0; a < 3; ++a) differ += f[i - b][static_cast<std::size_t>(a)] != want[a];
+          pushed += want.squaredNorm() > Real(0);
+        }
+        EXPECT_EQ(differ, 0) << "force components not equal to the brute-force sum's bits";
+        pushed_cases += pushed > 0;
+        ++cases;
+      }
+  EXPECT_GT(touching_cases, cases / 2) << "most clouds touch";
+  EXPECT_GT(pushed_cases, cases / 2);
+}
+
+TEST(NeighbourList, ContactsAndForcesEqualBruteForceFloat64) { expect_list_equals_brute_force<double>(); }
+TEST(NeighbourList, ContactsAndForcesEqualBruteForceFloat32) { expect_list_equals_brute_force<float>(); }
+
+// The whole derivative on a settled-looking lattice of 4096 spheres (enough to run the
+// parallel passes) is the same on one thread and on two, in both precisions.
+TEST(NeighbourList, DerivativeIsTheSameOnOneAndTwoThreads) {
+  Cloud lattice{"lattice", {}, 0.01, 0.01};
+  std::mt19937_64 rng(2);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < 4096; ++i)
+    lattice.points.push_back({0.0199 * (i % 16) + 2e-4 * u(rng), 0.0199 * ((i / 16) % 16) + 2e-4 * u(rng),
+                              0.0199 * (i / 256) + 2e-4 * u(rng)});
+  const int threads = omp_get_max_threads();
+  for (Precision p : {Precision::Float32, Precision::Float64}) {
+    SCOPED_TRACE(to_string(p));
+    auto backend = create_backend(BackendKind::Cpu, p);
+    const SystemLayout layout = build_system(cloud_scene(lattice, BroadPhase::HashedGrid, 0.002), backend->precision());
+    backend->initialize(layout.desc);
+    auto state = backend->allocate(2 * layout.capacity);
+    auto deriv = backend->allocate(2 * layout.capacity);
+    std::vector<Real4> init = layout.initial_state;
+    for (std::int64_t i = layout.capacity; i < 2 * layout.capacity; ++i)
+      for (int a = 0; a < 3; ++a) init[static_cast<std::size_t>(i)][static_cast<std::size_t>(a)] = 0.1 * u(rng);
+    backend->upload(*state, init);
+    backend->broad_phase(*state);
+    std::vector<Real4> one, two;
+    omp_set_num_threads(1);
+    backend->derivative(*state, *deriv);
+    backend->download(*deriv, one);
+    omp_set_num_threads(2);
+    backend->derivative(*state, *deriv);
+    backend->download(*deriv, two);
+    omp_set_num_threads(threads);
+    std::int64_t differ = 0, pushed = 0;
+    const auto cap = static_cast<std::size_t>(layout.capacity);
+    for (std::size_t i = 0; i < one.size(); ++i)
+      for (int a = 0; a < 3; ++a) {
+        differ += one[i][static_cast<std::size_t>(a)] != two[i][static_cast<std::size_t>(a)];
+        pushed += i >= cap && std::abs(one[i][static_cast<std::size_t>(a)]) > 1e-3;  // accelerations (no gravity)
+      }
+    EXPECT_EQ(differ, 0);
+    EXPECT_GT(pushed, 1000) << "the lattice is in contact";
+  }
+}
+
+}  // namespace
