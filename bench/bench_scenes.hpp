@@ -14,9 +14,10 @@ namespace drape::bench_scenes {
 // n spheres of radius 1 cm on a jittered cubic lattice at about 50% packing, in a box of
 // five planes; DEM contacts over the given broad phase; skin > 0 keeps the grid over
 // steps (contacts.skin).
-inline Scene lattice_scene(std::int64_t n, BroadPhase broad = BroadPhase::HashedGrid, double skin = 0.0) {
+// An endless run at dt = 0.1 ms with DEM contacts (k = 1e4 N/m, dashpot 1 N·s/m).
+inline Scene dem_run(const char* name, BroadPhase broad, double skin) {
   Scene s;
-  s.name = "bench_grid";
+  s.name = name;
   s.time.dt = 1e-4;
   s.time.steps = 1'000'000'000;
   s.time.output_every = 1'000'000'000;
@@ -26,6 +27,11 @@ inline Scene lattice_scene(std::int64_t n, BroadPhase broad = BroadPhase::Hashed
   s.contacts.damping = 1.0;
   s.contacts.broad_phase = broad;
   s.contacts.skin = skin;
+  return s;
+}
+
+inline Scene lattice_scene(std::int64_t n, BroadPhase broad = BroadPhase::HashedGrid, double skin = 0.0) {
+  Scene s = dem_run("bench_grid", broad, skin);
   const double r = 0.01, a = 2.0 * r * std::cbrt(3.14159265358979 / 3.0);  // packing π/6 (2r/a)³ = 0.5
   const auto side = static_cast<std::int64_t>(std::ceil(std::cbrt(static_cast<double>(n))));
   std::mt19937_64 rng(1);
@@ -44,6 +50,33 @@ inline Scene lattice_scene(std::int64_t n, BroadPhase broad = BroadPhase::Hashed
   s.planes.push_back({{w, 0, 0}, {-1, 0, 0}, 0.3, 0.2});
   s.planes.push_back({{0, 0, -r}, {0, 0, 1}, 0.3, 0.2});
   s.planes.push_back({{0, 0, w}, {0, 0, -1}, 0.3, 0.2});
+  return s;
+}
+
+// The DEM lattice that bench/lammps/run_lattice.py runs on drape and LAMMPS alike: side³
+// spheres of radius 1 cm, density 1000 kg/m³, 2.05 r apart with ±0.02 r of jitter, a floor
+// and four side walls, k = 1e4 N/m, dashpot 1 N·s/m, no friction, dt = 0.1 ms, the bounded
+// grid with a skin of 2 mm (the LAMMPS run's neighbor skin).
+inline Scene dem_lattice_scene(std::int64_t side) {
+  Scene s = dem_run("dem_lattice", BroadPhase::Grid, 0.002);
+  s.contacts.friction = 0.0;
+  const double r = 0.01, a = 2.05 * r, w = a * static_cast<double>(side);
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> jitter(-0.02 * r, 0.02 * r);
+  ParticleGroup g;
+  g.mass = 1000.0 * 4.0 / 3.0 * 3.14159265358979 * r * r * r;
+  g.radius = r;
+  for (std::int64_t k = 0; k < side * side * side; ++k) {
+    const double i = static_cast<double>(k % side), j = static_cast<double>((k / side) % side),
+                 l = static_cast<double>(k / (side * side));
+    g.positions.push_back({a * (i + 0.5) + jitter(rng), a * (j + 0.5) + jitter(rng), a * (l + 0.5) + jitter(rng)});
+  }
+  s.particles.push_back(g);
+  s.planes.push_back({{0, 0, 0}, {0, 1, 0}, 0.3, 0.0});
+  s.planes.push_back({{0, 0, 0}, {1, 0, 0}, 0.3, 0.0});
+  s.planes.push_back({{w, 0, 0}, {-1, 0, 0}, 0.3, 0.0});
+  s.planes.push_back({{0, 0, 0}, {0, 0, 1}, 0.3, 0.0});
+  s.planes.push_back({{0, 0, w}, {0, 0, -1}, 0.3, 0.0});
   return s;
 }
 
