@@ -26,4 +26,29 @@ template <typename Real>
 void resolve_collider_impacts(ParticleMotion<Real>& motion, Real r, Real dt, const std::vector<Plane>& planes,
                               const std::vector<Sphere>& spheres, const std::vector<Box>& boxes = {});
 
+// A plane in the backend's precision (the values plane_impact converts it to).
+template <typename Real>
+struct RealPlane {
+  Eigen::Matrix<Real, 3, 1> normal, point;
+};
+template <typename Real>
+std::vector<RealPlane<Real>> real_planes(const std::vector<Plane>& planes) {
+  std::vector<RealPlane<Real>> out;
+  for (const Plane& pl : planes)
+    out.push_back({{Real(pl.normal[0]), Real(pl.normal[1]), Real(pl.normal[2])},
+                   {Real(pl.point[0]), Real(pl.point[1]), Real(pl.point[2])}});
+  return out;
+}
+
+// Whether a step that ends at x1 ends clear of every plane, by the very test
+// resolve_collider_impacts makes first ((x1 − p)·n − r ≥ 0 for each): with planes only,
+// it then changes nothing, so a particle in the open can skip it. Most particles of a
+// pile in a box are in the open.
+template <typename Real>
+bool clear_of_planes(const std::vector<RealPlane<Real>>& planes, const Eigen::Matrix<Real, 3, 1>& x1, Real r) {
+  for (const RealPlane<Real>& pl : planes)
+    if (!((x1 - pl.point).dot(pl.normal) - r >= 0)) return false;
+  return true;
+}
+
 }  // namespace drape::reference

@@ -326,9 +326,12 @@ void CpuBackend<Real>::collide(const DeviceVector& before_vec, DeviceVector& aft
   const std::int64_t n = desc_.capacity;
   // ~10 ns a particle and collider: a parallel region pays from a few thousand of those.
   const auto colliders = static_cast<std::int64_t>(desc_.planes.size() + desc_.spheres.size() + desc_.boxes.size());
+  const bool planes_only = desc_.spheres.empty() && desc_.boxes.empty();
+  const std::vector<RealPlane<Real>> planes = real_planes<Real>(desc_.planes);
 #pragma omp parallel for schedule(static) if (n * colliders >= 4096)
   for (std::int64_t i = 0; i < n; ++i) {
     if (a[i][3] == Real(0) || a[n + i][3] == Real(0)) continue;  // pinned or dead
+    if (planes_only && clear_of_planes<Real>(planes, xyz(a[i]), radius_[i])) continue;
     ParticleMotion<Real> mo{xyz(b[i]), xyz(b[n + i]), xyz(a[i]), xyz(a[n + i])};
     resolve_collider_impacts<Real>(mo, radius_[i], Real(dt), desc_.planes, desc_.spheres, desc_.boxes);
     set_xyz(a[i], mo.x1);
