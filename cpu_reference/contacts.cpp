@@ -38,7 +38,11 @@ const Vec4Of<Real>* dem_forces(const ContactView<Real>& cv, DemScratch<Real>& sc
   if (m <= 0) return force.data();
   Vec4Of<Real>* out = force.data();
   const Vec4Of<Real>* s = cv.s;
-  if (c.broad_phase == BroadPhase::BruteForce) {
+  if (c.broad_phase != BroadPhase::BruteForce && (!cv.list || !cv.list->built))
+    throw std::logic_error("dem_forces: no neighbour list (call broad_phase first)");
+  // Brute force, or a state the list does not cover (moved past the grid's margin since
+  // the build): dem_force slot by slot, over the cells for a grid, as the devices gather.
+  if (c.broad_phase == BroadPhase::BruteForce || !neighbour_list_holds<Real>(*cv.list, c, s, n, cv.radius)) {
 #pragma omp parallel for schedule(dynamic, 256) if (m >= 2048)
     for (std::int64_t i = b; i < n; ++i) {
       if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;
@@ -47,7 +51,6 @@ const Vec4Of<Real>* dem_forces(const ContactView<Real>& cv, DemScratch<Real>& sc
     }
     return out;
   }
-  if (!cv.list || !cv.list->built) throw std::logic_error("dem_forces: no neighbour list (call broad_phase first)");
   dem_list_forces<Real>(*cv.list, c, s, n, cv.radius, scratch, out);
   return out;
 }

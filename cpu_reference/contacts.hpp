@@ -125,7 +125,8 @@ Eigen::Matrix<Real, 3, 1> dem_force(const ContactView<Real>& cv, std::int64_t i)
 
 // dem_force of every free (live, unpinned) sortable slot, at once: force[i − b] (other
 // entries are left as they are). Brute force: dem_force slot by slot; a grid: over
-// cv.list, built at the last broad phase (dem_list.hpp), the same bits. Returns
+// cv.list, built at the last broad phase (dem_list.hpp), the same bits, while the list
+// holds every contact (neighbour_list_holds), else dem_force over the cells. Returns
 // force.data().
 template <typename Real>
 const Vec4Of<Real>* dem_forces(const ContactView<Real>& cv, DemScratch<Real>& scratch, std::vector<Vec4Of<Real>>& force);

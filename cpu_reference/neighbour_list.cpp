@@ -1,6 +1,7 @@
 #include "cpu_reference/neighbour_list.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 
@@ -73,12 +74,46 @@ void build_neighbour_list(NeighbourList& nl, const CpuGrid& g, const ContactDesc
   nl.below.resize(pairs);
   std::vector<std::int32_t> at(nl.below_row.begin(), nl.below_row.end() - 1);
   for (std::size_t p = 0; p < pairs; ++p) nl.below[static_cast<std::size_t>(at[static_cast<std::size_t>(second[p])]++)] = static_cast<std::int32_t>(p);
+  nl.built_at.resize(static_cast<std::size_t>(3 * m));
+  double* at0 = nl.built_at.data();
+  for (std::int64_t k = 0; k < m; ++k)
+    for (int a = 0; a < 3; ++a)
+      at0[3 * k + a] = keys[k] == sentinel ? std::numeric_limits<double>::quiet_NaN() : double(x[k][static_cast<std::size_t>(a)]);
   nl.built = true;
+}
+
+template <typename Real>
+bool neighbour_list_holds(const NeighbourList& nl, const ContactDesc& c, const Vec4Of<Real>* s, std::int64_t n,
+                          const Real* radius) {
+  const std::int64_t b = c.sortable_begin, m = std::max<std::int64_t>(0, n - b);
+  if (static_cast<std::int64_t>(nl.built_at.size()) != 3 * m) return false;
+  const double* at0 = nl.built_at.data();
+  double reach = 0.0;
+  int unlisted = 0;
+#pragma omp parallel for schedule(static) reduction(max : reach) reduction(| : unlisted) if (m >= 4096)
+  for (std::int64_t k = 0; k < m; ++k) {
+    if (s[n + b + k][3] == Real(0)) continue;  // dead now: in no contact
+    const double* a = at0 + 3 * k;
+    const double dx = double(s[b + k][0]) - a[0], dy = double(s[b + k][1]) - a[1], dz = double(s[b + k][2]) - a[2];
+    const double e = std::sqrt(dx * dx + dy * dy + dz * dz) + double(radius[b + k]);
+    // NaN: dead at the build (or a non-finite position): the cell scan decides.
+    if (!(e <= reach)) {
+      if (std::isnan(e)) unlisted |= 1;
+      else reach = e;
+    }
+  }
+  // The list's cut exceeds cell_size by 64 ulps, which covers the rounding of the
+  // distances on both sides of this bound.
+  return unlisted == 0 && 2.0 * reach <= c.cell_size;
 }
 
 template void build_neighbour_list<float>(NeighbourList&, const CpuGrid&, const ContactDesc&, const Vec4Of<float>*,
                                           std::int64_t);
 template void build_neighbour_list<double>(NeighbourList&, const CpuGrid&, const ContactDesc&, const Vec4Of<double>*,
                                            std::int64_t);
+template bool neighbour_list_holds<float>(const NeighbourList&, const ContactDesc&, const Vec4Of<float>*, std::int64_t,
+                                          const float*);
+template bool neighbour_list_holds<double>(const NeighbourList&, const ContactDesc&, const Vec4Of<double>*,
+                                           std::int64_t, const double*);
 
 }  // namespace drape::reference

@@ -3,7 +3,10 @@
 // each sphere and stored once (lower position first) in sorted-slot order. Between builds
 // the pipeline keeps every sphere within (cell_size − ri − rj)/2 of where it was built
 // (Backend's contract for the grid), so every contact of any later state is in the list
-// and a step tests only listed pairs instead of the 27 cells.
+// and a step tests only listed pairs instead of the 27 cells. A state beyond that (a stage
+// state past the pipeline's estimate, or any caller's state: Backend still defines its
+// contacts as the touching pairs of the 27 build-time cells) can touch pairs the list
+// never held: neighbour_list_holds tells, and dem_forces then scans the cells.
 #pragma once
 
 #include <cstdint>
@@ -23,6 +26,8 @@ struct NeighbourList {
   // The pairs where k is the higher one, by ascending first: below[below_row[k] ..
   // below_row[k + 1]) are pair indices. With row, k's partners in ascending slot order.
   std::vector<std::int32_t> below, below_row;
+  // x, y, z of each position at the build (NaN: dead then, in no cell and no pair).
+  std::vector<double> built_at;
   bool built = false;  // since the last broad phase
   std::int64_t pairs() const { return static_cast<std::int64_t>(first.size()); }
 };
@@ -33,5 +38,13 @@ struct NeighbourList {
 template <typename Real>
 void build_neighbour_list(NeighbourList& nl, const CpuGrid& g, const ContactDesc& c, const Vec4Of<Real>* s,
                           std::int64_t n);
+
+// Whether the list holds every contact of the state s (positions [0, n), velocities
+// [n, 2n)): each live sphere's radius plus how far it has moved since the build is at most
+// cell_size / 2, so that a pair farther than cell_size apart at the build (not listed)
+// cannot touch now; and no sphere that was dead at the build lives now.
+template <typename Real>
+bool neighbour_list_holds(const NeighbourList& nl, const ContactDesc& c, const Vec4Of<Real>* s, std::int64_t n,
+                          const Real* radius);
 
 }  // namespace drape::reference

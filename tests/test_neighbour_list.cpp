@@ -96,7 +96,7 @@ struct Built {
 };
 
 template <typename Real>
-Built<Real> build_and_move(const Scene& scene) {
+Built<Real> build_and_move(const Scene& scene, double past_margin = 1.0) {
   Built<Real> r;
   const SystemLayout layout = build_system(scene, std::is_same_v<Real, float> ? Precision::Float32 : Precision::Float64);
   r.desc = layout.desc.contacts;
@@ -119,7 +119,8 @@ Built<Real> build_and_move(const Scene& scene) {
   // gets a random velocity; some spheres are pinned, some die.
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  const double half = 0.999 * 0.5 * layout.grid_margin / std::sqrt(3.0);
+  // past_margin > 1: further than that, as a stage state or a caller's state may be.
+  const double half = past_margin * 0.999 * 0.5 * layout.grid_margin / std::sqrt(3.0);
   for (std::int64_t i = b; i < n; ++i) {
     Vec4Of<Real>& x = r.s[static_cast<std::size_t>(i)];
     Vec4Of<Real>& v = r.s[static_cast<std::size_t>(n + i)];
@@ -197,6 +198,46 @@ void expect_list_equals_brute_force() {
 
 TEST(NeighbourList, ContactsAndForcesEqualBruteForceFloat64) { expect_list_equals_brute_force<double>(); }
 TEST(NeighbourList, ContactsAndForcesEqualBruteForceFloat32) { expect_list_equals_brute_force<float>(); }
+
+// Moved past the grid's margin (here up to 8 times it), pairs that were farther apart
+// than cell_size at the build come into contact: they are in no list, yet Backend counts
+// every touching pair of the 27 build-time cells, as the device kernels gather them. The
+// forces must still be the cell scan's (dem_force over the grid, without the list), to the
+// bit; that such pairs occur is checked too, so the case tests what it means to.
+template <typename Real>
+void expect_cell_scan_past_the_margin() {
+  std::int64_t unlisted_contacts = 0;
+  for (const Cloud& cloud : clouds())
+    for (BroadPhase bp : {BroadPhase::Grid, BroadPhase::HashedGrid}) {
+      SCOPED_TRACE(::testing::Message() << cloud.name << ", " << to_string(bp));
+      const Built<Real> r = build_and_move<Real>(cloud_scene(cloud, bp, 0.1 * 2.0 * cloud.rmax), 8.0);
+      const std::int64_t b = r.desc.sortable_begin, n = r.n;
+      std::set<std::array<std::int64_t, 2>> listed;
+      for (std::int64_t p = 0; p < r.list.pairs(); ++p)
+        listed.insert({b + r.list.first[static_cast<std::size_t>(p)], b + r.list.second[static_cast<std::size_t>(p)]});
+      const reference::ContactView<Real> cells_view{r.s.data(), n, r.radius.data(), &r.grid, &r.desc, nullptr};
+      const reference::ContactView<Real> list_view{r.s.data(), n, r.radius.data(), &r.grid, &r.desc, &r.list};
+      for (std::int64_t i = b; i < n; ++i)
+        reference::for_each_candidate(r.grid, r.desc, n, i, [&](std::int64_t j) {
+          if (j > i && touching(r, i, j) && !listed.count({i, j})) ++unlisted_contacts;
+        });
+      std::vector<Vec4Of<Real>> force;
+      reference::DemScratch<Real> scratch;
+      const Vec4Of<Real>* f = reference::dem_forces<Real>(list_view, scratch, force);
+      std::int64_t differ = 0;
+      for (std::int64_t i = b; i < n; ++i) {
+        if (r.s[static_cast<std::size_t>(i)][3] == Real(0) || r.s[static_cast<std::size_t>(n + i)][3] == Real(0))
+          continue;
+        const auto want = reference::dem_force<Real>(cells_view, i);
+        for (int a = 0; a < 3; ++a) differ += f[i - b][static_cast<std::size_t>(a)] != want[a];
+      }
+      EXPECT_EQ(differ, 0) << "force components not equal to the cell scan's bits";
+    }
+  EXPECT_GT(unlisted_contacts, 0) << "no contact outside the list: the case does not reach past the margin";
+}
+
+TEST(NeighbourList, PastTheMarginForcesEqualTheCellScanFloat64) { expect_cell_scan_past_the_margin<double>(); }
+TEST(NeighbourList, PastTheMarginForcesEqualTheCellScanFloat32) { expect_cell_scan_past_the_margin<float>(); }
 
 // The whole derivative on a settled-looking lattice of 4096 spheres (enough to run the
 // parallel passes) is the same on one thread and on two, in both precisions.
