@@ -40,13 +40,22 @@ const Vec4Of<Real>* dem_forces(const ContactView<Real>& cv, DemScratch<Real>& sc
   const Vec4Of<Real>* s = cv.s;
   if (c.broad_phase != BroadPhase::BruteForce && (!cv.list || !cv.list->built))
     throw std::logic_error("dem_forces: no neighbour list (call broad_phase first)");
-  // Brute force, or a state the list does not cover (moved past the grid's margin since
-  // the build): dem_force slot by slot, over the cells for a grid, as the devices gather.
-  if (c.broad_phase == BroadPhase::BruteForce || !neighbour_list_holds<Real>(*cv.list, c, s, n, cv.radius)) {
+  if (c.broad_phase == BroadPhase::BruteForce) {
 #pragma omp parallel for schedule(dynamic, 256) if (m >= 2048)
     for (std::int64_t i = b; i < n; ++i) {
       if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;
       const V3<Real> f = dem_force<Real>(cv, i);
+      out[i - b] = {f[0], f[1], f[2], Real(0)};
+    }
+    return out;
+  }
+  // A state the list does not cover (moved past the grid's margin since the build): the
+  // cells scanned slot by slot, as the devices gather them.
+  if (!neighbour_list_holds<Real>(*cv.list, c, s, n, cv.radius)) {
+#pragma omp parallel for schedule(dynamic, 256) if (m >= 2048)
+    for (std::int64_t i = b; i < n; ++i) {
+      if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;
+      const V3<Real> f = dem_force_gathered<Real>(cv, i);
       out[i - b] = {f[0], f[1], f[2], Real(0)};
     }
     return out;

@@ -123,10 +123,36 @@ Eigen::Matrix<Real, 3, 1> dem_force(const ContactView<Real>& cv, std::int64_t i)
   return f;
 }
 
+// The same contacts as dem_force, but each one added to f as the device kernels add it
+// (the normal part, then the tangential part: dem_pair_force) rather than as one pair
+// force: in float32 the two orders round apart by far more than the device comparisons
+// allow where a sphere's forces nearly cancel. dem_forces' cell scan past the margin.
+template <typename Real>
+Eigen::Matrix<Real, 3, 1> dem_force_gathered(const ContactView<Real>& cv, std::int64_t i) {
+  using V3 = Eigen::Matrix<Real, 3, 1>;
+  const ContactDesc& c = *cv.desc;
+  const Vec4Of<Real>& xi = cv.s[i];
+  const Vec4Of<Real>& vi = cv.s[cv.n + i];
+  const Real ri = cv.radius[i];
+  const Real k = Real(c.stiffness), damp = Real(c.damping), mu = Real(c.friction);
+  V3 f = V3::Zero();
+  for_each_candidate(*cv.grid, c, cv.n, i, [&](std::int64_t j) {
+    const Vec4Of<Real>& vj = cv.s[cv.n + j];
+    if (vj[3] == Real(0)) return;
+    const Vec4Of<Real>& xj = cv.s[j];
+    const V3 dx(xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]);
+    const Real rr = ri + cv.radius[j];
+    const Real d2 = dx.squaredNorm();
+    if (!(d2 < rr * rr) || d2 == Real(0)) return;
+    dem_pair_force<Real>(f, dx, rr, d2, vi, vj, k, damp, mu);
+  });
+  return f;
+}
+
 // dem_force of every free (live, unpinned) sortable slot, at once: force[i − b] (other
 // entries are left as they are). Brute force: dem_force slot by slot; a grid: over
 // cv.list, built at the last broad phase (dem_list.hpp), the same bits, while the list
-// holds every contact (neighbour_list_holds), else dem_force over the cells. Returns
+// holds every contact (neighbour_list_holds), else dem_force_gathered over the cells. Returns
 // force.data().
 template <typename Real>
 const Vec4Of<Real>* dem_forces(const ContactView<Real>& cv, DemScratch<Real>& scratch, std::vector<Vec4Of<Real>>& force);

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <set>
 #include <vector>
@@ -202,8 +203,9 @@ TEST(NeighbourList, ContactsAndForcesEqualBruteForceFloat32) { expect_list_equal
 // Moved past the grid's margin (here up to 8 times it), pairs that were farther apart
 // than cell_size at the build come into contact: they are in no list, yet Backend counts
 // every touching pair of the 27 build-time cells, as the device kernels gather them. The
-// forces must still be the cell scan's (dem_force over the grid, without the list), to the
-// bit; that such pairs occur is checked too, so the case tests what it means to.
+// forces must be the cell scan's to the bit (dem_force_gathered: the devices' order of
+// sums), and within rounding of dem_force over the cells (the same contacts summed pair by
+// pair); that such pairs occur is checked too, so the case tests what it means to.
 template <typename Real>
 void expect_cell_scan_past_the_margin() {
   std::int64_t unlisted_contacts = 0;
@@ -225,13 +227,22 @@ void expect_cell_scan_past_the_margin() {
       reference::DemScratch<Real> scratch;
       const Vec4Of<Real>* f = reference::dem_forces<Real>(list_view, scratch, force);
       std::int64_t differ = 0;
+      double worst = 0.0, scale = 0.0;
       for (std::int64_t i = b; i < n; ++i) {
         if (r.s[static_cast<std::size_t>(i)][3] == Real(0) || r.s[static_cast<std::size_t>(n + i)][3] == Real(0))
           continue;
-        const auto want = reference::dem_force<Real>(cells_view, i);
-        for (int a = 0; a < 3; ++a) differ += f[i - b][static_cast<std::size_t>(a)] != want[a];
+        const auto want = reference::dem_force_gathered<Real>(cells_view, i);
+        const auto pairwise = reference::dem_force<Real>(cells_view, i);
+        for (int a = 0; a < 3; ++a) {
+          differ += f[i - b][static_cast<std::size_t>(a)] != want[a];
+          worst = std::max(worst, std::abs(double(f[i - b][static_cast<std::size_t>(a)]) - double(pairwise[a])));
+          scale = std::max(scale, std::abs(double(pairwise[a])));
+        }
       }
       EXPECT_EQ(differ, 0) << "force components not equal to the cell scan's bits";
+      // A lost contact costs a whole pair force (k times an overlap, here a percent of the
+      // largest force or more); rounding, a few ulps of the largest.
+      EXPECT_LE(worst, 64.0 * std::numeric_limits<Real>::epsilon() * scale);
     }
   EXPECT_GT(unlisted_contacts, 0) << "no contact outside the list: the case does not reach past the margin";
 }
