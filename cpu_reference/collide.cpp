@@ -19,6 +19,7 @@ struct Impact {
   V3<Real> point;    // centre of the particle at contact (on the inflated surface)
   V3<Real> normal;   // outward unit normal there
   Real restitution = 0, friction = 0;
+  bool mesh = false;  // the contact is a mesh's (resting contacts are resolved, below)
 };
 
 template <typename Real>
@@ -144,6 +145,31 @@ void box_impact(const Box& bx, const V3<Real>& x0, const V3<Real>& x1, Real r, I
   best.friction = Real(bx.friction);
 }
 
+template <typename Real>
+void mesh_impact(const std::vector<MeshObstacle>& meshes, const V3<Real>& x0, const V3<Real>& x1, Real r,
+                 Impact<Real>& best) {
+  const MeshContact hit = first_mesh_contact(meshes, x0.template cast<double>(), x1.template cast<double>(), double(r));
+  if (!(hit.s < double(best.s))) return;
+  best.s = Real(hit.s);
+  best.point = hit.point.cast<Real>();
+  best.normal = hit.normal.cast<Real>();
+  best.restitution = Real(hit.restitution);
+  best.friction = Real(hit.friction);
+  best.mesh = true;
+}
+
+// Removes the inward normal part of v and shortens the tangential part by Coulomb
+// friction mu times the impulse per mass that took, never reversing it.
+template <typename Real>
+V3<Real> stop_inward(const V3<Real>& v, const V3<Real>& n, Real mu) {
+  const Real vn = v.dot(n);
+  if (vn >= 0) return v;
+  V3<Real> vt = v - vn * n;
+  const Real vt_len = vt.norm();
+  if (vt_len > 0) vt *= std::max(Real(0), Real(1) + mu * vn / vt_len);
+  return vt;
+}
+
 // Reflects the velocity at impact: normal part scaled by -e, tangential part shortened by
 // Coulomb friction mu * (normal impulse per mass), never reversed.
 template <typename Real>
@@ -161,24 +187,56 @@ V3<Real> reflect(const V3<Real>& v, const Impact<Real>& hit) {
 
 template <typename Real>
 void resolve_collider_impacts(ParticleMotion<Real>& mo, Real r, Real dt, const std::vector<Plane>& planes,
-                              const std::vector<Sphere>& spheres, const std::vector<Box>& boxes) {
-  if (planes.empty() && spheres.empty() && boxes.empty()) return;
+                              const std::vector<Sphere>& spheres, const std::vector<Box>& boxes,
+                              const std::vector<MeshObstacle>& meshes) {
+  if (planes.empty() && spheres.empty() && boxes.empty() && meshes.empty()) return;
   const V3<Real> accel = (mo.v1 - mo.v0) / dt;  // the step's mean acceleration
   V3<Real> x0 = mo.x0, v0 = mo.v0, x1 = mo.x1, v1 = mo.v1;
   Real remaining = dt;
   constexpr int kMaxImpactsPerStep = 4;
+  bool exhausted = true;  // every impact allowed was used: the last replay is unchecked
   for (int k = 0; k < kMaxImpactsPerStep; ++k) {
     Impact<Real> hit;
     for (const auto& pl : planes) plane_impact(pl, x0, x1, r, hit);
     for (const auto& sp : spheres) sphere_impact(sp, x0, x1, r, hit);
     for (const auto& bx : boxes) box_impact(bx, x0, x1, r, hit);
-    if (hit.s > 1) break;
-    const V3<Real> v_hit = reflect<Real>(v0 + hit.s * (v1 - v0), hit);
+    if (!meshes.empty()) mesh_impact(meshes, x0, x1, r, hit);
+    if (hit.s > 1) {
+      exhausted = false;
+      break;
+    }
+    const V3<Real> v_at = v0 + hit.s * (v1 - v0);
+    if (hit.mesh && -v_at.dot(hit.normal) <= -(v1 - v0).dot(hit.normal)) {
+      // Resting on the mesh: the particle approaches no faster than the step's own
+      // acceleration pushes it in, so the contact holds it for the rest of the step. It
+      // takes the step's inward velocity as the normal impulse (friction mu times that:
+      // Coulomb's deceleration mu g on a floor) and slides along the tangent plane; the
+      // next pass checks that slide (remaining 0: a contact on it stops it there).
+      const V3<Real> n = hit.normal;
+      V3<Real> slide = x1 - (x0 + hit.s * (x1 - x0));
+      slide -= slide.dot(n) * n;
+      x0 = hit.point;
+      v0 = v1 = stop_inward<Real>(v1, n, hit.friction);
+      x1 = x0 + slide;
+      remaining = 0;
+      continue;
+    }
+    const V3<Real> v_hit = reflect<Real>(v_at, hit);
     remaining *= (Real(1) - hit.s);
     x0 = hit.point;
     v0 = v_hit;
     x1 = x0 + remaining * v_hit + Real(0.5) * remaining * remaining * accel;
     v1 = v_hit + remaining * accel;
+  }
+  // A thin mesh has no inside to project out of: a last replay that meets a mesh stops at
+  // the contact instead.
+  if (exhausted && !meshes.empty()) {
+    Impact<Real> hit;
+    mesh_impact(meshes, x0, x1, r, hit);
+    if (hit.s <= 1) {
+      x1 = hit.point;
+      v1 = stop_inward<Real>(v1, hit.normal, hit.friction);
+    }
   }
   // Still inside after the impacts allowed in one step (resting contact, corners):
   // project onto the surface and drop the inward normal velocity.
@@ -218,8 +276,10 @@ void resolve_collider_impacts(ParticleMotion<Real>& mo, Real r, Real dt, const s
 }
 
 template void resolve_collider_impacts<float>(ParticleMotion<float>&, float, float, const std::vector<Plane>&,
-                                              const std::vector<Sphere>&, const std::vector<Box>&);
+                                              const std::vector<Sphere>&, const std::vector<Box>&,
+                                              const std::vector<MeshObstacle>&);
 template void resolve_collider_impacts<double>(ParticleMotion<double>&, double, double, const std::vector<Plane>&,
-                                               const std::vector<Sphere>&, const std::vector<Box>&);
+                                               const std::vector<Sphere>&, const std::vector<Box>&,
+                                               const std::vector<MeshObstacle>&);
 
 }  // namespace drape::reference

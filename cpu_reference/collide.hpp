@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "cpu_reference/mesh_collide.hpp"
 #include "drape/scene.hpp"
 
 namespace drape::reference {
@@ -22,8 +23,10 @@ struct ParticleMotion {
 // Resolves up to a few successive impacts within one step of length dt for a particle of
 // radius r; writes the corrected end state into motion.x1 / motion.v1. Boxes are solid
 // axis-aligned boxes, inflated by r (square edges: the normal is that of the face hit).
+// Meshes are thin shells (mesh_collide.hpp), computed in double in either precision.
 template <typename Real>
 void resolve_collider_impacts(ParticleMotion<Real>& motion, Real r, Real dt, const std::vector<Plane>& planes,
-                              const std::vector<Sphere>& spheres, const std::vector<Box>& boxes = {});
+                              const std::vector<Sphere>& spheres, const std::vector<Box>& boxes = {},
+                              const std::vector<MeshObstacle>& meshes = {});
 
 }  // namespace drape::reference

@@ -12,6 +12,7 @@
 #include "cpu_reference/cloth_contacts.hpp"
 #include "cpu_reference/cloth_self_collision.hpp"
 #include "cpu_reference/implicit_blocks.hpp"
+#include "cpu_reference/mesh_collide.hpp"
 
 namespace drape::reference {
 
@@ -62,6 +63,7 @@ class CpuBackend final : public Backend {
 
  private:
   SystemDesc desc_;
+  std::vector<MeshObstacle> meshes_;  // desc_.meshes with their trees (they point into desc_)
   std::vector<Real> radius_;
   std::vector<PackedLink> packed_links_;     // desc_.links, 8 bytes a link end (packed_links.hpp)
   std::vector<LinkParams<Real>> link_params_;

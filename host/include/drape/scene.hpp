@@ -91,6 +91,24 @@ struct Box {
   double friction = 0.0;
 };
 
+// A static triangle mesh as a collider (scene key "meshes"): a shell of `thickness`
+// around its triangles, two-sided. A particle of radius r touches it when its centre is
+// r + thickness/2 from the nearest triangle; impacts are found along the step's segment
+// (continuous collision detection), so nothing passes through at any speed. World
+// position of a file vertex x: translation + R(rotation) · (scale · x).
+struct MeshCollider {
+  std::string path;                                  // as written in the scene (for messages)
+  std::vector<Vec3> vertices;                        // as read from the OBJ file (model space)
+  std::vector<std::array<std::int64_t, 3>> triangles;  // 0-based indices into vertices
+  double scale = 1.0;                                // > 0, uniform
+  Vec3 translation{0, 0, 0};                         // m
+  std::array<double, 4> rotation{1, 0, 0, 0};        // unit quaternion (w, x, y, z): the parser
+                                                     // normalises, drape::validate checks
+  double restitution = 0.0;                          // [0, 1]
+  double friction = 0.3;                             // Coulomb coefficient, [0, 10]
+  double thickness = 0.002;                          // m, > 0: the shell's full thickness
+};
+
 // Spring parameters of one family of cloth springs (N/m, N·s/m); stiffness 0: none.
 struct ClothSprings {
   double stiffness = 0.0;
@@ -186,6 +204,7 @@ struct Scene {
   std::vector<Plane> planes;
   std::vector<Sphere> spheres;
   std::vector<Box> boxes;
+  std::vector<MeshCollider> meshes;
   std::vector<Emitter> emitters;
   ContactSettings contacts;
   std::vector<Cloth> cloths;  // expanded into particles and springs by the pipeline
@@ -196,6 +215,7 @@ struct Scene {
     for (const auto& g : particles) n += static_cast<std::int64_t>(g.positions.size());
     return n;
   }
+  bool has_colliders() const { return !planes.empty() || !spheres.empty() || !boxes.empty() || !meshes.empty(); }
 };
 
 // Hard limits: a scene over these is refused before anything is allocated.
@@ -203,6 +223,7 @@ inline constexpr std::int64_t kMaxParticles = 200'000'000;
 inline constexpr std::int64_t kMaxSprings = 1'000'000'000;
 inline constexpr std::int64_t kMaxColliders = 4096;
 inline constexpr std::int64_t kMaxEmitters = 1024;
+inline constexpr std::int64_t kMaxMeshTriangles = 100'000'000;  // per mesh
 inline constexpr std::int64_t kMaxSteps = 1'000'000'000'000;
 
 DRAPE_API const char* to_string(BackendKind);

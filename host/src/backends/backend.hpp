@@ -69,6 +69,17 @@ inline constexpr const char* kFeatureBoxes = "boxes";                  // System
 inline constexpr const char* kFeatureTriangleAero = "triangle_aero";  // SystemDesc::triangles in derivative()
                                                                        // and implicit_rhs()
 inline constexpr const char* kFeatureClothSelfCollision = "cloth_self_collision";  // resolve_self_collisions()
+inline constexpr const char* kFeatureMeshes = "meshes";  // SystemDesc::meshes in collide()
+
+// A static triangle-mesh collider in world space (docs/meshes.md): a two-sided shell of
+// `thickness`; a particle of radius r touches it at distance r + thickness / 2 from the
+// nearest triangle.
+struct CollisionMesh {
+  std::vector<std::array<Vec3, 3>> triangles;
+  double restitution = 0.0;
+  double friction = 0.0;
+  double thickness = 0.0;
+};
 
 // Sphere–sphere contacts and their broad phase (issue 3), resolved for the device.
 //
@@ -156,6 +167,7 @@ struct SystemDesc {
   // kill_ids() set −1, grid_reorder() permutes it with the state; download_ids() reads it.
   std::vector<std::int64_t> slot_id;  // size capacity
   std::vector<Box> boxes;  // feature "boxes"
+  std::vector<CollisionMesh> meshes;  // feature "meshes"
   // Feature "triangle_aero": triangles with drag > 0, and per slot the triangles it is a
   // vertex of (CSR: triangle_offsets[i] .. triangle_offsets[i+1] into vertex_triangles;
   // both empty when there are no triangles), so each vertex gathers its share: no atomics.

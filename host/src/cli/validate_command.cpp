@@ -2,6 +2,7 @@
 
 #include "cli/commands.hpp"
 #include "drape/scene_io.hpp"
+#include "scene/mesh_geometry.hpp"
 
 namespace drape::cli {
 
@@ -15,11 +16,19 @@ int validate_command(const std::string& scene_path) {
     std::int64_t cloth_vertices = 0;  // cloths are expanded into vertices only when a run builds them
     for (const auto& c : scene.cloths) cloth_vertices += c.vertex_count();
     fmt::print("{}: valid scene \"{}\": {} particle(s), {} cloth(s) of {} vertices, {} spring(s), {} plane(s), "
-               "{} sphere(s), {} box(es), {} emitter(s) (up to {} emitted), integrator {}, backend {}, precision {}\n",
+               "{} sphere(s), {} box(es), {} mesh(es), {} emitter(s) (up to {} emitted), integrator {}, backend {}, precision {}\n",
                scene_path, scene.name, scene.declared_particle_count(), scene.cloths.size(), cloth_vertices,
                scene.springs.size(), scene.planes.size(), scene.spheres.size(), scene.boxes.size(),
-               scene.emitters.size(), emitted, to_string(scene.time.integrator),
+               scene.meshes.size(), scene.emitters.size(), emitted, to_string(scene.time.integrator),
                to_string(scene.backend), to_string(scene.precision));
+    for (std::size_t i = 0; i < scene.meshes.size(); ++i) {
+      const MeshCollider& mesh = scene.meshes[i];
+      const Bounds box = bounds_of(world_triangles(mesh));
+      fmt::print("  meshes[{}] \"{}\": {} triangle(s), bounding box [{:.6g}, {:.6g}, {:.6g}] to [{:.6g}, {:.6g}, "
+                 "{:.6g}] m (world), {}\n",
+                 i, mesh.path, mesh.triangles.size(), box.lo[0], box.lo[1], box.lo[2], box.hi[0], box.hi[1], box.hi[2],
+                 is_closed(mesh) ? "closed" : "open (some edge is not shared by exactly two triangles)");
+    }
     for (const std::string& warning : scene_warnings(scene, scene.precision))
       fmt::print(stderr, "drape: warning: {}\n", warning);
     return 0;

@@ -53,9 +53,10 @@ std::vector<std::string> Simulation::stage_list() const {
   std::string scheme = to_string(s.time.integrator);
   if (s.time.adaptive.enabled) scheme += fmt::format(", adaptive {} tol {:g}", to_string(s.time.adaptive.method), s.time.adaptive.tolerance);
   stages.push_back(fmt::format("integrate: {} (forces: {})", scheme, forces));
-  if (!s.planes.empty() || !s.spheres.empty() || !s.boxes.empty())
-    stages.push_back(fmt::format("collide: {} plane(s), {} sphere(s), {} box(es), backtracking to the time of impact{}",
-                                 s.planes.size(), s.spheres.size(), s.boxes.size(),
+  if (s.has_colliders())
+    stages.push_back(fmt::format("collide: {} plane(s), {} sphere(s), {} box(es), {} mesh(es), backtracking to the "
+                                 "time of impact{}",
+                                 s.planes.size(), s.spheres.size(), s.boxes.size(), s.meshes.size(),
                                  impl_->stages.colliders_in_step ? " (inside the integrate stage, as the end of each step)" : ""));
   if (s.contacts.enabled) {
     const ContactDesc& c = impl_->layout.desc.contacts;

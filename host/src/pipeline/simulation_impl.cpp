@@ -22,6 +22,7 @@ SystemLayout layout_for(const Scene& scene, const ClothSurfaces& cloth, const Ba
   }
   std::vector<const char*> needed;
   if (!layout.desc.boxes.empty()) needed.push_back(kFeatureBoxes);
+  if (!layout.desc.meshes.empty()) needed.push_back(kFeatureMeshes);
   if (!layout.desc.triangles.empty()) needed.push_back(kFeatureTriangleAero);
   if (!layout.desc.self_slots.empty()) needed.push_back(kFeatureClothSelfCollision);
   for (const char* feature : needed)
@@ -50,7 +51,7 @@ Simulation::Impl::Impl(const Scene& s, const RunOptions& opts)
       timer(*backend) {
   stop_when_unstable = opts.stop_when_unstable;
   contacts = scene.contacts.enabled;
-  has_colliders = !scene.planes.empty() || !scene.spheres.empty() || !scene.boxes.empty();
+  has_colliders = scene.has_colliders();
   backend->initialize(layout.desc);
   state = backend->allocate(2 * n);
   next = backend->allocate(2 * n);

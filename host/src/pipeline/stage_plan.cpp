@@ -31,7 +31,7 @@ std::vector<Stage> StagePlan::listing() const {
 
 StagePlan plan_stages(const Scene& scene, const SystemLayout& layout, bool stop_when_unstable) {
   StagePlan plan;
-  const bool colliders = !scene.planes.empty() || !scene.spheres.empty() || !scene.boxes.empty();
+  const bool colliders = scene.has_colliders();
   plan.colliders_in_step = colliders && !scene.time.adaptive.enabled;
   plan.step.push_back(Stage::Integrate);
   if (colliders && !plan.colliders_in_step) plan.step.push_back(Stage::Collide);

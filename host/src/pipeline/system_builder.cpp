@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "drape/error.hpp"
+#include "scene/mesh_geometry.hpp"
 
 namespace drape {
 
@@ -88,6 +89,8 @@ SystemLayout build_system(const Scene& scene, Precision precision) {
   d.planes = scene.planes;
   d.spheres = scene.spheres;
   d.boxes = scene.boxes;
+  for (const MeshCollider& mesh : scene.meshes)
+    d.meshes.push_back({world_triangles(mesh), mesh.restitution, mesh.friction, mesh.thickness});
   d.emitters = scene.emitters;
   d.radius.assign(n, 0.0);
   out.slot_mass.assign(n, 0.0);

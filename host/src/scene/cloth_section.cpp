@@ -9,17 +9,14 @@
 //     "pins": [[0, 0], [0, 63]] | [vertex indices],
 //     "thickness": 0.005, "wind": [0, 0, 0], "drag": 0.0 }
 //
-// A mesh is read here (tinyobjloader; faces are triangulated), so that its errors name
+// A mesh is read here (scene/obj_file: faces are triangulated), so that its errors name
 // the key and the file, and a Cloth built in code needs no file at all.
-#define TINYOBJLOADER_IMPLEMENTATION
-#include <tiny_obj_loader.h>
-
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 
-#include "scene/read_file.hpp"
+#include "scene/obj_file.hpp"
 #include "scene/scene_rules.hpp"
 #include "scene/scene_sections.hpp"
 
@@ -54,35 +51,14 @@ void read_grid(const Node& node, Cloth& cloth) {
 }
 
 void read_mesh(const Node& node, const SceneContext& context, std::int64_t room, Cloth& cloth) {
-  const std::string written = node.string();
-  if (written.empty()) node.fail("must name an OBJ file, got \"\"");
-  std::filesystem::path file(written);
-  if (file.is_relative()) file = context.base_dir / file;
-  std::string reason;
-  const auto text = scene_io_detail::read_file_bytes(file, reason);
-  if (!text) node.fail(fmt::format("cannot open mesh file \"{}\": {}", file.string(), reason));
-  tinyobj::ObjReaderConfig config;
-  config.triangulate = true;
-  config.vertex_color = false;
-  tinyobj::ObjReader reader;
-  if (!reader.ParseFromString(*text, "", config)) {
-    std::string why = reader.Error();
-    while (!why.empty() && (why.back() == '\n' || why.back() == '\r')) why.pop_back();
-    node.fail(fmt::format("\"{}\" is not a readable OBJ mesh: {}", written, why.empty() ? "parse error" : why));
-  }
-  const auto& xyz = reader.GetAttrib().vertices;
-  const auto vertex_count = static_cast<std::int64_t>(xyz.size() / 3);
-  if (vertex_count > room)  // before the copy; scene_rules::check_cloth_mesh says it again for code-built meshes
-    node.fail(fmt::format("\"{}\" has {} vertices, over the limit of {} particles", written, vertex_count,
+  ObjMesh mesh = read_obj_mesh(node, context);
+  const auto vertex_count = static_cast<std::int64_t>(mesh.vertices.size());
+  if (vertex_count > room)  // scene_rules::check_cloth_mesh says it again for code-built meshes
+    node.fail(fmt::format("\"{}\" has {} vertices, over the limit of {} particles", node.string(), vertex_count,
                           context.max_particles));
-  cloth.mesh_path = written;
-  cloth.mesh_vertices.reserve(static_cast<std::size_t>(vertex_count));
-  for (std::int64_t i = 0; i < vertex_count; ++i) cloth.mesh_vertices.push_back({xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]});
-  for (const auto& shape : reader.GetShapes()) {
-    const auto& idx = shape.mesh.indices;
-    for (std::size_t f = 0; f + 2 < idx.size(); f += 3)
-      cloth.mesh_triangles.push_back({idx[f].vertex_index, idx[f + 1].vertex_index, idx[f + 2].vertex_index});
-  }
+  cloth.mesh_path = node.string();
+  cloth.mesh_vertices = std::move(mesh.vertices);
+  cloth.mesh_triangles = std::move(mesh.triangles);
 }
 
 void read_pins(const Node& node, Cloth& cloth) {

@@ -76,6 +76,7 @@ constexpr TopLevelKey kTopLevelKeys[] = {
     {"contacts", false, scene_sections::parse_contacts},
     {"broad_phase", false, parse_broad_phase},  // after contacts: it names the same setting
     {"boxes", false, scene_sections::parse_boxes},
+    {"meshes", false, scene_sections::parse_meshes},
     {"cloth", false, scene_sections::parse_cloth},
 };
 

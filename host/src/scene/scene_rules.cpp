@@ -199,6 +199,31 @@ void check_box(const Box& box, const std::string& path) {
   check_surface(box, path);
 }
 
+void check_mesh(const MeshCollider& mesh, const std::string& path) {
+  const std::string file = at(path, "file");
+  const auto vertex_count = static_cast<std::int64_t>(mesh.vertices.size());
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
+    for (double x : mesh.vertices[i])
+      if (!std::isfinite(x)) fail(file, fmt::format("\"{}\": vertex {} is not finite", mesh.path, i + 1));
+  if (mesh.triangles.empty()) fail(file, fmt::format("\"{}\" has no faces (a mesh collider needs triangles)", mesh.path));
+  if (static_cast<std::int64_t>(mesh.triangles.size()) > kMaxMeshTriangles)
+    fail(file, fmt::format("\"{}\" has {} triangles, over the limit of {}", mesh.path, mesh.triangles.size(),
+                           kMaxMeshTriangles));
+  for (const auto& t : mesh.triangles)
+    for (auto v : t)
+      if (v < 0 || v >= vertex_count)
+        fail(file, fmt::format("\"{}\": a face refers to vertex {}, but the file has {}", mesh.path, v + 1, vertex_count));
+  positive(mesh.scale, at(path, "scale"));
+  finite(mesh.translation, at(path, "translation"));
+  check_unit_quaternion(mesh.rotation, at(path, "rotation"));
+  check_surface(mesh, path);
+  const std::string thickness = at(path, "thickness");
+  finite(mesh.thickness, thickness);
+  if (!(mesh.thickness > 0.0))
+    fail(thickness, "must be > 0 (the mesh is a shell of this thickness, and a zero-thickness shell has no inside "
+                    "for rounding to land in), got " + shown(mesh.thickness));
+}
+
 void check_emitter(const Emitter& emitter, const std::string& path, std::int64_t max_particles) {
   finite(emitter.position, at(path, "position"));
   check_unit(emitter.direction, at(path, "direction"));
@@ -312,9 +337,10 @@ void check_totals(const Scene& scene, std::int64_t max_particles) {
                                  "max_particles), over the limit of {}",
                                  declared + emitted, declared, emitted, max_particles));
   }
-  const auto colliders = static_cast<std::int64_t>(scene.planes.size() + scene.spheres.size() + scene.boxes.size());
+  const auto colliders =
+      static_cast<std::int64_t>(scene.planes.size() + scene.spheres.size() + scene.boxes.size() + scene.meshes.size());
   if (colliders > kMaxColliders) {
-    fail("spheres", fmt::format("the scene has {} colliders (planes, spheres and boxes), over the limit of {}", colliders,
+    fail("spheres", fmt::format("the scene has {} colliders (planes, spheres, boxes and meshes), over the limit of {}", colliders,
                                 kMaxColliders));
   }
 }
@@ -345,6 +371,26 @@ void check_unit(const Vec3& direction, const std::string& path) {
     fail(path, fmt::format("must be a unit vector, got {} of length {:.6g}: divide it by its length (a scene file's "
                            "directions are scaled so on reading)",
                            shown(direction), length));
+  }
+}
+
+std::array<double, 4> normalised_quaternion(const std::array<double, 4>& q, const std::string& path) {
+  for (double x : q)
+    if (!std::isfinite(x)) fail(path, fmt::format("must be 4 finite numbers [w, x, y, z], got [{}, {}, {}, {}]", q[0], q[1], q[2], q[3]));
+  const double length = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  if (!(length > 0.0) || !std::isfinite(length))
+    fail(path, fmt::format("must be a non-zero quaternion [w, x, y, z] (the identity is [1, 0, 0, 0]), got [{}, {}, {}, {}]",
+                           q[0], q[1], q[2], q[3]));
+  return {q[0] / length, q[1] / length, q[2] / length, q[3] / length};
+}
+
+void check_unit_quaternion(const std::array<double, 4>& q, const std::string& path) {
+  normalised_quaternion(q, path);  // finite and non-zero
+  const double length = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  if (!(std::fabs(length - 1.0) <= kUnitTolerance)) {
+    fail(path, fmt::format("must be a unit quaternion, got [{}, {}, {}, {}] of length {:.6g}: divide it by its length "
+                           "(a scene file's rotations are scaled so on reading)",
+                           q[0], q[1], q[2], q[3], length));
   }
 }
 

@@ -5,6 +5,7 @@
 // give the same message for the same mistake.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 
@@ -23,6 +24,8 @@ void check_spring(const Spring& spring, const std::string& path, std::int64_t pa
 void check_plane(const Plane& plane, const std::string& path);
 void check_sphere(const Sphere& sphere, const std::string& path);
 void check_box(const Box& box, const std::string& path);
+// Transform, surface, thickness, and the mesh's vertices and triangles.
+void check_mesh(const MeshCollider& mesh, const std::string& path);
 void check_emitter(const Emitter& emitter, const std::string& path, std::int64_t max_particles);
 void check_contacts(const ContactSettings& contacts, const std::string& path);
 // The grid's size against `room` (particles left for it under `limit`), spacing and
@@ -41,5 +44,8 @@ void check_name(const std::string& name, const std::string& path);
 // stores its directions so, and validate() expects them so (check_unit).
 Vec3 normalised(const Vec3& direction, const std::string& path);
 void check_unit(const Vec3& direction, const std::string& path);
+// The same for a rotation quaternion (w, x, y, z).
+std::array<double, 4> normalised_quaternion(const std::array<double, 4>& q, const std::string& path);
+void check_unit_quaternion(const std::array<double, 4>& q, const std::string& path);
 
 }  // namespace drape::scene_rules

@@ -29,6 +29,8 @@ void parse_spheres(const scene_json::Node& value, const SceneContext& context, S
 void parse_emitters(const scene_json::Node& value, const SceneContext& context, Scene& scene);
 void parse_contacts(const scene_json::Node& value, const SceneContext& context, Scene& scene);
 void parse_boxes(const scene_json::Node& value, const SceneContext& context, Scene& scene);
+// Mesh colliders read their OBJ files relative to context.base_dir.
+void parse_meshes(const scene_json::Node& value, const SceneContext& context, Scene& scene);
 // Cloth vertices take the ids after the declared particles: call after parse_particles.
 void parse_cloth(const scene_json::Node& value, const SceneContext& context, Scene& scene);
 

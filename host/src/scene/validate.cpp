@@ -59,6 +59,7 @@ void validate_scene(const Scene& scene, const SceneLimits& limits, bool run_leng
   check_count(scene.planes.size(), kMaxColliders, "planes", "entries", " colliders");
   check_count(scene.spheres.size(), kMaxColliders, "spheres", "entries", " colliders");
   check_count(scene.boxes.size(), kMaxColliders, "boxes", "entries", " colliders");
+  check_count(scene.meshes.size(), kMaxColliders, "meshes", "entries", " colliders");
   check_count(scene.emitters.size(), kMaxEmitters, "emitters", "emitters");
 
   std::int64_t declared = 0;
@@ -77,6 +78,7 @@ void validate_scene(const Scene& scene, const SceneLimits& limits, bool run_leng
   for (std::size_t i = 0; i < scene.emitters.size(); ++i) check_emitter(scene.emitters[i], item("emitters", i), limit);
   check_contacts(scene.contacts, "contacts");
   for (std::size_t i = 0; i < scene.boxes.size(); ++i) check_box(scene.boxes[i], item("boxes", i));
+  for (std::size_t i = 0; i < scene.meshes.size(); ++i) check_mesh(scene.meshes[i], item("meshes", i));
   std::int64_t used = declared;
   for (std::size_t i = 0; i < scene.cloths.size(); ++i) {
     const Cloth& cloth = scene.cloths[i];
