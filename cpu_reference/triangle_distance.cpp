@@ -77,12 +77,18 @@ double face_entry(const Point3& a, const Point3& b, const Point3& c, const Point
 
 }  // namespace
 
+// The edges are always tried, the face's projection only when p projects inside: a point
+// on an edge or a corner then gets distance 0 exactly, which the projection onto a
+// sliver's plane (its normal known only to eps / sin of its smallest angle) would miss.
 Point3 closest_point_on_triangle(const Point3& p, const Point3& a, const Point3& b, const Point3& c) {
-  Point3 n;
-  if (face_normal(a, b, c, n) && projects_inside(p, a, b, c, n)) return p - (p - a).dot(n) * n;
   Point3 best = closest_point_on_segment(p, a, b);
   for (const auto& [u, v] : {std::pair{b, c}, std::pair{c, a}}) {
     const Point3 q = closest_point_on_segment(p, u, v);
+    if ((q - p).squaredNorm() < (best - p).squaredNorm()) best = q;
+  }
+  Point3 n;
+  if (face_normal(a, b, c, n) && projects_inside(p, a, b, c, n)) {
+    const Point3 q = p - (p - a).dot(n) * n;
     if ((q - p).squaredNorm() < (best - p).squaredNorm()) best = q;
   }
   return best;

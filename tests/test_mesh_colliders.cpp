@@ -169,7 +169,9 @@ TEST_P(MeshColliderTest, IcosphereBouncesLikeTheAnalyticSphere) {
       SCOPED_TRACE("e=" + std::to_string(e) + " x0=(" + std::to_string(x0[0]) + ", " + std::to_string(x0[2]) + ")");
       ASSERT_GT(va[1], 0) << "the analytic bounce must have happened within the run";
       EXPECT_LE(norm(sub(vm, va)), 2 * (1 + e) * (1 + mu) * speed * alpha + 1e-6);
-      if (e == 1.0 && mu == 0.0) EXPECT_NEAR(norm(vm), speed, 1e3 * eps());  // a mirror keeps the speed
+      if (e == 1.0 && mu == 0.0) {
+        EXPECT_NEAR(norm(vm), speed, 1e3 * eps());  // a mirror keeps the speed
+      }
     }
   }
 }
@@ -202,7 +204,7 @@ TEST_P(MeshColliderTest, SlidingOnAMeshFloorDeceleratesAsCoulombSays) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Cpu, MeshColliderTest, ::testing::Values(Precision::Float64, Precision::Float32),
-                         [](const auto& info) { return std::string(to_string(info.param)); });
+                         [](const ::testing::TestParamInfo<Precision>& p) { return std::string(to_string(p.param)); });
 
 // Until the device BVH exists, opencl and cuda refuse a scene with meshes before
 // allocating anything, naming the way out.

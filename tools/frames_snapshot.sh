@@ -33,6 +33,13 @@ for scene in "$repo"/scenes/*.json; do
   for backend in cpu opencl; do
     for precision in float64 float32; do
       dir="$out/$name-$backend-$precision"
+      if [[ $backend != cpu ]] && grep -q '"meshes"' "$scene"; then
+        # Mesh colliders are cpu-only for now (docs/meshes.md): the device refuses with exit 2.
+        status=0
+        "$drape" run "$scene" --backend "$backend" --steps 1 --out "$dir" --overwrite --quiet 2>/dev/null || status=$?
+        [[ $status -eq 2 ]] || echo "FAILED: $name $backend $precision should be refused with exit 2 (exit $status)"
+        continue
+      fi
       "$drape" run "$scene" --backend "$backend" --precision "$precision" --steps "$steps" --format ply \
         --out "$dir" --overwrite --quiet || echo "FAILED: $name $backend $precision (exit $?)"
     done
