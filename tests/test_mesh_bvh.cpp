@@ -14,14 +14,17 @@ namespace {
 
 Point3 pt(const Vec3& v) { return {v[0], v[1], v[2]}; }
 
-// Random points in and around the cube, then every triangle's corners and edge points
-// (midpoints and a point a third along each edge) of the first few dozen triangles.
+// Random points in and around the cube, then the corners and edge points (midpoints and
+// a point a third along each edge) of the first triangles: fewer for the large soups,
+// whose brute force is the cost of the test.
 std::vector<Point3> query_points(const std::vector<std::array<Vec3, 3>>& soup, std::uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-0.2, 1.2);
   std::vector<Point3> points;
-  for (int i = 0; i < 150; ++i) points.emplace_back(u(rng), u(rng), u(rng));
-  for (std::size_t t = 0; t < std::min<std::size_t>(soup.size(), 40); ++t) {
+  const int random_count = soup.size() > 5000 ? 40 : 150;
+  const std::size_t on_soup = soup.size() > 5000 ? 8 : 40;
+  for (int i = 0; i < random_count; ++i) points.emplace_back(u(rng), u(rng), u(rng));
+  for (std::size_t t = 0; t < std::min(soup.size(), on_soup); ++t) {
     for (int k = 0; k < 3; ++k) {
       const Point3 a = pt(soup[t][k]), b = pt(soup[t][(k + 1) % 3]);
       points.push_back(a);
@@ -39,7 +42,8 @@ TEST(MeshBvh, NearestTriangleEqualsBruteForce) {
     const TriangleBvh bvh = build_triangle_bvh(soup);
     EXPECT_LE(bvh.depth, 20);
     int found = 0;
-    for (const Point3& p : query_points(soup, 5u)) {
+    const auto points = query_points(soup, 5u);
+    for (const Point3& p : points) {
       for (double radius : {0.01, 0.1, 10.0}) {
         const NearestTriangle tree = nearest_triangle(bvh, p, radius);
         const NearestTriangle brute = nearest_triangle_brute_force(soup, p, radius);
@@ -50,7 +54,8 @@ TEST(MeshBvh, NearestTriangleEqualsBruteForce) {
         ASSERT_LE(brute.distance, radius);
       }
     }
-    EXPECT_GT(found, 300) << "the queries must find triangles, or the comparison says little";
+    // Radius 10 finds a triangle for every point; the others must find some too.
+    EXPECT_GT(found, static_cast<int>(3 * points.size() / 2)) << "the queries must find triangles, or the comparison says little";
   }
 }
 
@@ -80,7 +85,7 @@ TEST(MeshBvh, FirstContactEqualsBruteForce) {
         hits += brute.triangle >= 0;
       }
     }
-    EXPECT_GT(hits, 100);
+    EXPECT_GT(hits, static_cast<int>(points.size() / 4)) << "the segments must meet triangles, or the comparison says little";
   }
 }
 

@@ -203,6 +203,32 @@ TEST_P(MeshColliderTest, SlidingOnAMeshFloorDeceleratesAsCoulombSays) {
   EXPECT_NEAR(p.positions[0][2] / (p.positions[0][0] + 1.0), 0.25, 1e-3) << "slid off its line";
 }
 
+// Cloth vertices are particles of radius the cloth's thickness: a sheet dropped flat onto
+// a mesh floor ends at rest with every vertex at the contact distance above it.
+TEST_P(MeshColliderTest, ClothComesToRestOnAMeshFloor) {
+  const double thickness = 4e-3, cloth_thickness = 0.01, dt = 1e-3;
+  Scene s = empty_scene(dt, 600, Integrator::SymplecticEuler);
+  Cloth c;
+  c.rows = c.cols = 6;
+  c.spacing = 0.05;
+  c.origin = {-0.125, 0.1, -0.125};
+  c.u = {1, 0, 0};
+  c.v = {0, 0, 1};
+  c.total_mass = 0.05;
+  c.structural = {200, 0.05};
+  c.shear = {50, 0.01};
+  c.thickness = cloth_thickness;
+  s.cloths.push_back(c);
+  s.meshes.push_back(floor_square(1, thickness, 0.5));
+  Simulation sim(s, options());
+  const auto p = run_to_end(sim);
+  ASSERT_EQ(p.positions.size(), 36u);
+  for (std::size_t i = 0; i < p.positions.size(); ++i) {
+    EXPECT_NEAR(p.positions[i][1], cloth_thickness + thickness / 2, 1e-6) << "vertex " << i;
+    EXPECT_LT(norm(p.velocities[i]), 1e-3) << "vertex " << i;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Cpu, MeshColliderTest, ::testing::Values(Precision::Float64, Precision::Float32),
                          [](const ::testing::TestParamInfo<Precision>& p) { return std::string(to_string(p.param)); });
 
