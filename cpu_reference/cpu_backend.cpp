@@ -1,4 +1,5 @@
 #include "cpu_reference/cpu_backend.hpp"
+#include "cpu_reference/pbf_projection.hpp"
 
 #include <omp.h>
 
@@ -86,7 +87,7 @@ V3<Real> aero_force(const SystemDesc& desc, const std::vector<Vec4Of<Real>>& s, 
 template <typename Real>
 bool CpuBackend<Real>::supports(const std::string& feature) const {
   return feature == kFeatureBoxes || feature == kFeatureTriangleAero || feature == kFeatureClothSelfCollision ||
-         Backend::supports(feature);
+         feature == kFeatureFluids || Backend::supports(feature);
 }
 
 template <typename Real>
@@ -606,6 +607,11 @@ void CpuBackend<Real>::resolve_contacts(DeviceVector& state_vec) {
 template <typename Real>
 void CpuBackend<Real>::resolve_self_collisions(DeviceVector& state_vec) {
   self_collision_sweeps<Real>(self_grid_, as_cpu<Real>(state_vec).data, desc_.capacity, radius_);
+}
+
+template <typename Real>
+FluidReport CpuBackend<Real>::solve_fluid(DeviceVector& state_vec, double dt) {
+  return project_fluid<Real>(as_cpu<Real>(state_vec).data, desc_, radius_, dt);
 }
 
 template class CpuBackend<float>;

@@ -59,6 +59,7 @@ class CpuBackend final : public Backend {
   std::int64_t count_contacts(const DeviceVector& state, std::vector<std::array<std::int64_t, 2>>* id_pairs) override;
   void resolve_contacts(DeviceVector& state) override;
   void resolve_self_collisions(DeviceVector& state) override;
+  FluidReport solve_fluid(DeviceVector& state, double dt) override;
 
  private:
   SystemDesc desc_;

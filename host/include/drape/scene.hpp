@@ -31,6 +31,9 @@ enum class AdaptiveMethod { Embedded, StepDoubling };
 // Sphere–sphere contact models and broad phases (scene key "contacts").
 enum class ContactModel { Impulse, Dem };
 enum class BroadPhase { HashedGrid, Grid, BruteForce };
+// Fluids (scene keys "fluids" and "fluid", docs/fluids.md).
+enum class FluidModel { Pbf, Wcsph };  // wcsph: named by the scene contract, refused until it exists
+enum class SphKernel { Cubic };
 
 struct AdaptiveSettings {
   bool enabled = false;
@@ -175,6 +178,29 @@ struct ContactSettings : ContactLaw {
   bool cloth = true;
 };
 
+// A body of SPH fluid: particles on a cubic lattice of `spacing` filling a block (the
+// parser expands "block" into positions at the cell centres) or at given positions.
+// Each particle's mass is rest_density · spacing³; its radius (for colliders) spacing / 2.
+// Every body of a scene shares spacing and rest_density (one fluid phase).
+struct FluidBody {
+  std::vector<Vec3> positions;
+  Vec3 velocity{0, 0, 0};       // m/s, every particle's initial velocity
+  double spacing = 0.0;         // m, > 0
+  double rest_density = 1000.0; // kg/m³, > 0
+  double viscosity = 0.01;      // XSPH coefficient, dimensionless, in [0, 1]
+  double surface_tension = 0.0; // not supported yet: must be 0
+};
+
+// "fluid": how every fluid body is solved. PBF (Macklin & Müller 2013) projects the
+// positions after each step until the average relative density error is at most
+// max_density_error or max_iterations corrections have run.
+struct FluidSettings {
+  FluidModel model = FluidModel::Pbf;
+  SphKernel kernel = SphKernel::Cubic;
+  double max_density_error = 0.001;  // relative, in (0, 1)
+  std::int64_t max_iterations = 100; // >= 1
+};
+
 struct Scene {
   std::string name;
   BackendKind backend = BackendKind::Auto;
@@ -190,6 +216,8 @@ struct Scene {
   std::vector<Emitter> emitters;
   ContactSettings contacts;
   std::vector<Cloth> cloths;  // expanded into particles and springs by the pipeline
+  std::vector<FluidBody> fluids;  // expanded into particles by the pipeline (after the cloths)
+  FluidSettings fluid;
 
   // Number of declared (non-emitted) particles.
   std::int64_t declared_particle_count() const {
@@ -212,5 +240,7 @@ DRAPE_API const char* to_string(Integrator);
 DRAPE_API const char* to_string(AdaptiveMethod);
 DRAPE_API const char* to_string(ContactModel);
 DRAPE_API const char* to_string(BroadPhase);
+DRAPE_API const char* to_string(FluidModel);
+DRAPE_API const char* to_string(SphKernel);
 
 }  // namespace drape

@@ -60,6 +60,13 @@ struct SimulationStats {
   double cg_residual = 0.0;              // largest final relative residual since then
   std::int64_t cg_failures = 0;          // solves since then that stopped at cg_max_iterations
                                          // above cg_tolerance
+  // Fluid scenes (docs/fluids.md), over the steps since the last stats() call: the
+  // relative density error max(ρ/ρ0 − 1, 0) after each step's projection, averaged over
+  // the fluid particles and then over those steps, and the largest of any particle; the
+  // projection's iterations in all.
+  double density_error_average = 0.0;
+  double density_error_max = 0.0;
+  std::int64_t pressure_iterations = 0;
 };
 
 class DRAPE_API Simulation {

@@ -69,6 +69,30 @@ inline constexpr const char* kFeatureBoxes = "boxes";                  // System
 inline constexpr const char* kFeatureTriangleAero = "triangle_aero";  // SystemDesc::triangles in derivative()
                                                                        // and implicit_rhs()
 inline constexpr const char* kFeatureClothSelfCollision = "cloth_self_collision";  // resolve_self_collisions()
+inline constexpr const char* kFeatureFluids = "fluids";                            // SystemDesc::fluid, solve_fluid()
+
+// SPH fluid (feature "fluids", docs/fluids.md): the fluid particles are the slots
+// [begin, end) (declared particles; fluid scenes have no sphere contacts, so slot = id and
+// slots never move). Every fluid particle has mass particle_mass; the support radius of
+// the kernel is support_radius (2 · spacing).
+struct FluidDesc {
+  std::int64_t begin = 0, end = 0;
+  double rest_density = 1000.0;   // kg/m³
+  double particle_mass = 0.0;     // rest_density · spacing³
+  double support_radius = 0.0;    // m
+  std::vector<double> viscosity;  // XSPH coefficient per fluid slot (end − begin entries)
+  double max_density_error = 1e-3;
+  std::int64_t max_iterations = 100;
+  std::int64_t count() const { return end - begin; }
+};
+
+// What one density projection did: corrections run, and the relative density errors
+// max(ρ/ρ0 − 1, 0) (average over the fluid particles, and their largest) at its end.
+struct FluidReport {
+  std::int64_t iterations = 0;
+  double average_error = 0.0;
+  double max_error = 0.0;
+};
 
 // Sphere–sphere contacts and their broad phase (issue 3), resolved for the device.
 //
@@ -172,6 +196,7 @@ struct SystemDesc {
   std::vector<std::int64_t> self_exclusion_offsets;  // size self_slots.size() + 1, or empty
   std::vector<std::int32_t> self_exclusions;
   std::int32_t self_collision_iterations = 4;
+  FluidDesc fluid;  // feature "fluids"; count() == 0: none
 };
 
 // A particle to (re)initialise in a slot from emitter `emitter`'s `index`-th emission.
@@ -473,6 +498,28 @@ class Backend {
   virtual void resolve_self_collisions(DeviceVector& /*state*/) {
     throw Error(ExitCode::BadInput, "backend " + name() + " does not support cloth_self_collision yet");
   }
+  // ---- SPH fluid (feature "fluids", SystemDesc::fluid) ------------------------------
+  // Called after each step (first of the after-step stages) with the step's dt; the
+  // integrator has moved the fluid particles to their predicted positions p (gravity and
+  // the other forces, the colliders). Position-based fluids (Macklin & Müller 2013), the
+  // cubic spline kernel W of support h = support_radius, m = particle_mass, ρ0 = rest_density:
+  //   neighbours of i: the fluid slots j (i included) with |p_i − p_j| < h at the
+  //     projection's start (a uniform grid of cell size h), kept for all iterations;
+  //   per iteration: ρ_i = Σ_j m W(p_i − p_j); C_i = max(ρ_i/ρ0 − 1, 0) (unilateral: a
+  //     particle short of neighbours, at the free surface or a wall, is not pulled in);
+  //     stop when the average C over the fluid is <= max_density_error or after
+  //     max_iterations corrections; else λ_i = −C_i / (Σ_k |∇_k C_i|² + ε),
+  //     Δp_i = (m/ρ0) Σ_{j≠i} (λ_i + λ_j) ∇W(p_i − p_j) (Jacobi: all λ from the same p),
+  //     p += Δp, then every fluid particle is pushed out of the planes, spheres and boxes
+  //     (inflated by its radius) along the surface normal;
+  //   velocities: v += (p_end − p_start)/dt, then XSPH viscosity
+  //     v_i += c_i Σ_{j≠i} (m/ρ_j)(v_j − v_i) W(p_i − p_j) (ρ from the final positions,
+  //     Jacobi over the velocities before it).
+  // Non-fluid slots are untouched. Returns the iterations and the final errors.
+  virtual FluidReport solve_fluid(DeviceVector& /*state*/, double /*dt*/) {
+    throw Error(ExitCode::BadInput, "backend " + name() + " does not support fluids yet; use --backend cpu");
+  }
+
   // Model dem (no separate op): derivative() and implicit_rhs() add, for each live
   // unpinned slot i of the sortable range, the sum over its contacts j (ascending slot
   // order) of the force on i, with n = (xj − xi)/d, overlap p = ri + rj − d,

@@ -19,6 +19,7 @@ OptionalStatsKeys optional_stats_keys(const Scene& scene) {
   keys.cg = scene.time.integrator == Integrator::ImplicitEuler;
   keys.rejected_steps = scene.time.adaptive.enabled;
   keys.contacts = scene.contacts.enabled;
+  keys.fluid = !scene.fluids.empty();
   return keys;
 }
 
@@ -51,6 +52,10 @@ nlohmann::ordered_json stats_record(const SimulationStats& stats, OptionalStatsK
   if (keys.contacts) {
     record["contacts"] = stats.contacts;                      // pairs found by the last broad phase
     record["broad_phase_builds"] = stats.broad_phase_builds;  // since the last frame
+  }
+  if (keys.fluid) {  // since the last frame
+    record["density_error"] = {{"average", stats.density_error_average}, {"max", stats.density_error_max}};
+    record["pressure_iterations"] = stats.pressure_iterations;
   }
   return record;
 }

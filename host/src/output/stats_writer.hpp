@@ -29,6 +29,7 @@ struct OptionalStatsKeys {
   bool cg = false;              // cg_iterations, cg_residual, cg_failures (implicit Euler)
   bool rejected_steps = false;  // adaptive steps
   bool contacts = false;        // contacts, broad_phase_builds
+  bool fluid = false;           // density_error {average, max}, pressure_iterations
 };
 OptionalStatsKeys optional_stats_keys(const Scene& scene);
 

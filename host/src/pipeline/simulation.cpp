@@ -57,6 +57,12 @@ std::vector<std::string> Simulation::stage_list() const {
     stages.push_back(fmt::format("collide: {} plane(s), {} sphere(s), {} box(es), backtracking to the time of impact{}",
                                  s.planes.size(), s.spheres.size(), s.boxes.size(),
                                  impl_->stages.colliders_in_step ? " (inside the integrate stage, as the end of each step)" : ""));
+  if (impl_->layout.desc.fluid.count() > 0) {
+    const FluidDesc& f = impl_->layout.desc.fluid;
+    stages.push_back(fmt::format("fluid: {} particle(s), position-based fluids (cubic kernel, support {:g} m), "
+                                 "until the average density error is <= {:g} or {} iteration(s), XSPH viscosity",
+                                 f.count(), f.support_radius, f.max_density_error, f.max_iterations));
+  }
   if (s.contacts.enabled) {
     const ContactDesc& c = impl_->layout.desc.contacts;
     const std::int64_t m = impl_->n - c.sortable_begin;
@@ -167,6 +173,11 @@ SimulationStats Simulation::stats() {
   m.counters.cg_residual = 0.0;
   st.cg_failures = m.counters.cg_failures - m.cg_failures_reported;
   m.cg_failures_reported = m.counters.cg_failures;
+  const auto& fluid = m.fluid_since_frame;
+  if (fluid.steps > 0) st.density_error_average = fluid.error_sum / static_cast<double>(fluid.steps);
+  st.density_error_max = fluid.max_error;
+  st.pressure_iterations = fluid.iterations;
+  m.fluid_since_frame = {};
   return st;
 }
 

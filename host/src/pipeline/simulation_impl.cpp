@@ -11,8 +11,10 @@ namespace {
 
 // The scene's system as the backend will hold it, cloth attachments included. Refuses
 // device features the backend lacks (Backend::supports) before anything is allocated.
-SystemLayout layout_for(const Scene& scene, const ClothSurfaces& cloth, const Backend& backend) {
+SystemLayout layout_for(const Scene& scene, const ClothSurfaces& cloth, const FluidParticles& fluid,
+                        const Backend& backend) {
   SystemLayout layout = build_system(scene, backend.precision());
+  attach_fluid(fluid, layout.slot_of_id, layout.desc);
   if (!cloth.empty()) {
     // Slots of the declared ids (cloth vertices among them): = id without contacts;
     // with contacts spring ends come first (system_builder.hpp).
@@ -24,6 +26,7 @@ SystemLayout layout_for(const Scene& scene, const ClothSurfaces& cloth, const Ba
   if (!layout.desc.boxes.empty()) needed.push_back(kFeatureBoxes);
   if (!layout.desc.triangles.empty()) needed.push_back(kFeatureTriangleAero);
   if (!layout.desc.self_slots.empty()) needed.push_back(kFeatureClothSelfCollision);
+  if (layout.desc.fluid.count() > 0) needed.push_back(kFeatureFluids);
   for (const char* feature : needed)
     if (!backend.supports(feature))
       throw Error(ExitCode::BadInput,
@@ -31,18 +34,20 @@ SystemLayout layout_for(const Scene& scene, const ClothSurfaces& cloth, const Ba
   return layout;
 }
 
-Scene with_cloths_expanded(const Scene& scene, ClothSurfaces& cloth) {
+// Cloth vertices first, then the fluid particles: the ids the scene file promises.
+Scene with_bodies_expanded(const Scene& scene, ClothSurfaces& cloth, FluidParticles& fluid) {
   Scene expanded = scene;
   cloth = expand_cloths(expanded);
+  fluid = expand_fluids(expanded);
   return expanded;
 }
 
 }  // namespace
 
 Simulation::Impl::Impl(const Scene& s, const RunOptions& opts)
-    : scene(with_cloths_expanded(s, cloth)),
+    : scene(with_bodies_expanded(s, cloth, fluid)),
       backend(create_backend(opts.backend.value_or(s.backend), opts.precision.value_or(s.precision))),
-      layout(layout_for(scene, cloth, *backend)),
+      layout(layout_for(scene, cloth, fluid, *backend)),
       n(layout.capacity),
       time(scene.time, opts.steps),
       slots(layout, scene.emitters, scene.contacts.enabled),
@@ -206,6 +211,12 @@ void Simulation::Impl::run_after_step_stage(Stage stage, double t0) {
       if (!grid->still_exact(*state, time.dt_nominal())) run_broad_phase();
       if (time.frame_due_now()) last_contacts = backend->count_contacts(*state, nullptr);  // before projection
       break;
+    case Stage::Fluid: {
+      const FluidReport report = backend->solve_fluid(*state, time.last_dt());
+      stepper->invalidate_cache();  // the projection moved the state
+      fluid_since_frame.add(report);
+      break;
+    }
     case Stage::Contacts:
       backend->resolve_contacts(*state);
       stepper->invalidate_cache();  // the state moved (without a rebuild nothing else says so)

@@ -9,6 +9,7 @@
 
 #include "drape/simulation.hpp"
 
+#include <algorithm>
 #include <array>
 #include <memory>
 #include <string>
@@ -18,6 +19,7 @@
 #include "integrators/stepper.hpp"
 #include "pipeline/cloth_builder.hpp"
 #include "pipeline/emission_schedule.hpp"
+#include "pipeline/fluid_builder.hpp"
 #include "pipeline/external_forces.hpp"
 #include "pipeline/grid_schedule.hpp"
 #include "pipeline/slot_map.hpp"
@@ -64,7 +66,8 @@ struct __attribute__((visibility("hidden"))) Simulation::Impl {
     return host;
   }
 
-  ClothSurfaces cloth;  // first: the scene's initializer fills it
+  ClothSurfaces cloth;   // first: the scene's initializer fills it
+  FluidParticles fluid;  // likewise
   Scene scene;          // the cloths expanded into particles and springs
   std::unique_ptr<Backend> backend;
   SystemLayout layout;
@@ -80,7 +83,19 @@ struct __attribute__((visibility("hidden"))) Simulation::Impl {
   std::int64_t cg_iterations_reported = 0;
   std::int64_t cg_failures_reported = 0;
   double cg_residual_since_frame = 0.0;
-  std::int64_t last_contacts = 0;  // pairs found by the last broad phase before the frame
+  std::int64_t last_contacts = 0;
+  // The density projections since the last frame (stats.json's density_error and
+  // pressure_iterations).
+  struct FluidSinceFrame {
+    std::int64_t steps = 0, iterations = 0;
+    double error_sum = 0.0, max_error = 0.0;
+    void add(const FluidReport& r) {
+      ++steps;
+      iterations += r.iterations;
+      error_sum += r.average_error;
+      max_error = std::max(max_error, r.max_error);
+    }
+  } fluid_since_frame;  // pairs found by the last broad phase before the frame
 
   // The stages this scene runs, and each one's timer.
   StagePlan stages;

@@ -9,6 +9,7 @@ const char* stage_name(Stage stage) {
     case Stage::Emit: return "emit";
     case Stage::Integrate: return "integrate";
     case Stage::Collide: return "collide";
+    case Stage::Fluid: return "fluid";
     case Stage::BroadPhase: return "broad phase";
     case Stage::Contacts: return "contacts";
     case Stage::SelfCollision: return "self-collision";
@@ -35,6 +36,7 @@ StagePlan plan_stages(const Scene& scene, const SystemLayout& layout, bool stop_
   plan.colliders_in_step = colliders && !scene.time.adaptive.enabled;
   plan.step.push_back(Stage::Integrate);
   if (colliders && !plan.colliders_in_step) plan.step.push_back(Stage::Collide);
+  if (layout.desc.fluid.count() > 0) plan.after_step.push_back(Stage::Fluid);
   if (!scene.emitters.empty()) plan.after_step.push_back(Stage::Emit);
   if (scene.contacts.enabled) {
     plan.after_step.push_back(Stage::BroadPhase);

@@ -15,12 +15,13 @@ enum class Stage {
   Emit,           // deaths and births within the step
   Integrate,      // the step (with the colliders at its end when colliders_in_step)
   Collide,        // the colliders, after an accepted adaptive step
+  Fluid,          // SPH fluid: the density projection after the step
   BroadPhase,     // the contacts' grid where it is no longer exact; the count at frames
   Contacts,       // impulse contacts: the projection after the step
   SelfCollision,  // cloth vertex-vertex, after the step
   Check,          // non-finite or runaway particles
 };
-inline constexpr std::size_t kStageKinds = 7;
+inline constexpr std::size_t kStageKinds = 8;
 
 // stats.json's stage_seconds key and the first word of its Simulation::stage_list entry.
 const char* stage_name(Stage stage);

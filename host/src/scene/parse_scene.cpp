@@ -77,6 +77,8 @@ constexpr TopLevelKey kTopLevelKeys[] = {
     {"broad_phase", false, parse_broad_phase},  // after contacts: it names the same setting
     {"boxes", false, scene_sections::parse_boxes},
     {"cloth", false, scene_sections::parse_cloth},
+    {"fluids", false, scene_sections::parse_fluids},
+    {"fluid", false, scene_sections::parse_fluid},
 };
 
 std::vector<std::string> top_level_key_names() {
@@ -125,6 +127,9 @@ Scene parse_scene(const std::string& json_text, const std::string& source_name,
     }
   }
   check_one_broad_phase(scene_keys);
+  if (scene_keys.find("fluid") && scene.fluids.empty())
+    scene_json::fail("fluid", "configures fluids, but the scene has no \"fluids\": add them or remove \"fluid\"");
+  scene_rules::check_fluid_scene(scene);
   scene_rules::check_totals(scene, limits.max_particles);
   return scene;
 }

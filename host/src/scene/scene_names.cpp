@@ -20,5 +20,7 @@ const char* to_string(Integrator value) { return name_of(value, scene_names::kIn
 const char* to_string(AdaptiveMethod value) { return name_of(value, scene_names::kAdaptiveMethods); }
 const char* to_string(ContactModel value) { return name_of(value, scene_names::kContactModels); }
 const char* to_string(BroadPhase value) { return name_of(value, scene_names::kBroadPhases); }
+const char* to_string(FluidModel value) { return name_of(value, scene_names::kFluidModels); }
+const char* to_string(SphKernel value) { return name_of(value, scene_names::kSphKernels); }
 
 }  // namespace drape

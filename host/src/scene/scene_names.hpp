@@ -43,4 +43,13 @@ inline constexpr std::pair<const char*, BroadPhase> kBroadPhases[] = {
     {"brute_force", BroadPhase::BruteForce},
 };
 
+inline constexpr std::pair<const char*, FluidModel> kFluidModels[] = {
+    {"pbf", FluidModel::Pbf},
+    {"wcsph", FluidModel::Wcsph},
+};
+
+inline constexpr std::pair<const char*, SphKernel> kSphKernels[] = {
+    {"cubic", SphKernel::Cubic},
+};
+
 }  // namespace drape::scene_names

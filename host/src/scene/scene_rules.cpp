@@ -300,13 +300,14 @@ void check_cloth_properties(const Cloth& cloth, const std::string& path) {
 }
 
 void check_totals(const Scene& scene, std::int64_t max_particles) {
-  if (scene.particles.empty() && scene.emitters.empty() && scene.cloths.empty()) {
+  if (scene.particles.empty() && scene.emitters.empty() && scene.cloths.empty() && scene.fluids.empty()) {
     fail("particles", "the scene has no particles and no emitters");
   }
   std::int64_t emitted = 0;  // each emitter is <= max_particles and there are <= kMaxEmitters: no overflow
   for (const Emitter& emitter : scene.emitters) emitted += emitter.max_particles;
   std::int64_t declared = scene.declared_particle_count();
   for (const Cloth& cloth : scene.cloths) declared += cloth.vertex_count();  // each <= max_particles (checked before)
+  for (const FluidBody& body : scene.fluids) declared += static_cast<std::int64_t>(body.positions.size());
   if (declared + emitted > max_particles) {
     fail("emitters", fmt::format("the scene would hold up to {} particles ({} declared + {} from emitters' "
                                  "max_particles), over the limit of {}",

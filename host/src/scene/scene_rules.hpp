@@ -30,6 +30,13 @@ void check_contacts(const ContactSettings& contacts, const std::string& path);
 void check_cloth_grid(const Cloth& cloth, const std::string& path, std::int64_t room, std::int64_t limit);
 void check_cloth_mesh(const Cloth& cloth, const std::string& path, std::int64_t room, std::int64_t limit);
 void check_cloth_properties(const Cloth& cloth, const std::string& path);
+// A fluid body's numbers, before its block is expanded (fluid_rules.cpp); its points
+// after. The scene-level "fluid" settings. What fluids cannot be combined with yet, and
+// the one fluid phase (every body's spacing and rest_density alike).
+void check_fluid_body_properties(const FluidBody& body, const std::string& path);
+void check_fluid_body_points(const FluidBody& body, const std::string& path);
+void check_fluid_settings(const FluidSettings& fluid, const std::string& path);
+void check_fluid_scene(const Scene& scene);
 // Counts over the whole scene: something to simulate, particle and collider totals.
 void check_totals(const Scene& scene, std::int64_t max_particles);
 // The scene-wide drag rate (1/s).

@@ -31,5 +31,8 @@ void parse_contacts(const scene_json::Node& value, const SceneContext& context, 
 void parse_boxes(const scene_json::Node& value, const SceneContext& context, Scene& scene);
 // Cloth vertices take the ids after the declared particles: call after parse_particles.
 void parse_cloth(const scene_json::Node& value, const SceneContext& context, Scene& scene);
+// Fluid particles take the ids after the cloth vertices: call after parse_cloth.
+void parse_fluids(const scene_json::Node& value, const SceneContext& context, Scene& scene);
+void parse_fluid(const scene_json::Node& value, const SceneContext& context, Scene& scene);
 
 }  // namespace drape::scene_sections

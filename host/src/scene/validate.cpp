@@ -89,6 +89,12 @@ void validate_scene(const Scene& scene, const SceneLimits& limits, bool run_leng
     check_cloth_properties(cloth, path);
     used += cloth.vertex_count();
   }
+  for (std::size_t i = 0; i < scene.fluids.size(); ++i) {
+    check_fluid_body_properties(scene.fluids[i], item("fluids", i));
+    check_fluid_body_points(scene.fluids[i], item("fluids", i));
+  }
+  if (!scene.fluids.empty()) check_fluid_settings(scene.fluid, "fluid");
+  check_fluid_scene(scene);
   check_totals(scene, limit);
 }
 
