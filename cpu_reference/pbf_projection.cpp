@@ -5,6 +5,7 @@
 
 #include "cpu_reference/fluid_boundary.hpp"
 #include "cpu_reference/fluid_neighbours.hpp"
+#include "cpu_reference/plane_boundary.hpp"
 #include "cpu_reference/sph_kernel.hpp"
 
 namespace drape::reference {
@@ -18,18 +19,51 @@ using V3 = Eigen::Matrix<Real, 3, 1>;
 // thousandth of 1/h² only keeps a particle with vanishing gradients finite.
 constexpr double kRelaxation = 1e-3;
 
-// Densities from the current positions, and the errors max(ρ/ρ0 − 1, 0).
+// Distance of p from a plane's surface (positive on the side its normal points to).
+template <typename Real>
+Real plane_distance(const V3<Real>& p, const Plane& plane) {
+  return (p[0] - Real(plane.point[0])) * Real(plane.normal[0]) + (p[1] - Real(plane.point[1])) * Real(plane.normal[1]) +
+         (p[2] - Real(plane.point[2])) * Real(plane.normal[2]);
+}
+
+// The wall that lends the most density (the nearest plane): only that one counts, since
+// the layers of two walls overlap behind an edge and their sum would count that twice.
+template <typename Real>
+struct WallShare {
+  Real share = Real(0), slope = Real(0);
+  V3<Real> normal = V3<Real>::Zero();
+};
+template <typename Real>
+WallShare<Real> nearest_wall(const V3<Real>& p, const std::vector<Plane>& planes, const PlaneBoundary<Real>& wall) {
+  WallShare<Real> best;
+  for (const Plane& plane : planes) {
+    const Real d = plane_distance(p, plane);
+    const Real share = wall.share(d);
+    if (share > best.share) {
+      best.share = share;
+      best.slope = wall.slope(d);
+      best.normal = V3<Real>(Real(plane.normal[0]), Real(plane.normal[1]), Real(plane.normal[2]));
+    }
+  }
+  return best;
+}
+
+// Densities from the current positions (the planes' solid included: plane_boundary.hpp),
+// and the errors max(ρ/ρ0 − 1, 0).
 template <typename Real>
 void densities(const std::vector<V3<Real>>& p, const NeighbourLists& nb, const CubicKernel<Real>& w, Real mass,
-               Real rho0, std::vector<Real>& rho, std::vector<Real>& err) {
+               Real rho0, const std::vector<Plane>& planes, const PlaneBoundary<Real>& wall, std::vector<Real>& rho,
+               std::vector<Real>& err) {
   const auto n = static_cast<std::int64_t>(p.size());
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
     Real sum = w.value(Real(0));
     for (std::int64_t k = nb.offsets[static_cast<std::size_t>(i)]; k < nb.offsets[static_cast<std::size_t>(i) + 1]; ++k)
       sum += w.value((p[static_cast<std::size_t>(i)] - p[static_cast<std::size_t>(nb.index[static_cast<std::size_t>(k)])]).norm());
-    rho[static_cast<std::size_t>(i)] = mass * sum;
-    err[static_cast<std::size_t>(i)] = std::max(Real(0), mass * sum / rho0 - Real(1));
+    const Real solid = nearest_wall(p[static_cast<std::size_t>(i)], planes, wall).share;
+    const Real density = mass * sum + rho0 * solid;
+    rho[static_cast<std::size_t>(i)] = density;
+    err[static_cast<std::size_t>(i)] = std::max(Real(0), density / rho0 - Real(1));
   }
 }
 
@@ -44,6 +78,7 @@ FluidReport project_fluid(std::vector<Vec4Of<Real>>& state, const SystemDesc& de
   const Real mass = Real(f.particle_mass), rho0 = Real(f.rest_density);
   const Real m_over_rho0 = mass / rho0;
   const Real eps = Real(kRelaxation) / (w.h * w.h);
+  const PlaneBoundary<Real> wall(w, 0.5 * f.support_radius);
 
   std::vector<V3<Real>> p(static_cast<std::size_t>(n)), start(static_cast<std::size_t>(n));
   for (std::int64_t i = 0; i < n; ++i) {
@@ -57,7 +92,7 @@ FluidReport project_fluid(std::vector<Vec4Of<Real>>& state, const SystemDesc& de
 
   FluidReport report;
   for (;;) {
-    densities(p, nb, w, mass, rho0, rho, err);
+    densities(p, nb, w, mass, rho0, desc.planes, wall, rho, err);
     double sum = 0.0, worst = 0.0;  // in a fixed order: the report is reproducible
     for (std::int64_t i = 0; i < n; ++i) {
       sum += double(err[static_cast<std::size_t>(i)]);
@@ -81,6 +116,8 @@ FluidReport project_fluid(std::vector<Vec4Of<Real>>& state, const SystemDesc& de
         grad_i += g;
         grad_sq += g.squaredNorm();
       }
+      const WallShare<Real> solid = nearest_wall(p[static_cast<std::size_t>(i)], desc.planes, wall);
+      grad_i -= solid.slope * solid.normal;  // the wall's share (the wall does not move)
       lambda[static_cast<std::size_t>(i)] = -c / (grad_sq + grad_i.squaredNorm() + eps);
     }
 #pragma omp parallel for schedule(static)
@@ -92,6 +129,9 @@ FluidReport project_fluid(std::vector<Vec4Of<Real>>& state, const SystemDesc& de
         d += (li + lambda[static_cast<std::size_t>(j)]) * w.gradient(p[static_cast<std::size_t>(i)] - p[static_cast<std::size_t>(j)]);
       }
       delta[static_cast<std::size_t>(i)] = m_over_rho0 * d;
+      // The solid's push, λ_i ∇_i C_i of its term (only the particle moves).
+      const WallShare<Real> solid = nearest_wall(p[static_cast<std::size_t>(i)], desc.planes, wall);
+      delta[static_cast<std::size_t>(i)] -= li * solid.slope * solid.normal;
     }
 #pragma omp parallel for schedule(static)
     for (std::int64_t i = 0; i < n; ++i) {
