@@ -1,0 +1,156 @@
+// SPH fluids (docs/fluids.md) on the cpu reference: the neighbour search against brute
+// force, mass, a hydrostatic column against its rest volume, a dam break that runs and
+// spreads, the scene keys' errors, and the device backends' refusal.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+
+#include "backends/registry.hpp"
+#include "cpu_reference/fluid_neighbours.hpp"
+#include "drape/scene_io.hpp"
+#include "drape/simulation.hpp"
+
+namespace drape {
+namespace {
+
+using V3 = Eigen::Vector3d;
+
+TEST(Fluids, NeighbourListsEqualBruteForce) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-0.3, 0.5);
+  std::vector<V3> x(700);
+  for (auto& p : x) p = V3(u(rng), u(rng), 0.2 * u(rng));
+  x.push_back(V3(40.0, 0.0, 0.0));  // far away: a sparse extent must not matter
+  const double h = 0.07;
+  const auto lists = reference::find_neighbours<double>(x, h);
+  std::int64_t pairs = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    std::vector<std::int32_t> brute;
+    for (std::size_t j = 0; j < x.size(); ++j)
+      if (j != i && (x[i] - x[j]).squaredNorm() < h * h) brute.push_back(static_cast<std::int32_t>(j));
+    const std::vector<std::int32_t> found(lists.index.begin() + lists.offsets[i], lists.index.begin() + lists.offsets[i + 1]);
+    ASSERT_EQ(found, brute) << "particle " << i;
+    pairs += static_cast<std::int64_t>(brute.size());
+  }
+  EXPECT_GT(pairs, 2000);  // the test sees real neighbourhoods
+}
+
+std::string column_scene(double duration) {
+  return R"({"time": {"dt": 0.004, "duration": )" + std::to_string(duration) + R"(, "output_every": 25},
+   "fluids": [{"block": {"min": [0, 0, 0], "max": [0.32, 0.48, 0.32]}, "spacing": 0.04, "viscosity": 0.02}],
+   "planes": [{"point": [0,0,0], "normal": [0,1,0]}, {"point": [0,0,0], "normal": [1,0,0]},
+              {"point": [0.32,0,0], "normal": [-1,0,0]}, {"point": [0,0,0], "normal": [0,0,1]},
+              {"point": [0,0,0.32], "normal": [0,0,-1]}]})";
+}
+
+// Mean height of the top layer (the 8 × 8 highest particles).
+double top_layer(const ParticleSnapshot& snap) {
+  std::vector<double> y;
+  for (const auto& p : snap.positions) y.push_back(p[1]);
+  std::sort(y.begin(), y.end());
+  double sum = 0.0;
+  for (std::size_t k = y.size() - 64; k < y.size(); ++k) sum += y[k];
+  return sum / 64.0;
+}
+
+// A column in a closed tank settles to its rest volume: the fluid's height (top layer +
+// half a spacing) within 5% of N s³ / area, the average density error under the set
+// maximum, and the free surface still once settled. Mass: every particle keeps
+// rest_density · spacing³ (read back from the potential energy Σ m g y).
+TEST(Fluids, HydrostaticColumnSettlesToItsRestVolume) {
+  Simulation sim(parse_scene(column_scene(1.4)), RunOptions{BackendKind::Cpu, Precision::Float64, std::nullopt, true});
+  const double s = 0.04, mass = 1000.0 * s * s * s;
+  const auto mass_of = [&](Simulation& run) {
+    const ParticleSnapshot snap = run.particles();
+    double sum_y = 0.0;
+    for (const auto& p : snap.positions) sum_y += p[1];
+    return run.stats().potential_energy / (9.81 * sum_y);
+  };
+  EXPECT_NEAR(mass_of(sim), mass, 1e-12 * mass);
+  double settled = 0.0;
+  SimulationStats last;
+  while (!sim.done()) {
+    sim.advance();
+    if (sim.step_index() == 200) {  // t = 0.8 s
+      settled = top_layer(sim.particles());
+      sim.stats();
+    }
+  }
+  const ParticleSnapshot end = sim.particles();
+  ASSERT_EQ(end.ids.size(), 768u);
+  last = sim.stats();
+  EXPECT_LE(last.density_error_average, 0.001);
+  EXPECT_GT(last.pressure_iterations, 0);
+  const double height = top_layer(end) + 0.5 * s, rest_height = 768 * s * s * s / (0.32 * 0.32);
+  EXPECT_NEAR(height, rest_height, 0.05 * rest_height);
+  EXPECT_NEAR(top_layer(end), settled, 0.1 * s);  // no drift of the free surface over 0.6 s
+  EXPECT_NEAR(mass_of(sim), mass, 1e-12 * mass);
+}
+
+// A dam break runs to its end (no instability) and the front moves down the tank.
+TEST(Fluids, DamBreakRunsAndTheFrontAdvances) {
+  const std::string text = R"({"time": {"dt": 0.004, "duration": 0.4, "output_every": 25},
+   "fluids": [{"block": {"min": [0, 0, 0], "max": [0.24, 0.32, 0.12]}, "spacing": 0.04}],
+   "planes": [{"point": [0,0,0], "normal": [0,1,0]}, {"point": [0,0,0], "normal": [1,0,0]},
+              {"point": [1.2,0,0], "normal": [-1,0,0]}, {"point": [0,0,0], "normal": [0,0,1]},
+              {"point": [0,0,0.12], "normal": [0,0,-1]}]})";
+  Simulation sim(parse_scene(text), RunOptions{BackendKind::Cpu, Precision::Float64, std::nullopt, true});
+  const auto front = [&] {
+    double x = 0.0;
+    for (const auto& p : sim.particles().positions) x = std::max(x, p[0]);
+    return x;
+  };
+  const double start = front();
+  while (!sim.done()) sim.advance();
+  EXPECT_GT(front(), start + 0.2);  // released 0.32 m high, it runs at about √(2 g H) ≈ 2.5 m/s
+}
+
+std::string scene_error(const std::string& fluid_keys) {
+  try {
+    parse_scene(R"({"time": {"dt": 0.01, "steps": 1}, )" + fluid_keys + "}");
+  } catch (const SceneError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Fluids, SceneErrorsNameTheKeyPath) {
+  const std::string block = R"("block": {"min": [0, 0, 0], "max": [0.1, 0.1, 0.1]})";
+  EXPECT_EQ(scene_error(R"("fluids": [{)" + block + "}]"), "fluids[0].spacing: required key is missing");
+  EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02, "surface_tension": 0.1}])")
+                .find("fluids[0].surface_tension: is not supported yet"), std::string::npos);
+  EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02}], "fluid": {"model": "wcsph"})")
+                .find("fluid.model: \"wcsph\" is not supported yet"), std::string::npos);
+  EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02}, {)" + block + R"(, "spacing": 0.03}])")
+                .find("fluids[1].spacing: must equal fluids[0].spacing"), std::string::npos);
+  EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02}], "contacts": {})").find("contacts: cannot be combined"),
+            std::string::npos);
+  EXPECT_NE(scene_error(R"("fluids": [{"block": {"min": [0, 0, 0], "max": [0.01, 0.1, 0.1]}, "spacing": 0.02}])")
+                .find("fluids[0].block.max: must exceed min by at least the spacing"), std::string::npos);
+  EXPECT_NE(scene_error(R"("particles": [{"positions": [[0, 0, 0]], "mass": 1, "radius": 0.01}], "fluid": {})").find("fluid: configures fluids"),
+            std::string::npos);
+  EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02}], "fluid": {"max_density_error": 0})")
+                .find("fluid.max_density_error: must be > 0 and < 1"), std::string::npos);
+}
+
+// Device backends refuse a fluid scene by name, before anything runs (exit 2).
+TEST(Fluids, DeviceBackendsRefuseFluidScenes) {
+  bool tried = false;
+  for (const auto& probe : probe_backends()) {
+    if (probe.name == "cpu" || !probe.available) continue;
+    tried = true;
+    const BackendKind kind = probe.name == "opencl" ? BackendKind::OpenCL : BackendKind::Cuda;
+    try {
+      Simulation sim(parse_scene(column_scene(0.1)), RunOptions{kind, Precision::Float32, std::nullopt, true});
+      ADD_FAILURE() << probe.name << " ran a fluid scene";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ExitCode::BadInput);
+      EXPECT_EQ(std::string(e.what()), "backend " + probe.name + " does not support fluids yet; use --backend cpu");
+    }
+  }
+  if (!tried) GTEST_SKIP() << "no device backend available here";
+}
+
+}  // namespace
+}  // namespace drape
