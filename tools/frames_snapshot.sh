@@ -33,6 +33,16 @@ for scene in "$repo"/scenes/*.json; do
   for backend in cpu opencl; do
     for precision in float64 float32; do
       dir="$out/$name-$backend-$precision"
+      # Fluids run on cpu only for now: a device must refuse them (exit 2), by name.
+      if [[ $name == fluid_* && $backend != cpu ]]; then
+        if message=$("$drape" run "$scene" --backend "$backend" --precision "$precision" --steps 1 --out "$dir" \
+          --overwrite --quiet 2>&1); then
+          echo "FAILED: $name $backend $precision ran, but fluids are cpu-only for now"
+        elif [[ $message != *"does not support fluids yet; use --backend cpu"* ]]; then
+          echo "FAILED: $name $backend $precision: $message"
+        fi
+        continue
+      fi
       "$drape" run "$scene" --backend "$backend" --precision "$precision" --steps "$steps" --format ply \
         --out "$dir" --overwrite --quiet || echo "FAILED: $name $backend $precision (exit $?)"
     done
