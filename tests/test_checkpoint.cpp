@@ -376,9 +376,10 @@ TEST_F(Checkpoint, ExternalForcesAreSavedAndReplacedOnRestore) {
       b.restore_state(saved);
       EXPECT_TRUE(b.save_state() == saved) << "the restored state saves the same bytes";
       // Format 3: tag "SIM3" (a little-endian u32, so "3MIS" in bytes), without the two
-      // empty vectors (ids, forces) at the end (fixed steps: format 5 adds nothing here).
-      ASSERT_EQ(saved.substr(0, 4), "5MIS");
-      std::string format3 = saved.substr(0, saved.size() - 2 * sizeof(std::uint64_t));
+      // empty vectors (ids, forces) at the end (fixed steps: format 5 adds nothing here,
+      // format 6 its "no guess" byte).
+      ASSERT_EQ(saved.substr(0, 4), "6MIS");
+      std::string format3 = saved.substr(0, saved.size() - 2 * sizeof(std::uint64_t) - sizeof(std::uint8_t));
       format3[0] = '3';
       drape::Simulation c(scene, options);
       c.set_external_forces(pushed, push);
