@@ -126,6 +126,7 @@ Scene parse_scene(const std::string& json_text, const std::string& source_name,
   }
   check_one_broad_phase(scene_keys);
   scene_rules::check_totals(scene, limits.max_particles);
+  scene_rules::check_integrator_forces(scene);
   return scene;
 }
 

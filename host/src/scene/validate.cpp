@@ -90,6 +90,7 @@ void validate_scene(const Scene& scene, const SceneLimits& limits, bool run_leng
     used += cloth.vertex_count();
   }
   check_totals(scene, limit);
+  check_integrator_forces(scene);
 }
 
 }  // namespace scene_rules

@@ -80,6 +80,10 @@ class DeviceBackend final : public Backend {
                   DeviceVector& p, DeviceVector& ap, std::int64_t count) override;
   CgOutcome cg_outcome() override;
   void implicit_update(DeviceVector& state, const DeviceVector& dv, double h) override;
+  void xpbd_predict(const DeviceVector& u0, DeviceVector& u1, double h) override;
+  void xpbd_sweep(const DeviceVector& prev, const DeviceVector& from, DeviceVector& to, DeviceVector& lambda,
+                  double h, bool first) override;
+  void xpbd_velocity(const DeviceVector& prev, DeviceVector& state, double h) override;
 
   // ---- ids
   void download_ids(std::vector<std::int64_t>& ids) override;
