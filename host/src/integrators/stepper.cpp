@@ -79,7 +79,7 @@ void Stepper::step(const DeviceVector& u0, DeviceVector& u1, double h, StepCount
     case Integrator::Dopri5: runge_kutta(dopri5_tableau(), u0, u1, h, counters, error); break;
     case Integrator::CashKarp: runge_kutta(cash_karp_tableau(), u0, u1, h, counters, error); break;
     case Integrator::ImplicitEuler: implicit_euler(u0, u1, h, counters); break;
-    case Integrator::Xpbd: xpbd(u0, u1, h); break;
+    case Integrator::Xpbd: xpbd(u0, u1, h, counters); break;
   }
   if (options_.colliders_in_step && !collided_in_pass_) backend_.collide(u0, u1, h);
   collided_in_pass_ = false;

@@ -15,7 +15,8 @@
 namespace drape {
 
 struct StepCounters {
-  std::int64_t force_evaluations = 0;  // right-hand-side evaluations (a reused FSAL stage is not counted)
+  std::int64_t force_evaluations = 0;  // right-hand-side evaluations (a reused FSAL stage is not counted);
+                                       // XPBD: its sweeps (each gathers every spring once, as an evaluation)
   std::int64_t cg_iterations = 0;
   double cg_residual = 0.0;            // largest final relative residual
   std::int64_t cg_failures = 0;        // solves that stopped at the iteration limit (above the floor)
@@ -98,7 +99,7 @@ class Stepper {
   void runge_kutta(const ButcherTableau& t, const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c,
                    DeviceVector* error);
   void implicit_euler(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c);
-  void xpbd(const DeviceVector& u0, DeviceVector& u1, double h);  // integrators/xpbd_step.cpp
+  void xpbd(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c);  // integrators/xpbd_step.cpp
   void derivative_at_start(const DeviceVector& u0, DeviceVector& k, StepCounters& c);
 
   Backend& backend_;

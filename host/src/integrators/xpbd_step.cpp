@@ -8,7 +8,7 @@
 
 namespace drape {
 
-void Stepper::xpbd(const DeviceVector& u0, DeviceVector& u1, double h) {
+void Stepper::xpbd(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c) {
   const double hs = h / static_cast<double>(options_.xpbd_substeps);
   for (std::int64_t sub = 0; sub < options_.xpbd_substeps; ++sub) {
     const DeviceVector* start = &u0;
@@ -24,6 +24,7 @@ void Stepper::xpbd(const DeviceVector& u0, DeviceVector& u1, double h) {
       backend_.xpbd_sweep(*start, *from, *to, *xpbd_lambda_, hs, it == 0);
       std::swap(from, to);
     }
+    c.force_evaluations += options_.xpbd_iterations;
     if (from != &u1) backend_.copy(u1, *from);
     backend_.xpbd_velocity(*start, u1, hs);
   }
