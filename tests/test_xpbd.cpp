@@ -89,10 +89,12 @@ TEST_P(Xpbd, FreeFallIsSymplecticEulersClosedForm) {
   const ParticleSnapshot p = testing::run_to_end(sim);
   // v_n = v0 + n h g, x_n = x0 + n h v0 + h² g n (n + 1) / 2 (velocity first).
   const double t = steps * h, fall = h * h * -kGravity * steps * (steps + 1) / 2.0;
-  const double tol = is_float32() ? 1e-4 : 1e-11;
-  EXPECT_NEAR(p.positions[0][0], 1.0 * t, tol);
-  EXPECT_NEAR(p.positions[0][1], 10 + 2.0 * t + fall, tol);
-  EXPECT_NEAR(p.velocities[0][1], 2.0 - kGravity * t, tol);
+  // XPBD takes v from the motion, (x1 − x0)/h: a rounding of x (|x| ε) is |x| ε / h in v,
+  // once a step, and the position integrates those.
+  const double v_tol = 2 * steps * 10 * testing::epsilon_of(precision()) / h, x_tol = t * v_tol;
+  EXPECT_NEAR(p.positions[0][0], 1.0 * t, x_tol);
+  EXPECT_NEAR(p.positions[0][1], 10 + 2.0 * t + fall, x_tol);
+  EXPECT_NEAR(p.velocities[0][1], 2.0 - kGravity * t, v_tol);
 }
 
 TEST_P(Xpbd, ConstraintsKeepMomentumWithoutGravity) {
@@ -108,9 +110,13 @@ TEST_P(Xpbd, ConstraintsKeepMomentumWithoutGravity) {
   const Vec3 p1 = sim.stats().momentum;
   const double tol = is_float32() ? 1e-5 : 1e-13;
   for (int d = 0; d < 3; ++d) EXPECT_NEAR(p1[d], p0[d], tol) << "momentum component " << d;
-  double spread = 0;  // and the springs did act: the particles moved apart from their start
-  for (const Vec3& x : p.positions) spread = std::max(spread, std::abs(x[1]));
-  EXPECT_GT(spread, 0.2);
+  double pulled = 0;  // and the springs did act: the particles left their free flight
+  for (std::size_t i = 0; i < p.positions.size(); ++i)
+    for (int d = 0; d < 3; ++d) {
+      const double free_flight = s.particles[0].positions[i][d] + s.particles[0].velocities[i][d] * 1.0;
+      pulled = std::max(pulled, std::abs(p.positions[i][d] - free_flight));
+    }
+  EXPECT_GT(pulled, 0.5) << "m, largest distance from free flight";
 }
 
 Scene stiff_cloth(Integrator integrator, std::int64_t steps) {
@@ -164,7 +170,7 @@ INSTANTIATE_TEST_SUITE_P(AllBackends, Xpbd, ::testing::ValuesIn(all_backend_case
 // ---- scene keys and rules ---------------------------------------------------------------
 
 const char* kXpbdScene = R"({"time": {"dt": 0.01, "steps": 2, "integrator": "xpbd", "xpbd_iterations": 7,
-  "xpbd_substeps": 3}, "particles": [{"positions": [[0, 0, 0]], "mass": 1}]})";
+  "xpbd_substeps": 3}, "particles": [{"positions": [[0, 0, 0]], "mass": 1, "radius": 0}]})";
 
 TEST(XpbdScene, KeysAreRead) {
   const Scene s = parse_scene(kXpbdScene, "xpbd");
@@ -191,7 +197,9 @@ TEST(XpbdScene, RulesNameTheCauseAndTheFix) {
   s = parse_scene(kXpbdScene, "xpbd");
   s.time.adaptive.enabled = true;
   s.time.adaptive.method = AdaptiveMethod::StepDoubling;
-  EXPECT_NE(refusal(s).find("remove time.adaptive"), std::string::npos);
+  s.time.steps.reset();
+  s.time.duration = 0.02;
+  EXPECT_NE(refusal(s).find("remove time.adaptive"), std::string::npos) << refusal(s);
   s = parse_scene(kXpbdScene, "xpbd");
   s.cloths.push_back(square_cloth(3, 100, 0));
   s.cloths[0].drag = 0.5;

@@ -169,6 +169,7 @@ class DeviceBackend final : public Backend {
   std::int64_t n_ = 0;
   Vec3 gravity_{0, 0, 0};
   double drag_ = 0.0;
+  std::int64_t link_count_ = 0;  // SystemDesc::links.size() (XPBD's λ: one a link end)
   int n_planes_ = 0, n_spheres_ = 0, n_boxes_ = 0;
   std::size_t n_emitters_ = 0;
   bool has_tris_ = false;

@@ -22,7 +22,7 @@ void DeviceBackend::xpbd_sweep(const DeviceVector& prev, const DeviceVector& fro
   DeviceArray& t = state_of(to);
   // One entry a link end: the kernel indexes it by link, so a short vector would be
   // written past its end.
-  const std::int64_t links = static_cast<std::int64_t>(other_.bytes() / (2 * sizeof(std::int32_t)));
+  const std::int64_t links = link_count_;
   lambda.renew_stamp();
   auto& l = static_cast<DeviceArray&>(lambda);
   if (l.count < links)
