@@ -2,13 +2,15 @@
 // written independently of kernels/: one distance constraint C = |xi − xj| − L0 per
 // spring, compliance α = 1/k, the paper's damping with β = the spring's damping c:
 //   α̃ = α / h², γ = α̃ β h = c / (k h), u = (xi − xi⁰) − (xj − xj⁰),
-//   Δλ = s (−C − α̃ λ − γ ∇C·u) / ((1 + γ)(wi + wj) + α̃),   λ += Δλ,   xi += wi Δλ n.
+//   Δλ = (−C − α̃ λ − γ ∇C·u) / ((1 + γ)(wi + wj) m + α̃),   λ += Δλ,   xi += wi Δλ n.
 // The sweep is Jacobi rather than the paper's Gauss–Seidel: every slot reads the
 // positions as they were at the sweep's start and gathers over its own links, so slots
 // run in parallel and the result does not depend on thread order (the same on every
-// backend); it converges more slowly. s = 1/max(links of i, links of j), the share both
-// ends agree on, keeps a vertex's summed corrections from overshooting, and both ends
-// compute the same Δλ, so λ kept per link end is the spring's λ.
+// backend); it converges more slowly. m = max(links of i, links of j) bounds the row sums
+// of the constraints' coupling (Gershgorin), so the iteration cannot overshoot; it scales
+// only the mass term, so where compliance dominates (soft springs, small h) a sweep still
+// takes the whole correction. Both ends compute the same Δλ, so λ kept per link end is
+// the spring's λ.
 #pragma once
 
 #include <algorithm>
@@ -83,12 +85,12 @@ void xpbd_sweep_slots(const std::vector<Vec4Of<Real>>& prev, const std::vector<V
       if (!(q.stiffness > Real(0)) || !spring_direction<Real>(xi, xj, dir, length)) continue;
       const Real wj = inverse_mass(link.other);
       const std::int64_t links_j = offsets[link.other + 1] - offsets[link.other];
-      const Real share = Real(1) / Real(std::max(links_i, links_j));
+      const Real most = Real(std::max(links_i, links_j));
       const Real alpha_tilde = Real(1) / (q.stiffness * (h * h));
       const Real gamma = q.damping / (q.stiffness * h);
       const Vec3R<Real> relative = moved_i - (xj - xpbd_xyz(prev[link.other]));
       const Real numerator = -(length - q.rest_length) - alpha_tilde * lam - gamma * dir.dot(relative);
-      const Real dlambda = share * (numerator / ((Real(1) + gamma) * (wi + wj) + alpha_tilde));
+      const Real dlambda = numerator / ((Real(1) + gamma) * (wi + wj) * most + alpha_tilde);
       lambda[k][0] = lam + dlambda;
       correction += (wi * dlambda) * dir;
     }

@@ -148,6 +148,37 @@ TEST_P(Xpbd, StableOnTheStiffClothWhereExplicitDiverges) {
   EXPECT_LT(p.positions[33][1], 0.75) << "the cloth hangs";
 }
 
+// A soft cloth falling from horizontal: XPBD's error against an rk4 reference halves with
+// the step (first order). Where compliance dominates (soft springs, small steps) the
+// sweeps must take the whole correction: a Jacobi scaling that softened every spring by
+// a fixed factor would leave the error stalled at that factor whatever the step.
+TEST_P(Xpbd, SoftClothConvergesAtFirstOrderInTheStep) {
+  auto scene = [](Integrator integrator, double dt) {
+    Scene s = empty_scene(dt, static_cast<std::int64_t>(std::llround(0.5 / dt)), integrator);
+    Cloth c = square_cloth(6, 20.0, 0.0);
+    c.spacing = 0.1;
+    c.v = {0, 0, 1};
+    c.total_mass = 0.36;
+    c.bend = {};
+    s.cloths.push_back(c);
+    return s;
+  };
+  Simulation reference(scene(Integrator::Rk4, 1.0 / 8000), options());
+  const ParticleSnapshot exact = testing::run_to_end(reference);
+  std::vector<double> errors;
+  for (double dt : {1.0 / 250, 1.0 / 500, 1.0 / 1000}) {
+    Simulation sim(scene(Integrator::Xpbd, dt), options());
+    const ParticleSnapshot p = testing::run_to_end(sim);
+    double worst = 0;
+    for (std::size_t i = 0; i < p.positions.size(); ++i)
+      for (int d = 0; d < 3; ++d) worst = std::max(worst, std::abs(p.positions[i][d] - exact.positions[i][d]));
+    errors.push_back(worst);
+  }
+  for (std::size_t k = 1; k < errors.size(); ++k)
+    EXPECT_LT(errors[k], 0.65 * errors[k - 1]) << "halving the step must about halve the error (" << errors[k - 1]
+                                               << " m, then " << errors[k] << " m)";
+}
+
 TEST_P(Xpbd, AgreesWithTheCpuReference) {
   if (GetParam().backend == BackendKind::Cpu) GTEST_SKIP() << "the reference itself";
   Scene s = empty_scene(1.0 / 120, 40, Integrator::Xpbd);

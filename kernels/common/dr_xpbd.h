@@ -4,15 +4,17 @@
  *   predict:  v += h (g - drag v), x += h v                       (live unpinned slots)
  *   sweep:    per link of slot i, with n = (xi - xj)/l, w = inverse masses (0: fixed),
  *             at = 1/(k h^2), gamma = c/(k h), u = (xi - xi0) - (xj - xj0):
- *             dl = s (-C - at lambda - gamma n.u) / ((1 + gamma)(wi + wj) + at),
- *             s = 1/max(links of i, links of j); lambda += dl; xi += wi dl n
+ *             dl = (-C - at lambda - gamma n.u) / ((1 + gamma)(wi + wj) m + at),
+ *             m = max(links of i, links of j); lambda += dl; xi += wi dl n
  *   velocity: v = (x - x0) / h
  * The sweep is Jacobi: every slot reads the positions as they were at the sweep's start
  * and gathers over its own links (no atomics, the result independent of thread order,
  * the same on every backend). Both ends of a spring compute the same dl from the same
  * values, so the lambda kept per link end is the spring's. Jacobi converges more slowly
- * than the paper's Gauss-Seidel; s (the symmetric share) keeps a slot's summed
- * corrections from overshooting. Links of stiffness 0 are no constraint. */
+ * than the paper's Gauss-Seidel. m bounds the row sums of the constraints' coupling
+ * (Gershgorin), so the Jacobi iteration cannot overshoot; it scales only the mass term,
+ * so where compliance dominates (soft springs, small h) a sweep still takes the whole
+ * correction. Links of stiffness 0 are no constraint. */
 #ifndef DR_XPBD_H
 #define DR_XPBD_H
 
@@ -59,12 +61,12 @@ DR_INLINE void dr_xpbd_sweep_slot(DR_GLOBAL const dr_real4* prev, DR_GLOBAL cons
     }
     const dr_real wj = dr_xpbd_inverse_mass(from, n, j);
     const dr_long deg_j = link_offsets[j + 1] - link_offsets[j];
-    const dr_real share = DR_R(1.0) / (dr_real)(deg_i > deg_j ? deg_i : deg_j);
+    const dr_real most = (dr_real)(deg_i > deg_j ? deg_i : deg_j);
     const dr_real at = DR_R(1.0) / (p.y * (h * h));
     const dr_real gamma = p.z / (p.y * h);
     const dr_vec3 u = dr_sub(di, dr_sub(xj, dr_xyz(prev[j])));
     const dr_real num = -(l - p.x) - at * lam - gamma * dr_dot3(nrm, u);
-    const dr_real dl = share * (num / ((DR_R(1.0) + gamma) * (wi + wj) + at));
+    const dr_real dl = num / ((DR_R(1.0) + gamma) * (wi + wj) * most + at);
     lambda[k] = dr_make_real4(lam + dl, DR_R(0.0), DR_R(0.0), DR_R(0.0));
     dx = dr_add(dx, dr_scale(wi * dl, nrm));
   }
