@@ -3,6 +3,7 @@
 // (each case below ran, crashed or gave a wrong answer before validate existed).
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -140,6 +141,21 @@ TEST(Validate, CodeBuiltClothGetsTheReadersPaths) {
   EXPECT_EQ(validate_message(s), "cloth[0].pins[1]: no vertex 12 (the cloth has 12 vertices), got 12");
   s.cloths[0].pins = {2, 2};
   EXPECT_EQ(validate_message(s), "cloth[0].pins[1]: vertex 2 is pinned twice");
+}
+
+// A code-built mesh may name any index: the message's 1-based number must not overflow
+// at the largest one (found by the scene_api fuzzer; UBSan runs this in CI).
+TEST(Validate, AFaceIndexAtTheInt64LimitIsRefusedWithoutOverflow) {
+  Scene s = ball_scene();
+  Cloth c;
+  c.mesh_path = "sheet.obj";
+  c.mesh_vertices = {{0, 0, 0}, {1, 0, 0}, {0, 0, 1}};
+  c.mesh_triangles = {{0, 1, std::numeric_limits<std::int64_t>::max()}};
+  c.total_mass = 1.0;
+  s.cloths.push_back(c);
+  EXPECT_NE(validate_message(s).find("a face refers to vertex 9223372036854775808, but the file has 3"),
+            std::string::npos)
+      << validate_message(s);
 }
 
 // The rules are written once: the reader and validate give the same message for the

@@ -28,6 +28,11 @@ std::string at(const std::string& parent, std::size_t index) { return fmt::forma
 
 // The value as the messages show it: the shortest round-trip form, like the JSON text.
 std::string shown(double x) { return fmt::format("{}", x); }
+// A 0-based vertex index as the 1-based number an OBJ file shows, without overflowing at
+// the largest index (a scene built in code may hold any value there).
+std::string one_based(std::int64_t index) {
+  return index >= 0 ? std::to_string(static_cast<std::uint64_t>(index) + 1) : std::to_string(index + 1);
+}
 std::string shown(const Vec3& v) { return fmt::format("[{}, {}, {}]", v[0], v[1], v[2]); }
 
 void finite(double x, const std::string& path) {
@@ -212,7 +217,7 @@ void check_mesh(const MeshCollider& mesh, const std::string& path) {
   for (const auto& t : mesh.triangles)
     for (auto v : t)
       if (v < 0 || v >= vertex_count)
-        fail(file, fmt::format("\"{}\": a face refers to vertex {}, but the file has {}", mesh.path, v + 1, vertex_count));
+        fail(file, fmt::format("\"{}\": a face refers to vertex {}, but the file has {}", mesh.path, one_based(v), vertex_count));
   positive(mesh.scale, at(path, "scale"));
   finite(mesh.translation, at(path, "translation"));
   check_unit_quaternion(mesh.rotation, at(path, "rotation"));
@@ -296,7 +301,7 @@ void check_cloth_mesh(const Cloth& cloth, const std::string& path, std::int64_t 
     const auto& t = cloth.mesh_triangles[f];
     for (auto v : t)
       if (v < 0 || v >= vertex_count)
-        fail(mesh, fmt::format("\"{}\": a face refers to vertex {}, but the file has {}", name, v + 1, vertex_count));
+        fail(mesh, fmt::format("\"{}\": a face refers to vertex {}, but the file has {}", name, one_based(v), vertex_count));
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) fail(mesh, fmt::format("\"{}\": face {} repeats a vertex", name, f + 1));
   }
   if (cloth.mesh_triangles.empty()) fail(mesh, fmt::format("\"{}\" has no faces (a cloth mesh needs triangles)", name));
