@@ -26,9 +26,10 @@ target_link_libraries(drape_python PRIVATE drape)
 message(STATUS "drape: Python module on (${Python3_EXECUTABLE}, pybind11 ${pybind11_VERSION})")
 
 if(SKBUILD)
-  # pip install .: the module and libdrape side by side in site-packages.
+  # pip install .: the module, libdrape and the OpenMP defaults libdrape needs, side by
+  # side in site-packages (libdrape finds the last through its $ORIGIN run path).
   set_target_properties(drape_python PROPERTIES INSTALL_RPATH "$ORIGIN")
-  install(TARGETS drape_python drape LIBRARY DESTINATION . COMPONENT python)
+  install(TARGETS drape_python drape drape_omp_defaults LIBRARY DESTINATION . COMPONENT python)
 endif()
 
 if(DRAPE_BUILD_TESTS)
