@@ -32,7 +32,7 @@ echo "|---|---|---|---|---|---|"
 for side in 10 22 47 64 100; do
   n=$((side * side * side))
   case $side in 10|22) s=1000 l=6000;; 47) s=500 l=3000;; *) s=200 l=1200;; esac
-  sample=$("$anchor/cuda_particles" "$n" 200 | tee -a "$out/sample.log" | sed -n 's/.*us_per_step_min=\([0-9.]*\).*/\1/p')
+  sample=$("$carry/lib/ld-linux-x86-64.so.2" --library-path "$carry/lib" "$anchor/cuda_particles" "$n" 200 | tee -a "$out/sample.log" | sed -n 's/.*us_per_step_min=\([0-9.]*\).*/\1/p')
   g=$(per_step "$anchor/scenes/s${side}_grid.json" $s $l)
   h=$(per_step "$anchor/scenes/s${side}_hashed_grid.json" $s $l)
   k=$(per_step "$anchor/scenes/s${side}_grid_skin.json" $s $l)
