@@ -20,6 +20,12 @@ if(DRAPE_BULLET_FOUND)
   target_compile_options(drape_bullet_compare PRIVATE ${DRAPE_WARNINGS})
 endif()
 
+# XPBD beside implicit Euler on issue 16's cloth (drape alone: always built).
+add_executable(drape_xpbd_compare compare/xpbd_cloth.cpp)
+target_include_directories(drape_xpbd_compare PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR})
+target_link_libraries(drape_xpbd_compare PRIVATE drape_internal)
+target_compile_options(drape_xpbd_compare PRIVATE ${DRAPE_WARNINGS})
+
 find_package(benchmark QUIET)
 if(NOT benchmark_FOUND)
   message(STATUS "drape: Google Benchmark not found (apt-get install libbenchmark-dev): benchmarks off")

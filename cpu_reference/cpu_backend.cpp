@@ -16,6 +16,7 @@
 #include "cpu_reference/rng.hpp"
 #include "cpu_reference/spring_gather.hpp"
 #include "cpu_reference/spring_terms.hpp"
+#include "cpu_reference/xpbd_constraints.hpp"
 
 namespace drape::reference {
 namespace {
@@ -521,6 +522,30 @@ void CpuBackend<Real>::implicit_update(DeviceVector& state_vec, const DeviceVect
       s[i][d] += hr * s[n + i][d];
     }
   }
+}
+
+// ---- XPBD (xpbd_constraints.hpp) ------------------------------------------------------
+
+template <typename Real>
+void CpuBackend<Real>::xpbd_predict(const DeviceVector& u0, DeviceVector& u1, double h) {
+  const Vec3R<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
+  xpbd_predict_slots(as_cpu<Real>(u0).data, as_cpu<Real>(u1).data, desc_.capacity, Real(h), g, Real(desc_.drag));
+}
+
+template <typename Real>
+void CpuBackend<Real>::xpbd_sweep(const DeviceVector& prev, const DeviceVector& from, DeviceVector& to,
+                                  DeviceVector& lambda, double h, bool first) {
+  auto& l = as_cpu<Real>(lambda).data;
+  if (l.size() < packed_links_.size())
+    throw Error(ExitCode::Failure, "cpu: xpbd_sweep needs one lambda entry per spring link end (" +
+                                       std::to_string(packed_links_.size()) + "), got " + std::to_string(l.size()));
+  xpbd_sweep_slots(as_cpu<Real>(prev).data, as_cpu<Real>(from).data, as_cpu<Real>(to).data, l, desc_.capacity,
+                   Real(h), first, desc_.link_offsets, packed_links_, link_params_);
+}
+
+template <typename Real>
+void CpuBackend<Real>::xpbd_velocity(const DeviceVector& prev, DeviceVector& state, double h) {
+  xpbd_velocity_slots(as_cpu<Real>(prev).data, as_cpu<Real>(state).data, desc_.capacity, Real(h));
 }
 
 // ---- particle ids, broad phase and contacts ------------------------------------------

@@ -51,6 +51,10 @@ class CpuBackend final : public Backend {
   void implicit_precondition(const DeviceVector& state, double h, const DeviceVector& in,
                              DeviceVector& out) override;
   void implicit_update(DeviceVector& state, const DeviceVector& dv, double h) override;
+  void xpbd_predict(const DeviceVector& u0, DeviceVector& u1, double h) override;
+  void xpbd_sweep(const DeviceVector& prev, const DeviceVector& from, DeviceVector& to, DeviceVector& lambda,
+                  double h, bool first) override;
+  void xpbd_velocity(const DeviceVector& prev, DeviceVector& state, double h) override;
 
   void download_ids(std::vector<std::int64_t>& ids) override;
   void kill_ids(DeviceVector& state, const std::vector<std::int64_t>& sorted_ids) override;

@@ -32,6 +32,9 @@
   X(dr_cg_loop_residual)              \
   X(dr_cg_loop_direction)             \
   X(dr_implicit_update)               \
+  X(dr_xpbd_predict)                  \
+  X(dr_xpbd_sweep)                    \
+  X(dr_xpbd_velocity)                 \
   X(dr_grid_keys)                     \
   X(dr_grid_cells)                    \
   X(dr_reorder_swap)                  \

@@ -208,6 +208,30 @@ DR_KERNEL dr_implicit_update(dr_long n, DR_GLOBAL dr_real4* state, DR_GLOBAL con
   dr_implicit_update_slot(state, dv, n, i, h);
 }
 
+/* ---- XPBD (dr_xpbd.h) ------------------------------------------------------------------ */
+
+DR_KERNEL dr_xpbd_predict(dr_long n, DR_GLOBAL const dr_real4* u0, DR_GLOBAL dr_real4* u1, dr_real h, dr_real4 g,
+                          dr_real drag) {
+  const dr_long i = DR_GLOBAL_ID;
+  if (i >= n) return;
+  dr_xpbd_predict_slot(u0, u1, n, i, h, dr_xyz(g), drag);
+}
+
+DR_KERNEL dr_xpbd_sweep(dr_long n, DR_GLOBAL const dr_real4* prev, DR_GLOBAL const dr_real4* from,
+                        DR_GLOBAL dr_real4* to, DR_GLOBAL dr_real4* lambda, dr_real h, int first,
+                        DR_GLOBAL const dr_long* link_offsets, DR_GLOBAL const dr_int* link_other,
+                        DR_GLOBAL const dr_real4* link_param) {
+  const dr_long i = DR_GLOBAL_ID;
+  if (i >= n) return;
+  dr_xpbd_sweep_slot(prev, from, to, lambda, n, i, h, first, link_offsets, link_other, link_param);
+}
+
+DR_KERNEL dr_xpbd_velocity(dr_long n, DR_GLOBAL const dr_real4* prev, DR_GLOBAL dr_real4* state, dr_real h) {
+  const dr_long i = DR_GLOBAL_ID;
+  if (i >= n) return;
+  dr_xpbd_velocity_slot(prev, state, n, i, h);
+}
+
 /* ---- broad phase and contacts (dr_contacts.h; the key sort is the backend's) ---------- */
 
 DR_KERNEL dr_grid_keys(dr_long n, DR_GLOBAL const dr_real4* state, DR_GRID_ARGS, dr_real4 origin, dr_real inv,

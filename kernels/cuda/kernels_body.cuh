@@ -14,6 +14,7 @@
 #include "kernels/common/dr_self_collision.h"
 #include "kernels/common/dr_cloth_contacts.h"
 #include "kernels/common/dr_springs.h"
+#include "kernels/common/dr_xpbd.h"
 #include "kernels/common/dr_particles.h"
 #include "kernels/common/dr_colliders.h"
 #include "kernels/common/dr_step.h"

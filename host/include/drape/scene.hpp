@@ -26,6 +26,7 @@ enum class Integrator {
   Dopri5,           // Dormand–Prince 5(4), FSAL
   CashKarp,         // Cash–Karp 5(4) (the table the lecture notes misname Dormand–Prince)
   ImplicitEuler,    // linearised backward Euler (Baraff–Witkin), solved by CG
+  Xpbd,             // extended position-based dynamics on the springs (Macklin et al. 2016)
 };
 enum class AdaptiveMethod { Embedded, StepDoubling };
 // Sphere–sphere contact models and broad phases (scene key "contacts").
@@ -55,6 +56,9 @@ struct TimeSettings {
   double cg_tolerance = 1e-8;         // relative residual
   std::int64_t cg_max_iterations = 500;
   bool cg_warm_start = true;          // start each solve from the last step's Δv
+  // XPBD: Jacobi sweeps over the spring constraints per substep, and substeps per step.
+  std::int64_t xpbd_iterations = 10;
+  std::int64_t xpbd_substeps = 1;
 };
 
 struct ParticleGroup {

@@ -374,6 +374,19 @@ class Backend {
   // v += dv; x += h v (the new v), for live unpinned slots.
   virtual void implicit_update(DeviceVector& state, const DeviceVector& dv, double h) = 0;
 
+  // ---- XPBD (integrators/xpbd_step.cpp; formulas: kernels/common/dr_xpbd.h) ---------
+  // u1 = u0 with, for live unpinned slots, v += h (g − drag v), then x += h v (the new v);
+  // fixed slots copied. u1 must not alias u0.
+  virtual void xpbd_predict(const DeviceVector& u0, DeviceVector& u1, double h) = 0;
+  // One Jacobi sweep over the springs' distance constraints: positions read from `from`,
+  // written to `to` (velocities copied from `from`); `prev` holds the positions at the
+  // start of the (sub)step (the damping term). `lambda` holds one entry (.x) per link end
+  // (SystemDesc::links order); `first` treats it as zero. `to` must alias neither.
+  virtual void xpbd_sweep(const DeviceVector& prev, const DeviceVector& from, DeviceVector& to,
+                          DeviceVector& lambda, double h, bool first) = 0;
+  // v = (x − x_prev) / h for live unpinned slots, in place.
+  virtual void xpbd_velocity(const DeviceVector& prev, DeviceVector& state, double h) = 0;
+
   // ---- fused steps: each equals the composition of the ops above that its default ----
   // runs, bit for bit; a device backend overrides them with one pass over memory where
   // the composition makes several (kernels/cuda/PERFORMANCE.md). Defaults in backend.cpp.

@@ -25,7 +25,7 @@ struct Method {
 std::vector<Method> methods() {
   std::vector<Method> m;
   for (Integrator i : {Integrator::ExplicitEuler, Integrator::SymplecticEuler, Integrator::Verlet, Integrator::Rk4,
-                       Integrator::Dopri5, Integrator::CashKarp, Integrator::ImplicitEuler})
+                       Integrator::Dopri5, Integrator::CashKarp, Integrator::ImplicitEuler, Integrator::Xpbd})
     m.push_back({to_string(i), i});
   m.push_back({"dopri5 (embedded)", Integrator::Dopri5, true, AdaptiveMethod::Embedded});
   m.push_back({"cash_karp (embedded)", Integrator::CashKarp, true, AdaptiveMethod::Embedded});

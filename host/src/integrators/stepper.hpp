@@ -15,7 +15,8 @@
 namespace drape {
 
 struct StepCounters {
-  std::int64_t force_evaluations = 0;  // right-hand-side evaluations (a reused FSAL stage is not counted)
+  std::int64_t force_evaluations = 0;  // right-hand-side evaluations (a reused FSAL stage is not counted);
+                                       // XPBD: its sweeps (each gathers every spring once, as an evaluation)
   std::int64_t cg_iterations = 0;
   double cg_residual = 0.0;            // largest final relative residual
   std::int64_t cg_failures = 0;        // solves that stopped at the iteration limit (above the floor)
@@ -28,6 +29,9 @@ struct StepperOptions {
   double cg_tolerance = 1e-8;
   std::int64_t cg_max_iterations = 500;
   bool cg_warm_start = true;  // CG starts from the last solve's Δv (scaled to h)
+  std::int64_t xpbd_iterations = 10;
+  std::int64_t xpbd_substeps = 1;
+  std::int64_t spring_links = 0;  // SystemDesc::links.size(): XPBD keeps a λ per link end
   // step() ends with the colliders over the step (Backend::collide(u0, u1, h)), inside
   // symplectic Euler's fused pass where the backend has one. Off with adaptive steps
   // (the error estimate and the step-doubling sub-steps come before any collision).
@@ -95,6 +99,7 @@ class Stepper {
   void runge_kutta(const ButcherTableau& t, const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c,
                    DeviceVector* error);
   void implicit_euler(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c);
+  void xpbd(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c);  // integrators/xpbd_step.cpp
   void derivative_at_start(const DeviceVector& u0, DeviceVector& k, StepCounters& c);
 
   Backend& backend_;
@@ -113,6 +118,8 @@ class Stepper {
   std::vector<std::unique_ptr<DeviceVector>> cg_;
   bool guess_valid_ = false;  // cg_[0] holds the Δv of the last solve, over guess_h_
   double guess_h_ = 0.0;
+  // XPBD: the substep's start state (substeps > 1) and the λ per link end.
+  std::unique_ptr<DeviceVector> xpbd_start_, xpbd_lambda_;
 };
 
 }  // namespace drape

@@ -76,6 +76,9 @@ Simulation::Impl::Impl(const Scene& s, const RunOptions& opts)
   so.cg_tolerance = scene.time.cg_tolerance;
   so.cg_max_iterations = scene.time.cg_max_iterations;
   so.cg_warm_start = scene.time.cg_warm_start;
+  so.xpbd_iterations = scene.time.xpbd_iterations;
+  so.xpbd_substeps = scene.time.xpbd_substeps;
+  so.spring_links = static_cast<std::int64_t>(layout.desc.links.size());
   so.colliders_in_step = stages.colliders_in_step;
   stepper = std::make_unique<Stepper>(*backend, so);
   if (time.adaptive()) time.start_controller(stepper->error_order());

@@ -132,6 +132,7 @@ Scene parse_scene(const std::string& json_text, const std::string& source_name,
     scene_json::fail("fluid", "configures fluids, but the scene has no \"fluids\": add them or remove \"fluid\"");
   scene_rules::check_fluid_scene(scene);
   scene_rules::check_totals(scene, limits.max_particles);
+  scene_rules::check_integrator_forces(scene);
   return scene;
 }
 

@@ -24,7 +24,7 @@ inline constexpr std::pair<const char*, Integrator> kIntegrators[] = {
     {"explicit_euler", Integrator::ExplicitEuler}, {"symplectic_euler", Integrator::SymplecticEuler},
     {"verlet", Integrator::Verlet},                {"rk4", Integrator::Rk4},
     {"dopri5", Integrator::Dopri5},                {"cash_karp", Integrator::CashKarp},
-    {"implicit_euler", Integrator::ImplicitEuler},
+    {"implicit_euler", Integrator::ImplicitEuler}, {"xpbd", Integrator::Xpbd},
 };
 
 inline constexpr std::pair<const char*, AdaptiveMethod> kAdaptiveMethods[] = {

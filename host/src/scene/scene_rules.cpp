@@ -149,6 +149,12 @@ void check_time(const TimeSettings& time, const std::string& path, bool run_leng
     fail(at(path, "cg_tolerance"), "must be > 0 and < 1, got " + shown(time.cg_tolerance));
   }
   at_least(time.cg_max_iterations, 1, at(path, "cg_max_iterations"));
+  at_least(time.xpbd_iterations, 1, at(path, "xpbd_iterations"));
+  at_least(time.xpbd_substeps, 1, at(path, "xpbd_substeps"));
+  if (time.integrator == Integrator::Xpbd && time.adaptive.enabled) {
+    fail(at(path, "adaptive"), "integrator \"xpbd\" has no error estimate to adapt its step by; remove time.adaptive "
+                               "or use another integrator (dopri5, cash_karp, or any with \"step_doubling\")");
+  }
 }
 
 void check_group_properties(const ParticleGroup& group, const std::string& path) {
@@ -349,6 +355,20 @@ void check_totals(const Scene& scene, std::int64_t max_particles) {
     fail("spheres", fmt::format("the scene has {} colliders (planes, spheres, boxes and meshes), over the limit of {}", colliders,
                                 kMaxColliders));
   }
+}
+
+// XPBD's predict step applies gravity and the scene's drag only: forces it would silently
+// drop are refused rather than ignored.
+void check_integrator_forces(const Scene& scene) {
+  if (scene.time.integrator != Integrator::Xpbd) return;
+  for (std::size_t i = 0; i < scene.cloths.size(); ++i)
+    if (scene.cloths[i].drag > 0.0)
+      fail(at(at("cloths", i), "drag"),
+           "triangle aerodynamics (cloth drag and wind) are not in time.integrator \"xpbd\" yet; set the cloth's "
+           "drag to 0 or use \"implicit_euler\"");
+  if (scene.contacts.enabled && scene.contacts.model == ContactModel::Dem)
+    fail("contacts.model", "\"dem\" contact forces are not in time.integrator \"xpbd\"; use the \"impulse\" model "
+                           "(resolved after each step) or another integrator");
 }
 
 void check_drag(double drag, const std::string& path) { non_negative(drag, path); }

@@ -42,6 +42,8 @@ void check_fluid_settings(const FluidSettings& fluid, const std::string& path);
 void check_fluid_scene(const Scene& scene);
 // Counts over the whole scene: something to simulate, particle and collider totals.
 void check_totals(const Scene& scene, std::int64_t max_particles);
+// Forces the scene's integrator cannot apply (XPBD: cloth aerodynamics, DEM contacts).
+void check_integrator_forces(const Scene& scene);
 // The scene-wide drag rate (1/s).
 void check_drag(double drag, const std::string& path);
 // The scene's name, when it has one: a plain path part (it may name output files).

@@ -28,7 +28,8 @@ AdaptiveSettings read_adaptive(const Node& node) {
 // Reads the keys with their types; the values' rules are scene_rules::check_time's.
 void parse_time(const Node& value, const SceneContext&, Scene& scene) {
   const ObjectReader time(value, {"dt", "steps", "duration", "output_every", "frame_dt", "integrator", "adaptive",
-                                  "cg_tolerance", "cg_max_iterations", "cg_warm_start"});
+                                  "cg_tolerance", "cg_max_iterations", "cg_warm_start", "xpbd_iterations",
+                                  "xpbd_substeps"});
   TimeSettings& settings = scene.time;
   settings.dt = time.require("dt").number();
   if (const auto integrator = time.find("integrator")) {
@@ -43,6 +44,8 @@ void parse_time(const Node& value, const SceneContext&, Scene& scene) {
   settings.cg_tolerance = time.number_or("cg_tolerance", settings.cg_tolerance);
   if (const auto iterations = time.find("cg_max_iterations")) settings.cg_max_iterations = iterations->integer();
   settings.cg_warm_start = time.boolean_or("cg_warm_start", settings.cg_warm_start);
+  if (const auto iterations = time.find("xpbd_iterations")) settings.xpbd_iterations = iterations->integer();
+  if (const auto substeps = time.find("xpbd_substeps")) settings.xpbd_substeps = substeps->integer();
   scene_rules::check_time(settings, value.path(), true);
 }
 

@@ -98,6 +98,7 @@ void validate_scene(const Scene& scene, const SceneLimits& limits, bool run_leng
   if (!scene.fluids.empty()) check_fluid_settings(scene.fluid, "fluid");
   check_fluid_scene(scene);
   check_totals(scene, limit);
+  check_integrator_forces(scene);
 }
 
 }  // namespace scene_rules

@@ -63,6 +63,7 @@ void DeviceBackend::initialize(const SystemDesc& desc) {
   n_ = p.capacity;
   gravity_ = desc.gravity;
   drag_ = desc.drag;
+  link_count_ = static_cast<std::int64_t>(desc.links.size());
   n_planes_ = p.n_planes;
   n_spheres_ = p.n_spheres;
   n_boxes_ = p.n_boxes;

@@ -80,6 +80,10 @@ class DeviceBackend final : public Backend {
                   DeviceVector& p, DeviceVector& ap, std::int64_t count) override;
   CgOutcome cg_outcome() override;
   void implicit_update(DeviceVector& state, const DeviceVector& dv, double h) override;
+  void xpbd_predict(const DeviceVector& u0, DeviceVector& u1, double h) override;
+  void xpbd_sweep(const DeviceVector& prev, const DeviceVector& from, DeviceVector& to, DeviceVector& lambda,
+                  double h, bool first) override;
+  void xpbd_velocity(const DeviceVector& prev, DeviceVector& state, double h) override;
 
   // ---- ids
   void download_ids(std::vector<std::int64_t>& ids) override;
@@ -165,6 +169,7 @@ class DeviceBackend final : public Backend {
   std::int64_t n_ = 0;
   Vec3 gravity_{0, 0, 0};
   double drag_ = 0.0;
+  std::int64_t link_count_ = 0;  // SystemDesc::links.size() (XPBD's λ: one a link end)
   int n_planes_ = 0, n_spheres_ = 0, n_boxes_ = 0;
   std::size_t n_emitters_ = 0;
   bool has_tris_ = false;
