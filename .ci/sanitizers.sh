@@ -13,9 +13,12 @@
 #     runtime must come first); the C API they use runs in-tree in CApi.* instead;
 #   - the Python module (DRAPE_BUILD_PYTHON=OFF, so no python_tests): the same reason,
 #     the interpreter is not instrumented; the C++ API it wraps is what the suite runs;
-#   - Stability.ExplicitLimitsMatchTheory: bisects each scheme's stability limit over
+#   - label `long` is not even built (DRAPE_BUILD_LONG_TESTS=OFF);
+#   - Stability.ExplicitLimitsMatchTheory and BenchSmoke.StabilityLimitsMatchTheory…: bisect each scheme's stability limit over
 #     thousands of short runs of the same few code paths the other tests cover; under
-#     ASan it runs past its 300 s timeout (DRAPE_SANITIZER_SKIP: a ctest -E regex);
+#     ASan they take 100–300 s (DRAPE_SANITIZER_SKIP: a ctest -E regex);
+#   - MeshBowlScene.RunsToTheEnd…: 400 particles for 2 s in a 736-triangle bowl, ~70 s
+#     under ASan, through the same BVH and mesh-contact code MeshColliders.* runs;
 #   - five cloth runs of thousands of steps (hanging cloth at rest, no vertex into a box /
 #     through a plane or sphere, the crumpling sheet and its rerun with self-collision):
 #     20–150 s each under ASan, and the code they run is the same gather, collide and
@@ -34,7 +37,7 @@ flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-fr
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
   -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" \
-  -DDRAPE_ENABLE_CUDA=OFF -DDRAPE_BUILD_BENCH=OFF -DDRAPE_BUILD_PYTHON=OFF ${DRAPE_SANITIZER_CMAKE_ARGS:-}
+  -DDRAPE_ENABLE_CUDA=OFF -DDRAPE_BUILD_BENCH=OFF -DDRAPE_BUILD_PYTHON=OFF -DDRAPE_BUILD_LONG_TESTS=OFF ${DRAPE_SANITIZER_CMAKE_ARGS:-}
 cmake --build "$build" -j "$jobs"
 built=$(date +%s)
 
@@ -43,7 +46,7 @@ built=$(date +%s)
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0"
-skip=${DRAPE_SANITIZER_SKIP:-'Stability\.ExplicitLimitsMatchTheory|ClothBackend\.(HangingClothComesToRest|NoVertexEntersABox|NoVertexCrossesAPlaneOrSphere)|ClothSelfCollision\.(FoldedCloth.*|RerunIsBitwiseIdentical)'}
+skip=${DRAPE_SANITIZER_SKIP:-'Stability\.ExplicitLimitsMatchTheory|BenchSmoke\.StabilityLimitsMatchTheory|MeshBowlScene\.RunsToTheEnd|ClothBackend\.(HangingClothComesToRest|NoVertexEntersABox|NoVertexCrossesAPlaneOrSphere)|ClothSelfCollision\.(FoldedCloth.*|RerunIsBitwiseIdentical)'}
 status=0
 ctest --test-dir "$build" -LE 'long|consumer' -E "$skip" --output-on-failure -j "$jobs" --timeout 900 || status=$?
 end=$(date +%s)

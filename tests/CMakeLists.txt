@@ -18,7 +18,9 @@ set_property(SOURCE test_c_api.cpp APPEND PROPERTY COMPILE_DEFINITIONS DRAPE_PRO
 gtest_discover_tests(drape_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 file(GLOB DRAPE_LONG_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/long/*.cpp)
-if(DRAPE_LONG_TEST_SOURCES)
+# Off in the sanitizer build, which never runs them (a minute of compiling saved there).
+option(DRAPE_BUILD_LONG_TESTS "Build the tests labelled long (tests/long/)" ON)
+if(DRAPE_LONG_TEST_SOURCES AND DRAPE_BUILD_LONG_TESTS)
   add_executable(drape_long_tests ${DRAPE_LONG_TEST_SOURCES})
   target_include_directories(drape_long_tests PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(drape_long_tests PRIVATE drape_tools drape_internal GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)

@@ -1,13 +1,15 @@
 // The cpu backend's triangle BVH (cpu_reference/triangle_bvh) against brute force over
-// random soups of 10^2 .. 10^4 triangles with degenerate and sliver triangles, queried
-// at random points and exactly on edges and corners; the closest point on one triangle
-// against dense sampling; the swept query against brute force.
+// random soups of 10^2 .. 10^4 triangles (10^3 at most in the sanitizer build) with
+// degenerate and sliver triangles, queried at random points and exactly on edges and
+// corners; the closest point on one triangle against dense sampling; the swept query
+// against brute force.
 #include <gtest/gtest.h>
 
 #include <random>
 
 #include "cpu_reference/triangle_bvh.hpp"
 #include "mesh_fixtures.hpp"
+#include "sanitized_build.hpp"
 
 namespace drape::reference {
 namespace {
@@ -37,6 +39,7 @@ std::vector<Point3> query_points(const std::vector<std::array<Vec3, 3>>& soup, s
 
 TEST(MeshBvh, NearestTriangleEqualsBruteForce) {
   for (std::size_t count : {100u, 1000u, 10000u}) {
+    if (drape::testing::kSanitizedBuild && count > 1000) continue;
     SCOPED_TRACE(count);
     const auto soup = drape::testing::random_soup(count, 17u + static_cast<std::uint32_t>(count));
     const TriangleBvh bvh = build_triangle_bvh(soup);
@@ -68,6 +71,7 @@ TEST(MeshBvh, PointsOnTheSoupAreAtDistanceZero) {
 
 TEST(MeshBvh, FirstContactEqualsBruteForce) {
   for (std::size_t count : {100u, 1000u, 10000u}) {
+    if (drape::testing::kSanitizedBuild && count > 1000) continue;
     SCOPED_TRACE(count);
     const auto soup = drape::testing::random_soup(count, 29u + static_cast<std::uint32_t>(count));
     const TriangleBvh bvh = build_triangle_bvh(soup);
