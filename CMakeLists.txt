@@ -135,6 +135,7 @@ if(DRAPE_HAVE_OPENCL)
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_cloth_contacts.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_springs.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_xpbd.h
+    ${PROJECT_SOURCE_DIR}/kernels/common/dr_vbd.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_particles.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_colliders.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_step.h

@@ -16,6 +16,7 @@
 #include "cpu_reference/rng.hpp"
 #include "cpu_reference/spring_gather.hpp"
 #include "cpu_reference/spring_terms.hpp"
+#include "cpu_reference/vbd_solve.hpp"
 #include "cpu_reference/xpbd_constraints.hpp"
 
 namespace drape::reference {
@@ -108,6 +109,7 @@ void CpuBackend<Real>::initialize(const SystemDesc& desc) {
   radius_.assign(desc.radius.begin(), desc.radius.end());
   radius_.resize(static_cast<std::size_t>(desc.capacity), Real(0));
   pack_links<Real>(desc, packed_links_, link_params_);
+  vbd_colour_slots_ = vbd_colour_slots(desc.capacity, desc.link_offsets, packed_links_);
   lane_links_ = LaneLinks{};
   if (std::is_same_v<Real, float> && cpu_has_avx2())
     lane_links_ = LaneLinks::build(desc.capacity, desc.link_offsets.data(), packed_links_);
@@ -546,6 +548,20 @@ void CpuBackend<Real>::xpbd_sweep(const DeviceVector& prev, const DeviceVector& 
 template <typename Real>
 void CpuBackend<Real>::xpbd_velocity(const DeviceVector& prev, DeviceVector& state, double h) {
   xpbd_velocity_slots(as_cpu<Real>(prev).data, as_cpu<Real>(state).data, desc_.capacity, Real(h));
+}
+
+// ---- VBD (vbd_solve.hpp) ----------------------------------------------------------------
+
+template <typename Real>
+void CpuBackend<Real>::vbd_sweep(const DeviceVector& start, const DeviceVector& target, DeviceVector& state,
+                                 double h) {
+  vbd_sweep_slots(as_cpu<Real>(start).data, as_cpu<Real>(target).data, as_cpu<Real>(state).data, desc_.capacity,
+                  Real(h), vbd_colour_slots_, desc_.link_offsets, packed_links_, link_params_);
+}
+
+template <typename Real>
+std::int64_t CpuBackend<Real>::vbd_colours() const {
+  return static_cast<std::int64_t>(vbd_colour_slots_.size());
 }
 
 // ---- particle ids, broad phase and contacts ------------------------------------------

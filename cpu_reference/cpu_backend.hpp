@@ -55,6 +55,8 @@ class CpuBackend final : public Backend {
   void xpbd_sweep(const DeviceVector& prev, const DeviceVector& from, DeviceVector& to, DeviceVector& lambda,
                   double h, bool first) override;
   void xpbd_velocity(const DeviceVector& prev, DeviceVector& state, double h) override;
+  void vbd_sweep(const DeviceVector& start, const DeviceVector& target, DeviceVector& state, double h) override;
+  std::int64_t vbd_colours() const override;
 
   void download_ids(std::vector<std::int64_t>& ids) override;
   void kill_ids(DeviceVector& state, const std::vector<std::int64_t>& sorted_ids) override;
@@ -73,6 +75,8 @@ class CpuBackend final : public Backend {
   std::vector<Real> radius_;
   std::vector<PackedLink> packed_links_;     // desc_.links, 8 bytes a link end (packed_links.hpp)
   std::vector<LinkParams<Real>> link_params_;
+  // VBD's Gauss–Seidel order: the slots of each colour (vbd_colouring.hpp).
+  std::vector<std::vector<std::int64_t>> vbd_colour_slots_;
   LaneLinks lane_links_;  // float32 with AVX2: the links regrouped for the 8-wide gather, else empty
   SpringLink link(std::int64_t k) const {
     const PackedLink& p = packed_links_[static_cast<std::size_t>(k)];

@@ -35,6 +35,7 @@
   X(dr_xpbd_predict)                  \
   X(dr_xpbd_sweep)                    \
   X(dr_xpbd_velocity)                 \
+  X(dr_vbd_sweep)                     \
   X(dr_grid_keys)                     \
   X(dr_grid_cells)                    \
   X(dr_reorder_swap)                  \

@@ -232,6 +232,17 @@ DR_KERNEL dr_xpbd_velocity(dr_long n, DR_GLOBAL const dr_real4* prev, DR_GLOBAL 
   dr_xpbd_velocity_slot(prev, state, n, i, h);
 }
 
+/* ---- VBD (dr_vbd.h): one launch a colour, over that colour's slots ------------------ */
+
+DR_KERNEL dr_vbd_sweep(dr_long count, DR_GLOBAL const dr_int* slots, dr_long first, dr_long n,
+                       DR_GLOBAL const dr_real4* start, DR_GLOBAL const dr_real4* target, DR_GLOBAL dr_real4* state,
+                       dr_real h, DR_GLOBAL const dr_long* link_offsets, DR_GLOBAL const dr_int* link_other,
+                       DR_GLOBAL const dr_real4* link_param) {
+  const dr_long t = DR_GLOBAL_ID;
+  if (t >= count) return;
+  dr_vbd_vertex_slot(start, target, state, n, (dr_long)slots[first + t], h, link_offsets, link_other, link_param);
+}
+
 /* ---- broad phase and contacts (dr_contacts.h; the key sort is the backend's) ---------- */
 
 DR_KERNEL dr_grid_keys(dr_long n, DR_GLOBAL const dr_real4* state, DR_GRID_ARGS, dr_real4 origin, dr_real inv,

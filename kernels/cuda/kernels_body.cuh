@@ -15,6 +15,7 @@
 #include "kernels/common/dr_cloth_contacts.h"
 #include "kernels/common/dr_springs.h"
 #include "kernels/common/dr_xpbd.h"
+#include "kernels/common/dr_vbd.h"
 #include "kernels/common/dr_particles.h"
 #include "kernels/common/dr_colliders.h"
 #include "kernels/common/dr_step.h"

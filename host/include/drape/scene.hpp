@@ -27,6 +27,7 @@ enum class Integrator {
   CashKarp,         // Cash–Karp 5(4) (the table the lecture notes misname Dormand–Prince)
   ImplicitEuler,    // linearised backward Euler (Baraff–Witkin), solved by CG
   Xpbd,             // extended position-based dynamics on the springs (Macklin et al. 2016)
+  Vbd,              // vertex block descent on the springs (Chen et al. 2024)
 };
 enum class AdaptiveMethod { Embedded, StepDoubling };
 // Sphere–sphere contact models and broad phases (scene key "contacts").
@@ -59,6 +60,8 @@ struct TimeSettings {
   // XPBD: Jacobi sweeps over the spring constraints per substep, and substeps per step.
   std::int64_t xpbd_iterations = 10;
   std::int64_t xpbd_substeps = 1;
+  // VBD: Gauss–Seidel iterations (every vertex colour once) per step.
+  std::int64_t vbd_iterations = 10;
 };
 
 struct ParticleGroup {

@@ -387,6 +387,18 @@ class Backend {
   // v = (x − x_prev) / h for live unpinned slots, in place.
   virtual void xpbd_velocity(const DeviceVector& prev, DeviceVector& state, double h) = 0;
 
+  // ---- VBD (integrators/vbd_step.cpp; formulas: kernels/common/dr_vbd.h) ------------
+  // One Gauss–Seidel iteration of vertex block descent, in place on `state`'s positions:
+  // the vertex colours (a greedy colouring of the spring graph in slot order, made at
+  // initialize) in turn, each live unpinned slot of a colour taking one damped Newton
+  // step of its 3x3 block of the incremental potential
+  //   E(x) = sum m/(2h^2) |x - y|^2 + sum springs k/2 (|xi - xj| - L0)^2 (+ damping),
+  // y the positions of `target`, `start` the positions at the step's start. Slots of
+  // one colour share no spring, so they run in parallel. `state` must alias neither.
+  virtual void vbd_sweep(const DeviceVector& start, const DeviceVector& target, DeviceVector& state, double h) = 0;
+  // Colours of the slot colouring (1 where there are no springs).
+  virtual std::int64_t vbd_colours() const = 0;
+
   // ---- fused steps: each equals the composition of the ops above that its default ----
   // runs, bit for bit; a device backend overrides them with one pass over memory where
   // the composition makes several (kernels/cuda/PERFORMANCE.md). Defaults in backend.cpp.

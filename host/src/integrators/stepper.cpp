@@ -25,6 +25,7 @@ Stepper::Stepper(Backend& backend, const StepperOptions& options) : backend_(bac
     xpbd_lambda_ = backend_.allocate(options.spring_links);
     if (options.xpbd_substeps > 1) xpbd_start_ = backend_.allocate(options.size);
   }
+  if (options.integrator == Integrator::Vbd) vbd_target_ = backend_.allocate(options.size);
 }
 
 int Stepper::order() const {
@@ -32,7 +33,8 @@ int Stepper::order() const {
     case Integrator::ExplicitEuler:
     case Integrator::SymplecticEuler:
     case Integrator::ImplicitEuler:
-    case Integrator::Xpbd: return 1;
+    case Integrator::Xpbd:
+    case Integrator::Vbd: return 1;
     case Integrator::Verlet: return 2;
     case Integrator::Rk4: return 4;
     case Integrator::Dopri5:
@@ -80,6 +82,7 @@ void Stepper::step(const DeviceVector& u0, DeviceVector& u1, double h, StepCount
     case Integrator::CashKarp: runge_kutta(cash_karp_tableau(), u0, u1, h, counters, error); break;
     case Integrator::ImplicitEuler: implicit_euler(u0, u1, h, counters); break;
     case Integrator::Xpbd: xpbd(u0, u1, h, counters); break;
+    case Integrator::Vbd: vbd(u0, u1, h, counters); break;
   }
   if (options_.colliders_in_step && !collided_in_pass_) backend_.collide(u0, u1, h);
   collided_in_pass_ = false;

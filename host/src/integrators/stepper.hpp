@@ -31,6 +31,7 @@ struct StepperOptions {
   bool cg_warm_start = true;  // CG starts from the last solve's Δv (scaled to h)
   std::int64_t xpbd_iterations = 10;
   std::int64_t xpbd_substeps = 1;
+  std::int64_t vbd_iterations = 10;
   std::int64_t spring_links = 0;  // SystemDesc::links.size(): XPBD keeps a λ per link end
   // step() ends with the colliders over the step (Backend::collide(u0, u1, h)), inside
   // symplectic Euler's fused pass where the backend has one. Off with adaptive steps
@@ -100,6 +101,7 @@ class Stepper {
                    DeviceVector* error);
   void implicit_euler(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c);
   void xpbd(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c);  // integrators/xpbd_step.cpp
+  void vbd(const DeviceVector& u0, DeviceVector& u1, double h, StepCounters& c);   // integrators/vbd_step.cpp
   void derivative_at_start(const DeviceVector& u0, DeviceVector& k, StepCounters& c);
 
   Backend& backend_;
@@ -120,6 +122,7 @@ class Stepper {
   double guess_h_ = 0.0;
   // XPBD: the substep's start state (substeps > 1) and the λ per link end.
   std::unique_ptr<DeviceVector> xpbd_start_, xpbd_lambda_;
+  std::unique_ptr<DeviceVector> vbd_target_;  // VBD: the inertial prediction y
 };
 
 }  // namespace drape

@@ -78,6 +78,7 @@ Simulation::Impl::Impl(const Scene& s, const RunOptions& opts)
   so.cg_warm_start = scene.time.cg_warm_start;
   so.xpbd_iterations = scene.time.xpbd_iterations;
   so.xpbd_substeps = scene.time.xpbd_substeps;
+  so.vbd_iterations = scene.time.vbd_iterations;
   so.spring_links = static_cast<std::int64_t>(layout.desc.links.size());
   so.colliders_in_step = stages.colliders_in_step;
   stepper = std::make_unique<Stepper>(*backend, so);

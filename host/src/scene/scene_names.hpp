@@ -25,6 +25,7 @@ inline constexpr std::pair<const char*, Integrator> kIntegrators[] = {
     {"verlet", Integrator::Verlet},                {"rk4", Integrator::Rk4},
     {"dopri5", Integrator::Dopri5},                {"cash_karp", Integrator::CashKarp},
     {"implicit_euler", Integrator::ImplicitEuler}, {"xpbd", Integrator::Xpbd},
+    {"vbd", Integrator::Vbd},
 };
 
 inline constexpr std::pair<const char*, AdaptiveMethod> kAdaptiveMethods[] = {

@@ -151,9 +151,11 @@ void check_time(const TimeSettings& time, const std::string& path, bool run_leng
   at_least(time.cg_max_iterations, 1, at(path, "cg_max_iterations"));
   at_least(time.xpbd_iterations, 1, at(path, "xpbd_iterations"));
   at_least(time.xpbd_substeps, 1, at(path, "xpbd_substeps"));
-  if (time.integrator == Integrator::Xpbd && time.adaptive.enabled) {
-    fail(at(path, "adaptive"), "integrator \"xpbd\" has no error estimate to adapt its step by; remove time.adaptive "
-                               "or use another integrator (dopri5, cash_karp, or any with \"step_doubling\")");
+  at_least(time.vbd_iterations, 1, at(path, "vbd_iterations"));
+  if ((time.integrator == Integrator::Xpbd || time.integrator == Integrator::Vbd) && time.adaptive.enabled) {
+    fail(at(path, "adaptive"), std::string("integrator \"") + to_string(time.integrator) +
+                                   "\" has no error estimate to adapt its step by; remove time.adaptive "
+                                   "or use another integrator (dopri5, cash_karp, or any with \"step_doubling\")");
   }
 }
 
@@ -359,16 +361,23 @@ void check_totals(const Scene& scene, std::int64_t max_particles) {
 
 // XPBD's predict step applies gravity and the scene's drag only: forces it would silently
 // drop are refused rather than ignored.
+// VBD solves for the springs' positions: without springs it is symplectic Euler under
+// another name, so such a scene is pointed at that.
 void check_integrator_forces(const Scene& scene) {
-  if (scene.time.integrator != Integrator::Xpbd) return;
+  const Integrator integrator = scene.time.integrator;
+  if (integrator != Integrator::Xpbd && integrator != Integrator::Vbd) return;
+  const std::string name = to_string(integrator);
   for (std::size_t i = 0; i < scene.cloths.size(); ++i)
     if (scene.cloths[i].drag > 0.0)
       fail(at(at("cloths", i), "drag"),
-           "triangle aerodynamics (cloth drag and wind) are not in time.integrator \"xpbd\" yet; set the cloth's "
-           "drag to 0 or use \"implicit_euler\"");
+           "triangle aerodynamics (cloth drag and wind) are not in time.integrator \"" + name + "\" yet; set the "
+           "cloth's drag to 0 or use \"implicit_euler\"");
   if (scene.contacts.enabled && scene.contacts.model == ContactModel::Dem)
-    fail("contacts.model", "\"dem\" contact forces are not in time.integrator \"xpbd\"; use the \"impulse\" model "
-                           "(resolved after each step) or another integrator");
+    fail("contacts.model", "\"dem\" contact forces are not in time.integrator \"" + name + "\"; use the \"impulse\" "
+                           "model (resolved after each step) or another integrator");
+  if (integrator == Integrator::Vbd && scene.springs.empty() && scene.cloths.empty())
+    fail("time.integrator", "\"vbd\" solves for springs and cloth, and the scene has neither: add \"springs\" or "
+                            "\"cloths\", or use \"symplectic_euler\" (what vbd reduces to without them)");
 }
 
 void check_drag(double drag, const std::string& path) { non_negative(drag, path); }

@@ -29,7 +29,7 @@ AdaptiveSettings read_adaptive(const Node& node) {
 void parse_time(const Node& value, const SceneContext&, Scene& scene) {
   const ObjectReader time(value, {"dt", "steps", "duration", "output_every", "frame_dt", "integrator", "adaptive",
                                   "cg_tolerance", "cg_max_iterations", "cg_warm_start", "xpbd_iterations",
-                                  "xpbd_substeps"});
+                                  "xpbd_substeps", "vbd_iterations"});
   TimeSettings& settings = scene.time;
   settings.dt = time.require("dt").number();
   if (const auto integrator = time.find("integrator")) {
@@ -46,6 +46,7 @@ void parse_time(const Node& value, const SceneContext&, Scene& scene) {
   settings.cg_warm_start = time.boolean_or("cg_warm_start", settings.cg_warm_start);
   if (const auto iterations = time.find("xpbd_iterations")) settings.xpbd_iterations = iterations->integer();
   if (const auto substeps = time.find("xpbd_substeps")) settings.xpbd_substeps = substeps->integer();
+  if (const auto iterations = time.find("vbd_iterations")) settings.vbd_iterations = iterations->integer();
   scene_rules::check_time(settings, value.path(), true);
 }
 

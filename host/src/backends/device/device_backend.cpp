@@ -90,6 +90,7 @@ void DeviceBackend::initialize(const SystemDesc& desc) {
   dummy_ = buffer(64, "placeholder");
   init_contacts();
   init_self_collision(desc);
+  init_vbd(desc);
 }
 
 // ---- memory ------------------------------------------------------------------------------

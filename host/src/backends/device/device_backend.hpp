@@ -84,6 +84,8 @@ class DeviceBackend final : public Backend {
   void xpbd_sweep(const DeviceVector& prev, const DeviceVector& from, DeviceVector& to, DeviceVector& lambda,
                   double h, bool first) override;
   void xpbd_velocity(const DeviceVector& prev, DeviceVector& state, double h) override;
+  void vbd_sweep(const DeviceVector& start, const DeviceVector& target, DeviceVector& state, double h) override;
+  std::int64_t vbd_colours() const override;
 
   // ---- ids
   void download_ids(std::vector<std::int64_t>& ids) override;
@@ -170,6 +172,10 @@ class DeviceBackend final : public Backend {
   Vec3 gravity_{0, 0, 0};
   double drag_ = 0.0;
   std::int64_t link_count_ = 0;  // SystemDesc::links.size() (XPBD's λ: one a link end)
+  // VBD: slots sorted by colour, colour c at vbd_starts_[c] .. vbd_starts_[c + 1].
+  Buffer vbd_slots_;
+  void init_vbd(const SystemDesc& desc);  // device_vbd.cpp
+  std::vector<std::int64_t> vbd_starts_;
   int n_planes_ = 0, n_spheres_ = 0, n_boxes_ = 0;
   std::size_t n_emitters_ = 0;
   bool has_tris_ = false;
