@@ -18,6 +18,7 @@ struct BenchOptions {
   std::vector<BackendKind> backends;             // empty: every backend usable here
   bool progress = true;                          // progress line on a terminal (stderr)
   bool plots = true;                             // run gnuplot (the .dat/.gp are always written)
+  std::vector<std::string> problems;             // tradeoff: the problems to sweep; empty: all
 };
 
 struct BackendChoice {

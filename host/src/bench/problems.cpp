@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -52,6 +53,7 @@ ReferenceProblem oscillator_problem(const std::string& name, double zeta) {
 
 // The converged float64 answer of a problem without a closed form (see the header).
 void compute_reference(ReferenceProblem& p, int levels, Progress& progress) {
+  if (p.levels > 0) levels = p.levels;
   const std::int64_t finest = p.coarse_steps << (levels - 1);
   RunOptions o;
   o.backend = BackendKind::Cpu;
@@ -76,34 +78,68 @@ void compute_reference(ReferenceProblem& p, int levels, Progress& progress) {
       diff / p.scale, p.answer_uncertainty);
 }
 
+// The cloth solvers' curve (issue 16 part 3): springs stiff enough that symplectic Euler
+// needs about 1300 steps a second, swept from dt = 1/60 s (where the implicit solvers are
+// meant to run) down to where explicit is stable and accurate. The air drag all but stops
+// the swing by the end (amplitude e^-4 of the first), so the error is mostly how well a
+// solver gets the cloth's sag, what a game or a garment preview needs, rather than the
+// phase of a swing that first-order schemes damp away.
+ReferenceProblem stiff_cloth_problem(int levels, Progress& progress) {
+  ReferenceProblem p;
+  p.name = "stiff_cloth";
+  p.description =
+      "12×12 cloth patch, 0.05 m spacing, 0.005 kg per vertex, structural + shear springs of 2000 N/m, pinned at "
+      "two corners, falling from horizontal under air drag 8/s; 1 s, dt 1/60 to 1/7680 s";
+  p.duration = 1.0;
+  p.coarse_steps = 60;
+  p.levels = 8;
+  p.scale = 0.55;  // the patch's width
+  p.build = [](Integrator i) {
+    Scene s = cloth_patch(12, 12, 0.05, 0.005, 2000.0, i);
+    s.drag = 8.0;
+    return s;
+  };
+  compute_reference(p, levels, progress);
+  return p;
+}
+
 }  // namespace
 
-std::vector<ReferenceProblem> reference_problems(int levels, Progress& progress) {
+const std::vector<std::string>& reference_problem_names() {
+  static const std::vector<std::string> names = {"oscillator", "damped_oscillator", "chain", "cloth", "stiff_cloth"};
+  return names;
+}
+
+std::vector<ReferenceProblem> reference_problems(int levels, Progress& progress, const std::vector<std::string>& only) {
+  auto wanted = [&](const char* name) { return only.empty() || std::find(only.begin(), only.end(), name) != only.end(); };
   std::vector<ReferenceProblem> problems;
-  problems.push_back(oscillator_problem("oscillator", 0.0));
-  problems.push_back(oscillator_problem("damped_oscillator", 0.1));
-
-  ReferenceProblem chain;
-  chain.name = "chain";
-  chain.description = "16 masses of 0.05 kg on springs of 200 N/m, 1 m long, fixed top, released under gravity; 1 s";
-  chain.duration = 1.0;
-  chain.coarse_steps = 128;  // h ω_max ≈ 1 (ω_max ≈ 2 √(K/m) ≈ 126 rad/s)
-  chain.scale = 1.0;         // the chain's length
-  chain.build = [](Integrator i) { return hanging_chain(16, 0.05, 200.0, 1.0 / 16.0, i); };
-  compute_reference(chain, levels, progress);
-  problems.push_back(std::move(chain));
-
-  ReferenceProblem cloth;
-  cloth.name = "cloth";
-  cloth.description =
-      "10×10 cloth patch, 0.1 m spacing, 0.01 kg per vertex, structural + shear springs of 20 N/m, pinned at two "
-      "corners, falling from horizontal; 0.5 s";
-  cloth.duration = 0.5;
-  cloth.coarse_steps = 128;
-  cloth.scale = 0.9;  // the patch's width
-  cloth.build = [](Integrator i) { return cloth_patch(10, 10, 0.1, 0.01, 20.0, i); };
-  compute_reference(cloth, levels, progress);
-  problems.push_back(std::move(cloth));
+  if (wanted("oscillator")) problems.push_back(oscillator_problem("oscillator", 0.0));
+  if (wanted("damped_oscillator")) problems.push_back(oscillator_problem("damped_oscillator", 0.1));
+  if (wanted("chain")) {
+    ReferenceProblem chain;
+    chain.name = "chain";
+    chain.description = "16 masses of 0.05 kg on springs of 200 N/m, 1 m long, fixed top, released under gravity; 1 s";
+    chain.duration = 1.0;
+    chain.coarse_steps = 128;  // h ω_max ≈ 1 (ω_max ≈ 2 √(K/m) ≈ 126 rad/s)
+    chain.scale = 1.0;         // the chain's length
+    chain.build = [](Integrator i) { return hanging_chain(16, 0.05, 200.0, 1.0 / 16.0, i); };
+    compute_reference(chain, levels, progress);
+    problems.push_back(std::move(chain));
+  }
+  if (wanted("cloth")) {
+    ReferenceProblem cloth;
+    cloth.name = "cloth";
+    cloth.description =
+        "10×10 cloth patch, 0.1 m spacing, 0.01 kg per vertex, structural + shear springs of 20 N/m, pinned at two "
+        "corners, falling from horizontal; 0.5 s";
+    cloth.duration = 0.5;
+    cloth.coarse_steps = 128;
+    cloth.scale = 0.9;  // the patch's width
+    cloth.build = [](Integrator i) { return cloth_patch(10, 10, 0.1, 0.01, 20.0, i); };
+    compute_reference(cloth, levels, progress);
+    problems.push_back(std::move(cloth));
+  }
+  if (wanted("stiff_cloth")) problems.push_back(stiff_cloth_problem(levels, progress));
   return problems;
 }
 

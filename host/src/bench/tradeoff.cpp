@@ -20,13 +20,19 @@ struct Method {
   Integrator integrator;
   bool adaptive = false;
   AdaptiveMethod controller = AdaptiveMethod::Embedded;
+  std::int64_t iterations = 0;  // xpbd sweeps / vbd iterations a step; 0: the scene default (10)
 };
 
 std::vector<Method> methods() {
   std::vector<Method> m;
   for (Integrator i : {Integrator::ExplicitEuler, Integrator::SymplecticEuler, Integrator::Verlet, Integrator::Rk4,
-                       Integrator::Dopri5, Integrator::CashKarp, Integrator::ImplicitEuler, Integrator::Xpbd})
+                       Integrator::Dopri5, Integrator::CashKarp, Integrator::ImplicitEuler, Integrator::Xpbd,
+                       Integrator::Vbd})
     m.push_back({to_string(i), i});
+  // The position solvers' other knob: fewer or more iterations at each dt.
+  m.push_back({"xpbd (40 sweeps)", Integrator::Xpbd, false, AdaptiveMethod::Embedded, 40});
+  m.push_back({"vbd (3 iterations)", Integrator::Vbd, false, AdaptiveMethod::Embedded, 3});
+  m.push_back({"vbd (40 iterations)", Integrator::Vbd, false, AdaptiveMethod::Embedded, 40});
   m.push_back({"dopri5 (embedded)", Integrator::Dopri5, true, AdaptiveMethod::Embedded});
   m.push_back({"cash_karp (embedded)", Integrator::CashKarp, true, AdaptiveMethod::Embedded});
   m.push_back({"rk4 (step doubling)", Integrator::Rk4, true, AdaptiveMethod::StepDoubling});
@@ -87,9 +93,10 @@ void sweep_one(const ReferenceProblem& p, const Method& m, const BackendChoice& 
   o.precision = precision;
   o.stop_when_unstable = false;  // a blow-up is a data point (error = inf), not an abort
   RefinementStop stop(precision);
-  const int points = m.adaptive ? static_cast<int>(plan.tolerances.size()) : plan.levels;
+  const int points = m.adaptive ? static_cast<int>(plan.tolerances.size()) : p.levels > 0 ? p.levels : plan.levels;
   for (int k = 0; k < points; ++k) {
     Scene s = p.build(m.integrator);
+    if (m.iterations > 0) s.time.xpbd_iterations = s.time.vbd_iterations = m.iterations;
     const double coarse_dt = p.duration / static_cast<double>(p.coarse_steps);
     double dt = coarse_dt, tol = std::numeric_limits<double>::quiet_NaN();
     if (m.adaptive) {
@@ -189,7 +196,7 @@ int run_tradeoff(const BenchOptions& options) {
   const long runs_estimate = static_cast<long>(4 * all.size() * 2 * backends.size()) * plan.levels;
   Progress progress("tradeoff", runs_estimate + 4, options.progress);
   for (const auto& s : skipped) progress.message("tradeoff: skipping " + s);
-  const auto problems = reference_problems(plan.levels, progress);
+  const auto problems = reference_problems(plan.levels, progress, options.problems);
 
   Table table(kColumns);
   std::vector<Row> rows;

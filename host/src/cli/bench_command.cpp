@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "bench/plot.hpp"
+#include "bench/problems.hpp"
 #include "bench/scaling.hpp"
 #include "bench/stability.hpp"
 #include "bench/tradeoff.hpp"
@@ -24,6 +25,7 @@ struct BenchArguments {
   bool no_plots = false;
   std::string out = "drape-bench";
   std::vector<std::string> backends;
+  std::vector<std::string> problems;
 };
 
 int bench_command(const BenchArguments& args) {
@@ -31,6 +33,7 @@ int bench_command(const BenchArguments& args) {
   o.quick = args.quick;
   o.out = args.out;
   o.plots = !args.no_plots;
+  o.problems = args.problems;
   for (const auto& b : args.backends)
     o.backends.push_back(b == "opencl" ? BackendKind::OpenCL : b == "cuda" ? BackendKind::Cuda : BackendKind::Cpu);
   try {
@@ -65,6 +68,8 @@ Subcommand add_bench_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--backend", args->backends, "Backend to measure (repeatable); default: every one usable here")
       ->check(CLI::IsMember({"cpu", "opencl", "cuda"}));
+  cmd->add_option("--problem", args->problems, "tradeoff: problem to sweep (repeatable); default: all")
+      ->check(CLI::IsMember(bench::reference_problem_names()));
   cmd->add_flag("--no-plots", args->no_plots, "Write the plot data and scripts but do not run gnuplot");
   return {cmd, [args] { return bench_command(*args); }};
 }
