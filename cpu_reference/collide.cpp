@@ -20,6 +20,13 @@ struct Impact {
   V3<Real> normal;   // outward unit normal there
   Real restitution = 0, friction = 0;
   bool mesh = false;  // the contact is a mesh's (resting contacts are resolved, below)
+  // A posed collider's contact (posed_colliders.hpp): its index, the surface's velocity
+  // at the contact, the time of the contact and the contact point and normal in the body
+  // frame (for the resting slide).
+  int posed = -1;
+  V3<Real> surface_velocity = V3<Real>::Zero();
+  double time = 0.0;
+  Eigen::Vector3d body_point = Eigen::Vector3d::Zero(), body_normal = Eigen::Vector3d::UnitY();
 };
 
 template <typename Real>
@@ -158,6 +165,52 @@ void mesh_impact(const std::vector<MeshObstacle>& meshes, const V3<Real>& x0, co
   best.mesh = true;
 }
 
+// A posed collider's frame at time ta, the start of the current pass (the step's start
+// frame unless an impact has advanced it).
+inline BodyFrame frame_at(const PosedColliders& posed, std::size_t i, double ta) {
+  return ta == posed.t0() ? posed.start(i) : posed[i].frame(ta);
+}
+
+// The segment x0 (time ta) -> x1 (the step's end) against posed collider i: both ends
+// mapped into its body frame, swept there against the fixed shape (exact for a body that
+// only translates within the step), the contact mapped back with the pose at its time.
+template <typename Real>
+void posed_impact(const PosedColliders& posed, std::size_t i, double ta, const V3<Real>& x0, const V3<Real>& x1,
+                  Real r, Impact<Real>& best) {
+  const PosedCollider& c = posed[i];
+  const Eigen::Vector3d y0 = frame_at(posed, i, ta).to_body(x0.template cast<double>());
+  const Eigen::Vector3d y1 = posed.end(i).to_body(x1.template cast<double>());
+  Impact<double> local;
+  switch (c.shape) {
+    case PosedCollider::Shape::Sphere: sphere_impact<double>(c.sphere, y0, y1, double(r), local); break;
+    case PosedCollider::Shape::Box: box_impact<double>(c.box, y0, y1, double(r), local); break;
+    case PosedCollider::Shape::Mesh: {
+      const MeshContact m = first_mesh_contact(*c.mesh, y0, y1, double(r));
+      if (m.s < local.s) {
+        local.s = m.s;
+        local.point = m.point;
+        local.normal = m.normal;
+      }
+      break;
+    }
+  }
+  if (!(local.s <= 1) || !(Real(local.s) < best.s)) return;
+  const double tc = ta + local.s * (posed.t1() - ta);
+  const BodyFrame fc = c.frame(tc);
+  const Eigen::Vector3d p = fc.to_world(local.point);
+  best.s = Real(local.s);
+  best.point = p.cast<Real>();
+  best.normal = (fc.rotation * local.normal).cast<Real>();
+  best.restitution = Real(c.restitution);
+  best.friction = Real(c.friction);
+  best.mesh = false;
+  best.posed = static_cast<int>(i);
+  best.surface_velocity = fc.surface_velocity(p).cast<Real>();
+  best.time = tc;
+  best.body_point = local.point;
+  best.body_normal = local.normal;
+}
+
 // Removes the inward normal part of v and shortens the tangential part by Coulomb
 // friction mu times the impulse per mass that took, never reversing it.
 template <typename Real>
@@ -183,16 +236,54 @@ V3<Real> reflect(const V3<Real>& v, const Impact<Real>& hit) {
   return vt - hit.restitution * vn * hit.normal;
 }
 
+// Still inside a posed sphere or box at the step's end (as for the static ones): onto its
+// surface, the inward velocity relative to the surface dropped. Meshes are shells with
+// no inside; the sweep holds them.
+template <typename Real>
+void project_out_of_posed(const PosedColliders& posed, Real r, V3<Real>& x1, V3<Real>& v1) {
+  for (std::size_t i = 0; i < posed.size(); ++i) {
+    const PosedCollider& c = posed[i];
+    if (c.shape == PosedCollider::Shape::Mesh) continue;
+    const BodyFrame& f1 = posed.end(i);
+    Eigen::Vector3d y = f1.to_body(x1.template cast<double>());
+    Eigen::Vector3d n_body = Eigen::Vector3d::Zero();
+    if (c.shape == PosedCollider::Shape::Sphere) {
+      const double big_r = c.sphere.radius + double(r);
+      const double len = y.norm();
+      if (!(len < big_r)) continue;
+      n_body = len > 0 ? Eigen::Vector3d(y / len) : Eigen::Vector3d::UnitY();
+      y = big_r * n_body;
+    } else {
+      V3<double> lo, hi;
+      inflated_box(c.box, double(r), lo, hi);
+      if (!strictly_inside(y, lo, hi)) continue;
+      int axis;
+      double side;
+      nearest_face(y, lo, hi, axis, side);
+      y[axis] = side > 0 ? hi[axis] : lo[axis];
+      n_body[axis] = side;
+    }
+    const Eigen::Vector3d x = f1.to_world(y);
+    const V3<Real> n = (f1.rotation * n_body).template cast<Real>();
+    const V3<Real> vs = f1.surface_velocity(x).template cast<Real>();
+    x1 = x.template cast<Real>();
+    const Real vn = (v1 - vs).dot(n);
+    if (vn < 0) v1 -= vn * n;
+  }
+}
+
 }  // namespace
 
 template <typename Real>
 void resolve_collider_impacts(ParticleMotion<Real>& mo, Real r, Real dt, const std::vector<Plane>& planes,
                               const std::vector<Sphere>& spheres, const std::vector<Box>& boxes,
-                              const std::vector<MeshObstacle>& meshes) {
-  if (planes.empty() && spheres.empty() && boxes.empty() && meshes.empty()) return;
+                              const std::vector<MeshObstacle>& meshes, const PosedColliders* posed_set) {
+  const PosedColliders* posed = posed_set && !posed_set->empty() ? posed_set : nullptr;
+  if (planes.empty() && spheres.empty() && boxes.empty() && meshes.empty() && !posed) return;
   const V3<Real> accel = (mo.v1 - mo.v0) / dt;  // the step's mean acceleration
   V3<Real> x0 = mo.x0, v0 = mo.v0, x1 = mo.x1, v1 = mo.v1;
   Real remaining = dt;
+  double ta = posed ? posed->t0() : 0.0;  // the time x0 is at (moving colliders' poses)
   constexpr int kMaxImpactsPerStep = 4;
   bool exhausted = true;  // every impact allowed was used: the last replay is unchecked
   for (int k = 0; k < kMaxImpactsPerStep; ++k) {
@@ -201,11 +292,47 @@ void resolve_collider_impacts(ParticleMotion<Real>& mo, Real r, Real dt, const s
     for (const auto& sp : spheres) sphere_impact(sp, x0, x1, r, hit);
     for (const auto& bx : boxes) box_impact(bx, x0, x1, r, hit);
     if (!meshes.empty()) mesh_impact(meshes, x0, x1, r, hit);
+    if (posed)
+      for (std::size_t i = 0; i < posed->size(); ++i) posed_impact(*posed, i, ta, x0, x1, r, hit);
     if (hit.s > 1) {
       exhausted = false;
       break;
     }
     const V3<Real> v_at = v0 + hit.s * (v1 - v0);
+    if (hit.posed >= 0) {
+      // Against a moving surface the rules below hold for the velocity relative to it.
+      const auto i = static_cast<std::size_t>(hit.posed);
+      const V3<Real> vs = hit.surface_velocity;
+      const V3<Real> n = hit.normal;
+      if (-(v_at - vs).dot(n) <= -(v1 - v0).dot(n)) {
+        // Resting (as on a static mesh, below): the slide is along the body's tangent
+        // plane in its own frame, so the particle is carried with the surface, and the
+        // relative velocity loses its inward part and friction μ times that.
+        const BodyFrame fa = frame_at(*posed, i, ta), f1 = posed->end(i);
+        const Eigen::Vector3d y0 = fa.to_body(x0.template cast<double>());
+        const Eigen::Vector3d y1 = f1.to_body(x1.template cast<double>());
+        Eigen::Vector3d slide = y1 - (y0 + double(hit.s) * (y1 - y0));
+        slide -= slide.dot(hit.body_normal) * hit.body_normal;
+        const Eigen::Vector3d end = f1.to_world(hit.body_point + slide);
+        const V3<Real> vs1 = f1.surface_velocity(end).template cast<Real>();
+        const V3<Real> n1 = (f1.rotation * hit.body_normal).template cast<Real>();
+        x0 = hit.point;
+        ta = hit.time;
+        x1 = end.template cast<Real>();
+        v0 = v1 = vs1 + stop_inward<Real>(V3<Real>(v1 - vs1), n1, hit.friction);
+        remaining = 0;
+        continue;
+      }
+      const V3<Real> v_hit = vs + reflect<Real>(V3<Real>(v_at - vs), hit);
+      remaining *= (Real(1) - hit.s);
+      ta = hit.time;
+      x0 = hit.point;
+      v0 = v_hit;
+      x1 = x0 + remaining * v_hit + Real(0.5) * remaining * remaining * accel;
+      v1 = v_hit + remaining * accel;
+      continue;
+    }
+    if (posed) ta += double(hit.s) * (posed->t1() - ta);
     if (hit.mesh && -v_at.dot(hit.normal) <= -(v1 - v0).dot(hit.normal)) {
       // Resting on the mesh: the particle approaches no faster than the step's own
       // acceleration pushes it in, so the contact holds it for the rest of the step. It
@@ -230,10 +357,16 @@ void resolve_collider_impacts(ParticleMotion<Real>& mo, Real r, Real dt, const s
   }
   // A thin mesh has no inside to project out of: a last replay that meets a mesh stops at
   // the contact instead.
-  if (exhausted && !meshes.empty()) {
+  if (exhausted && (!meshes.empty() || posed)) {
     Impact<Real> hit;
-    mesh_impact(meshes, x0, x1, r, hit);
-    if (hit.s <= 1) {
+    if (!meshes.empty()) mesh_impact(meshes, x0, x1, r, hit);
+    if (posed)
+      for (std::size_t i = 0; i < posed->size(); ++i)
+        if ((*posed)[i].shape == PosedCollider::Shape::Mesh) posed_impact(*posed, i, ta, x0, x1, r, hit);
+    if (hit.s <= 1 && hit.posed >= 0) {
+      x1 = hit.point;
+      v1 = hit.surface_velocity + stop_inward<Real>(V3<Real>(v1 - hit.surface_velocity), hit.normal, hit.friction);
+    } else if (hit.s <= 1) {
       x1 = hit.point;
       v1 = stop_inward<Real>(v1, hit.normal, hit.friction);
     }
@@ -271,15 +404,16 @@ void resolve_collider_impacts(ParticleMotion<Real>& mo, Real r, Real dt, const s
     x1[axis] = side > 0 ? hi[axis] : lo[axis];
     if (v1[axis] * side < 0) v1[axis] = 0;
   }
+  if (posed) project_out_of_posed(*posed, r, x1, v1);
   mo.x1 = x1;
   mo.v1 = v1;
 }
 
 template void resolve_collider_impacts<float>(ParticleMotion<float>&, float, float, const std::vector<Plane>&,
                                               const std::vector<Sphere>&, const std::vector<Box>&,
-                                              const std::vector<MeshObstacle>&);
+                                              const std::vector<MeshObstacle>&, const PosedColliders*);
 template void resolve_collider_impacts<double>(ParticleMotion<double>&, double, double, const std::vector<Plane>&,
                                                const std::vector<Sphere>&, const std::vector<Box>&,
-                                               const std::vector<MeshObstacle>&);
+                                               const std::vector<MeshObstacle>&, const PosedColliders*);
 
 }  // namespace drape::reference

@@ -8,7 +8,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "cpu_reference/mesh_collide.hpp"
+#include "cpu_reference/posed_colliders.hpp"
 #include "drape/scene.hpp"
 
 namespace drape::reference {
@@ -24,10 +24,12 @@ struct ParticleMotion {
 // radius r; writes the corrected end state into motion.x1 / motion.v1. Boxes are solid
 // axis-aligned boxes, inflated by r (square edges: the normal is that of the face hit).
 // Meshes are thin shells (mesh_collide.hpp), computed in double in either precision.
+// `posed`: moving or turned colliders over the step posed->prepare() set (their contacts
+// relative to the moving surface; resting ones slide with it, docs/meshes.md).
 template <typename Real>
 void resolve_collider_impacts(ParticleMotion<Real>& motion, Real r, Real dt, const std::vector<Plane>& planes,
                               const std::vector<Sphere>& spheres, const std::vector<Box>& boxes = {},
-                              const std::vector<MeshObstacle>& meshes = {});
+                              const std::vector<MeshObstacle>& meshes = {}, const PosedColliders* posed = nullptr);
 
 // A plane in the backend's precision (the values plane_impact converts it to).
 template <typename Real>

@@ -88,7 +88,8 @@ V3<Real> aero_force(const SystemDesc& desc, const std::vector<Vec4Of<Real>>& s, 
 template <typename Real>
 bool CpuBackend<Real>::supports(const std::string& feature) const {
   return feature == kFeatureBoxes || feature == kFeatureTriangleAero || feature == kFeatureClothSelfCollision ||
-         feature == kFeatureMeshes || feature == kFeatureFluids || Backend::supports(feature);
+         feature == kFeatureMeshes || feature == kFeatureFluids || feature == kFeatureMovingColliders ||
+         feature == kFeatureOrientedBoxes || Backend::supports(feature);
 }
 
 template <typename Real>
@@ -104,6 +105,7 @@ Precision CpuBackend<Real>::precision() const {
 template <typename Real>
 void CpuBackend<Real>::initialize(const SystemDesc& desc) {
   desc_ = desc;
+  posed_.build(desc_.spheres, desc_.boxes, desc_.meshes);
   meshes_ = build_mesh_obstacles(desc_.meshes);
   radius_.assign(desc.radius.begin(), desc.radius.end());
   radius_.resize(static_cast<std::size_t>(desc.capacity), Real(0));
@@ -323,22 +325,26 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
 
 template <typename Real>
 void CpuBackend<Real>::collide(const DeviceVector& before_vec, DeviceVector& after_vec, double dt) {
-  if (desc_.planes.empty() && desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty()) return;
+  if (desc_.planes.empty() && desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty() && posed_.empty())
+    return;
+  if (!posed_.empty()) posed_.prepare(collider_time_, collider_time_ + dt);
   const auto& b = as_cpu<Real>(before_vec).data;
   auto& a = as_cpu<Real>(after_vec).data;
   const std::int64_t n = desc_.capacity;
   // ~10 ns a particle and collider: a parallel region pays from a few thousand of those.
   // A mesh costs a tree walk: count it as ten colliders.
   const auto colliders =
-      static_cast<std::int64_t>(desc_.planes.size() + desc_.spheres.size() + desc_.boxes.size() + 10 * meshes_.size());
-  const bool planes_only = desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty();
+      static_cast<std::int64_t>(desc_.planes.size() + desc_.spheres.size() + desc_.boxes.size() + 10 * meshes_.size() +
+                                10 * posed_.size());
+  const bool planes_only = desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty() && posed_.empty();
   const std::vector<RealPlane<Real>> planes = real_planes<Real>(desc_.planes);
 #pragma omp parallel for schedule(static) if (n * colliders >= 4096)
   for (std::int64_t i = 0; i < n; ++i) {
     if (a[i][3] == Real(0) || a[n + i][3] == Real(0)) continue;  // pinned or dead
     if (planes_only && clear_of_planes<Real>(planes, xyz(a[i]), radius_[i])) continue;
     ParticleMotion<Real> mo{xyz(b[i]), xyz(b[n + i]), xyz(a[i]), xyz(a[n + i])};
-    resolve_collider_impacts<Real>(mo, radius_[i], Real(dt), desc_.planes, desc_.spheres, desc_.boxes, meshes_);
+    resolve_collider_impacts<Real>(mo, radius_[i], Real(dt), desc_.planes, desc_.spheres, desc_.boxes, meshes_,
+                                   &posed_);
     set_xyz(a[i], mo.x1);
     set_xyz(a[n + i], mo.v1);
   }

@@ -13,7 +13,7 @@
 #include "cpu_reference/cloth_self_collision.hpp"
 #include "cpu_reference/contacts.hpp"
 #include "cpu_reference/implicit_blocks.hpp"
-#include "cpu_reference/mesh_collide.hpp"
+#include "cpu_reference/posed_colliders.hpp"
 
 namespace drape::reference {
 
@@ -42,6 +42,7 @@ class CpuBackend final : public Backend {
   void symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h) override;
   void derivative(const DeviceVector& state, DeviceVector& deriv) override;
   void collide(const DeviceVector& before, DeviceVector& after, double dt) override;
+  void set_collider_time(double t) override { collider_time_ = t; }
   void spawn(DeviceVector& state, const std::vector<SpawnRecord>& records) override;
   void kill(DeviceVector& state, const std::vector<std::int32_t>& slots) override;
   InstabilityReport find_unstable(const DeviceVector& state, const Vec3& center, double limit) override;
@@ -70,6 +71,9 @@ class CpuBackend final : public Backend {
  private:
   SystemDesc desc_;
   std::vector<MeshObstacle> meshes_;  // desc_.meshes with their trees (they point into desc_)
+  // The moving and turned colliders, taken out of desc_'s spheres, boxes and meshes.
+  PosedColliders posed_;
+  double collider_time_ = 0.0;  // the start of the step collide() runs over next
   std::vector<Real> radius_;
   std::vector<PackedLink> packed_links_;     // desc_.links, 8 bytes a link end (packed_links.hpp)
   std::vector<LinkParams<Real>> link_params_;

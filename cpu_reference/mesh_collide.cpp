@@ -22,21 +22,28 @@ std::vector<MeshObstacle> build_mesh_obstacles(const std::vector<CollisionMesh>&
   return obstacles;
 }
 
+MeshContact first_mesh_contact(const MeshObstacle& obstacle, const Point3& x0, const Point3& x1, double r) {
+  MeshContact best;
+  const double reach = r + 0.5 * obstacle.mesh->thickness;
+  const FirstContact hit = first_contact(obstacle.bvh, x0, x1, reach);
+  if (hit.triangle < 0 || !(hit.s < best.s)) return best;
+  const auto& t = obstacle.mesh->triangles[static_cast<std::size_t>(hit.triangle)];
+  const Point3 at = x0 + hit.s * (x1 - x0);
+  const Point3 q = closest_point_on_triangle(at, point_of(t[0]), point_of(t[1]), point_of(t[2]));
+  const double distance = (at - q).norm();
+  best.s = hit.s;
+  best.normal = distance > 0 ? Point3((at - q) / distance) : normal_on_triangle(t, x1 - x0);
+  best.point = q + reach * best.normal;
+  best.restitution = obstacle.mesh->restitution;
+  best.friction = obstacle.mesh->friction;
+  return best;
+}
+
 MeshContact first_mesh_contact(const std::vector<MeshObstacle>& meshes, const Point3& x0, const Point3& x1, double r) {
   MeshContact best;
   for (const MeshObstacle& obstacle : meshes) {
-    const double reach = r + 0.5 * obstacle.mesh->thickness;
-    const FirstContact hit = first_contact(obstacle.bvh, x0, x1, reach);
-    if (hit.triangle < 0 || !(hit.s < best.s)) continue;
-    const auto& t = obstacle.mesh->triangles[static_cast<std::size_t>(hit.triangle)];
-    const Point3 at = x0 + hit.s * (x1 - x0);
-    const Point3 q = closest_point_on_triangle(at, point_of(t[0]), point_of(t[1]), point_of(t[2]));
-    const double distance = (at - q).norm();
-    best.s = hit.s;
-    best.normal = distance > 0 ? Point3((at - q) / distance) : normal_on_triangle(t, x1 - x0);
-    best.point = q + reach * best.normal;
-    best.restitution = obstacle.mesh->restitution;
-    best.friction = obstacle.mesh->friction;
+    const MeshContact hit = first_mesh_contact(obstacle, x0, x1, r);
+    if (hit.s < best.s) best = hit;
   }
   return best;
 }

@@ -29,5 +29,6 @@ struct MeshContact {
   double restitution = 0.0, friction = 0.0;
 };
 MeshContact first_mesh_contact(const std::vector<MeshObstacle>& meshes, const Point3& x0, const Point3& x1, double r);
+MeshContact first_mesh_contact(const MeshObstacle& mesh, const Point3& x0, const Point3& x1, double r);
 
 }  // namespace drape::reference

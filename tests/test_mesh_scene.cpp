@@ -113,9 +113,8 @@ TEST_F(MeshSceneTest, ErrorsNameTheKeyAndTheFix) {
   EXPECT_NE(missing.find("nowhere.obj\": No such file or directory"), std::string::npos) << missing;
   EXPECT_EQ(error_of(R"([{"thickness": 0.01}])"), "meshes[0].file: required key is missing");
   EXPECT_EQ(error_of(R"([{"file": "tetra.obj", "thickness": 0}])").rfind("meshes[0].thickness: must be > 0", 0), 0u);
-  EXPECT_EQ(error_of(R"([{"file": "tetra.obj", "motion": [{"time": 0, "translation": [0, 0, 0]}]}])"),
-            "meshes[0].motion: keyframed motion is not supported yet (meshes are static colliders for now); remove "
-            "\"motion\"");
+  EXPECT_EQ(error_of(R"([{"file": "tetra.obj", "motion": [{"time": 0, "translaton": [0, 0, 0]}]}])"),
+            "meshes[0].motion[0].translaton: unknown key (did you mean \"translation\"?)");
   write("empty.obj", "v 0 0 0\n");
   EXPECT_EQ(error_of(R"([{"file": "empty.obj"}])"),
             "meshes[0].file: \"empty.obj\" has no faces (a mesh collider needs triangles)");

@@ -83,23 +83,38 @@ struct Plane {
   double friction = 0.0;
 };
 
+// One key of a collider's keyframed motion (scene key "motion", docs/meshes.md): at
+// `time` the body is displaced by `translation` and turned by `rotation` about its own
+// origin (a sphere's or box's centre, a mesh's translation). Between keys translation is
+// interpolated linearly and rotation by slerp; before the first key and after the last
+// the pose is held. A motion of one key is a fixed pose (a static collider).
+struct MotionKey {
+  double time = 0.0;                           // s; strictly increasing along a motion
+  Vec3 translation{0, 0, 0};                   // m
+  std::array<double, 4> rotation{1, 0, 0, 0};  // unit quaternion (w, x, y, z)
+};
+
 struct Sphere {
   Vec3 center{0, 0, 0};
   double radius = 1.0;
   double restitution = 0.0;
   double friction = 0.0;
+  std::vector<MotionKey> motion;  // empty: static
 };
 
-// An axis-aligned solid box: an obstacle for particles and cloth (backtracking to the
-// time of impact against the box inflated by the particle's radius).
+// A solid box: an obstacle for particles and cloth (backtracking to the time of impact
+// against the box inflated by the particle's radius). Axis-aligned unless `rotation`
+// turns it about its centre.
 struct Box {
   Vec3 center{0, 0, 0};
   Vec3 half_extents{0.5, 0.5, 0.5};  // > 0
   double restitution = 0.0;
   double friction = 0.0;
+  std::array<double, 4> rotation{1, 0, 0, 0};  // unit quaternion (w, x, y, z)
+  std::vector<MotionKey> motion;               // empty: static
 };
 
-// A static triangle mesh as a collider (scene key "meshes"): a shell of `thickness`
+// A triangle mesh as a collider (scene key "meshes"), static or keyframed: a shell of `thickness`
 // around its triangles, two-sided. A particle of radius r touches it when its centre is
 // r + thickness/2 from the nearest triangle; impacts are found along the step's segment
 // (continuous collision detection), so nothing passes through at any speed. World
@@ -115,6 +130,7 @@ struct MeshCollider {
   double restitution = 0.0;                          // [0, 1]
   double friction = 0.3;                             // Coulomb coefficient, [0, 10]
   double thickness = 0.002;                          // m, > 0: the shell's full thickness
+  std::vector<MotionKey> motion;                     // empty: static; about `translation`
 };
 
 // Spring parameters of one family of cloth springs (N/m, N·s/m); stiffness 0: none.

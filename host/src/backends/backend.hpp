@@ -70,15 +70,21 @@ inline constexpr const char* kFeatureTriangleAero = "triangle_aero";  // SystemD
                                                                        // and implicit_rhs()
 inline constexpr const char* kFeatureClothSelfCollision = "cloth_self_collision";  // resolve_self_collisions()
 inline constexpr const char* kFeatureMeshes = "meshes";  // SystemDesc::meshes in collide()
+// Spheres, boxes or meshes with a motion of two keys or more (set_collider_time()).
+inline constexpr const char* kFeatureMovingColliders = "moving_colliders";
+inline constexpr const char* kFeatureOrientedBoxes = "oriented_boxes";  // Box::rotation not the identity
 
-// A static triangle-mesh collider in world space (docs/meshes.md): a two-sided shell of
-// `thickness`; a particle of radius r touches it at distance r + thickness / 2 from the
-// nearest triangle.
+// A triangle-mesh collider (docs/meshes.md): a two-sided shell of `thickness`; a
+// particle of radius r touches it at distance r + thickness / 2 from the nearest
+// triangle. Triangles in world space at the placement; with a motion (two keys or more)
+// the body at time t is origin + T(t) + R(t) · (x − origin) for each placed point x.
 struct CollisionMesh {
   std::vector<std::array<Vec3, 3>> triangles;
   double restitution = 0.0;
   double friction = 0.0;
   double thickness = 0.0;
+  Vec3 origin{0, 0, 0};            // the point the motion turns about (the mesh's translation)
+  std::vector<MotionKey> motion;   // empty: static
 };
 
 inline constexpr const char* kFeatureFluids = "fluids";                            // SystemDesc::fluid, solve_fluid()
@@ -338,6 +344,11 @@ class Backend {
   // spheres, boxes with feature "boxes"; restitution, Coulomb friction). Updates `after`
   // in place.
   virtual void collide(const DeviceVector& before, DeviceVector& after, double dt) = 0;
+
+  // The time at the start of the steps collide() is called for next: moving colliders
+  // (feature "moving_colliders") take their poses over [t, t + dt] from it. The pipeline
+  // sets it before each (sub)step; a backend without the feature ignores it.
+  virtual void set_collider_time(double t) { (void)t; }
 
   // Initialise spawned slots from their emitter (counter-based random direction) and
   // mark killed slots dead.

@@ -8,6 +8,18 @@ namespace drape::cli {
 
 namespace {
 
+// One line per keyframed collider: how many keys and the time they span (the collider
+// holds its first pose before and its last after).
+void print_motion(const char* kind, std::size_t i, const std::vector<MotionKey>& motion) {
+  if (motion.empty()) return;
+  if (motion.size() == 1) {
+    fmt::print("  {}[{}]: motion of 1 key at t = {:.6g} s (a fixed pose)\n", kind, i, motion[0].time);
+    return;
+  }
+  fmt::print("  {}[{}]: motion of {} keys over t = {:.6g} to {:.6g} s ({:.6g} s)\n", kind, i, motion.size(),
+             motion.front().time, motion.back().time, motion.back().time - motion.front().time);
+}
+
 int validate_command(const std::string& scene_path) {
   try {
     const Scene scene = load_scene_file(scene_path);
@@ -29,6 +41,9 @@ int validate_command(const std::string& scene_path) {
                  i, mesh.path, mesh.triangles.size(), box.lo[0], box.lo[1], box.lo[2], box.hi[0], box.hi[1], box.hi[2],
                  is_closed(mesh) ? "closed" : "open (some edge is not shared by exactly two triangles)");
     }
+    for (std::size_t i = 0; i < scene.spheres.size(); ++i) print_motion("spheres", i, scene.spheres[i].motion);
+    for (std::size_t i = 0; i < scene.boxes.size(); ++i) print_motion("boxes", i, scene.boxes[i].motion);
+    for (std::size_t i = 0; i < scene.meshes.size(); ++i) print_motion("meshes", i, scene.meshes[i].motion);
     for (const std::string& warning : scene_warnings(scene, scene.precision))
       fmt::print(stderr, "drape: warning: {}\n", warning);
     return 0;

@@ -3,6 +3,8 @@
 
 #include <fmt/format.h>
 
+#include "pipeline/collider_motion.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -25,6 +27,16 @@ SystemLayout layout_for(const Scene& scene, const ClothSurfaces& cloth, const Fl
   std::vector<const char*> needed;
   if (!layout.desc.boxes.empty()) needed.push_back(kFeatureBoxes);
   if (!layout.desc.meshes.empty()) needed.push_back(kFeatureMeshes);
+  const auto& d = layout.desc;
+  const bool moving = std::any_of(d.spheres.begin(), d.spheres.end(), [](const Sphere& c) { return moves(c.motion); }) ||
+                      std::any_of(d.boxes.begin(), d.boxes.end(), [](const Box& c) { return moves(c.motion); }) ||
+                      std::any_of(d.meshes.begin(), d.meshes.end(), [](const CollisionMesh& c) { return moves(c.motion); });
+  const bool turned = std::any_of(d.boxes.begin(), d.boxes.end(), [](const Box& c) { return is_turned(c); });
+  if (moving) needed.push_back(kFeatureMovingColliders);
+  if (turned) needed.push_back(kFeatureOrientedBoxes);
+  if (d.fluid.count() > 0 && (moving || turned))
+    throw Error(ExitCode::BadInput, "fluids with moving colliders or rotated boxes are not supported yet (the fluid's "
+                                    "boundary is static and axis-aligned); remove \"motion\" / \"rotation\" or the fluid");
   if (!layout.desc.triangles.empty()) needed.push_back(kFeatureTriangleAero);
   if (!layout.desc.self_slots.empty()) needed.push_back(kFeatureClothSelfCollision);
   if (layout.desc.fluid.count() > 0) needed.push_back(kFeatureFluids);
@@ -152,6 +164,7 @@ std::string Simulation::Impl::unstable_message(std::int64_t particle, bool non_f
 
 double Simulation::Impl::take_trial_step(double h) {
   const double tol = scene.time.adaptive.tolerance;
+  backend->set_collider_time(time.time());
   if (!time.adaptive()) {
     stepper->step(*state, *next, h, counters);
     return 0.0;
@@ -167,6 +180,7 @@ double Simulation::Impl::take_trial_step(double h) {
   stepper->step(*state, *scratch, h, counters);
   stepper->step(*state, *half, 0.5 * h, counters);
   stepper->accept();
+  backend->set_collider_time(time.time() + 0.5 * h);
   stepper->step(*half, *next, 0.5 * h, counters);
   stepper->invalidate_cache();  // the cache now belongs to a sub-step, not to *state
   backend->combine(*error, *next, {-1.0}, {scratch.get()});

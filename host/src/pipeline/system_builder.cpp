@@ -5,7 +5,7 @@
 #include <fmt/format.h>
 
 #include "drape/error.hpp"
-#include "scene/mesh_geometry.hpp"
+#include "pipeline/collider_motion.hpp"
 
 namespace drape {
 
@@ -87,10 +87,9 @@ SystemLayout build_system(const Scene& scene, Precision precision) {
   d.gravity = scene.gravity;
   d.drag = scene.drag;
   d.planes = scene.planes;
-  d.spheres = scene.spheres;
-  d.boxes = scene.boxes;
-  for (const MeshCollider& mesh : scene.meshes)
-    d.meshes.push_back({world_triangles(mesh), mesh.restitution, mesh.friction, mesh.thickness});
+  for (const Sphere& sphere : scene.spheres) d.spheres.push_back(placed_sphere(sphere));
+  for (const Box& box : scene.boxes) d.boxes.push_back(placed_box(box));
+  for (const MeshCollider& mesh : scene.meshes) d.meshes.push_back(placed_mesh(mesh));
   d.emitters = scene.emitters;
   d.radius.assign(n, 0.0);
   out.slot_mass.assign(n, 0.0);

@@ -1,5 +1,6 @@
-// "boxes": static axis-aligned solid boxes, obstacles for particles and cloth.
-//   { "center": [0, 0.5, 0], "half_extents": [0.5, 0.5, 0.5], "restitution": 0, "friction": 0 }
+// "boxes": solid boxes, obstacles for particles and cloth, axis-aligned unless turned.
+//   { "center": [0, 0.5, 0], "half_extents": [0.5, 0.5, 0.5], "restitution": 0, "friction": 0,
+//     "rotation": [w, x, y, z] | {"axis", "angle_deg"}, "motion": [keyframes] }
 #include <fmt/format.h>
 
 #include "scene/scene_rules.hpp"
@@ -14,12 +15,14 @@ namespace {
 
 // Reads the keys with their types; the values' rules are scene_rules::check_box's.
 Box parse_box(const Node& node) {
-  const ObjectReader box(node, {"center", "half_extents", "restitution", "friction"});
+  const ObjectReader box(node, {"center", "half_extents", "restitution", "friction", "rotation", "motion"});
   Box result;
   result.center = box.vec3_or("center", result.center);
   result.half_extents = box.require("half_extents").vec3();
   result.restitution = box.number_or("restitution", 0.0);
   result.friction = box.number_or("friction", 0.0);
+  if (const auto rotation = box.find("rotation")) result.rotation = read_rotation(*rotation);
+  if (const auto motion = box.find("motion")) result.motion = read_motion(*motion);
   scene_rules::check_box(result, node.path());
   return result;
 }

@@ -1,4 +1,4 @@
-// "planes" and "spheres": static colliders.
+// "planes" (static) and "spheres" (static, or keyframed by "motion").
 #include <fmt/format.h>
 
 #include "scene/scene_rules.hpp"
@@ -29,11 +29,12 @@ Plane parse_plane(const Node& node) {
 }
 
 Sphere parse_sphere(const Node& node) {
-  const ObjectReader sphere(node, {"center", "radius", "restitution", "friction"});
+  const ObjectReader sphere(node, {"center", "radius", "restitution", "friction", "motion"});
   Sphere result;
   result.center = sphere.vec3_or("center", result.center);
   result.radius = sphere.number_or("radius", result.radius);
   read_surface(sphere, result);
+  if (const auto motion = sphere.find("motion")) result.motion = read_motion(*motion);
   scene_rules::check_sphere(result, node.path());
   return result;
 }

@@ -5,8 +5,6 @@
 
 namespace drape {
 
-namespace {
-
 // q v q* for a unit quaternion q = (w, u): v + 2w (u × v) + 2 u × (u × v).
 Vec3 rotated(const std::array<double, 4>& q, const Vec3& v) {
   const double w = q[0];
@@ -16,7 +14,10 @@ Vec3 rotated(const std::array<double, 4>& q, const Vec3& v) {
           v[2] + w * t[2] + (u[0] * t[1] - u[1] * t[0])};
 }
 
-}  // namespace
+std::array<double, 4> quaternion_product(const std::array<double, 4>& a, const std::array<double, 4>& b) {
+  return {a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3], a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+          a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1], a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]};
+}
 
 std::vector<WorldTriangle> world_triangles(const MeshCollider& mesh) {
   std::vector<Vec3> world;

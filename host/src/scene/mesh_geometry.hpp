@@ -11,6 +11,10 @@ namespace drape {
 
 using WorldTriangle = std::array<Vec3, 3>;
 
+// q v q* for a unit quaternion q = (w, x, y, z), and the product a b (b first, then a).
+Vec3 rotated(const std::array<double, 4>& q, const Vec3& v);
+std::array<double, 4> quaternion_product(const std::array<double, 4>& a, const std::array<double, 4>& b);
+
 // translation + R(rotation) · (scale · x) for every corner, in the file's face order.
 std::vector<WorldTriangle> world_triangles(const MeshCollider& mesh);
 

@@ -195,10 +195,26 @@ void check_plane(const Plane& plane, const std::string& path) {
   check_surface(plane, path);
 }
 
+void check_motion(const std::vector<MotionKey>& motion, const std::string& path) {
+  if (motion.empty())
+    fail(path, "must hold at least one keyframe {\"time\", \"translation\", \"rotation\"} (remove \"motion\" for a "
+               "static collider)");
+  for (std::size_t i = 0; i < motion.size(); ++i) {
+    const std::string key = at(path, i);
+    finite(motion[i].time, at(key, "time"));
+    finite(motion[i].translation, at(key, "translation"));
+    check_unit_quaternion(motion[i].rotation, at(key, "rotation"));
+    if (i > 0 && !(motion[i].time > motion[i - 1].time))
+      fail(at(key, "time"), fmt::format("must be greater than the previous key's time {} (keys in strictly increasing "
+                                        "time), got {}", motion[i - 1].time, shown(motion[i].time)));
+  }
+}
+
 void check_sphere(const Sphere& sphere, const std::string& path) {
   finite(sphere.center, at(path, "center"));
   positive(sphere.radius, at(path, "radius"));
   check_surface(sphere, path);
+  if (!sphere.motion.empty()) check_motion(sphere.motion, at(path, "motion"));
 }
 
 void check_box(const Box& box, const std::string& path) {
@@ -208,6 +224,8 @@ void check_box(const Box& box, const std::string& path) {
   for (double h : box.half_extents)
     if (!(h > 0.0)) fail(half, "must be > 0 in every component, got " + shown(box.half_extents));
   check_surface(box, path);
+  check_unit_quaternion(box.rotation, at(path, "rotation"));
+  if (!box.motion.empty()) check_motion(box.motion, at(path, "motion"));
 }
 
 void check_mesh(const MeshCollider& mesh, const std::string& path) {
@@ -233,6 +251,7 @@ void check_mesh(const MeshCollider& mesh, const std::string& path) {
   if (!(mesh.thickness > 0.0))
     fail(thickness, "must be > 0 (the mesh is a shell of this thickness, and a zero-thickness shell has no inside "
                     "for rounding to land in), got " + shown(mesh.thickness));
+  if (!mesh.motion.empty()) check_motion(mesh.motion, at(path, "motion"));
 }
 
 void check_emitter(const Emitter& emitter, const std::string& path, std::int64_t max_particles) {

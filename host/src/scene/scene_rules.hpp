@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "drape/scene.hpp"
 
@@ -22,6 +23,9 @@ void check_group_properties(const ParticleGroup& group, const std::string& path)
 void check_group_points(const ParticleGroup& group, const std::string& path);
 void check_spring(const Spring& spring, const std::string& path, std::int64_t particle_count);
 void check_plane(const Plane& plane, const std::string& path);
+// A keyframed motion (MotionKey): at least one key, finite values, unit rotations, times
+// strictly increasing. `path` names the motion ("boxes[0].motion").
+void check_motion(const std::vector<MotionKey>& motion, const std::string& path);
 void check_sphere(const Sphere& sphere, const std::string& path);
 void check_box(const Box& box, const std::string& path);
 // Transform, surface, thickness, and the mesh's vertices and triangles.

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "drape/scene.hpp"
 #include "scene/json_reader.hpp"
@@ -36,5 +37,10 @@ void parse_cloth(const scene_json::Node& value, const SceneContext& context, Sce
 // Fluid particles take the ids after the cloth vertices: call after parse_cloth.
 void parse_fluids(const scene_json::Node& value, const SceneContext& context, Scene& scene);
 void parse_fluid(const scene_json::Node& value, const SceneContext& context, Scene& scene);
+
+// Values shared by the collider sections (motion_section.cpp): a rotation as
+// [w, x, y, z] or {"axis", "angle_deg"} (a unit quaternion), and a keyframed motion.
+std::array<double, 4> read_rotation(const scene_json::Node& node);
+std::vector<MotionKey> read_motion(const scene_json::Node& node);
 
 }  // namespace drape::scene_sections
