@@ -57,6 +57,18 @@ std::size_t count(FuzzedDataProvider& in, std::size_t most, std::size_t typical)
   return (in.ConsumeIntegralInRange<std::size_t>(0, most) + typical) % (most + 1);
 }
 
+// Up to three keyframes (drape::validate checks times, finite values, unit rotations).
+std::vector<drape::MotionKey> any_motion(FuzzedDataProvider& in) {
+  std::vector<drape::MotionKey> motion(count(in, 3, 0));
+  for (std::size_t k = 0; k < motion.size(); ++k) {
+    motion[k].time = any_double(in, static_cast<double>(k));
+    motion[k].translation = any_vec3(in, {0, 0, 0});
+    const Vec3 v = any_vec3(in, {0, 0, 0});
+    motion[k].rotation = {any_double(in, 1.0), v[0], v[1], v[2]};
+  }
+  return motion;
+}
+
 drape::Scene any_scene(FuzzedDataProvider& in) {
   drape::Scene s;
   s.name = mutate(in) ? in.ConsumeRandomLengthString(8) : "fuzz";
@@ -104,10 +116,11 @@ drape::Scene any_scene(FuzzedDataProvider& in) {
                                     any_double(in, 0.1)});
   for (std::size_t i = count(in, 2, 0); i > 0; --i)
     s.spheres.push_back(drape::Sphere{any_vec3(in, {0, 0, 0}), any_double(in, 1.0), any_double(in, 0.0),
-                                      any_double(in, 0.0)});
+                                      any_double(in, 0.0), any_motion(in)});
   for (std::size_t i = count(in, 2, 0); i > 0; --i)
     s.boxes.push_back(drape::Box{any_vec3(in, {0, 0, 0}), any_vec3(in, {0.5, 0.5, 0.5}), any_double(in, 0.0),
-                                 any_double(in, 0.0)});
+                                 any_double(in, 0.0), {any_double(in, 1.0), any_double(in, 0.0), 0.0, 0.0},
+                                 any_motion(in)});
   for (std::size_t i = count(in, 2, 0); i > 0; --i) {
     drape::Emitter e;
     e.position = any_vec3(in, {0, 1, 0});
