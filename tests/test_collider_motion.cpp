@@ -94,6 +94,37 @@ INSTANTIATE_TEST_SUITE_P(Cpu, MovingFloorTest,
                            return std::string(p.param.mesh ? "Mesh" : "Box") + to_string(p.param.precision);
                          });
 
+// A mesh floor turning about the vertical axis at ω: a particle at rest on it at radius ρ
+// is dragged at μ g up to the surface's speed ω ρ (reached after ω ρ / (μ g)) and then
+// rides along the circle, friction supplying the centripetal ω² ρ ≪ μ g.
+TEST(TurningMesh, FrictionDragsARestingParticleWithTheSurfaceVelocity) {
+  const double g = 9.81, mu = 1.0, dt = 1e-3, r = 0.01, thickness = 2e-3, omega = 1.0, rho = 0.5;
+  const double top = r + thickness / 2;
+  Scene s = empty_scene(dt, 500, Integrator::SymplecticEuler);
+  s.gravity = {0, -g, 0};
+  s.particles.push_back(particles_at({{rho, top, 0.0}}, {}, 0.1, r));
+  s.meshes.push_back(floor_square(2, thickness, mu));
+  const double turn = 2.0 * omega;  // 2 rad over 2 s (slerp takes the shorter arc: keep it below π)
+  s.meshes[0].motion = {{0.0, {0, 0, 0}, {1, 0, 0, 0}}, {2.0, {0, 0, 0}, {std::cos(turn / 2), 0, std::sin(turn / 2), 0}}};
+  RunOptions o;
+  o.backend = BackendKind::Cpu;
+  Simulation sim(s, o);
+  const auto p = run_to_end(sim);
+  const double t = 500 * dt;
+  const Vec3& x = p.positions[0];
+  const Vec3& v = p.velocities[0];
+  EXPECT_NEAR(x[1], top, 1e-9);
+  EXPECT_NEAR(std::hypot(x[0], x[2]), rho, 2e-3 * rho) << "drifted off its circle";
+  // The surface velocity at x: ω ŷ × x = ω (x_z, 0, −x_x).
+  const Vec3 surface{omega * x[2], 0, -omega * x[0]};
+  EXPECT_LT(norm({v[0] - surface[0], v[1] - surface[1], v[2] - surface[2]}), 1e-6) << "not riding with the surface";
+  // It lagged the surface only while catching up: its angle is ω t less the lost part
+  // ω ρ / (2 μ g) · ω (the spin-up's mean lag), to a step's rounding.
+  const double angle = std::atan2(-x[2], x[0]);
+  const double spin_up = omega * rho / (mu * g);
+  EXPECT_NEAR(angle, omega * (t - 0.5 * spin_up), 3 * omega * dt);
+}
+
 class MovingSphereTest : public ::testing::TestWithParam<Precision> {};
 
 // A sphere of radius 0.05 at 20 m/s with dt = 0.01 moves 0.2 m, twice its diameter, a
