@@ -1,10 +1,11 @@
-// Moving and turned colliders on the cpu backend (docs/meshes.md, "Moving colliders"):
-// friction on a box (or mesh floor) moving at constant velocity brings a resting particle
-// up to the box's speed at Coulomb's rate μ g; a sphere sweeping through particles far
+// Moving and turned colliders on the cpu backend (docs/meshes.md, "Moving and turned
+// colliders"): friction on a box (or mesh floor) moving at constant velocity brings a
+// resting particle up to the box's speed at Coulomb's rate μ g, and on a turning mesh up
+// to the surface velocity ω × r; a sphere sweeping through particles far
 // faster than its diameter a step pushes every one (continuous detection against the
 // moving surface); a turned box reflects about its analytic face normal at the closed-form
 // time; a motion of one key is the static collider bit for bit; the device backends
-// refuse moving and turned colliders with exit 2.
+// refuse moving and turned colliders with exit 2; the shipped scene runs on cpu.
 #include <gtest/gtest.h>
 
 #include <cmath>
