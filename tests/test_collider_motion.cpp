@@ -314,3 +314,35 @@ TEST(MovingCollidersScene, RunsOnCpuWithNothingInsideTheConveyor) {
 }
 
 }  // namespace
+
+namespace {
+
+// The fluid's boundary push-out knows only static axis-aligned colliders: a fluid scene
+// with a moving or turned one is refused (exit 2) rather than run with it ignored.
+TEST(MovingColliders, FluidScenesRefuseThem) {
+  for (bool turned : {false, true}) {
+    Scene s = parse_scene(R"({"time": {"dt": 0.001, "steps": 1},
+        "fluids": [{"block": {"min": [0, 0, 0], "max": [0.08, 0.08, 0.08]}, "spacing": 0.04}]})",
+                          "fluid", ".");
+    Box b;
+    b.center = {0, -1, 0};
+    if (turned)
+      b.rotation = {std::sqrt(0.5), 0, std::sqrt(0.5), 0};
+    else
+      b.motion = sliding_at(0.1);
+    s.boxes.push_back(b);
+    RunOptions o;
+    o.backend = BackendKind::Cpu;
+    try {
+      Simulation sim(s, o);
+      ADD_FAILURE() << "a fluid scene with a " << (turned ? "turned" : "moving") << " box was accepted";
+    } catch (const Error& error) {
+      EXPECT_EQ(error.code(), ExitCode::BadInput);
+      EXPECT_NE(std::string(error.what()).find("fluids with moving colliders or rotated boxes are not supported yet"),
+                std::string::npos)
+          << error.what();
+    }
+  }
+}
+
+}  // namespace
