@@ -3,10 +3,10 @@
 
 #include <fmt/format.h>
 
-#include "pipeline/collider_motion.hpp"
-
 #include <algorithm>
 #include <cmath>
+
+#include "pipeline/collider_motion.hpp"
 
 namespace drape {
 namespace {
