@@ -41,7 +41,10 @@ Bounds initial_bounds(const Scene& scene) {
   Bounds b;
   for (const auto& group : scene.particles)
     for (const auto& p : group.positions) b.add_sphere(p, group.radius);
-  for (const auto& s : scene.spheres) b.add_sphere(s.center, s.radius);
+  for (const auto& s : scene.spheres) {
+    b.add_sphere(s.center, s.radius);
+    for (const MotionKey& key : s.motion) b.add_sphere(s.center + key.translation, s.radius);  // where it goes
+  }
   const Plane* floor = scene.planes.empty() ? nullptr : &scene.planes.front();
   const double kPi = 3.14159265358979323846;
   for (const auto& e : scene.emitters) {

@@ -121,7 +121,7 @@ void PreviewWriter::finish() {
       trails.reserve(trails_.size());
       for (const auto& entry : trails_) trails.push_back(entry.second);
     }
-    write_png(dir_ / preview_frame_name(static_cast<std::int64_t>(index)), renderer.render(particles, trails));
+    write_png(dir_ / preview_frame_name(static_cast<std::int64_t>(index)), renderer.render(particles, trails, times_[index]));
   }
   spool.close();
   std::filesystem::remove(spool_path_);

@@ -23,6 +23,17 @@ double checker_square(double radius) {
 
 }  // namespace
 
+Vec3 displacement_at(const std::vector<MotionKey>& motion, double t) {
+  if (motion.empty()) return {0, 0, 0};
+  if (!(t > motion.front().time)) return motion.front().translation;
+  for (std::size_t k = 1; k < motion.size(); ++k)
+    if (t < motion[k].time) {
+      const double u = (t - motion[k - 1].time) / (motion[k].time - motion[k - 1].time);
+      return motion[k - 1].translation + u * (motion[k].translation - motion[k - 1].translation);
+    }
+  return motion.back().translation;
+}
+
 Renderer::Renderer(const Scene& scene, const Bounds& bounds, int width, int height) : spheres_(scene.spheres) {
   camera_ = frame_bounds(bounds, scene.gravity, width, height);
   center_ = 0.5 * (bounds.min + bounds.max);
@@ -30,10 +41,10 @@ Renderer::Renderer(const Scene& scene, const Bounds& bounds, int width, int heig
   if (!scene.planes.empty()) floor_.push_back(scene.planes.front());
 }
 
-Image Renderer::render(const ParticleSnapshot& frame, const std::vector<Trail>& trails) const {
+Image Renderer::render(const ParticleSnapshot& frame, const std::vector<Trail>& trails, double time) const {
   Canvas canvas(camera_);
   for (const Plane& p : floor_) canvas.floor(p, center_, 3.0 * extent_, checker_square(extent_));
-  for (const Sphere& s : spheres_) canvas.sphere(s.center, s.radius, kCollider);
+  for (const Sphere& s : spheres_) canvas.sphere(s.center + displacement_at(s.motion, time), s.radius, kCollider);
   for (const auto& t : frame.triangles)
     canvas.triangle(frame.positions[static_cast<std::size_t>(t[0])], frame.positions[static_cast<std::size_t>(t[1])],
                     frame.positions[static_cast<std::size_t>(t[2])], kCloth);

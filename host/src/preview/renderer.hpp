@@ -1,5 +1,6 @@
-// Draws one frame of a run: the floor (the scene's first plane), the static spheres,
-// cloth triangles, particle trails and the particles themselves.
+// Draws one frame of a run: the floor (the scene's first plane), the spheres (where their
+// motion has them at the frame's time), cloth triangles, particle trails and the
+// particles themselves.
 #pragma once
 
 #include <vector>
@@ -21,7 +22,7 @@ class Renderer {
   // Framed on the scene's initial extent.
   Renderer(const Scene& scene, int width, int height) : Renderer(scene, initial_bounds(scene), width, height) {}
 
-  Image render(const ParticleSnapshot& particles, const std::vector<Trail>& trails = {}) const;
+  Image render(const ParticleSnapshot& particles, const std::vector<Trail>& trails = {}, double time = 0.0) const;
   const Camera& camera() const { return camera_; }
 
  private:
@@ -31,5 +32,9 @@ class Renderer {
   Vec3 center_{0, 0, 0};
   double extent_ = 1.0;  // scene radius
 };
+
+// Where a keyframed collider's origin is displaced at time t (translation linear between
+// keys, held outside them; zero without a motion). A sphere looks the same turned.
+Vec3 displacement_at(const std::vector<MotionKey>& motion, double t);
 
 }  // namespace drape::preview
