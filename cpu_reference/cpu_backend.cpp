@@ -643,7 +643,7 @@ void CpuBackend<Real>::resolve_self_collisions(DeviceVector& state_vec) {
 
 template <typename Real>
 FluidReport CpuBackend<Real>::solve_fluid(DeviceVector& state_vec, double dt) {
-  return project_fluid<Real>(as_cpu<Real>(state_vec).data, desc_, radius_, dt);
+  return solve_fluid_model<Real>(as_cpu<Real>(state_vec).data, desc_, radius_, dt);
 }
 
 template class CpuBackend<float>;

@@ -1,6 +1,7 @@
-// Position-based fluids on the cpu reference: Backend::solve_fluid's contract
-// (backends/backend.hpp) over the fluid slots of a state vector, step by step as written
-// there, from the paper (Macklin & Müller 2013), not from any other code.
+// The cpu reference's fluid step: Backend::solve_fluid's contract (backends/backend.hpp)
+// over the fluid slots of a state vector, step by step as written there. PBF from the
+// paper (Macklin & Müller 2013), WCSPH from Monaghan's weakly compressible SPH with the
+// Tait equation of state (Becker & Teschner 2007), not from any other code.
 #pragma once
 
 #include <vector>
@@ -10,8 +11,24 @@
 
 namespace drape::reference {
 
+// pressure, if given, receives each fluid particle's pressure in Pa (count() entries): for
+// PBF the multipliers summed over the iterations, P_i = −ρ0 Σ λ_i / dt² (the pressure
+// whose SPH force moves the particles as the projection does, docs/fluids.md).
 template <typename Real>
 FluidReport project_fluid(std::vector<Vec4Of<Real>>& state, const SystemDesc& desc, const std::vector<Real>& radius,
-                          double dt);
+                          double dt, std::vector<double>* pressure = nullptr);
+
+// One explicit WCSPH pass (model "wcsph"); pressure as above, from the equation of state.
+template <typename Real>
+FluidReport wcsph_step(std::vector<Vec4Of<Real>>& state, const SystemDesc& desc, const std::vector<Real>& radius,
+                       double dt, std::vector<double>* pressure = nullptr);
+
+// The model the desc names.
+template <typename Real>
+FluidReport solve_fluid_model(std::vector<Vec4Of<Real>>& state, const SystemDesc& desc, const std::vector<Real>& radius,
+                              double dt, std::vector<double>* pressure = nullptr) {
+  return desc.fluid.model == FluidModel::Wcsph ? wcsph_step<Real>(state, desc, radius, dt, pressure)
+                                               : project_fluid<Real>(state, desc, radius, dt, pressure);
+}
 
 }  // namespace drape::reference

@@ -23,7 +23,7 @@ namespace drape::reference {
 template <typename Real>
 class PlaneBoundary {
  public:
-  PlaneBoundary(const CubicKernel<Real>& w, double spacing) : h_(double(w.h)), s_(spacing) {
+  PlaneBoundary(const SmoothingKernel<Real>& w, double spacing) : h_(double(w.h)), s_(spacing) {
     // A(z) from h down: Simpson on each of the fine intervals.
     area_.assign(kSamples + 1, 0.0);
     const double dz = h_ / kSamples;

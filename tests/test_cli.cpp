@@ -525,3 +525,76 @@ TEST(Cli, SigintStopsWithExit130AndValidStats) {
 }
 
 }  // namespace
+
+// ---- --surface (fluid scenes) ---------------------------------------------------------------
+
+namespace {
+
+// A surface PLY as drape writes it: float64 vertices, uchar-counted int32 triangles.
+struct SurfacePly {
+  std::vector<std::array<double, 3>> vertices;
+  std::vector<std::array<std::int32_t, 3>> triangles;
+};
+SurfacePly read_surface(const fs::path& p) {
+  const std::string bytes = read_file(p), end = "end_header\n";
+  const auto header_end = bytes.find(end);
+  if (header_end == std::string::npos) throw std::runtime_error("no PLY header in " + p.string());
+  const std::string header = bytes.substr(0, header_end);
+  const std::size_t nv = std::stoul(header.substr(header.find("element vertex ") + 15));
+  const std::size_t nf = std::stoul(header.substr(header.find("element face ") + 13));
+  std::size_t at = header_end + end.size();
+  if (bytes.size() != at + nv * 24 + nf * 13) throw std::runtime_error("wrong size " + p.string());
+  SurfacePly s;
+  s.vertices.resize(nv);
+  s.triangles.resize(nf);
+  for (auto& v : s.vertices) std::memcpy(v.data(), bytes.data() + at, 24), at += 24;
+  for (auto& t : s.triangles) {
+    if (bytes[at] != 3) throw std::runtime_error("not a triangle in " + p.string());
+    std::memcpy(t.data(), bytes.data() + at + 1, 12), at += 13;
+  }
+  return s;
+}
+
+}  // namespace
+
+// A 5³ block settling in a box: a surface mesh beside every frame, closed (each edge of
+// two triangles, once each way), enclosing about the block's volume N s³ (the level set
+// at half the inside potential sits near the block's faces; its edges are rounded).
+TEST(Cli, SurfaceWritesAClosedMeshBesideEachFrame) {
+  TempDir tmp;
+  write_file(tmp / "fluid.json", R"({"time": {"dt": 0.004, "steps": 4, "output_every": 2},
+    "fluids": [{"block": {"min": [0, 0, 0], "max": [0.2, 0.2, 0.2]}, "spacing": 0.04}],
+    "planes": [{"point": [0, 0, 0], "normal": [0, 1, 0]}]})");
+  const fs::path out = tmp / "out";
+  const auto r = drape(tmp, "run " + quote((tmp / "fluid.json").string()) + " --quiet --surface --out " + quote(out.string()));
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* name : {"surface_000000.ply", "surface_000001.ply", "surface_000002.ply"}) {
+    ASSERT_TRUE(fs::exists(out / name)) << name;
+    const SurfacePly mesh = read_surface(out / name);
+    std::map<std::pair<std::int32_t, std::int32_t>, int> edges;
+    double six_volume = 0.0;
+    for (const auto& t : mesh.triangles) {
+      for (int e = 0; e < 3; ++e) ++edges[{t[e], t[(e + 1) % 3]}];
+      const auto &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &c = mesh.vertices[t[2]];
+      six_volume += a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
+    }
+    for (const auto& [edge, n] : edges) {
+      EXPECT_EQ(n, 1) << name;
+      EXPECT_EQ(edges.count({edge.second, edge.first}), 1u) << name << ": an open edge";
+    }
+    EXPECT_NEAR(six_volume / 6.0, 0.2 * 0.2 * 0.2, 0.15 * 0.2 * 0.2 * 0.2) << name;
+  }
+  // Refused before anything is written: an option without --surface, a scene with no fluid.
+  const auto lone = drape(tmp, "run --steps 3 --quiet --surface-cell 0.01 --out " + quote((tmp / "a").string()));
+  EXPECT_EQ(lone.code, 2);
+  EXPECT_NE(lone.err.find("--surface-cell only applies to a fluid surface: add --surface"), std::string::npos) << lone.err;
+  const auto dry = drape(tmp, "run --steps 3 --quiet --surface --out " + quote((tmp / "b").string()));
+  EXPECT_EQ(dry.code, 2);
+  EXPECT_NE(dry.err.find("--surface: the scene has no \"fluids\""), std::string::npos) << dry.err;
+  EXPECT_FALSE(fs::exists(tmp / "a"));
+  EXPECT_FALSE(fs::exists(tmp / "b"));
+  // Surfaces are drape's output: a second run into the folder is refused, --overwrite replaces them.
+  const std::string again = "run " + quote((tmp / "fluid.json").string()) + " --quiet --surface --out " + quote(out.string());
+  EXPECT_EQ(drape(tmp, again).code, 2);
+  EXPECT_EQ(drape(tmp, again + " --overwrite").code, 0);
+}

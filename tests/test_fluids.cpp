@@ -1,6 +1,6 @@
 // SPH fluids (docs/fluids.md) on the cpu reference: the neighbour search against brute
-// force, mass, a hydrostatic column against its rest volume, a dam break that runs and
-// spreads, the scene keys' errors, and the device backends' refusal.
+// force, a dam break that runs and spreads, the scene keys' errors, and the device
+// backends' refusal. The column at rest: test_fluid_hydrostatic.cpp.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -10,6 +10,7 @@
 #include "cpu_reference/fluid_neighbours.hpp"
 #include "drape/scene_io.hpp"
 #include "drape/simulation.hpp"
+#include "fluid_column.hpp"
 
 namespace drape {
 namespace {
@@ -34,58 +35,6 @@ TEST(Fluids, NeighbourListsEqualBruteForce) {
     pairs += static_cast<std::int64_t>(brute.size());
   }
   EXPECT_GT(pairs, 2000);  // the test sees real neighbourhoods
-}
-
-std::string column_scene(double duration) {
-  return R"({"time": {"dt": 0.004, "duration": )" + std::to_string(duration) + R"(, "output_every": 25},
-   "fluids": [{"block": {"min": [0, 0, 0], "max": [0.32, 0.48, 0.32]}, "spacing": 0.04, "viscosity": 0.02}],
-   "planes": [{"point": [0,0,0], "normal": [0,1,0]}, {"point": [0,0,0], "normal": [1,0,0]},
-              {"point": [0.32,0,0], "normal": [-1,0,0]}, {"point": [0,0,0], "normal": [0,0,1]},
-              {"point": [0,0,0.32], "normal": [0,0,-1]}]})";
-}
-
-// Mean height of the top layer (the 8 × 8 highest particles).
-double top_layer(const ParticleSnapshot& snap) {
-  std::vector<double> y;
-  for (const auto& p : snap.positions) y.push_back(p[1]);
-  std::sort(y.begin(), y.end());
-  double sum = 0.0;
-  for (std::size_t k = y.size() - 64; k < y.size(); ++k) sum += y[k];
-  return sum / 64.0;
-}
-
-// A column in a closed tank settles to its rest volume: the fluid's height (top layer +
-// half a spacing) within 5% of N s³ / area, the average density error under the set
-// maximum, and the free surface still once settled. Mass: every particle keeps
-// rest_density · spacing³ (read back from the potential energy Σ m g y).
-TEST(Fluids, HydrostaticColumnSettlesToItsRestVolume) {
-  Simulation sim(parse_scene(column_scene(1.4)), RunOptions{BackendKind::Cpu, Precision::Float64, std::nullopt, true});
-  const double s = 0.04, mass = 1000.0 * s * s * s;
-  const auto mass_of = [&](Simulation& run) {
-    const ParticleSnapshot snap = run.particles();
-    double sum_y = 0.0;
-    for (const auto& p : snap.positions) sum_y += p[1];
-    return run.stats().potential_energy / (9.81 * sum_y);
-  };
-  EXPECT_NEAR(mass_of(sim), mass, 1e-12 * mass);
-  double settled = 0.0;
-  SimulationStats last;
-  while (!sim.done()) {
-    sim.advance();
-    if (sim.step_index() == 200) {  // t = 0.8 s
-      settled = top_layer(sim.particles());
-      sim.stats();
-    }
-  }
-  const ParticleSnapshot end = sim.particles();
-  ASSERT_EQ(end.ids.size(), 768u);
-  last = sim.stats();
-  EXPECT_LE(last.density_error_average, 0.001);
-  EXPECT_GT(last.pressure_iterations, 0);
-  const double height = top_layer(end) + 0.5 * s, rest_height = 768 * s * s * s / (0.32 * 0.32);
-  EXPECT_NEAR(height, rest_height, 0.05 * rest_height);
-  EXPECT_NEAR(top_layer(end), settled, 0.1 * s);  // no drift of the free surface over 0.6 s
-  EXPECT_NEAR(mass_of(sim), mass, 1e-12 * mass);
 }
 
 // A dam break runs to its end (no instability) and the front moves down the tank.
@@ -120,8 +69,15 @@ TEST(Fluids, SceneErrorsNameTheKeyPath) {
   EXPECT_EQ(scene_error(R"("fluids": [{)" + block + "}]"), "fluids[0].spacing: required key is missing");
   EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02, "surface_tension": 0.1}])")
                 .find("fluids[0].surface_tension: is not supported yet"), std::string::npos);
+  // WCSPH at dt = 0.01 s: c = 10 √(2 g · 0.1 m) = 14 m/s allows 0.4 · 0.02 / 14 = 5.7e-4 s.
   EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02}], "fluid": {"model": "wcsph"})")
-                .find("fluid.model: \"wcsph\" is not supported yet"), std::string::npos);
+                .find("time.dt: 0.01 s is above the WCSPH sound-speed (CFL) limit 0.000571"), std::string::npos);
+  EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02}], "fluid": {"model": "wcsph", "speed_of_sound": -1})")
+                .find("fluid.speed_of_sound: must be a finite number >= 0"), std::string::npos);
+  EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02}], "gravity": [0, 0, 0], "fluid": {"model": "wcsph"})")
+                .find("fluid.speed_of_sound: must be given"), std::string::npos);
+  EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02}], "fluid": {"kernel": "quintic"})").find("fluid.kernel"),
+            std::string::npos);
   EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02}, {)" + block + R"(, "spacing": 0.03}])")
                 .find("fluids[1].spacing: must equal fluids[0].spacing"), std::string::npos);
   EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02}], "contacts": {})").find("contacts: cannot be combined"),
@@ -142,7 +98,7 @@ TEST(Fluids, DeviceBackendsRefuseFluidScenes) {
     tried = true;
     const BackendKind kind = probe.name == "opencl" ? BackendKind::OpenCL : BackendKind::Cuda;
     try {
-      Simulation sim(parse_scene(column_scene(0.1)), RunOptions{kind, Precision::Float32, std::nullopt, true});
+      Simulation sim(parse_scene(fluid_test::Column{}.scene()), RunOptions{kind, Precision::Float32, std::nullopt, true});
       ADD_FAILURE() << probe.name << " ran a fluid scene";
     } catch (const Error& e) {
       EXPECT_EQ(e.code(), ExitCode::BadInput);

@@ -93,8 +93,12 @@ struct FluidDesc {
   double particle_mass = 0.0;     // rest_density · spacing³
   double support_radius = 0.0;    // m
   std::vector<double> viscosity;  // XSPH coefficient per fluid slot (end − begin entries)
-  double max_density_error = 1e-3;
-  std::int64_t max_iterations = 100;
+  double max_density_error = 1e-3;  // pbf
+  std::int64_t max_iterations = 100;  // pbf
+  FluidModel model = FluidModel::Pbf;
+  SphKernel kernel = SphKernel::Cubic;
+  double spacing = 0.0;         // m: the particles' rest spacing (support_radius / 2)
+  double speed_of_sound = 0.0;  // m/s, wcsph (resolved: > 0)
   std::int64_t count() const { return end - begin; }
 };
 
@@ -528,7 +532,7 @@ class Backend {
   // Called after each step (first of the after-step stages) with the step's dt; the
   // integrator has moved the fluid particles to their predicted positions p (gravity and
   // the other forces, the colliders). Position-based fluids (Macklin & Müller 2013), the
-  // cubic spline kernel W of support h = support_radius, m = particle_mass, ρ0 = rest_density:
+  // kernel W of support h = support_radius, m = particle_mass, ρ0 = rest_density:
   //   neighbours of i: the fluid slots j (i included) with |p_i − p_j| < h at the
   //     projection's start (a uniform grid of cell size h), kept for all iterations;
   //   per iteration: ρ_i = Σ_j m W(p_i − p_j); C_i = max(ρ_i/ρ0 − 1, 0) (unilateral: a
@@ -541,6 +545,14 @@ class Backend {
   //   velocities: v += (p_end − p_start)/dt, then XSPH viscosity
   //     v_i += c_i Σ_{j≠i} (m/ρ_j)(v_j − v_i) W(p_i − p_j) (ρ from the final positions,
   //     Jacobi over the velocities before it).
+  // model wcsph (weakly compressible SPH, explicit): one pass at the predicted p, same
+  //   neighbours and ρ_i (the planes' share included); Tait pressure
+  //   P_i = max(B((ρ_i/ρ0)^7 − 1), 0), B = ρ0 c²/7, c = speed_of_sound;
+  //   a_i = −Σ_{j≠i} m (P_i/ρ_i² + P_j/ρ_j²) ∇W(p_i − p_j) + 2 (P_i/ρ_i²) ρ0 slope n (the
+  //   nearest plane as boundary particles of mirrored pressure); v += dt a, p += dt² a,
+  //   push out of the colliders, then v += (p_pushed − p)/dt and XSPH as above
+  //   (iterations reported as 1, errors from the ρ of that pass).
+  // kernel: cubic spline or Wendland C2, both of support h (docs/fluids.md).
   // Non-fluid slots are untouched. Returns the iterations and the final errors.
   virtual FluidReport solve_fluid(DeviceVector& /*state*/, double /*dt*/) {
     throw Error(ExitCode::BadInput, "backend " + name() + " does not support fluids yet; use --backend cpu");

@@ -20,6 +20,7 @@
 #include "output/frame_sink.hpp"
 #include "output/output_dir.hpp"
 #include "output/stats_writer.hpp"
+#include "output/surface_writer.hpp"
 #include "preview/preview_writer.hpp"
 #include "preview/video.hpp"
 
@@ -45,6 +46,10 @@ struct RunArguments {
   // DIR/checkpoint.prev.bin); --resume DIR continues from DIR/checkpoint.bin.
   std::int64_t checkpoint_every = 0;
   std::string resume_dir;
+  // --surface: DIR/surface_NNNNNN.ply per frame, the fluid's blob surface; --surface-cell M
+  // (0: half the fluid's spacing) and --surface-threshold F (of the bulk potential).
+  bool surface = false;
+  SurfaceOptions surface_options;
 };
 
 // ---- checkpoints: the CLI's part of the payload (the simulation's is save_state) -----
@@ -179,9 +184,10 @@ RunDescription describe_run(const Simulation& sim) {
 
 // What a run wrote, for the closing and the interrupted messages: only what is really
 // there ("stats.json" alone with --format none).
-std::string written_files(FrameFormat format, std::int64_t frames, bool preview, bool video) {
+std::string written_files(FrameFormat format, std::int64_t frames, bool preview, bool video, bool surface) {
   std::string text;
   if (format != FrameFormat::None) text += fmt::format("{} {} frame(s), ", frames, to_string(format));
+  if (surface) text += fmt::format("{} surface mesh(es), ", frames);
   if (preview) text += fmt::format("{} preview image(s), preview.png, ", frames);
   if (video) text += "preview.mp4, ";
   return text + "stats.json";
@@ -195,6 +201,22 @@ void warn_cg_failures(const SimulationStats& s, const Scene& scene) {
              "time.cg_max_iterations = {} in {} step(s) before t = {:g} s (largest relative residual {:.3g}); "
              "raise cg_max_iterations or lower time.dt\n",
              scene.time.cg_tolerance, scene.time.cg_max_iterations, s.cg_failures, s.time, s.cg_residual);
+}
+
+// Where the fluid particles are among the ids: after the declared particles and the cloth
+// vertices (docs/fluids.md), one run of ids.
+struct FluidExtent {
+  std::int64_t first_id = 0, count = 0;
+  double spacing = 0.0;
+};
+FluidExtent fluid_extent(const Scene& scene) {
+  FluidExtent e;
+  if (scene.fluids.empty()) return e;
+  e.first_id = scene.declared_particle_count();
+  for (const Cloth& cloth : scene.cloths) e.first_id += cloth.vertex_count();
+  for (const FluidBody& body : scene.fluids) e.count += static_cast<std::int64_t>(body.positions.size());
+  e.spacing = scene.fluids.front().spacing;
+  return e;
 }
 
 Scene load(const RunArguments& args) {
@@ -219,6 +241,12 @@ class Run {
                                                              : load(args_);
     if (args_.checkpoint_every > 0 && (args_.preview || args_.video))
       throw Error(ExitCode::BadInput, "--checkpoint-every does not combine with --preview/--video yet");
+    if (args_.checkpoint_every > 0 && args_.surface)
+      throw Error(ExitCode::BadInput, "--checkpoint-every does not combine with --surface yet; drop one of them");
+    const FluidExtent fluid = fluid_extent(scene);
+    if (args_.surface && fluid.count == 0)
+      throw Error(ExitCode::BadInput, "--surface: the scene has no \"fluids\", so there is no fluid surface to write; "
+                                      "remove --surface");
     RunOptions options;
     if (!args_.backend.empty()) options.backend = backend_from(args_.backend);
     if (args_.precision == "float32") options.precision = Precision::Float32;
@@ -279,6 +307,12 @@ class Run {
         if (format != FrameFormat::None) frames.write(particles, stamp);
         if (preview) preview->write(particles, stamp);
       }
+      if (args_.surface) {
+        const FrameStamp stamp{frame_index, sim.step_index(), sim.time()};
+        write_surface_ply(std::filesystem::path(args_.out_dir) / surface_file_name(frame_index),
+                          fluid_surface(sim.particles(), fluid.first_id, fluid.count, fluid.spacing, args_.surface_options),
+                          stamp);
+      }
       const SimulationStats st = sim.stats();
       warn_cg_failures(st, scene);
       stats.add(st);
@@ -299,7 +333,7 @@ class Run {
           if (preview) preview->finish();  // the frames so far
           stats.flush(wall_seconds());
           fmt::print(stderr, "drape: interrupted at step {} (t = {:g} s); {} written to {}\n", sim.step_index(),
-                     sim.time(), written_files(format, frame_index, preview.has_value(), args_.video), args_.out_dir);
+                     sim.time(), written_files(format, frame_index, preview.has_value(), args_.video, args_.surface), args_.out_dir);
           return static_cast<int>(ExitCode::Interrupted);
         }
         sim.advance();
@@ -321,7 +355,7 @@ class Run {
     stats.flush(wall_seconds());  // the final time, with the preview and video
     if (!args_.quiet)
       fmt::print("drape: {} steps, t = {:g} s, {} written to {}\n", sim.step_index(), sim.time(),
-                 written_files(format, frame_index, preview.has_value(), args_.video), args_.out_dir);
+                 written_files(format, frame_index, preview.has_value(), args_.video, args_.surface), args_.out_dir);
     return 0;
   }
 
@@ -378,7 +412,23 @@ Subcommand add_run_command(CLI::App& app) {
   cmd->add_option("--resume", args->resume_dir,
                   "Continue the run whose checkpoint is in DIR (takes no other argument: the checkpoint holds the scene "
                   "and every option)");
-  return {cmd, [args, cmd, trails, preview_size] {
+  cmd->add_flag("--surface", args->surface,
+                "Also write the fluid's surface per frame as a triangle mesh, OUT/surface_NNNNNN.ply (fluid scenes)");
+  auto* surface_cell = cmd->add_option("--surface-cell", args->surface_options.cell,
+                                       "With --surface: grid spacing of the marching cubes, m (default: half the "
+                                       "fluid's spacing)")
+                           ->check(CLI::PositiveNumber);
+  auto* surface_threshold =
+      cmd->add_option("--surface-threshold", args->surface_options.threshold,
+                      "With --surface: the level of the blob potential, as a fraction of its value inside the fluid")
+          ->check(CLI::Range(0.01, 0.99))
+          ->capture_default_str();
+  return {cmd, [args, cmd, trails, preview_size, surface_cell, surface_threshold] {
+            for (const CLI::Option* opt : {surface_cell, surface_threshold})
+              if (opt->count() > 0 && !args->surface) {
+                fmt::print(stderr, "drape: error: {} only applies to a fluid surface: add --surface\n", opt->get_name());
+                return static_cast<int>(ExitCode::BadInput);
+              }
             // Options of a preview that was not asked for would be ignored: say so instead.
             for (const CLI::Option* opt : {trails, preview_size})
               if (opt->count() > 0 && !args->preview && !args->video) {

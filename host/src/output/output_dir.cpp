@@ -41,6 +41,13 @@ bool is_preview_frame_name(const std::string& name) {  // preview_<digits>.png
          is_digits(name.substr(prefix.size(), name.size() - prefix.size() - suffix.size()));
 }
 
+bool is_surface_name(const std::string& name) {  // surface_<digits>.ply (drape run --surface)
+  const std::string prefix = "surface_", suffix = ".ply";
+  return name.size() > prefix.size() + suffix.size() && starts_with(name, prefix) &&
+         name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0 &&
+         is_digits(name.substr(prefix.size(), name.size() - prefix.size() - suffix.size()));
+}
+
 [[noreturn]] void refuse(const std::string& message) {
   throw Error(ExitCode::BadInput, "--out: " + message);
 }
@@ -100,6 +107,7 @@ bool is_drape_output_name(const std::string& file_name) {
   strip_temp_suffix(name);
   return is_frame_name(name) || name == "stats.json" || name == "frames.pvd" ||
          name == "preview.png" || name == "preview.mp4" || name == "preview.spool" || is_preview_frame_name(name) ||
+         is_surface_name(name) ||
          starts_with(name, "checkpoint");
 }
 

@@ -9,6 +9,7 @@ namespace drape {
 
 // True for the names drape writes into an output folder: frame_<digits>.ply|vtp|csv,
 // stats.json, frames.pvd, preview.png, preview_<digits>.png, preview.mp4, checkpoint*,
+// surface_<digits>.ply,
 // and the NAME.tmp-<pid> temp files an interrupted atomic write leaves behind.
 bool is_drape_output_name(const std::string& file_name);
 

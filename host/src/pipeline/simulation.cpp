@@ -60,9 +60,15 @@ std::vector<std::string> Simulation::stage_list() const {
                                  impl_->stages.colliders_in_step ? " (inside the integrate stage, as the end of each step)" : ""));
   if (impl_->layout.desc.fluid.count() > 0) {
     const FluidDesc& f = impl_->layout.desc.fluid;
-    stages.push_back(fmt::format("fluid: {} particle(s), position-based fluids (cubic kernel, support {:g} m), "
-                                 "until the average density error is <= {:g} or {} iteration(s), XSPH viscosity",
-                                 f.count(), f.support_radius, f.max_density_error, f.max_iterations));
+    if (f.model == FluidModel::Wcsph)
+      stages.push_back(fmt::format("fluid: {} particle(s), weakly compressible SPH ({} kernel, support {:g} m), Tait "
+                                   "pressure with speed of sound {:g} m/s, one explicit pass a step, XSPH viscosity",
+                                   f.count(), to_string(f.kernel), f.support_radius, f.speed_of_sound));
+    else
+      stages.push_back(fmt::format("fluid: {} particle(s), position-based fluids ({} kernel, support {:g} m), "
+                                   "until the average density error is <= {:g} or {} iteration(s), XSPH viscosity",
+                                   f.count(), to_string(f.kernel), f.support_radius, f.max_density_error,
+                                   f.max_iterations));
   }
   if (s.contacts.enabled) {
     const ContactDesc& c = impl_->layout.desc.contacts;

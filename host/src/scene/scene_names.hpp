@@ -50,6 +50,7 @@ inline constexpr std::pair<const char*, FluidModel> kFluidModels[] = {
 
 inline constexpr std::pair<const char*, SphKernel> kSphKernels[] = {
     {"cubic", SphKernel::Cubic},
+    {"wendland", SphKernel::Wendland},
 };
 
 }  // namespace drape::scene_names

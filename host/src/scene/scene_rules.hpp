@@ -40,6 +40,12 @@ void check_fluid_body_properties(const FluidBody& body, const std::string& path)
 void check_fluid_body_points(const FluidBody& body, const std::string& path);
 void check_fluid_settings(const FluidSettings& fluid, const std::string& path);
 void check_fluid_scene(const Scene& scene);
+// WCSPH: the speed of sound (fluid.speed_of_sound, or when 0 the default 10 · √(2|g|H)
+// from the fluids' height H, or 10 × their initial speed if larger), and the step it allows:
+// dt <= kWcsphCourant · spacing / c, else a SceneError at time.dt naming the fix.
+inline constexpr double kWcsphCourant = 0.4;
+double resolved_speed_of_sound(const Scene& scene);
+void check_wcsph_step(const Scene& scene);
 // Counts over the whole scene: something to simulate, particle and collider totals.
 void check_totals(const Scene& scene, std::int64_t max_particles);
 // Forces the scene's integrator cannot apply (XPBD: cloth aerodynamics, DEM contacts).

@@ -1,0 +1,137 @@
+// What the cpu reference's fluid models (pbf_projection.cpp, wcsph_step.cpp) share: the
+// fluid slots' positions, the density with the nearest plane's share, and the velocity
+// update with XSPH at the end of a step (Backend::solve_fluid, backends/backend.hpp).
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
+#include "backends/backend.hpp"
+#include "cpu_reference/cpu_vector.hpp"
+#include "cpu_reference/fluid_neighbours.hpp"
+#include "cpu_reference/plane_boundary.hpp"
+#include "cpu_reference/sph_kernel.hpp"
+
+namespace drape::reference::sph {
+
+template <typename Real>
+using V3 = Eigen::Matrix<Real, 3, 1>;
+
+inline std::size_t at(std::int64_t i) { return static_cast<std::size_t>(i); }
+
+// Distance of p from a plane's surface (positive on the side its normal points to).
+template <typename Real>
+Real plane_distance(const V3<Real>& p, const Plane& plane) {
+  return (p[0] - Real(plane.point[0])) * Real(plane.normal[0]) + (p[1] - Real(plane.point[1])) * Real(plane.normal[1]) +
+         (p[2] - Real(plane.point[2])) * Real(plane.normal[2]);
+}
+
+// The wall that lends the most density (the nearest plane): only that one counts, since
+// the layers of two walls overlap behind an edge and their sum would count that twice.
+template <typename Real>
+struct WallShare {
+  Real share = Real(0), slope = Real(0);
+  V3<Real> normal = V3<Real>::Zero();
+};
+template <typename Real>
+WallShare<Real> nearest_wall(const V3<Real>& p, const std::vector<Plane>& planes, const PlaneBoundary<Real>& wall) {
+  WallShare<Real> best;
+  for (const Plane& plane : planes) {
+    const Real d = plane_distance(p, plane);
+    const Real share = wall.share(d);
+    if (share > best.share) {
+      best.share = share;
+      best.slope = wall.slope(d);
+      best.normal = V3<Real>(Real(plane.normal[0]), Real(plane.normal[1]), Real(plane.normal[2]));
+    }
+  }
+  return best;
+}
+
+// The kernel, its constants and the neighbour lists of one fluid step.
+template <typename Real>
+struct FluidFrame {
+  SmoothingKernel<Real> w;
+  Real mass, rho0;
+  PlaneBoundary<Real> wall;
+  explicit FluidFrame(const FluidDesc& f)
+      : w(f.kernel, Real(f.support_radius)),
+        mass(Real(f.particle_mass)),
+        rho0(Real(f.rest_density)),
+        wall(w, f.spacing > 0.0 ? f.spacing : 0.5 * f.support_radius) {}
+};
+
+template <typename Real>
+std::vector<V3<Real>> fluid_positions(const std::vector<Vec4Of<Real>>& state, const FluidDesc& f) {
+  std::vector<V3<Real>> p(at(f.count()));
+  for (std::int64_t i = 0; i < f.count(); ++i) {
+    const auto& x = state[at(f.begin + i)];
+    p[at(i)] = V3<Real>(x[0], x[1], x[2]);
+  }
+  return p;
+}
+
+// Densities from the current positions (the planes' share included: plane_boundary.hpp),
+// and the errors max(ρ/ρ0 − 1, 0).
+template <typename Real>
+void densities(const std::vector<V3<Real>>& p, const NeighbourLists& nb, const FluidFrame<Real>& fr,
+               const std::vector<Plane>& planes, std::vector<Real>& rho, std::vector<Real>& err) {
+  const auto n = static_cast<std::int64_t>(p.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    Real sum = fr.w.value(Real(0));
+    for (std::int64_t k = nb.offsets[at(i)]; k < nb.offsets[at(i) + 1]; ++k)
+      sum += fr.w.value((p[at(i)] - p[at(nb.index[at(k)])]).norm());
+    const Real solid = nearest_wall(p[at(i)], planes, fr.wall).share;
+    const Real density = fr.mass * sum + fr.rho0 * solid;
+    rho[at(i)] = density;
+    err[at(i)] = std::max(Real(0), density / fr.rho0 - Real(1));
+  }
+}
+
+// The average and largest error, summed in a fixed order so the report is reproducible.
+template <typename Real>
+void summarise(const std::vector<Real>& err, FluidReport& report) {
+  double sum = 0.0, worst = 0.0;
+  for (Real e : err) {
+    sum += double(e);
+    worst = std::max(worst, double(e));
+  }
+  report.average_error = err.empty() ? 0.0 : sum / double(err.size());
+  report.max_error = worst;
+}
+
+// Velocities from the step's motion p − start, then XSPH over the velocities as they are;
+// positions and velocities written back (pinned slots never move).
+template <typename Real>
+void finish_step(std::vector<Vec4Of<Real>>& state, std::int64_t capacity, const FluidDesc& f,
+                 const std::vector<V3<Real>>& p, const std::vector<V3<Real>>& start, const NeighbourLists& nb,
+                 const FluidFrame<Real>& fr, const std::vector<Real>& rho, double dt) {
+  const std::int64_t n = f.count(), first = f.begin;
+  const Real inv_dt = Real(1.0 / dt);
+  std::vector<V3<Real>> v(at(n));
+  for (std::int64_t i = 0; i < n; ++i) {
+    const auto& u = state[at(capacity + first + i)];
+    v[at(i)] = V3<Real>(u[0], u[1], u[2]) + inv_dt * (p[at(i)] - start[at(i)]);
+  }
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const Real c = Real(f.viscosity[at(i)]);
+    V3<Real> blend = V3<Real>::Zero();
+    for (std::int64_t k = nb.offsets[at(i)]; k < nb.offsets[at(i) + 1]; ++k) {
+      const std::int32_t j = nb.index[at(k)];
+      blend += (fr.mass / rho[at(j)]) * fr.w.value((p[at(i)] - p[at(j)]).norm()) * (v[at(j)] - v[at(i)]);
+    }
+    auto& x = state[at(first + i)];
+    auto& u = state[at(capacity + first + i)];
+    if (x[3] == Real(0)) continue;  // pinned: never moves
+    const V3<Real> vi = v[at(i)] + c * blend;
+    for (int a = 0; a < 3; ++a) {
+      x[static_cast<std::size_t>(a)] = p[at(i)][a];
+      u[static_cast<std::size_t>(a)] = vi[a];
+    }
+  }
+}
+
+}  // namespace drape::reference::sph
