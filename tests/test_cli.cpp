@@ -557,14 +557,25 @@ SurfacePly read_surface(const fs::path& p) {
 
 }  // namespace
 
-// A 5³ block settling in a box: a surface mesh beside every frame, closed (each edge of
-// two triangles, once each way), enclosing about the block's volume N s³ (the level set
-// at half the inside potential sits near the block's faces; its edges are rounded).
+// A 5³ block on a floor: a surface mesh beside every frame, closed (each edge of two
+// triangles, once each way), enclosing the volume of the smoothed block's level set (it
+// sits at the block's faces and rounds its edges; the block barely moves in 4 steps).
 TEST(Cli, SurfaceWritesAClosedMeshBesideEachFrame) {
   TempDir tmp;
   write_file(tmp / "fluid.json", R"({"time": {"dt": 0.004, "steps": 4, "output_every": 2},
     "fluids": [{"block": {"min": [0, 0, 0], "max": [0.2, 0.2, 0.2]}, "spacing": 0.04}],
     "planes": [{"point": [0, 0, 0], "normal": [0, 1, 0]}]})");
+  // The level set of the block's particles smoothed by exp(−r²/s²), per unit bulk value
+  // Π_a ½ [erf((0.2 − x_a)/s) + erf(x_a/s)], at its default level ½: its volume by a fine
+  // midpoint sum (the lattice of Gaussians equals this smoothed block to ~1e-4).
+  const double s = 0.04, step = 0.0025;
+  double level_set = 0.0;
+  std::vector<double> g;
+  for (double x = -0.1 + 0.5 * step; x < 0.3; x += step) g.push_back(0.5 * (std::erf((0.2 - x) / s) + std::erf(x / s)));
+  for (double gx : g)
+    for (double gy : g)
+      for (double gz : g)
+        if (gx * gy * gz > 0.5) level_set += step * step * step;
   const fs::path out = tmp / "out";
   const auto r = drape(tmp, "run " + quote((tmp / "fluid.json").string()) + " --quiet --surface --out " + quote(out.string()));
   ASSERT_EQ(r.code, 0) << r.err;
@@ -582,7 +593,7 @@ TEST(Cli, SurfaceWritesAClosedMeshBesideEachFrame) {
       EXPECT_EQ(n, 1) << name;
       EXPECT_EQ(edges.count({edge.second, edge.first}), 1u) << name << ": an open edge";
     }
-    EXPECT_NEAR(six_volume / 6.0, 0.2 * 0.2 * 0.2, 0.15 * 0.2 * 0.2 * 0.2) << name;
+    EXPECT_NEAR(six_volume / 6.0, level_set, 0.03 * level_set) << name;
   }
   // Refused before anything is written: an option without --surface, a scene with no fluid.
   const auto lone = drape(tmp, "run --steps 3 --quiet --surface-cell 0.01 --out " + quote((tmp / "a").string()));

@@ -53,7 +53,7 @@ TEST(FluidSurface, OneBlobIsAClosedSphereOfTheLevelSetRadius) {
 TEST(FluidSurface, SeparateBlobsGiveSeparateClosedSurfaces) {
   const double s = 0.1, level = 0.3, exact = s * std::sqrt(std::log(1.0 / level));
   const TriangleMesh mesh =
-      extract_iso_surface(sample_blobs({Vec3{0, 0, 0}, Vec3{1.0, 0.2, 0}}, fluid_blob_field(s), 0.01), level);
+      extract_iso_surface(sample_blobs({Vec3{0, 0, 0}, Vec3{0.6, 0.1, 0}}, fluid_blob_field(s), 0.01), level);
   expect_closed(mesh);
   EXPECT_NEAR(enclosed_volume(mesh), 2.0 * 4.0 / 3.0 * M_PI * exact * exact * exact,
               2.0 * 4.0 * M_PI * exact * exact * 0.001);

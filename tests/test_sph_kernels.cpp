@@ -81,7 +81,9 @@ TEST_P(SphKernels, PlaneShareEqualsTheLatticeBehindIt) {
 }
 
 INSTANTIATE_TEST_SUITE_P(, SphKernels, ::testing::Values(SphKernel::Cubic, SphKernel::Wendland),
-                         [](const auto& info) { return std::string(info.param == SphKernel::Cubic ? "Cubic" : "Wendland"); });
+                         [](const ::testing::TestParamInfo<SphKernel>& kernel) {
+                           return std::string(kernel.param == SphKernel::Cubic ? "Cubic" : "Wendland");
+                         });
 
 }  // namespace
 }  // namespace drape
