@@ -37,10 +37,15 @@ TEST(Fluids, NeighbourListsEqualBruteForce) {
   EXPECT_GT(pairs, 2000);  // the test sees real neighbourhoods
 }
 
-// A dam break runs to its end (no instability) and the front moves down the tank.
-TEST(Fluids, DamBreakRunsAndTheFrontAdvances) {
-  const std::string text = R"({"time": {"dt": 0.004, "duration": 0.4, "output_every": 25},
+// A dam break (released 0.32 m high, it runs at about √(2 g H) ≈ 2.5 m/s): how far the
+// front has moved after 0.4 s, and the largest per-frame average density error.
+struct DamBreak {
+  double advance = 0.0, worst_error = 0.0;
+};
+DamBreak dam_break(const std::string& fluid, double dt) {
+  const std::string text = R"({"time": {"dt": )" + std::to_string(dt) + R"(, "duration": 0.4, "frame_dt": 0.05},
    "fluids": [{"block": {"min": [0, 0, 0], "max": [0.24, 0.32, 0.12]}, "spacing": 0.04}],
+   "fluid": )" + fluid + R"(,
    "planes": [{"point": [0,0,0], "normal": [0,1,0]}, {"point": [0,0,0], "normal": [1,0,0]},
               {"point": [1.2,0,0], "normal": [-1,0,0]}, {"point": [0,0,0], "normal": [0,0,1]},
               {"point": [0,0,0.12], "normal": [0,0,-1]}]})";
@@ -51,8 +56,27 @@ TEST(Fluids, DamBreakRunsAndTheFrontAdvances) {
     return x;
   };
   const double start = front();
-  while (!sim.done()) sim.advance();
-  EXPECT_GT(front(), start + 0.2);  // released 0.32 m high, it runs at about √(2 g H) ≈ 2.5 m/s
+  DamBreak out;
+  while (!sim.done()) {
+    sim.advance();
+    if (sim.frame_due()) out.worst_error = std::max(out.worst_error, sim.stats().density_error_average);
+  }
+  out.advance = front() - start;
+  return out;
+}
+
+// The dam break runs to its end (no instability) and the front moves down the tank, with
+// PBF and with WCSPH (at the CFL step its default speed of sound allows: c = 25 m/s,
+// 0.4 · 0.04 / 25 = 6.4e-4 s); the two models of the same flow put the front within 15%
+// of each other, and WCSPH's density stays within about (u/c)² ≈ 1% of rest.
+TEST(Fluids, DamBreakRunsAndTheFrontAdvancesWithBothModels) {
+  const DamBreak pbf = dam_break("{}", 0.004);
+  const DamBreak wcsph = dam_break(R"({"model": "wcsph"})", 0.0006);
+  EXPECT_GT(pbf.advance, 0.2);
+  EXPECT_GT(wcsph.advance, 0.2);
+  EXPECT_NEAR(wcsph.advance, pbf.advance, 0.15 * pbf.advance);
+  EXPECT_LE(pbf.worst_error, 0.001 * 1.0001);
+  EXPECT_LT(wcsph.worst_error, 0.02);
 }
 
 std::string scene_error(const std::string& fluid_keys) {
