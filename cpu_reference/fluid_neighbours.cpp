@@ -60,7 +60,7 @@ NeighbourLists find_neighbours(const std::vector<Eigen::Matrix<Real, 3, 1>>& x, 
           }
         }
   };
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kFluidParallelFrom)
   for (std::int64_t i = 0; i < n; ++i) {
     std::int64_t count = 0;
     visit(i, [&](std::int32_t) { ++count; });
@@ -68,7 +68,7 @@ NeighbourLists find_neighbours(const std::vector<Eigen::Matrix<Real, 3, 1>>& x, 
   }
   for (std::int64_t i = 0; i < n; ++i) out.offsets[static_cast<std::size_t>(i) + 1] += out.offsets[static_cast<std::size_t>(i)];
   out.index.resize(static_cast<std::size_t>(out.offsets.back()));
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kFluidParallelFrom)
   for (std::int64_t i = 0; i < n; ++i) {
     std::int64_t k = out.offsets[static_cast<std::size_t>(i)];
     visit(i, [&](std::int32_t j) { out.index[static_cast<std::size_t>(k++)] = j; });

@@ -11,6 +11,12 @@
 
 namespace drape::reference {
 
+// Fluid loops run on OpenMP threads only from this many particles: below it a parallel
+// region costs more than the loop (a 384-particle column took 4× longer on 2 threads of a
+// loaded 2-core machine than on one). Every loop writes only its own particle's entries, so
+// the results are the same either way.
+inline constexpr std::int64_t kFluidParallelFrom = 4096;
+
 struct NeighbourLists {
   std::vector<std::int64_t> offsets;  // size count + 1: particle i's neighbours are [offsets[i], offsets[i+1])
   std::vector<std::int32_t> index;    // indices into the positions, ascending per particle, self excluded

@@ -41,7 +41,7 @@ FluidReport project_fluid(std::vector<Vec4Of<Real>>& state, const SystemDesc& de
     sph::summarise(err, report);
     if (report.average_error <= f.max_density_error || report.iterations >= f.max_iterations) break;
     ++report.iterations;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kFluidParallelFrom)
     for (std::int64_t i = 0; i < n; ++i) {
       const Real c = err[at(i)];
       if (c == Real(0)) {
@@ -61,7 +61,7 @@ FluidReport project_fluid(std::vector<Vec4Of<Real>>& state, const SystemDesc& de
     }
     if (pressure)
       for (std::int64_t i = 0; i < n; ++i) (*pressure)[at(i)] -= double(fr.rho0) * double(lambda[at(i)]) / (dt * dt);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kFluidParallelFrom)
     for (std::int64_t i = 0; i < n; ++i) {
       V3<Real> d = V3<Real>::Zero();
       const Real li = lambda[at(i)];
@@ -74,7 +74,7 @@ FluidReport project_fluid(std::vector<Vec4Of<Real>>& state, const SystemDesc& de
       const sph::WallShare<Real> solid = sph::nearest_wall(p[at(i)], desc.planes, fr.wall);
       delta[at(i)] -= li * solid.slope * solid.normal;
     }
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kFluidParallelFrom)
     for (std::int64_t i = 0; i < n; ++i) {
       if (state[at(first + i)][3] == Real(0)) continue;  // pinned
       p[at(i)] += delta[at(i)];

@@ -78,7 +78,7 @@ template <typename Real>
 void densities(const std::vector<V3<Real>>& p, const NeighbourLists& nb, const FluidFrame<Real>& fr,
                const std::vector<Plane>& planes, std::vector<Real>& rho, std::vector<Real>& err) {
   const auto n = static_cast<std::int64_t>(p.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kFluidParallelFrom)
   for (std::int64_t i = 0; i < n; ++i) {
     Real sum = fr.w.value(Real(0));
     for (std::int64_t k = nb.offsets[at(i)]; k < nb.offsets[at(i) + 1]; ++k)
@@ -115,7 +115,7 @@ void finish_step(std::vector<Vec4Of<Real>>& state, std::int64_t capacity, const 
     const auto& u = state[at(capacity + first + i)];
     v[at(i)] = V3<Real>(u[0], u[1], u[2]) + inv_dt * (p[at(i)] - start[at(i)]);
   }
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kFluidParallelFrom)
   for (std::int64_t i = 0; i < n; ++i) {
     const Real c = Real(f.viscosity[at(i)]);
     V3<Real> blend = V3<Real>::Zero();

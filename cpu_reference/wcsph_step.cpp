@@ -44,7 +44,7 @@ FluidReport wcsph_step(std::vector<Vec4Of<Real>>& state, const SystemDesc& desc,
     if (pressure) (*pressure)[at(i)] = pi;
   }
   const Real dt2 = Real(dt * dt);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kFluidParallelFrom)
   for (std::int64_t i = 0; i < n; ++i) {
     V3<Real> a = V3<Real>::Zero();
     for (std::int64_t k = nb.offsets[at(i)]; k < nb.offsets[at(i) + 1]; ++k) {

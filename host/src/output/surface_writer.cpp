@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "drape/error.hpp"
 #include "output/atomic_file.hpp"
 
 namespace drape {
@@ -39,6 +40,10 @@ void append_little_endian(std::string& out, Bits bits) {
 }  // namespace
 
 void write_surface_ply(const std::filesystem::path& path, const TriangleMesh& mesh, const FrameStamp& stamp) {
+  // PLY's face indices are int32: a mesh past that is over any grid this writer is meant for.
+  if (mesh.vertices.size() > 2147483647u)
+    throw Error(ExitCode::Failure, fmt::format("{}: the surface has {} vertices, over PLY's int32 indices; give a larger "
+                                               "--surface-cell", path.string(), mesh.vertices.size()));
   std::string out = fmt::format(
       "ply\nformat binary_little_endian 1.0\ncomment drape fluid surface frame {} step {} time {}\n"
       "element vertex {}\nproperty double x\nproperty double y\nproperty double z\n"
