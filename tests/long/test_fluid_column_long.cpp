@@ -1,6 +1,6 @@
 // The hydrostatic column at the first slice's size (768 particles in a 0.32 m tank, 1.4 s;
-// about 20 s in Release): the same checks as tests/test_fluid_hydrostatic.cpp's small
-// column, with less of the fluid at the tank's edges.
+// 2.6 s in Release since small fluids run on one thread, 19–21 s before): the same checks
+// as tests/test_fluid_hydrostatic.cpp's small column, with less of the fluid at the edges.
 #include <gtest/gtest.h>
 
 #include "fluid_column.hpp"
