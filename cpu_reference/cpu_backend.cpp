@@ -247,9 +247,60 @@ void CpuBackend<Real>::kick_drift(DeviceVector& state_vec, const DeviceVector& d
   kick_drift_into(s, as_cpu<Real>(deriv_vec).data, s, desc_.capacity, Real(h_kick), Real(h_drift));
 }
 
+// Particles with no springs and no cloth (a DEM pile): the derivative, the kick and drift
+// and, with `colliders`, collide(u0, u1, h) in one pass over the slots instead of three,
+// each slot computed by the very operations of those three (so the same bits). Returns
+// false where the scene has more than this pass computes.
+template <typename Real>
+bool CpuBackend<Real>::particle_step(const DeviceVector& u0, DeviceVector& u1, double h, bool colliders) {
+  if (&u0 == &u1 || !packed_links_.empty() || !desc_.triangle_offsets.empty() || cloth_contacts_) return false;
+  const auto& s = as_cpu<Real>(u0).data;
+  auto& to = as_cpu<Real>(u1).data;
+  const std::int64_t n = desc_.capacity, b = desc_.contacts.sortable_begin;
+  to.resize(s.size());
+  if (dem_) require_grid("derivative (dem contacts)");
+  const Vec4Of<Real>* dem_f = dem_ ? dem_forces<Real>(dem_view(s), dem_scratch_, grid_.dem_force<Real>()) : nullptr;
+  const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
+  const Real drag = Real(desc_.drag), hr = Real(h);
+  colliders = colliders && !(desc_.planes.empty() && desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty());
+  const bool planes_only = desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty();
+  const std::vector<RealPlane<Real>> planes = real_planes<Real>(desc_.planes);
+#pragma omp parallel for schedule(static) if (n >= kParallelThreshold / 4)
+  for (std::int64_t i = 0; i < n; ++i) {
+    Vec4Of<Real> x = s[i], v = s[n + i];
+    if (x[3] != Real(0) && v[3] != Real(0)) {
+      // derivative(): the spring and aerodynamic sums are zero here, then the contacts.
+      V3<Real> force(Real(0), Real(0), Real(0));
+      force += V3<Real>::Zero();
+      if (dem_ && i >= b) force += V3<Real>(dem_f[i - b][0], dem_f[i - b][1], dem_f[i - b][2]);
+      const V3<Real> a = g - drag * xyz(v) + x[3] * force;
+      for (int k = 0; k < 3; ++k) {  // kick_drift_into()
+        v[k] += hr * a[k];
+        x[k] += hr * v[k];
+      }
+      if (colliders && !(planes_only && clear_of_planes<Real>(planes, xyz(x), radius_[i]))) {  // collide()
+        ParticleMotion<Real> mo{xyz(s[i]), xyz(s[n + i]), xyz(x), xyz(v)};
+        resolve_collider_impacts<Real>(mo, radius_[i], hr, desc_.planes, desc_.spheres, desc_.boxes, meshes_);
+        set_xyz(x, mo.x1);
+        set_xyz(v, mo.v1);
+      }
+    }
+    to[i] = x;
+    to[n + i] = v;
+  }
+  return true;
+}
+
+template <typename Real>
+void CpuBackend<Real>::symplectic_euler_collide_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work,
+                                                     double h) {
+  if (!particle_step(u0, u1, h, true)) Backend::symplectic_euler_collide_step(u0, u1, work, h);
+}
+
 template <typename Real>
 void CpuBackend<Real>::symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h) {
   if (&u0 == &u1) return Backend::symplectic_euler_step(u0, u1, work, h);
+  if (particle_step(u0, u1, h, false)) return;
   derivative(u0, work);
   const auto& from = as_cpu<Real>(u0).data;
   auto& to = as_cpu<Real>(u1).data;
@@ -385,7 +436,25 @@ InstabilityReport CpuBackend<Real>::find_unstable(const DeviceVector& state_vec,
   const auto& s = as_cpu<Real>(state_vec).data;
   const std::int64_t n = desc_.capacity;
   InstabilityReport rep;
-  for (std::int64_t i = 0; i < n; ++i) {
+  // A branch-free sweep of each chunk first (it vectorises; every step runs it), and the
+  // exact scan below only in a chunk it flags, so the first bad slot is still the one named.
+  constexpr std::int64_t kChunk = 1024;
+  const double limit2 = limit * limit;
+  std::int64_t from = n;
+  for (std::int64_t c0 = 0; c0 < n && from == n; c0 += kChunk) {
+    const std::int64_t c1 = std::min(n, c0 + kChunk);
+    double nonfinite = 0.0, far = 0.0;  // 0 · x is NaN exactly where x is not finite
+    for (std::int64_t i = c0; i < c1; ++i) {
+      const bool live = s[n + i][3] != Real(0);
+      const double dx = double(s[i][0]) - center[0], dy = double(s[i][1]) - center[1], dz = double(s[i][2]) - center[2];
+      const double z = 0.0 * (dx + dy + dz) + 0.0 * (double(s[n + i][0]) + double(s[n + i][1]) + double(s[n + i][2]));
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      nonfinite += live ? z : 0.0;
+      far = std::max(far, live ? d2 : 0.0);
+    }
+    if (!(nonfinite == 0.0) || !(far <= limit2)) from = c0;
+  }
+  for (std::int64_t i = from; i < n; ++i) {
     if (s[n + i][3] == Real(0)) continue;
     bool finite = true;
     for (int d = 0; d < 3; ++d) finite = finite && std::isfinite(s[i][d]) && std::isfinite(s[n + i][d]);

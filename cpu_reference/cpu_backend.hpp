@@ -40,6 +40,8 @@ class CpuBackend final : public Backend {
   void kick_drift(DeviceVector& state, const DeviceVector& deriv, double h_kick, double h_drift) override;
   // The derivative, then the kick and drift from u0 straight into u1 (no state copy).
   void symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h) override;
+  void symplectic_euler_collide_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work,
+                                     double h) override;
   void derivative(const DeviceVector& state, DeviceVector& deriv) override;
   void collide(const DeviceVector& before, DeviceVector& after, double dt) override;
   void spawn(DeviceVector& state, const std::vector<SpawnRecord>& records) override;
@@ -95,6 +97,7 @@ class CpuBackend final : public Backend {
     return {s.data(), desc_.capacity, radius_.data(), &grid_, &cloth_grid_, &desc_.contacts};
   }
   void require_grid(const char* op) const;
+  bool particle_step(const DeviceVector& u0, DeviceVector& u1, double h, bool colliders);
 };
 
 }  // namespace drape::reference

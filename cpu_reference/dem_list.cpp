@@ -1,5 +1,8 @@
 #include "cpu_reference/dem_list.hpp"
 
+#include <omp.h>
+
+#include <algorithm>
 #include <limits>
 
 #include "cpu_reference/dem_pair.hpp"
@@ -59,6 +62,59 @@ void pair_forces(const NeighbourList& nl, std::int64_t p0, std::int64_t p1, Pack
 // A parallel region costs a few µs to start: worth it from a few hundred spheres on.
 constexpr std::int64_t kParallelFrom = 512;
 constexpr std::int64_t kPairChunk = 2048;  // pairs per work item of the pair pass
+// Pairs per block of the one-thread pass: their forces stay in L1 between the vectorised
+// loop that computes them and the scatter that adds them.
+constexpr std::int64_t kScatterBlock = 256;
+
+// Position q's sphere into the packed arrays (n = m + b slots; dead: NaN radius).
+template <typename Real>
+inline void pack_one(const Vec4Of<Real>* s, std::int64_t b, std::int64_t m, const Real* radius, Real* pk,
+                     std::int64_t q) {
+  const std::int64_t n = m + b;
+  const Vec4Of<Real>& x = s[b + q];
+  const Vec4Of<Real>& v = s[n + b + q];
+  for (int a = 0; a < 3; ++a) {
+    pk[a * m + q] = x[static_cast<std::size_t>(a)];
+    pk[(4 + a) * m + q] = v[static_cast<std::size_t>(a)];
+  }
+  pk[3 * m + q] = v[3] != Real(0) ? radius[b + q] : std::numeric_limits<Real>::quiet_NaN();
+}
+
+template <typename Real>
+void pack(const Vec4Of<Real>* s, std::int64_t b, std::int64_t m, const Real* radius, Real* pk) {
+  for (std::int64_t q = 0; q < m; ++q) pack_one<Real>(s, b, m, radius, pk, q);
+}
+
+// One thread: blocks of pairs computed by the vectorised loop, then added to both spheres
+// in pair order (lower slot +, higher slot −). Pairs are sorted by lower slot, then higher,
+// so each sphere receives its partners below (ascending), then those above (ascending):
+// the very sums, in the very order, of the gather below, hence the same bits, without
+// the transpose's indirection or a second pass over all pairs.
+template <typename Real>
+void scatter_forces(const NeighbourList& nl, std::int64_t m, Packed<Real> ps, Real k, Real damp, Real mu,
+                    DemScratch<Real>& scratch, Vec4Of<Real>* force) {
+  const std::int64_t np = nl.pairs();
+  for (std::int64_t q = 0; q < m; ++q) force[q] = {Real(0), Real(0), Real(0), Real(0)};
+  const std::int32_t* first = nl.first.data();
+  const std::int32_t* second = nl.second.data();
+  const Real* px = scratch.fx.data();
+  const Real* py = scratch.fy.data();
+  const Real* pz = scratch.fz.data();
+  for (std::int64_t p0 = 0; p0 < np; p0 += kScatterBlock) {
+    const std::int64_t p1 = std::min(np, p0 + kScatterBlock);
+    pair_forces<Real>(nl, p0, p1, ps, k, damp, mu, scratch);
+    for (std::int64_t p = p0; p < p1; ++p) {
+      Vec4Of<Real>& fi = force[first[p]];
+      Vec4Of<Real>& fj = force[second[p]];
+      fi[0] += px[p];
+      fi[1] += py[p];
+      fi[2] += pz[p];
+      fj[0] -= px[p];
+      fj[1] -= py[p];
+      fj[2] -= pz[p];
+    }
+  }
+}
 
 }  // namespace
 
@@ -74,7 +130,6 @@ void dem_list_forces(const NeighbourList& nl, const ContactDesc& c, const Vec4Of
   scratch.fy.resize(static_cast<std::size_t>(np));
   scratch.fz.resize(static_cast<std::size_t>(np));
   const Vec4Of<Real>* v = s + n + b;
-  const Real nan = std::numeric_limits<Real>::quiet_NaN();
   const Real k = Real(c.stiffness), damp = Real(c.damping), mu = Real(c.friction);
   const std::int32_t* row = nl.row.data();
   const std::int32_t* below_row = nl.below_row.data();
@@ -83,17 +138,15 @@ void dem_list_forces(const NeighbourList& nl, const ContactDesc& c, const Vec4Of
   const Real* py = scratch.fy.data();
   const Real* pz = scratch.fz.data();
   const std::int64_t chunks = (np + kPairChunk - 1) / kPairChunk;
-#pragma omp parallel if (m >= kParallelFrom)
+  if (m < kParallelFrom || omp_get_max_threads() == 1) {
+    pack<Real>(s, b, m, radius, pk);
+    scatter_forces<Real>(nl, m, ps, k, damp, mu, scratch, force);
+    return;
+  }
+#pragma omp parallel
   {
 #pragma omp for schedule(static)
-    for (std::int64_t q = 0; q < m; ++q) {
-      const Vec4Of<Real>& x = s[b + q];
-      for (int a = 0; a < 3; ++a) {
-        pk[a * m + q] = x[static_cast<std::size_t>(a)];
-        pk[(4 + a) * m + q] = v[q][static_cast<std::size_t>(a)];
-      }
-      pk[3 * m + q] = v[q][3] != Real(0) ? radius[b + q] : nan;
-    }
+    for (std::int64_t q = 0; q < m; ++q) pack_one<Real>(s, b, m, radius, pk, q);
 #pragma omp for schedule(static)
     for (std::int64_t t = 0; t < chunks; ++t)
       pair_forces<Real>(nl, t * kPairChunk, std::min(np, (t + 1) * kPairChunk), ps, k, damp, mu, scratch);

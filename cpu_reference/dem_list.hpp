@@ -2,7 +2,8 @@
 // each listed pair is evaluated once, in a flat loop over pairs that the compiler
 // vectorises, into a per-pair force; every free sphere then sums its pairs' forces in
 // ascending slot order (negated where it is the higher slot, which is exact: dem_pair.hpp).
-// No atomics and no per-thread buffers: the same bits for any number of threads, and the
+// On one thread the pairs are instead added to both spheres in pair order, which is the
+// same order per sphere. No atomics and no per-thread buffers: the same bits for any number of threads, and the
 // bits of dem_force (contacts.hpp), the brute-force oracle, for every sphere.
 #pragma once
 
@@ -24,7 +25,7 @@ struct DemScratch {
 };
 
 // force[k] (sortable position k) of every free (live, unpinned) sphere; other entries
-// are left as they are. s: the state (positions [0, n), velocities [n, 2n)).
+// are unspecified (one thread writes sums there too, many leave them). s: the state (positions [0, n), velocities [n, 2n)).
 template <typename Real>
 void dem_list_forces(const NeighbourList& nl, const ContactDesc& c, const Vec4Of<Real>* s, std::int64_t n,
                      const Real* radius, DemScratch<Real>& scratch, Vec4Of<Real>* force);

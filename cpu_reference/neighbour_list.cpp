@@ -1,5 +1,7 @@
 #include "cpu_reference/neighbour_list.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -38,14 +40,22 @@ void build_neighbour_list(NeighbourList& nl, const CpuGrid& g, const ContactDesc
   const Real cut2 = cut * cut;
   nl.row.assign(static_cast<std::size_t>(m + 1), 0);
   std::int32_t* row = nl.row.data();
-  // Two passes over the same candidates, counts then fill: no per-thread buffers, and
-  // the list does not depend on the number of threads.
-#pragma omp parallel for schedule(dynamic, 512) if (m >= 4096)
-  for (std::int64_t k = 0; k < m; ++k) {
-    if (keys[k] == sentinel) continue;
-    std::int32_t count = 0;
-    partners_above<Real>(g, c, x, k, cut2, [&](std::int64_t) { ++count; });
-    row[k + 1] = count;
+  // One pass over the candidates: contiguous parts of the positions, each into its own
+  // buffer, joined in order after. The parts do not depend on the number of threads that
+  // runs them, so neither does the list.
+  const int parts = m >= 4096 ? std::max(1, omp_get_max_threads()) : 1;
+  nl.parts.resize(static_cast<std::size_t>(parts));
+#pragma omp parallel num_threads(parts) if (parts > 1)
+  for (int u = omp_get_thread_num(); u < parts; u += omp_get_num_threads()) {
+    std::vector<std::int32_t>& out = nl.parts[static_cast<std::size_t>(u)];
+    out.clear();
+    const std::int64_t k0 = m * u / parts, k1 = m * (u + 1) / parts;
+    for (std::int64_t k = k0; k < k1; ++k) {
+      if (keys[k] == sentinel) continue;
+      const std::size_t before = out.size();
+      partners_above<Real>(g, c, x, k, cut2, [&](std::int64_t p) { out.push_back(static_cast<std::int32_t>(p)); });
+      row[k + 1] = static_cast<std::int32_t>(out.size() - before);
+    }
   }
   for (std::int64_t k = 0; k < m; ++k) {
     if (std::int64_t{row[k]} + row[k + 1] > std::numeric_limits<std::int32_t>::max())
@@ -57,15 +67,13 @@ void build_neighbour_list(NeighbourList& nl, const CpuGrid& g, const ContactDesc
   nl.second.resize(pairs);
   std::int32_t* first = nl.first.data();
   std::int32_t* second = nl.second.data();
-#pragma omp parallel for schedule(dynamic, 512) if (m >= 4096)
-  for (std::int64_t k = 0; k < m; ++k) {
-    if (keys[k] == sentinel) continue;
-    std::int32_t at = row[k];
-    partners_above<Real>(g, c, x, k, cut2, [&](std::int64_t p) {
-      first[at] = static_cast<std::int32_t>(k);
-      second[at++] = static_cast<std::int32_t>(p);
-    });
+  std::size_t at_part = 0;
+  for (const std::vector<std::int32_t>& part : nl.parts) {
+    std::copy(part.begin(), part.end(), second + at_part);
+    at_part += part.size();
   }
+  for (std::int64_t k = 0; k < m; ++k)
+    for (std::int32_t p = row[k]; p < row[k + 1]; ++p) first[p] = static_cast<std::int32_t>(k);
   // The transpose: a stable counting sort of the pairs by their higher position.
   nl.below_row.assign(static_cast<std::size_t>(m + 1), 0);
   std::int32_t* below_row = nl.below_row.data();

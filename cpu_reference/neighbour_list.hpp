@@ -29,6 +29,7 @@ struct NeighbourList {
   // x, y, z of each position at the build (NaN: dead then, in no cell and no pair).
   std::vector<double> built_at;
   bool built = false;  // since the last broad phase
+  std::vector<std::vector<std::int32_t>> parts;  // the build's per-part partner buffers, kept for reuse
   std::int64_t pairs() const { return static_cast<std::int64_t>(first.size()); }
 };
 
