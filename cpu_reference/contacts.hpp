@@ -28,6 +28,8 @@ struct ContactView {
   const CpuGrid* grid = nullptr;
   const ContactDesc* desc = nullptr;
   const NeighbourList* list = nullptr;
+  // neighbour_list_holds for this state, where the caller already knows it: -1 unknown.
+  int list_holds = -1;
 };
 
 // The DEM force of one contact (i, j) added to f: dx = xj − xi, rr = ri + rj,

@@ -146,6 +146,7 @@ void CpuBackend<Real>::download(const DeviceVector& src, std::vector<Real4>& dst
 template <typename Real>
 void CpuBackend<Real>::copy(DeviceVector& dst, const DeviceVector& src) {
   as_cpu<Real>(dst).data = as_cpu<Real>(src).data;
+  if (built_stamp_ != 0 && src.stamp() == built_stamp_) reference_stamp_ = dst.stamp();  // the grid's reference
 }
 
 template <typename Real>
@@ -202,6 +203,10 @@ std::array<double, 2> CpuBackend<Real>::max_motion(const DeviceVector& state, co
   const auto& u0 = as_cpu<Real>(reference).data;
   if (u.size() != u0.size() || u.size() % 2 != 0)
     throw Error(ExitCode::Failure, "cpu: max_motion: the state and its reference differ in size");
+  const StepStats& st = step_stats_;
+  if (st.motion && st.stamp == state.stamp() && st.list_build == dem_list_builds_ && reference_stamp_ != 0 &&
+      reference.stamp() == reference_stamp_)
+    return {std::sqrt(st.moved2), std::sqrt(st.speed2)};  // measured by particle_step
   const std::int64_t n = static_cast<std::int64_t>(u.size() / 2);
   const auto nan_inf = [](double e) { return std::isnan(e) ? std::numeric_limits<double>::infinity() : e; };
   double d2 = 0.0, v2 = 0.0;
@@ -259,35 +264,102 @@ bool CpuBackend<Real>::particle_step(const DeviceVector& u0, DeviceVector& u1, d
   const std::int64_t n = desc_.capacity, b = desc_.contacts.sortable_begin;
   to.resize(s.size());
   if (dem_) require_grid("derivative (dem contacts)");
-  const Vec4Of<Real>* dem_f = dem_ ? dem_forces<Real>(dem_view(s), dem_scratch_, grid_.dem_force<Real>()) : nullptr;
+  const Vec4Of<Real>* dem_f = nullptr;
+  if (dem_) {
+    ContactView<Real> cv = dem_view(s);
+    if (step_stats_.stamp == u0.stamp() && step_stats_.list_build == dem_list_builds_) cv.list_holds = step_stats_.holds;
+    dem_f = dem_forces<Real>(cv, dem_scratch_, grid_.dem_force<Real>());
+  }
   const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
   const Real drag = Real(desc_.drag), hr = Real(h);
   colliders = colliders && !(desc_.planes.empty() && desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty());
   const bool planes_only = desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty();
   const std::vector<RealPlane<Real>> planes = real_planes<Real>(desc_.planes);
-#pragma omp parallel for schedule(static) if (n >= kParallelThreshold / 4)
-  for (std::int64_t i = 0; i < n; ++i) {
-    Vec4Of<Real> x = s[i], v = s[n + i];
-    if (x[3] != Real(0) && v[3] != Real(0)) {
-      // derivative(): the spring and aerodynamic sums are zero here, then the contacts.
-      V3<Real> force(Real(0), Real(0), Real(0));
-      force += V3<Real>::Zero();
-      if (dem_ && i >= b) force += V3<Real>(dem_f[i - b][0], dem_f[i - b][1], dem_f[i - b][2]);
-      const V3<Real> a = g - drag * xyz(v) + x[3] * force;
-      for (int k = 0; k < 3; ++k) {  // kick_drift_into()
-        v[k] += hr * a[k];
-        x[k] += hr * v[k];
+  // The new state measured on the way (StepStats): against the list's build positions
+  // when every slot is sortable (they are then the grid schedule's reference too).
+  const bool listed = dem_ && dem_list_.built && static_cast<std::int64_t>(dem_list_.built_at.size()) == 3 * (n - b);
+  const bool motion = listed && b == 0;
+  const double* at0 = listed ? dem_list_.built_at.data() : nullptr;
+  double moved2 = 0, speed2 = 0, reach = 0;
+  int nan_moved = 0, unlisted = 0;
+  const double inf = std::numeric_limits<double>::infinity();
+  double lox = inf, loy = inf, loz = inf, hix = -inf, hiy = -inf, hiz = -inf;
+  // In chunks: the step (branches, colliders), then the measures over the chunk just
+  // written while it is in L1, branch-free so that they vectorise.
+  constexpr std::int64_t kChunk = 256;
+  const std::int64_t chunks = (n + kChunk - 1) / kChunk;
+  double nonfinite = 0;  // NaN once a live slot is not finite (0 · x; an overflow of the sum too)
+#pragma omp parallel for schedule(static) if (n >= kParallelThreshold / 4) \
+    reduction(max : moved2, speed2, reach, hix, hiy, hiz) reduction(min : lox, loy, loz) \
+    reduction(| : nan_moved, unlisted) reduction(+ : nonfinite)
+  for (std::int64_t c = 0; c < chunks; ++c) {
+    const std::int64_t i0 = c * kChunk, i1 = std::min(n, i0 + kChunk);
+    for (std::int64_t i = i0; i < i1; ++i) {
+      Vec4Of<Real> x = s[i], v = s[n + i];
+      if (x[3] != Real(0) && v[3] != Real(0)) {
+        // derivative(): the spring and aerodynamic sums are zero here, then the contacts.
+        V3<Real> force(Real(0), Real(0), Real(0));
+        force += V3<Real>::Zero();
+        if (dem_ && i >= b) force += V3<Real>(dem_f[i - b][0], dem_f[i - b][1], dem_f[i - b][2]);
+        const V3<Real> a = g - drag * xyz(v) + x[3] * force;
+        for (int k = 0; k < 3; ++k) {  // kick_drift_into()
+          v[k] += hr * a[k];
+          x[k] += hr * v[k];
+        }
+        if (colliders && !(planes_only && clear_of_planes<Real>(planes, xyz(x), radius_[i]))) {  // collide()
+          ParticleMotion<Real> mo{xyz(s[i]), xyz(s[n + i]), xyz(x), xyz(v)};
+          resolve_collider_impacts<Real>(mo, radius_[i], hr, desc_.planes, desc_.spheres, desc_.boxes, meshes_);
+          set_xyz(x, mo.x1);
+          set_xyz(v, mo.v1);
+        }
       }
-      if (colliders && !(planes_only && clear_of_planes<Real>(planes, xyz(x), radius_[i]))) {  // collide()
-        ParticleMotion<Real> mo{xyz(s[i]), xyz(s[n + i]), xyz(x), xyz(v)};
-        resolve_collider_impacts<Real>(mo, radius_[i], hr, desc_.planes, desc_.spheres, desc_.boxes, meshes_);
-        set_xyz(x, mo.x1);
-        set_xyz(v, mo.v1);
-      }
+      to[i] = x;
+      to[n + i] = v;
     }
-    to[i] = x;
-    to[n + i] = v;
+    // find_unstable's finiteness and bounds, max_motion's speed (in its order); a dead slot
+    // counts in none.
+    for (std::int64_t i = i0; i < i1; ++i) {
+      const Vec4Of<Real>& x = to[i];
+      const Vec4Of<Real>& v = to[n + i];
+      const bool live = v[3] != Real(0);
+      const double px = double(x[0]), py = double(x[1]), pz = double(x[2]);
+      const double vx = double(v[0]), vy = double(v[1]), vz = double(v[2]);
+      nonfinite += live ? 0.0 * (((px + py) + (pz + vx)) + (vy + vz)) : 0.0;
+      lox = live && px < lox ? px : lox;
+      loy = live && py < loy ? py : loy;
+      loz = live && pz < loz ? pz : loz;
+      hix = live && px > hix ? px : hix;
+      hiy = live && py > hiy ? py : hiy;
+      hiz = live && pz > hiz ? pz : hiz;
+      const double s2 = live ? ((0.0 + vx * vx) + vy * vy) + vz * vz : 0.0;
+      nan_moved |= s2 != s2;
+      speed2 = s2 > speed2 ? s2 : speed2;
+    }
+    if (!listed) continue;
+    // neighbour_list_holds' and max_motion's distances from the build, in their orders.
+    for (std::int64_t i = std::max(i0, b); i < i1; ++i) {
+      const Vec4Of<Real>& x = to[i];
+      const bool live = to[n + i][3] != Real(0);
+      const double* a0 = at0 + 3 * (i - b);
+      const double dx = double(x[0]) - a0[0], dy = double(x[1]) - a0[1], dz = double(x[2]) - a0[2];
+      const double e2 = live ? ((0.0 + dx * dx) + dy * dy) + dz * dz : 0.0;
+      nan_moved |= e2 != e2;
+      moved2 = e2 > moved2 ? e2 : moved2;
+      const double e = live ? std::sqrt(dx * dx + dy * dy + dz * dz) + double(radius_[i]) : 0.0;
+      unlisted |= e != e;
+      reach = e > reach ? e : reach;
+    }
   }
+  StepStats& st = step_stats_;
+  st.stamp = st.bounds_stamp = u1.stamp();
+  st.list_build = dem_list_builds_;
+  st.motion = motion && !nan_moved;  // a NaN: let max_motion decide from the reference itself
+  st.moved2 = moved2;
+  st.speed2 = speed2;
+  st.holds = listed ? (unlisted == 0 && 2.0 * reach <= desc_.contacts.cell_size) : -1;
+  st.finite = nonfinite == 0.0;
+  st.lo[0] = lox, st.lo[1] = loy, st.lo[2] = loz;
+  st.hi[0] = hix, st.hi[1] = hiy, st.hi[2] = hiz;
   return true;
 }
 
@@ -436,6 +508,15 @@ InstabilityReport CpuBackend<Real>::find_unstable(const DeviceVector& state_vec,
   const auto& s = as_cpu<Real>(state_vec).data;
   const std::int64_t n = desc_.capacity;
   InstabilityReport rep;
+  const StepStats& st = step_stats_;
+  if (st.bounds_stamp == state_vec.stamp() && st.finite) {
+    // Every live position lies in the bounds particle_step measured, and the distance
+    // below grows with each coordinate's, so the farthest corner bounds them all.
+    const double ex = std::max(std::abs(st.lo[0] - center[0]), std::abs(st.hi[0] - center[0]));
+    const double ey = std::max(std::abs(st.lo[1] - center[1]), std::abs(st.hi[1] - center[1]));
+    const double ez = std::max(std::abs(st.lo[2] - center[2]), std::abs(st.hi[2] - center[2]));
+    if (ex * ex + ey * ey + ez * ez <= limit * limit) return rep;
+  }
   // A branch-free sweep of each chunk first (it vectorises; every step runs it), and the
   // exact scan below only in a chunk it flags, so the first bad slot is still the one named.
   constexpr std::int64_t kChunk = 1024;
@@ -671,6 +752,7 @@ void CpuBackend<Real>::grid_cells() {
 template <typename Real>
 void CpuBackend<Real>::grid_reorder(DeviceVector& state_vec) {
   if (desc_.contacts.broad_phase == BroadPhase::BruteForce) return;
+  const bool measured = step_stats_.bounds_stamp == state_vec.stamp();
   auto& s = as_cpu<Real>(state_vec).data;
   const std::int64_t b = desc_.contacts.sortable_begin, n = desc_.capacity;
   permute_ranges(s, grid_.scratch<Vec4Of<Real>>(), {b, n + b}, grid_.index);
@@ -682,6 +764,11 @@ void CpuBackend<Real>::grid_reorder(DeviceVector& state_vec) {
   std::int32_t* index = grid_.index.data();
   for (std::int64_t k = 0; k < m; ++k) index[k] = static_cast<std::int32_t>(k);
   if (dem_) build_neighbour_list<Real>(dem_list_, grid_, desc_.contacts, s.data(), n);
+  ++dem_list_builds_;
+  // A permutation of the slots keeps the bounds and finiteness particle_step measured.
+  if (measured) step_stats_.bounds_stamp = state_vec.stamp();
+  built_stamp_ = state_vec.stamp();
+  reference_stamp_ = 0;  // until this state is copied: an older reference is not of this list
 }
 
 template <typename Real>

@@ -98,6 +98,24 @@ class CpuBackend final : public Backend {
   }
   void require_grid(const char* op) const;
   bool particle_step(const DeviceVector& u0, DeviceVector& u1, double h, bool colliders);
+  // What particle_step measured of the state it wrote, so that the per-step passes over that
+  // state (max_motion, the list's check, find_unstable) need not read it again. Each part
+  // holds while the state keeps its stamp (and the list and the grid's reference are the
+  // ones it was measured against); any other write renews the stamp and drops it.
+  struct StepStats {
+    std::uint64_t stamp = 0;         // of the state measured; 0: none
+    std::uint64_t bounds_stamp = 0;  // the same, or the state's after a reorder (a permutation)
+    std::int64_t list_build = -1;    // dem_list_builds_ when measured
+    bool motion = false;             // moved2/speed2 are max_motion's against the build positions
+    double moved2 = 0, speed2 = 0;   // squared, as max_motion takes its maxima
+    int holds = -1;                  // neighbour_list_holds, -1: not measured
+    bool finite = true;              // every live slot's position and velocity
+    double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};  // bounds of the live positions
+  };
+  StepStats step_stats_;
+  std::int64_t dem_list_builds_ = 0;
+  std::uint64_t built_stamp_ = 0;      // the state as grid_reorder left it
+  std::uint64_t reference_stamp_ = 0;  // a copy of that state (the grid schedule's reference)
 };
 
 }  // namespace drape::reference
