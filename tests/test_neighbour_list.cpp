@@ -293,3 +293,72 @@ TEST(NeighbourList, DerivativeIsTheSameOnOneAndTwoThreads) {
 }
 
 }  // namespace
+
+namespace {
+
+// The cpu particle step measures the state it writes (bounds, finiteness, motion since the
+// build, the list's reach) so that max_motion, find_unstable and the next step's list check
+// skip their passes (cpu_backend.hpp, StepStats). On a lattice falling onto a floor between
+// walls, rebuilt only every third step (so that the list stops holding in between), every
+// answer from the measures equals the one from a copy of the same state (a new stamp: the
+// full pass), and a step from the state equals a step from its copy bit for bit.
+TEST(NeighbourList, StepMeasuresEqualTheFullPasses) {
+  Cloud lattice{"lattice", {}, 0.01, 0.01};
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < 2048; ++i)
+    lattice.points.push_back({0.0205 * (i % 16) + 0.012, 0.0205 * ((i / 16) % 16) + 0.012, 0.0205 * (i / 256) + 0.012});
+  for (Precision p : {Precision::Float32, Precision::Float64}) {
+    SCOPED_TRACE(to_string(p));
+    Scene scene = cloud_scene(lattice, BroadPhase::Grid, 0.002);
+    scene.gravity = {0, -9.81, 0};
+    scene.planes.push_back({{0, 0, 0}, {0, 1, 0}, 0.3, 0.0});
+    scene.planes.push_back({{0, 0, 0}, {1, 0, 0}, 0.3, 0.0});
+    scene.planes.push_back({{0.33, 0, 0}, {-1, 0, 0}, 0.3, 0.0});
+    auto backend = create_backend(BackendKind::Cpu, p);
+    const SystemLayout layout = build_system(scene, backend->precision());
+    backend->initialize(layout.desc);
+    const std::int64_t n2 = 2 * layout.capacity;
+    auto a = backend->allocate(n2), c = backend->allocate(n2), ref = backend->allocate(n2), work = backend->allocate(n2);
+    auto next = backend->allocate(n2), next_c = backend->allocate(n2);
+    std::vector<Real4> init = layout.initial_state;
+    for (std::int64_t i = layout.capacity; i < n2; ++i)
+      for (int k = 0; k < 3; ++k) init[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)] = 0.8 * u(rng);
+    backend->upload(*a, init);
+    const Vec3 center{0.16, 0.16, 0.16};
+    int shortcut_misses = 0, stale_steps = 0;
+    for (int step = 0; step < 12; ++step) {
+      if (step % 3 == 0) {
+        backend->broad_phase(*a);
+        backend->copy(*ref, *a);
+      }
+      backend->symplectic_euler_collide_step(*a, *next, *work, 2e-3);
+      backend->copy(*c, *next);  // the same contents under a new stamp
+      const auto m1 = backend->max_motion(*next, *ref), m2 = backend->max_motion(*c, *ref);
+      EXPECT_EQ(m1[0], m2[0]) << "step " << step;
+      EXPECT_EQ(m1[1], m2[1]) << "step " << step;
+      for (double limit : {0.05, 0.2, 0.3, 1.0}) {
+        const InstabilityReport r1 = backend->find_unstable(*next, center, limit);
+        const InstabilityReport r2 = backend->find_unstable(*c, center, limit);
+        EXPECT_EQ(r1.slot, r2.slot) << "step " << step << ", limit " << limit;
+        EXPECT_EQ(r1.non_finite, r2.non_finite);
+        shortcut_misses += r1.slot >= 0;
+      }
+      stale_steps += 2.0 * (m1[0] + 0.01) > layout.desc.contacts.cell_size;  // past the list's margin
+      // The next step from the measured state and from its copy.
+      backend->symplectic_euler_collide_step(*next, *a, *work, 2e-3);  // first, while next's measures stand
+      backend->symplectic_euler_collide_step(*c, *next_c, *work, 2e-3);
+      std::vector<Real4> x1, x2;
+      backend->download(*a, x1);
+      backend->download(*next_c, x2);
+      std::int64_t differ = 0;
+      for (std::size_t i = 0; i < x1.size(); ++i)
+        for (int k = 0; k < 3; ++k) differ += x1[i][static_cast<std::size_t>(k)] != x2[i][static_cast<std::size_t>(k)];
+      EXPECT_EQ(differ, 0) << "step " << step;
+    }
+    EXPECT_GT(shortcut_misses, 0) << "some limit is tight enough to name a slot";
+    EXPECT_GT(stale_steps, 0) << "some steps ran past the list's margin";
+  }
+}
+
+}  // namespace
