@@ -1,0 +1,13 @@
+#!/bin/bash
+# The two runs of this folder, as run: drape after (hD-22 at 2d67154, cpu_reference as
+# committed there) and drape before (main's d5083df) against Debian's LAMMPS, interleaved.
+# /tmp/wtD_final/drape and /tmp/wtD_base/drape were Release builds of those two trees.
+set -e
+here=$(cd "$(dirname "$0")" && pwd)
+for run in run1 run2; do
+  mkdir -p "$here/$run" && cd "$here/$run"
+  (uptime; date -u) > load_before.txt
+  python3 "$here/../../../lammps/run_lattice.py" --drape /tmp/wtD_final/drape --drape-before /tmp/wtD_base/drape \
+    --sides 22 47 --threads 1 2 --short 200 --long 1000 --rounds 3 --wait-policy passive \
+    --work /tmp/wtD_lammps_work --out . > run.log 2> rounds.log
+done
