@@ -1,19 +1,16 @@
 #!/bin/bash
-# The three runs of this folder, as run: drape after (hD-22 at 2d67154, cpu_reference as
-# committed there) and drape before (main's d5083df) against Debian's LAMMPS, interleaved.
-# /tmp/wtD_final/drape and /tmp/wtD_base/drape were Release builds of those two trees.
+# The three runs of this folder, as run: drape after (hD-22 at 2d67154) and drape before
+# (main at d5083df), Release builds of those two trees given as the two arguments, against
+# Debian's LAMMPS (lmp on the PATH), interleaved. run1 and run2: 1000 steps; run3: 2000.
+#   run.sh AFTER/drape BEFORE/drape
 set -e
+after=$(realpath "$1") before=$(realpath "$2")
 here=$(cd "$(dirname "$0")" && pwd)
-for run in run1 run2; do
-  mkdir -p "$here/$run" && cd "$here/$run"
+for run in run1:1000 run2:1000 run3:2000; do
+  dir=${run%%:*} steps=${run##*:}
+  mkdir -p "$here/$dir" && cd "$here/$dir"
   (uptime; date -u) > load_before.txt
-  python3 "$here/../../../lammps/run_lattice.py" --drape /tmp/wtD_final/drape --drape-before /tmp/wtD_base/drape \
-    --sides 22 47 --threads 1 2 --short 200 --long 1000 --rounds 3 --wait-policy passive \
-    --work /tmp/wtD_lammps_work --out . > run.log 2> rounds.log
+  python3 "$here/../../../lammps/run_lattice.py" --drape "$after" --drape-before "$before" \
+    --sides 22 47 --threads 1 2 --short 200 --long "$steps" --rounds 3 --wait-policy passive \
+    --work "${TMPDIR:-/tmp}/drape_lammps_work" --out . > run.log 2> rounds.log
 done
-# run3: issue 22's 2000 steps.
-mkdir -p "$here/run3" && cd "$here/run3"
-(uptime; date -u) > load_before.txt
-python3 "$here/../../../lammps/run_lattice.py" --drape /tmp/wtD_final/drape --drape-before /tmp/wtD_base/drape \
-  --sides 22 47 --threads 1 2 --short 200 --long 2000 --rounds 3 --wait-policy passive \
-  --work /tmp/wtD_lammps_work --out . > run.log 2> rounds.log
