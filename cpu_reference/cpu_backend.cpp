@@ -276,8 +276,10 @@ bool CpuBackend<Real>::particle_step(const DeviceVector& u0, DeviceVector& u1, d
   }
   const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
   const Real drag = Real(desc_.drag), hr = Real(h);
-  colliders = colliders && !(desc_.planes.empty() && desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty());
-  const bool planes_only = desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty();
+  colliders = colliders &&
+              !(desc_.planes.empty() && desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty() && posed_.empty());
+  const bool planes_only = desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty() && posed_.empty();
+  if (colliders && !posed_.empty()) posed_.prepare(collider_time_, collider_time_ + h);  // as collide() does
   const std::vector<RealPlane<Real>> planes = real_planes<Real>(desc_.planes);
   // The new state measured on the way (StepStats): against the list's build positions
   // when every slot is sortable (they are then the grid schedule's reference too).
@@ -312,7 +314,8 @@ bool CpuBackend<Real>::particle_step(const DeviceVector& u0, DeviceVector& u1, d
         }
         if (colliders && !(planes_only && clear_of_planes<Real>(planes, xyz(x), radius_[i]))) {  // collide()
           ParticleMotion<Real> mo{xyz(s[i]), xyz(s[n + i]), xyz(x), xyz(v)};
-          resolve_collider_impacts<Real>(mo, radius_[i], hr, desc_.planes, desc_.spheres, desc_.boxes, meshes_);
+          resolve_collider_impacts<Real>(mo, radius_[i], hr, desc_.planes, desc_.spheres, desc_.boxes, meshes_,
+                                         &posed_);
           set_xyz(x, mo.x1);
           set_xyz(v, mo.v1);
         }
