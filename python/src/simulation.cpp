@@ -5,6 +5,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <memory>
 #include <optional>
 #include <string>
@@ -109,6 +110,16 @@ py::dict stats_record(drape::Simulation& sim) {
   if (sim.scene().contacts.enabled) {
     r["contacts"] = s.contacts;
     r["broad_phase_builds"] = s.broad_phase_builds;
+  }
+  // scene() holds the fluids expanded into particles; the stage list still says whether
+  // the run has the fluid stage, which is when stats.json has these keys.
+  const auto stages_run = sim.stage_list();
+  if (std::any_of(stages_run.begin(), stages_run.end(), [](const std::string& st) { return st.rfind("fluid:", 0) == 0; })) {
+    py::dict density_error;  // since the last stats() call, as stats.json's frames
+    density_error["average"] = s.density_error_average;
+    density_error["max"] = s.density_error_max;
+    r["density_error"] = density_error;
+    r["pressure_iterations"] = s.pressure_iterations;
   }
   return r;
 }

@@ -107,6 +107,22 @@ def test_adaptive_runs_add_rejected_steps_as_stats_json_does():
     assert 0 <= record["rejected_steps"] <= record["step"]
 
 
+def test_fluid_runs_add_the_density_error_and_pressure_iterations(tmp_path):
+    block = {"min": [0, 0, 0], "max": [0.12, 0.12, 0.12]}
+    scene = {"time": {"dt": 0.002, "steps": 20}, "gravity": [0, -9.81, 0],
+             "fluids": [{"block": block, "spacing": 0.02}],
+             "fluid": {"model": "pbf", "max_density_error": 0.001, "max_iterations": 50},
+             "planes": [{"point": [0, 0, 0], "normal": [0, 1, 0]}]}
+    sim = drape.Simulation(scene, backend="cpu", precision="float64")
+    sim.run()
+    record = sim.stats()
+    assert set(record["density_error"]) == {"average", "max"}
+    assert 0 <= record["density_error"]["average"] <= record["density_error"]["max"]
+    assert record["density_error"]["max"] < 0.05  # the projection held the block together
+    assert 1 <= record["pressure_iterations"] <= 20 * 50  # some steps need none at rest density
+    assert "density_error" not in drape.Simulation(falling(), backend="cpu").stats()
+
+
 def test_float32_is_chosen_and_float32_accurate():
     sim = drape.Simulation(falling(), backend="cpu", precision="float32")
     assert sim.precision == "float32"
