@@ -65,6 +65,53 @@ TEST(CApi, IdsRadiiAndStatsMatchTheScene) {
   EXPECT_EQ(drape_get_stats(nullptr, &stats), 2);
 }
 
+// drape_run_stats: the fluid numbers for a fluid run (and has_fluid 0 otherwise), the
+// rejected steps of an adaptive one, and drape_get_stats' record unchanged beside them.
+TEST(CApi, RunStatsCarryTheFluidNumbersAndTheRejectedSteps) {
+  const char* const fluid = R"({ "time": { "dt": 0.002, "steps": 20 }, "gravity": [0, -9.81, 0],
+    "fluids": [ { "block": { "min": [0, 0, 0], "max": [0.12, 0.12, 0.12] }, "spacing": 0.02 } ],
+    "fluid": { "model": "pbf", "max_density_error": 0.001, "max_iterations": 50 },
+    "planes": [ { "point": [0, 0, 0], "normal": [0, 1, 0] } ] })";
+  Sim f(drape_create_ex(fluid, "cpu", "float64", nullptr));
+  ASSERT_NE(f.sim, nullptr) << drape_last_error();
+  ASSERT_EQ(drape_step(f.sim, 20), 0);
+  drape_stats stats;
+  drape_run_stats extra;
+  ASSERT_EQ(drape_get_run_stats(f.sim, &stats, &extra), 0) << drape_last_error();
+  EXPECT_EQ(stats.step, 20);
+  EXPECT_EQ(stats.particles, 216);  // 6^3 cells of the block, one particle each
+  EXPECT_EQ(extra.has_fluid, 1);
+  EXPECT_GE(extra.pressure_iterations, 1);
+  EXPECT_LE(extra.pressure_iterations, 20 * 50);
+  EXPECT_LE(0.0, extra.density_error_average);
+  EXPECT_LE(extra.density_error_average, extra.density_error_max);
+  EXPECT_LT(extra.density_error_max, 0.05);  // the projection held the block together
+  // "since" counters: read once by the call above, so a second call right after has none.
+  ASSERT_EQ(drape_get_run_stats(f.sim, &stats, &extra), 0);
+  EXPECT_EQ(extra.pressure_iterations, 0);
+
+  Sim fall(drape_create_ex(kScene, "cpu", "float64", nullptr));
+  ASSERT_EQ(drape_step(fall.sim, 10), 0);
+  ASSERT_EQ(drape_get_run_stats(fall.sim, &stats, nullptr), 0);  // extra may be NULL
+  ASSERT_EQ(drape_get_run_stats(fall.sim, &stats, &extra), 0);
+  EXPECT_EQ(extra.has_fluid, 0);
+  EXPECT_EQ(extra.rejected_steps, 0);
+  EXPECT_EQ(drape_get_run_stats(fall.sim, nullptr, &extra), 2);
+
+  // An undamped spring at a loose tolerance with a first step far too large: rejections.
+  const char* const adaptive = R"({ "time": { "dt": 0.5, "duration": 2, "integrator": "dopri5",
+    "adaptive": { "tolerance": 1e-6 } }, "gravity": [0, 0, 0],
+    "particles": [ { "positions": [[0, 0, 0]], "mass": 1, "radius": 0, "pinned": true },
+                   { "positions": [[1.5, 0, 0]], "mass": 1, "radius": 0 } ],
+    "springs": [ { "a": 0, "b": 1, "stiffness": 100, "rest_length": 1 } ] })";
+  Sim a(drape_create_ex(adaptive, "cpu", "float64", nullptr));
+  ASSERT_NE(a.sim, nullptr) << drape_last_error();
+  while (drape_done(a.sim) == 0) ASSERT_EQ(drape_step(a.sim, 1), 0) << drape_last_error();
+  ASSERT_EQ(drape_get_run_stats(a.sim, &stats, &extra), 0);
+  EXPECT_GE(extra.rejected_steps, 1);
+  EXPECT_LT(extra.rejected_steps, stats.step);
+}
+
 TEST(CApi, Float32IsChosenAndKeepsFloat32Accuracy) {
   Sim s(drape_create_ex(kScene, "cpu", "float32", nullptr));
   ASSERT_NE(s.sim, nullptr) << drape_last_error();

@@ -97,6 +97,20 @@ typedef struct drape_stats {
 
 DRAPE_API int drape_get_stats(drape_sim* sim, drape_stats* out);
 
+/* The stats.json numbers that only some runs have. A separate struct, so drape_stats keeps
+ * its layout (programs built against it stay valid). */
+typedef struct drape_run_stats {
+  int64_t rejected_steps;       /* cumulative: adaptive trial steps rejected (0 without adaptive) */
+  int has_fluid;                /* 1 when the run has the fluid stage (the three below then count) */
+  double density_error_average; /* since: max(rho/rho0 - 1, 0) after each step, averaged */
+  double density_error_max;     /* since: the largest of any fluid particle */
+  int64_t pressure_iterations;  /* since: the pressure solve's iterations in all */
+} drape_run_stats;
+
+/* drape_get_stats and drape_run_stats from one record, so the "since" counters are read
+ * (and restarted) once; `extra` may be NULL. */
+DRAPE_API int drape_get_run_stats(drape_sim* sim, drape_stats* out, drape_run_stats* extra);
+
 /* Steps taken so far. -1 for NULL. */
 DRAPE_API int64_t drape_step_index(const drape_sim* sim);
 

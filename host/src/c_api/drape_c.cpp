@@ -2,6 +2,7 @@
 // (or a Python/Julia/Rust FFI) cannot unwind a C++ exception.
 #include "drape/drape_c.h"
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -239,8 +240,24 @@ int drape_set_external_forces(drape_sim* sim, const int64_t* ids, const double* 
 
 int drape_get_stats(drape_sim* sim, drape_stats* out) {
   if (!sim || !out) return bad_input("drape_get_stats: sim and out must not be NULL");
+  return drape_get_run_stats(sim, out, nullptr);
+}
+
+int drape_get_run_stats(drape_sim* sim, drape_stats* out, drape_run_stats* extra) {
+  if (!sim || !out) return bad_input("drape_get_run_stats: sim and out must not be NULL");
   return guarded([&] {
     const drape::SimulationStats s = sim->simulation->stats();
+    if (extra) {
+      drape_run_stats e{};
+      e.rejected_steps = s.rejected_steps;
+      // The scene's fluids are expanded into particles; the stage list still names the stage.
+      const auto stages = sim->simulation->stage_list();
+      e.has_fluid = std::any_of(stages.begin(), stages.end(), [](const std::string& st) { return st.rfind("fluid:", 0) == 0; });
+      e.density_error_average = s.density_error_average;
+      e.density_error_max = s.density_error_max;
+      e.pressure_iterations = s.pressure_iterations;
+      *extra = e;
+    }
     drape_stats r{};
     r.step = s.step;
     r.time = s.time;
