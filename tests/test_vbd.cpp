@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "backend_matrix.hpp"
+#include "cloth_solver_fixtures.hpp"
 #include "drape/error.hpp"
 #include "drape/scene_io.hpp"
 
@@ -21,8 +22,9 @@ using testing::all_backend_cases;
 using testing::case_name;
 using testing::empty_scene;
 using testing::particles_at;
-
-constexpr double kGravity = 9.81;
+using testing::chain_equilibrium_error;
+using testing::square_cloth;
+using testing::validate_refusal;
 
 double distance(const Vec3& a, const Vec3& b) { return std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]); }
 
@@ -83,29 +85,13 @@ TEST_P(Vbd, IncrementalEnergyFallsEveryIteration) {
     EXPECT_LT(energy[k], energy[k - 1] - noise) << "iteration " << k + 1 << " must lower E (J) below iteration " << k;
 }
 
-// A vertical chain: a pinned particle at the origin and `free` masses below it, springs
-// of rest length `rest` between neighbours.
+// The shared hanging chain (cloth_solver_fixtures.hpp) under this solver.
 Scene hanging_chain(int free, double mass, double stiffness, double rest, std::int64_t iterations) {
   Scene s = empty_scene(0.02, 100, Integrator::Vbd);
   s.time.vbd_iterations = iterations;
   s.drag = 5.0;  // with implicit Euler's own damping, settles well within the 2 s
-  s.particles.push_back(particles_at({{0, 0, 0}}, {}, mass, 0.0, true));
-  std::vector<Vec3> below;
-  for (int i = 1; i <= free; ++i) below.push_back({0, -rest * i, 0});
-  s.particles.push_back(particles_at(below, {}, mass));
-  for (int i = 0; i < free; ++i) s.springs.push_back({i, i + 1, stiffness, 0.5, rest});
+  testing::add_hanging_chain(s, free, mass, stiffness, rest);
   return s;
-}
-
-// Largest distance of a chain's vertices from its static equilibrium: spring j (from the
-// top, 1-based) carries the weight of the free - j + 1 masses below it.
-double chain_equilibrium_error(const ParticleSnapshot& p, int free, double mass, double stiffness, double rest) {
-  double y = 0.0, worst = 0.0;
-  for (int j = 1; j <= free; ++j) {
-    y -= rest + (free - j + 1) * mass * kGravity / stiffness;
-    worst = std::max(worst, std::abs(p.positions[j][1] - y) + std::abs(p.positions[j][0]) + std::abs(p.positions[j][2]));
-  }
-  return worst;
 }
 
 TEST_P(Vbd, HangingChainApproachesItsStaticStretchAsIterationsGrow) {
@@ -124,48 +110,8 @@ TEST_P(Vbd, HangingChainApproachesItsStaticStretchAsIterationsGrow) {
   EXPECT_LT(previous, is_float32() ? 2e-5 : 1e-6) << "m from the static equilibrium with 30 iterations";
 }
 
-Cloth square_cloth(std::int64_t n, double stiffness, double damping) {
-  Cloth c;
-  c.rows = c.cols = n;
-  c.spacing = 0.05;
-  c.origin = {0, 1, 0};
-  c.u = {1, 0, 0};
-  c.v = {0, -1, 0};
-  c.total_mass = 0.1;
-  c.structural = {stiffness, damping};
-  c.shear = {stiffness / 4, damping / 4};
-  c.bend = {stiffness / 20, damping / 20};
-  c.pins = {0, n - 1};
-  return c;
-}
-
-Scene stiff_cloth(Integrator integrator, std::int64_t steps) {
-  Scene s = empty_scene(1.0 / 60, steps, integrator);
-  s.cloths.push_back(square_cloth(6, 1e6, 10.0));
-  return s;
-}
-
 TEST_P(Vbd, StableOnTheStiffClothWhereExplicitDiverges) {
-  {
-    Simulation explicit_sim(stiff_cloth(Integrator::SymplecticEuler, 120), options());
-    EXPECT_THROW(testing::run_to_end(explicit_sim), UnstableError);
-  }
-  Simulation sim(stiff_cloth(Integrator::Vbd, 120), options());
-  const ParticleSnapshot start = sim.particles();
-  double max_speed = 0;
-  while (!sim.done()) {
-    sim.advance();
-    max_speed = std::max(max_speed, sim.stats().max_speed);
-  }
-  const ParticleSnapshot p = sim.particles();
-  EXPECT_LT(max_speed, 5.0);
-  for (const Vec3& x : p.positions) {
-    ASSERT_TRUE(std::isfinite(x[0]) && std::isfinite(x[1]) && std::isfinite(x[2]));
-    EXPECT_LT(std::hypot(x[0] - 0.125, x[1] - 0.875, x[2]), 1.0);
-  }
-  for (std::int64_t pin : {0, 5})
-    for (int d = 0; d < 3; ++d) EXPECT_EQ(p.positions[pin][d], start.positions[pin][d]) << "pinned vertex " << pin;
-  EXPECT_LT(p.positions[33][1], 0.75) << "the cloth hangs";
+  testing::expect_stable_on_the_stiff_cloth(Integrator::Vbd, options());
 }
 
 TEST_P(Vbd, AgreesWithTheCpuReference) {
@@ -200,16 +146,6 @@ TEST(VbdScene, KeysAreRead) {
   EXPECT_STREQ(to_string(Integrator::Vbd), "vbd");
 }
 
-std::string refusal(const Scene& s) {
-  try {
-    validate(s);
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ExitCode::BadInput);
-    return e.what();
-  }
-  return "";
-}
-
 std::string parse_refusal(const std::string& text) {
   try {
     parse_scene(text, "vbd");
@@ -222,22 +158,22 @@ std::string parse_refusal(const std::string& text) {
 
 TEST(VbdScene, RulesNameTheCauseAndTheFix) {
   Scene s = parse_scene(kVbdScene, "vbd");
-  EXPECT_EQ(refusal(s), "");
+  EXPECT_EQ(validate_refusal(s), "");
   s.time.vbd_iterations = 0;
-  EXPECT_NE(refusal(s).find("time.vbd_iterations"), std::string::npos) << refusal(s);
+  EXPECT_NE(validate_refusal(s).find("time.vbd_iterations"), std::string::npos) << validate_refusal(s);
   s = parse_scene(kVbdScene, "vbd");
   s.time.adaptive.enabled = true;
   s.time.adaptive.method = AdaptiveMethod::StepDoubling;
   s.time.steps.reset();
   s.time.duration = 0.02;
-  EXPECT_NE(refusal(s).find("remove time.adaptive"), std::string::npos) << refusal(s);
+  EXPECT_NE(validate_refusal(s).find("remove time.adaptive"), std::string::npos) << validate_refusal(s);
   s = parse_scene(kVbdScene, "vbd");
   s.springs.clear();
-  EXPECT_NE(refusal(s).find("symplectic_euler"), std::string::npos) << refusal(s);
+  EXPECT_NE(validate_refusal(s).find("symplectic_euler"), std::string::npos) << validate_refusal(s);
   s.cloths.push_back(square_cloth(3, 100, 0));
-  EXPECT_EQ(refusal(s), "");
+  EXPECT_EQ(validate_refusal(s), "");
   s.cloths[0].drag = 0.5;
-  EXPECT_NE(refusal(s).find("cloths[0].drag"), std::string::npos) << refusal(s);
+  EXPECT_NE(validate_refusal(s).find("cloths[0].drag"), std::string::npos) << validate_refusal(s);
   // The parser applies the same rules, with the key's path.
   std::string text = kVbdScene;
   text.replace(text.find("\"vbd_iterations\": 7"), 19, "\"vbd_iterations\": 0");

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "backend_matrix.hpp"
+#include "cloth_solver_fixtures.hpp"
 #include "drape/error.hpp"
 #include "drape/scene_io.hpp"
 
@@ -21,47 +22,19 @@ using testing::all_backend_cases;
 using testing::case_name;
 using testing::empty_scene;
 using testing::particles_at;
+using testing::chain_equilibrium_error;
+using testing::square_cloth;
+using testing::validate_refusal;
 
 constexpr double kGravity = 9.81;
 
-// A vertical chain: a pinned particle at the origin and `free` masses below it, springs
-// of rest length `rest` between neighbours.
+// The shared hanging chain (cloth_solver_fixtures.hpp) under this solver.
 Scene hanging_chain(int free, double mass, double stiffness, double rest, std::int64_t iterations) {
   Scene s = empty_scene(0.01, 400, Integrator::Xpbd);
   s.time.xpbd_iterations = iterations;
   s.drag = 1.0;
-  s.particles.push_back(particles_at({{0, 0, 0}}, {}, mass, 0.0, true));
-  std::vector<Vec3> below;
-  for (int i = 1; i <= free; ++i) below.push_back({0, -rest * i, 0});
-  s.particles.push_back(particles_at(below, {}, mass));
-  for (int i = 0; i < free; ++i) s.springs.push_back({i, i + 1, stiffness, 0.5, rest});
+  testing::add_hanging_chain(s, free, mass, stiffness, rest);
   return s;
-}
-
-// Largest distance of a chain's vertices from its static equilibrium: spring j (from the
-// top, 1-based) carries the weight of the free - j + 1 masses below it.
-double chain_equilibrium_error(const ParticleSnapshot& p, int free, double mass, double stiffness, double rest) {
-  double y = 0.0, worst = 0.0;
-  for (int j = 1; j <= free; ++j) {
-    y -= rest + (free - j + 1) * mass * kGravity / stiffness;
-    worst = std::max(worst, std::abs(p.positions[j][1] - y) + std::abs(p.positions[j][0]) + std::abs(p.positions[j][2]));
-  }
-  return worst;
-}
-
-Cloth square_cloth(std::int64_t n, double stiffness, double damping) {
-  Cloth c;
-  c.rows = c.cols = n;
-  c.spacing = 0.05;
-  c.origin = {0, 1, 0};
-  c.u = {1, 0, 0};
-  c.v = {0, -1, 0};
-  c.total_mass = 0.1;
-  c.structural = {stiffness, damping};
-  c.shear = {stiffness / 4, damping / 4};
-  c.bend = {stiffness / 20, damping / 20};
-  c.pins = {0, n - 1};
-  return c;
 }
 
 class Xpbd : public BackendTest {};
@@ -119,33 +92,8 @@ TEST_P(Xpbd, ConstraintsKeepMomentumWithoutGravity) {
   EXPECT_GT(pulled, 0.5) << "m, largest distance from free flight";
 }
 
-Scene stiff_cloth(Integrator integrator, std::int64_t steps) {
-  Scene s = empty_scene(1.0 / 60, steps, integrator);
-  s.cloths.push_back(square_cloth(6, 1e6, 10.0));
-  return s;
-}
-
 TEST_P(Xpbd, StableOnTheStiffClothWhereExplicitDiverges) {
-  {
-    Simulation explicit_sim(stiff_cloth(Integrator::SymplecticEuler, 120), options());
-    EXPECT_THROW(testing::run_to_end(explicit_sim), UnstableError);
-  }
-  Simulation sim(stiff_cloth(Integrator::Xpbd, 120), options());
-  const ParticleSnapshot start = sim.particles();
-  double max_speed = 0;
-  while (!sim.done()) {
-    sim.advance();
-    max_speed = std::max(max_speed, sim.stats().max_speed);
-  }
-  const ParticleSnapshot p = sim.particles();
-  EXPECT_LT(max_speed, 5.0);
-  for (const Vec3& x : p.positions) {
-    ASSERT_TRUE(std::isfinite(x[0]) && std::isfinite(x[1]) && std::isfinite(x[2]));
-    EXPECT_LT(std::hypot(x[0] - 0.125, x[1] - 0.875, x[2]), 1.0);
-  }
-  for (std::int64_t pin : {0, 5})
-    for (int d = 0; d < 3; ++d) EXPECT_EQ(p.positions[pin][d], start.positions[pin][d]) << "pinned vertex " << pin;
-  EXPECT_LT(p.positions[33][1], 0.75) << "the cloth hangs";
+  testing::expect_stable_on_the_stiff_cloth(Integrator::Xpbd, options());
 }
 
 // A soft cloth falling from horizontal: XPBD's error against an rk4 reference halves with
@@ -211,32 +159,22 @@ TEST(XpbdScene, KeysAreRead) {
   EXPECT_STREQ(to_string(Integrator::Xpbd), "xpbd");
 }
 
-std::string refusal(const Scene& s) {
-  try {
-    validate(s);
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ExitCode::BadInput);
-    return e.what();
-  }
-  return "";
-}
-
 TEST(XpbdScene, RulesNameTheCauseAndTheFix) {
   Scene s = parse_scene(kXpbdScene, "xpbd");
   s.time.xpbd_iterations = 0;
-  EXPECT_NE(refusal(s).find("xpbd_iterations"), std::string::npos);
+  EXPECT_NE(validate_refusal(s).find("xpbd_iterations"), std::string::npos);
   s = parse_scene(kXpbdScene, "xpbd");
   s.time.adaptive.enabled = true;
   s.time.adaptive.method = AdaptiveMethod::StepDoubling;
   s.time.steps.reset();
   s.time.duration = 0.02;
-  EXPECT_NE(refusal(s).find("remove time.adaptive"), std::string::npos) << refusal(s);
+  EXPECT_NE(validate_refusal(s).find("remove time.adaptive"), std::string::npos) << validate_refusal(s);
   s = parse_scene(kXpbdScene, "xpbd");
   s.cloths.push_back(square_cloth(3, 100, 0));
   s.cloths[0].drag = 0.5;
-  EXPECT_NE(refusal(s).find("cloths[0].drag"), std::string::npos);
+  EXPECT_NE(validate_refusal(s).find("cloths[0].drag"), std::string::npos);
   s.cloths[0].drag = 0.0;
-  EXPECT_EQ(refusal(s), "");
+  EXPECT_EQ(validate_refusal(s), "");
 }
 
 }  // namespace
