@@ -16,6 +16,7 @@
 #include "drape/scene_io.hpp"
 #include "drape/simulation.hpp"
 #include "scene/mesh_geometry.hpp"
+#include "cli_runner.hpp"
 
 using namespace drape;
 namespace fs = std::filesystem;
@@ -148,27 +149,11 @@ TEST_F(MeshSceneTest, ValidateGivesTheReadersMessages) {
   EXPECT_EQ(validate_message(bad), "meshes[0].file: \"tetra.obj\": a face refers to vertex 5, but the file has 4");
 }
 
-struct Cli {
-  int code = -1;
-  std::string out, err;
-};
-
-Cli run_cli(const fs::path& dir, const std::string& args) {
-  const fs::path out = dir / "stdout", err = dir / "stderr";
-  const std::string cmd = std::string(DRAPE_CLI_PATH) + " " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
-  const int status = std::system(cmd.c_str());
-  const auto slurp = [](const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  };
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-}
+using drape::testing::run_cli;
 
 TEST_F(MeshSceneTest, DrapeValidateReportsEachMesh) {
   write("scene.json", scene_with(R"([{"file": "tetra.obj", "translation": [1, 0, 0]}, {"file": "one.obj"}])"));
-  const Cli r = run_cli(dir_, "validate '" + (dir_ / "scene.json").string() + "'");
+  const auto r = run_cli(dir_, "validate '" + (dir_ / "scene.json").string() + "'");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("2 mesh(es)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("  meshes[0] \"tetra.obj\": 4 triangle(s), bounding box [1, 0, 0] to [2, 1, 1] m (world), closed\n"),
@@ -202,7 +187,7 @@ TEST(MeshBowlScene, DeviceBackendsRefuseItWithExit2) {
   for (BackendKind kind : {BackendKind::OpenCL, BackendKind::Cuda}) {
     if (!drape::testing::unavailable_reason(kind).empty()) continue;
     ++tried;
-    const Cli r = run_cli(dir, "run '" + kBowlScene.string() + "' --backend " + to_string(kind) + " --steps 1 --quiet --out '" +
+    const auto r = run_cli(dir, "run '" + kBowlScene.string() + "' --backend " + to_string(kind) + " --steps 1 --quiet --out '" +
                                    (dir / "out").string() + "' --overwrite");
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find(std::string("backend ") + to_string(kind) + " does not support meshes yet; use --backend cpu"),

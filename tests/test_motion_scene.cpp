@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "drape/scene_io.hpp"
+#include "cli_runner.hpp"
 
 using namespace drape;
 namespace fs = std::filesystem;
@@ -119,29 +120,13 @@ TEST_F(MotionSceneTest, ValidateGivesTheReadersMessages) {
   EXPECT_EQ(validate_message(bad).rfind("boxes[0].motion[0].translation: must be", 0), 0u);
 }
 
-struct Cli {
-  int code = -1;
-  std::string out, err;
-};
-
-Cli run_cli(const fs::path& dir, const std::string& args) {
-  const fs::path out = dir / "stdout", err = dir / "stderr";
-  const std::string cmd = std::string(DRAPE_CLI_PATH) + " " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
-  const int status = std::system(cmd.c_str());
-  const auto slurp = [](const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  };
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-}
+using drape::testing::run_cli;
 
 TEST_F(MotionSceneTest, DrapeValidateReportsEachMotion) {
   std::ofstream(dir_ / "scene.json") << scene_with(
       R"("spheres": [{"radius": 0.5}, {"motion": [{"time": 0.5}, {"time": 1}, {"time": 2.5}]}],
          "boxes": [{"half_extents": [1, 1, 1], "motion": [{"time": 3}]}])");
-  const Cli r = run_cli(dir_, "validate '" + (dir_ / "scene.json").string() + "'");
+  const auto r = run_cli(dir_, "validate '" + (dir_ / "scene.json").string() + "'");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.out.find("spheres[0]:"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("  spheres[1]: motion of 3 keys over t = 0.5 to 2.5 s (2 s)\n"), std::string::npos) << r.out;
@@ -150,7 +135,7 @@ TEST_F(MotionSceneTest, DrapeValidateReportsEachMotion) {
 
 TEST_F(MotionSceneTest, ABadMotionIsExit2FromTheCli) {
   std::ofstream(dir_ / "scene.json") << scene_with(R"("spheres": [{"motion": [{"time": 1}, {"time": 0}]}])");
-  const Cli r = run_cli(dir_, "validate '" + (dir_ / "scene.json").string() + "'");
+  const auto r = run_cli(dir_, "validate '" + (dir_ / "scene.json").string() + "'");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("spheres[0].motion[1].time: must be greater than the previous key's time 1"), std::string::npos)
       << r.err;
