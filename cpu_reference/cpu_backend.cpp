@@ -276,10 +276,9 @@ bool CpuBackend<Real>::particle_step(const DeviceVector& u0, DeviceVector& u1, d
   }
   const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
   const Real drag = Real(desc_.drag), hr = Real(h);
-  colliders = colliders &&
-              !(desc_.planes.empty() && desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty() && posed_.empty());
-  const bool planes_only = desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty() && posed_.empty();
-  if (colliders && !posed_.empty()) posed_.prepare(collider_time_, collider_time_ + h);  // as collide() does
+  colliders = colliders && has_colliders();
+  const bool planes_only = has_only_planes();
+  if (colliders) prepare_colliders(h);
   const std::vector<RealPlane<Real>> planes = real_planes<Real>(desc_.planes);
   // The new state measured on the way (StepStats): against the list's build positions
   // when every slot is sortable (they are then the grid schedule's reference too).
@@ -305,20 +304,13 @@ bool CpuBackend<Real>::particle_step(const DeviceVector& u0, DeviceVector& u1, d
       if (x[3] != Real(0) && v[3] != Real(0)) {
         // derivative(): the spring and aerodynamic sums are zero here, then the contacts.
         V3<Real> force(Real(0), Real(0), Real(0));
-        force += V3<Real>::Zero();
         if (dem_ && i >= b) force += V3<Real>(dem_f[i - b][0], dem_f[i - b][1], dem_f[i - b][2]);
         const V3<Real> a = g - drag * xyz(v) + x[3] * force;
         for (int k = 0; k < 3; ++k) {  // kick_drift_into()
           v[k] += hr * a[k];
           x[k] += hr * v[k];
         }
-        if (colliders && !(planes_only && clear_of_planes<Real>(planes, xyz(x), radius_[i]))) {  // collide()
-          ParticleMotion<Real> mo{xyz(s[i]), xyz(s[n + i]), xyz(x), xyz(v)};
-          resolve_collider_impacts<Real>(mo, radius_[i], hr, desc_.planes, desc_.spheres, desc_.boxes, meshes_,
-                                         &posed_);
-          set_xyz(x, mo.x1);
-          set_xyz(v, mo.v1);
-        }
+        if (colliders) collide_slot(s[i], s[n + i], x, v, radius_[i], hr, planes, planes_only);
       }
       to[i] = x;
       to[n + i] = v;
@@ -452,10 +444,35 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
 }
 
 template <typename Real>
-void CpuBackend<Real>::collide(const DeviceVector& before_vec, DeviceVector& after_vec, double dt) {
-  if (desc_.planes.empty() && desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty() && posed_.empty())
-    return;
+bool CpuBackend<Real>::has_colliders() const {
+  return !desc_.planes.empty() || !has_only_planes();
+}
+
+template <typename Real>
+bool CpuBackend<Real>::has_only_planes() const {
+  return desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty() && posed_.empty();
+}
+
+template <typename Real>
+void CpuBackend<Real>::prepare_colliders(double dt) {
   if (!posed_.empty()) posed_.prepare(collider_time_, collider_time_ + dt);
+}
+
+template <typename Real>
+void CpuBackend<Real>::collide_slot(const Vec4Of<Real>& x0, const Vec4Of<Real>& v0, Vec4Of<Real>& x1,
+                                    Vec4Of<Real>& v1, Real r, Real dt, const std::vector<RealPlane<Real>>& planes,
+                                    bool planes_only) const {
+  if (planes_only && clear_of_planes<Real>(planes, xyz(x1), r)) return;
+  ParticleMotion<Real> mo{xyz(x0), xyz(v0), xyz(x1), xyz(v1)};
+  resolve_collider_impacts<Real>(mo, r, dt, desc_.planes, desc_.spheres, desc_.boxes, meshes_, &posed_);
+  set_xyz(x1, mo.x1);
+  set_xyz(v1, mo.v1);
+}
+
+template <typename Real>
+void CpuBackend<Real>::collide(const DeviceVector& before_vec, DeviceVector& after_vec, double dt) {
+  if (!has_colliders()) return;
+  prepare_colliders(dt);
   const auto& b = as_cpu<Real>(before_vec).data;
   auto& a = as_cpu<Real>(after_vec).data;
   const std::int64_t n = desc_.capacity;
@@ -464,17 +481,12 @@ void CpuBackend<Real>::collide(const DeviceVector& before_vec, DeviceVector& aft
   const auto colliders =
       static_cast<std::int64_t>(desc_.planes.size() + desc_.spheres.size() + desc_.boxes.size() + 10 * meshes_.size() +
                                 10 * posed_.size());
-  const bool planes_only = desc_.spheres.empty() && desc_.boxes.empty() && meshes_.empty() && posed_.empty();
+  const bool planes_only = has_only_planes();
   const std::vector<RealPlane<Real>> planes = real_planes<Real>(desc_.planes);
 #pragma omp parallel for schedule(static) if (n * colliders >= 4096)
   for (std::int64_t i = 0; i < n; ++i) {
     if (a[i][3] == Real(0) || a[n + i][3] == Real(0)) continue;  // pinned or dead
-    if (planes_only && clear_of_planes<Real>(planes, xyz(a[i]), radius_[i])) continue;
-    ParticleMotion<Real> mo{xyz(b[i]), xyz(b[n + i]), xyz(a[i]), xyz(a[n + i])};
-    resolve_collider_impacts<Real>(mo, radius_[i], Real(dt), desc_.planes, desc_.spheres, desc_.boxes, meshes_,
-                                   &posed_);
-    set_xyz(a[i], mo.x1);
-    set_xyz(a[n + i], mo.v1);
+    collide_slot(b[i], b[n + i], a[i], a[n + i], radius_[i], Real(dt), planes, planes_only);
   }
 }
 

@@ -11,6 +11,7 @@
 #include "cpu_reference/broad_phase.hpp"
 #include "cpu_reference/cloth_contacts.hpp"
 #include "cpu_reference/cloth_self_collision.hpp"
+#include "cpu_reference/collide.hpp"
 #include "cpu_reference/contacts.hpp"
 #include "cpu_reference/implicit_blocks.hpp"
 #include "cpu_reference/posed_colliders.hpp"
@@ -106,6 +107,14 @@ class CpuBackend final : public Backend {
   }
   void require_grid(const char* op) const;
   bool particle_step(const DeviceVector& u0, DeviceVector& u1, double h, bool colliders);
+  // collide()'s work, shared with particle_step: whether the scene has colliders, their
+  // poses made ready for a step of length dt, and one live slot's response over it
+  // (x0, v0 before the step; x1, v1 after it, corrected in place).
+  bool has_colliders() const;
+  bool has_only_planes() const;
+  void prepare_colliders(double dt);
+  void collide_slot(const Vec4Of<Real>& x0, const Vec4Of<Real>& v0, Vec4Of<Real>& x1, Vec4Of<Real>& v1, Real r,
+                    Real dt, const std::vector<RealPlane<Real>>& planes, bool planes_only) const;
   // What particle_step measured of the state it wrote, so that the per-step passes over that
   // state (max_motion, the list's check, find_unstable) need not read it again. Each part
   // holds while the state keeps its stamp (and the list and the grid's reference are the
