@@ -3,7 +3,9 @@
 // the grid), and the whole step (Simulation::advance: integrate + broad phase, DEM,
 // symplectic Euler), also with a skin of a fifth of a radius (step_skin: the grid rebuilt
 // only when a particle may have moved half of it; its counter builds/step says how often
-// that was). Reports particles per second. grid/... uses the default hashed grid,
+// that was), and step_skin_scan, the same with contacts.neighbour_list false (the device
+// backends then scan the 27 cells in every step instead of reading the neighbour list
+// kept between builds). Reports particles per second. grid/... uses the default hashed grid,
 // grid_bounded/... the bounded grid (BroadPhase::Grid: the lattice is in a box). CI runs
 // the 10^3 size only:
 //   drape_bench --benchmark_filter='grid/.*/1000$'
@@ -45,18 +47,20 @@ std::unique_ptr<Rig> make_rig(BackendKind kind, Precision p, std::int64_t n, Bro
   return rig;
 }
 
-enum class Stage { Hash, Sort, Cells, Reorder, Collide, Step, StepSkin };
+enum class Stage { Hash, Sort, Cells, Reorder, Collide, Step, StepSkin, StepSkinScan };
 
 constexpr double kBenchSkin = 0.002;  // m: a fifth of the lattice spheres' radius
 
 void run_stage(benchmark::State& st, BackendKind kind, Precision p, Stage stage, BroadPhase broad) {
   const std::int64_t n = st.range(0);
   try {
-    if (stage == Stage::Step || stage == Stage::StepSkin) {
+    if (stage == Stage::Step || stage == Stage::StepSkin || stage == Stage::StepSkinScan) {
       RunOptions o;
       o.backend = kind;
       o.precision = p;
-      Simulation sim(lattice_scene(n, broad, stage == Stage::StepSkin ? kBenchSkin : 0.0), o);
+      Scene scene = lattice_scene(n, broad, stage == Stage::Step ? 0.0 : kBenchSkin);
+      scene.contacts.neighbour_list = stage != Stage::StepSkinScan;
+      Simulation sim(scene, o);
       sim.advance();  // warm-up: PoCL compiles each kernel for a new launch shape on first use
       sim.stats();    // the builds counted from here on
       for (auto _ : st) sim.advance();
@@ -83,7 +87,8 @@ void run_stage(benchmark::State& st, BackendKind kind, Precision p, Stage stage,
           case Stage::Reorder: b.grid_reorder(*rig->state); break;
           case Stage::Collide: b.derivative(*rig->state, *rig->deriv); break;
           case Stage::Step:
-          case Stage::StepSkin: break;
+          case Stage::StepSkin:
+          case Stage::StepSkinScan: break;
         }
         b.synchronize();
       }
@@ -100,7 +105,8 @@ int register_all() {
   const std::pair<const char*, Stage> stages[] = {{"hash", Stage::Hash},       {"sort", Stage::Sort},
                                                   {"cells", Stage::Cells},     {"reorder", Stage::Reorder},
                                                   {"collide", Stage::Collide}, {"step", Stage::Step},
-                                                  {"step_skin", Stage::StepSkin}};
+                                                  {"step_skin", Stage::StepSkin},
+                                                  {"step_skin_scan", Stage::StepSkinScan}};
   for (const auto& probe : probe_backends()) {
     if (!probe.available) continue;
     BackendKind kind = BackendKind::Cpu;
@@ -117,7 +123,7 @@ int register_all() {
                 run_stage(st, kind, p, stage, broad);
               });
           bm->Arg(1000)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMicrosecond)->UseRealTime();
-          if (stage == Stage::Step || stage == Stage::StepSkin) bm->MinTime(0.5);
+          if (stage == Stage::Step || stage == Stage::StepSkin || stage == Stage::StepSkinScan) bm->MinTime(0.5);
         }
   }
   return 0;

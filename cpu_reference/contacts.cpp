@@ -51,7 +51,9 @@ const Vec4Of<Real>* dem_forces(const ContactView<Real>& cv, DemScratch<Real>& sc
   }
   // A state the list does not cover (moved past the grid's margin since the build): the
   // cells scanned slot by slot, as the devices gather them.
-  if (cv.list_holds == 0 || (cv.list_holds < 0 && !neighbour_list_holds<Real>(*cv.list, c, s, n, cv.radius))) {
+  // contacts.neighbour_list false asks for that scan always.
+  if (!c.neighbour_list || cv.list_holds == 0 ||
+      (cv.list_holds < 0 && !neighbour_list_holds<Real>(*cv.list, c, s, n, cv.radius))) {
 #pragma omp parallel for schedule(dynamic, 256) if (m >= 2048)
     for (std::int64_t i = b; i < n; ++i) {
       if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;

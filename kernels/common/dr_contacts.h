@@ -304,33 +304,89 @@ DR_INLINE dr_vec3 dr_dem_pair_add(dr_vec3 f, dr_vec3 dx, dr_real d, dr_real rr, 
   return f;
 }
 
+/* The DEM force on i from candidate j (j != i) added to f: nothing when j is dead or
+ * not touching. The one candidate body of the cell scan and the neighbour list below, so
+ * both add the same contacts in the same order. */
+DR_INLINE dr_vec3 dr_dem_candidate_add(dr_vec3 f, DR_GLOBAL const dr_real4* state, dr_long n,
+                                       DR_GLOBAL const dr_real* radius, dr_real4 xi, dr_real4 vi, dr_real ri,
+                                       dr_long j, dr_real k, dr_real damp, dr_real mu) {
+  /* every load first, then the tests: one memory round trip per candidate */
+  const dr_real4 vj = state[n + j], xj = state[j];
+  const dr_real rj = radius[j];
+  if (vj.w == DR_R(0.0)) return f;
+  const dr_vec3 dx = dr_v3(xj.x - xi.x, xj.y - xi.y, xj.z - xi.z);
+  const dr_real rr = ri + rj;
+  const dr_real d2 = dr_dot3(dx, dx);
+  if (!(d2 < rr * rr) || d2 == DR_R(0.0)) return f;
+  const dr_vec3 u = dr_v3(vj.x - vi.x, vj.y - vi.y, vj.z - vi.z);
+  return dr_dem_pair_add(f, dx, dr_sqrt(d2), rr, u, k, damp, mu);
+}
+
+/* The DEM neighbour list (Verlet list), built at the broad phase from the same 27-cell
+ * candidates: for sortable position k, the positions p of the live candidates closer than
+ * `cut` at the build, in the scan's order. Column-major over positions (a warp's
+ * neighbouring slots read neighbouring words): nbr[k] is the count, nbr[(1 + t) m + k]
+ * the t-th partner, t < cap. A count above cap means the row overflowed and that slot
+ * scans the cells instead. While every sphere stays within (cut - ri - rj) / 2 of where
+ * it was built (the host's test, Backend's skin contract), a pair that is not listed
+ * cannot touch, so the listed loop adds exactly the scan's contacts. */
+DR_INLINE void dr_neighbour_list_entry(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBAL const dr_int* cells, DR_GLOBAL const dr_int* start,
+                                       DR_GLOBAL const dr_int* end, dr_grid g, dr_real cut, dr_long cap, dr_long k,
+                                       DR_GLOBAL dr_int* nbr) {
+  const dr_long i = g.b + k;
+  dr_int count = 0;
+  if (state[n + i].w != DR_R(0.0)) {
+    const dr_real4 xi = state[i];
+    const dr_real cut2 = cut * cut;
+    dr_candidates cand;
+    dr_candidates_around(g, cells, k, &cand);
+    for (int r = 0; r < cand.runs; ++r) {
+      dr_long s, e;
+      dr_candidate_run(g, &cand, r, start, end, g.m, &s, &e);
+      for (dr_long p = s; p < e; ++p) {
+        const dr_long j = g.b + p;
+        if (j == i) continue;
+        const dr_real4 xj = state[j];
+        if (state[n + j].w == DR_R(0.0)) continue;
+        const dr_real dx = xj.x - xi.x, dy = xj.y - xi.y, dz = xj.z - xi.z;
+        if (!(dx * dx + dy * dy + dz * dz < cut2)) continue;
+        if (count < cap) nbr[(1 + count) * g.m + k] = (dr_int)p;
+        ++count;
+      }
+    }
+  }
+  nbr[k] = count;
+}
+
 /* DEM force on live sortable slot i (cp = stiffness, damping, friction, -):
- *   fn = max(0, k p - c un), ft = min(c |ut|, mu fn) along ut, F_i = -fn n + ft ut/|ut|. */
+ *   fn = max(0, k p - c un), ft = min(c |ut|, mu fn) along ut, F_i = -fn n + ft ut/|ut|.
+ * Over the neighbour list when nbr_cap > 0 (the host passes it only for a state the list
+ * holds for) and i's row did not overflow; otherwise over the 27 cells. */
 DR_INLINE dr_vec3 dr_dem_force(DR_GLOBAL const dr_real4* state, dr_long n, DR_GLOBAL const dr_real* radius,
                                DR_GLOBAL const dr_int* cells, DR_GLOBAL const dr_int* start,
-                               DR_GLOBAL const dr_int* end, dr_grid g, dr_real4 cp, dr_long i) {
+                               DR_GLOBAL const dr_int* end, dr_grid g, DR_GLOBAL const dr_int* nbr, dr_long nbr_cap,
+                               dr_real4 cp, dr_long i) {
   const dr_real4 xi = state[i], vi = state[n + i];
   const dr_real ri = radius[i];
   const dr_real k = cp.x, damp = cp.y, mu = cp.z;
   dr_vec3 f = dr_v3_zero();
+  const dr_long own = i - g.b;
+  if (nbr_cap > 0) {
+    const dr_int count = nbr[own];
+    if (count <= nbr_cap) {
+      for (dr_int t = 0; t < count; ++t)
+        f = dr_dem_candidate_add(f, state, n, radius, xi, vi, ri, g.b + nbr[(1 + t) * g.m + own], k, damp, mu);
+      return f;
+    }
+  }
   dr_candidates cand;
-  dr_candidates_around(g, cells, i - g.b, &cand);
+  dr_candidates_around(g, cells, own, &cand);
   for (int r = 0; r < cand.runs; ++r) {
     dr_long s, e;
     dr_candidate_run(g, &cand, r, start, end, g.m, &s, &e);
     for (dr_long p = s; p < e; ++p) {
       const dr_long j = g.b + p;
-      if (j == i) continue;
-      /* every load first, then the tests: one memory round trip per candidate */
-      const dr_real4 vj = state[n + j], xj = state[j];
-      const dr_real rj = radius[j];
-      if (vj.w == DR_R(0.0)) continue;
-      const dr_vec3 dx = dr_v3(xj.x - xi.x, xj.y - xi.y, xj.z - xi.z);
-      const dr_real rr = ri + rj;
-      const dr_real d2 = dr_dot3(dx, dx);
-      if (!(d2 < rr * rr) || d2 == DR_R(0.0)) continue;
-      const dr_vec3 u = dr_v3(vj.x - vi.x, vj.y - vi.y, vj.z - vi.z);
-      f = dr_dem_pair_add(f, dx, dr_sqrt(d2), rr, u, k, damp, mu);
+      if (j != i) f = dr_dem_candidate_add(f, state, n, radius, xi, vi, ri, j, k, damp, mu);
     }
   }
   return f;

@@ -39,6 +39,7 @@
   X(dr_grid_keys)                     \
   X(dr_grid_cells)                    \
   X(dr_reorder_swap)                  \
+  X(dr_neighbour_list)                \
   X(dr_contact_count)                 \
   X(dr_count_sum_partial)             \
   X(dr_contact_pairs)                 \

@@ -57,9 +57,10 @@ DR_KERNEL dr_kick_drift(dr_long n, DR_GLOBAL dr_real4* state, DR_GLOBAL const dr
   int has_tris, DR_GLOBAL const dr_long *tri_offsets, DR_GLOBAL const int *vertex_tris, DR_GLOBAL const int *tri_v, \
       DR_GLOBAL const dr_real4 *tri_param, int dem, DR_GRID_ARGS, DR_GLOBAL const dr_real *radius,                  \
       DR_GLOBAL const int *cells, DR_GLOBAL const int *cell_start, DR_GLOBAL const int *cell_end,                   \
-      dr_real4 contact_param
-#define DR_FORCE_PASS \
-  has_tris, tri_offsets, vertex_tris, tri_v, tri_param, dem, DR_GRID, radius, cells, cell_start, cell_end, contact_param
+      DR_GLOBAL const int *nbr, dr_long nbr_cap, dr_real4 contact_param
+#define DR_FORCE_PASS                                                                                              \
+  has_tris, tri_offsets, vertex_tris, tri_v, tri_param, dem, DR_GRID, radius, cells, cell_start, cell_end, nbr, nbr_cap, \
+      contact_param
 
 DR_KERNEL dr_derivative(dr_long n, DR_GLOBAL const dr_real4* state, DR_GLOBAL dr_real4* deriv, dr_real4 gravity,
                         dr_real drag, DR_GLOBAL const dr_long* link_offsets, DR_GLOBAL const int* link_other,
@@ -268,6 +269,15 @@ DR_KERNEL dr_reorder_swap(dr_long n, DR_GLOBAL const dr_real4* state, DR_GRID_AR
   const dr_long t = DR_GLOBAL_ID;
   if (t >= n) return;
   dr_reorder_swap_slot(state, n, DR_GRID, t, index, radius, ids, cells, to_state, to_radius, to_ids, to_cells);
+}
+
+/* The DEM neighbour list of every sortable position (dr_neighbour_list_entry). */
+DR_KERNEL dr_neighbour_list(dr_long n, DR_GLOBAL const dr_real4* state, DR_GLOBAL const int* cells,
+                            DR_GLOBAL const int* cell_start, DR_GLOBAL const int* cell_end, DR_GRID_ARGS, dr_real cut,
+                            dr_long cap, DR_GLOBAL int* nbr) {
+  const dr_long k = DR_GLOBAL_ID;
+  if (k >= g_m) return;
+  dr_neighbour_list_entry(state, n, cells, cell_start, cell_end, DR_GRID, cut, cap, k, nbr);
 }
 
 /* count[k] = contacts of slot b + k (all != 0: with every candidate; else only j > i). */

@@ -32,14 +32,14 @@ DR_INLINE int dr_acceleration_slot(DR_GLOBAL const dr_real4* state, dr_long n, d
                                    DR_GLOBAL const dr_int* tri_v, DR_GLOBAL const dr_real4* tri_param, int dem,
                                    dr_grid grid, DR_GLOBAL const dr_real* radius, DR_GLOBAL const dr_int* cells,
                                    DR_GLOBAL const dr_int* start, DR_GLOBAL const dr_int* end,
-                                   dr_real4 contact_param, dr_vec3* a) {
+                                   DR_GLOBAL const dr_int* nbr, dr_long nbr_cap, dr_real4 contact_param, dr_vec3* a) {
   const dr_real4 xi = state[i], vi = state[n + i];
   if (xi.w == DR_R(0.0) || vi.w == DR_R(0.0)) return 0;
   const dr_vec3 v = dr_xyz(vi);
   dr_vec3 force = dr_spring_force_sum(state, n, i, link_offsets, link_other, link_param);
   force = dr_add(force, dr_aero_force_sum(state, n, i, has_triangles, tri_offsets, vertex_tris, tri_v, tri_param));
   if (dem && i >= grid.b)
-    force = dr_add(force, dr_dem_force(state, n, radius, cells, start, end, grid, contact_param, i));
+    force = dr_add(force, dr_dem_force(state, n, radius, cells, start, end, grid, nbr, nbr_cap, contact_param, i));
   *a = dr_add(dr_sub(g, dr_scale(drag, v)), dr_scale(xi.w, force));
   return 1;
 }
@@ -53,11 +53,11 @@ DR_INLINE void dr_derivative_slot(DR_GLOBAL const dr_real4* state, DR_GLOBAL dr_
                                   DR_GLOBAL const dr_real4* tri_param, int dem, dr_grid grid,
                                   DR_GLOBAL const dr_real* radius, DR_GLOBAL const dr_int* cells,
                                   DR_GLOBAL const dr_int* start, DR_GLOBAL const dr_int* end,
-                                  dr_real4 contact_param) {
+                                  DR_GLOBAL const dr_int* nbr, dr_long nbr_cap, dr_real4 contact_param) {
   const dr_real4 zero = dr_make_real4(DR_R(0.0), DR_R(0.0), DR_R(0.0), DR_R(0.0));
   dr_vec3 a;
   if (!dr_acceleration_slot(state, n, i, g, drag, link_offsets, link_other, link_param, has_triangles, tri_offsets,
-                            vertex_tris, tri_v, tri_param, dem, grid, radius, cells, start, end, contact_param, &a)) {
+                            vertex_tris, tri_v, tri_param, dem, grid, radius, cells, start, end, nbr, nbr_cap, contact_param, &a)) {
     deriv[i] = zero;
     deriv[n + i] = zero;
     return;

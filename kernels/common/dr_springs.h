@@ -123,7 +123,7 @@ DR_INLINE dr_real4 dr_implicit_rhs_slot(DR_GLOBAL const dr_real4* state, dr_long
                                         DR_GLOBAL const dr_real4* tri_param, int dem, dr_grid grid,
                                         DR_GLOBAL const dr_real* radius, DR_GLOBAL const dr_int* cells,
                                         DR_GLOBAL const dr_int* start, DR_GLOBAL const dr_int* end,
-                                        dr_real4 contact_param) {
+                                        DR_GLOBAL const dr_int* nbr, dr_long nbr_cap, dr_real4 contact_param) {
   if (!dr_slot_free(state, n, i)) return dr_make_real4(DR_R(0.0), DR_R(0.0), DR_R(0.0), DR_R(0.0));
   const dr_real m = DR_R(1.0) / state[i].w;
   const dr_vec3 xi = dr_xyz(state[i]), v = dr_xyz(state[n + i]);
@@ -135,7 +135,7 @@ DR_INLINE dr_real4 dr_implicit_rhs_slot(DR_GLOBAL const dr_real4* state, dr_long
     f = dr_add(f, dr_spring_force(xi, v, xj, vj, DR_LINK_PARAM(link_other, link_param, k)));
     f = dr_sub(f, dr_mat3_scaled_mul(h, dr_spring_stiffness_block(xi, xj, DR_LINK_PARAM(link_other, link_param, k)), dr_sub(v, vj)));
   }
-  if (dem && i >= grid.b) f = dr_add(f, dr_dem_force(state, n, radius, cells, start, end, grid, contact_param, i));
+  if (dem && i >= grid.b) f = dr_add(f, dr_dem_force(state, n, radius, cells, start, end, grid, nbr, nbr_cap, contact_param, i));
   return dr_with_w(dr_scale(h, f), DR_R(0.0));
 }
 

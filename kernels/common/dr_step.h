@@ -17,7 +17,7 @@ DR_INLINE void dr_symplectic_euler_slot(DR_GLOBAL const dr_real4* state, DR_GLOB
                                         DR_GLOBAL const dr_int* tri_v, DR_GLOBAL const dr_real4* tri_param, int dem,
                                         dr_grid grid, DR_GLOBAL const dr_real* radius,
                                         DR_GLOBAL const dr_int* cells, DR_GLOBAL const dr_int* start,
-                                        DR_GLOBAL const dr_int* end, dr_real4 contact_param,
+                                        DR_GLOBAL const dr_int* end, DR_GLOBAL const dr_int* nbr, dr_long nbr_cap, dr_real4 contact_param,
                                         DR_GLOBAL const dr_real4* planes, int n_planes,
                                         DR_GLOBAL const dr_real4* spheres, int n_spheres,
                                         DR_GLOBAL const dr_real4* boxes, int n_boxes) {
@@ -25,7 +25,7 @@ DR_INLINE void dr_symplectic_euler_slot(DR_GLOBAL const dr_real4* state, DR_GLOB
   dr_real4 x = x0, v = v0;
   dr_vec3 a;
   if (dr_acceleration_slot(state, n, i, g, drag, link_offsets, link_other, link_param, has_triangles, tri_offsets,
-                           vertex_tris, tri_v, tri_param, dem, grid, radius, cells, start, end, contact_param, &a)) {
+                           vertex_tris, tri_v, tri_param, dem, grid, radius, cells, start, end, nbr, nbr_cap, contact_param, &a)) {
     v = dr_add_scaled4(v, h, a);
     x = dr_add_scaled4(x, h, dr_xyz(v));
     if (n_planes + n_spheres + n_boxes > 0) {

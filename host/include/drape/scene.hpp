@@ -208,6 +208,9 @@ struct ContactLaw {
   double damping = 10.0;        // dem, N·s/m (normal dashpot and tangential viscous friction)
   std::int64_t iterations = 4;  // impulse: sweeps per step, >= 1
   BroadPhase broad_phase = BroadPhase::HashedGrid;
+  // dem with a skin: keep a Verlet neighbour list between grid builds (same contacts,
+  // same sums; false scans the 27 cells in every force evaluation).
+  bool neighbour_list = true;
 };
 
 struct ContactSettings : ContactLaw {

@@ -413,6 +413,10 @@ class Backend {
   virtual void vbd_sweep(const DeviceVector& start, const DeviceVector& target, DeviceVector& state, double h) = 0;
   // Colours of the slot colouring (1 where there are no springs).
   virtual std::int64_t vbd_colours() const = 0;
+  // Force evaluations (derivative, the symplectic steps, implicit_rhs) since initialize()
+  // that read a DEM neighbour list instead of scanning the 27 cells: a diagnostic for
+  // tests and benchmarks (the device backends; the cpu backend's list answers 0 here).
+  virtual std::int64_t listed_force_passes() const { return 0; }
 
   // ---- fused steps: each equals the composition of the ops above that its default ----
   // runs, bit for bit; a device backend overrides them with one pass over memory where

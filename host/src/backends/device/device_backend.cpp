@@ -89,6 +89,7 @@ void DeviceBackend::initialize(const SystemDesc& desc) {
   vertex_tris_ = buffer_of(p.vertex_tris.data(), p.vertex_tris.size() * sizeof(std::int32_t), "vertex triangles");
   dummy_ = buffer(64, "placeholder");
   init_contacts();
+  init_neighbour_list(desc);
   init_self_collision(desc);
   init_vbd(desc);
 }
@@ -188,6 +189,7 @@ void DeviceBackend::copy(DeviceVector& dst, const DeviceVector& src) {
   if (&s == &d) return;
   ensure_size(d, s.count);
   if (s.count > 0) ctx_->copy(d.buf.get(), s.buf.get(), bytes_of(s.count), "copy");
+  note_copy(dst, src);
 }
 
 // ---- vector operations ---------------------------------------------------------------------
@@ -243,7 +245,9 @@ std::array<double, 2> DeviceBackend::max_motion(const DeviceVector& state, const
   if (n_ == 0) return {0.0, 0.0};
   const std::int64_t groups = devpack::reduce_groups(n_, reduce_wg_);
   launch_groups(K::dr_motion_partial, groups, n_, s.buf, r.buf, partial_);
-  return devpack::fold_two_maxima_sqrt(read_partials(2 * groups), groups);
+  const std::array<double, 2> motion = devpack::fold_two_maxima_sqrt(read_partials(2 * groups), groups);
+  note_motion(state, reference, motion[0]);
+  return motion;
 }
 
 void DeviceBackend::kick_drift(DeviceVector& state, const DeviceVector& deriv, double h_kick, double h_drift) {
@@ -259,7 +263,7 @@ void DeviceBackend::derivative(const DeviceVector& state, DeviceVector& deriv) {
   DeviceArray& d = array_of(deriv);
   ensure_size(d, s.count);
   if (n_ == 0) return;
-  const ForceArgs f = force_args("derivative (dem contacts)");
+  const ForceArgs f = force_args(state, "derivative (dem contacts)");
   launch(K::dr_derivative, n_, n_, s.buf, d.buf, gravity_arg(), RealArg{drag_}, offsets_, other_, params_, f);
   if (f.dem) cross_dem_add(s.buf.get(), d.buf.get(), n_, 1, 0.0);
 }
@@ -283,7 +287,7 @@ void DeviceBackend::launch_symplectic_euler(const DeviceVector& u0, DeviceVector
   DeviceArray& o = array_of(u1);
   ensure_size(o, s.count);
   if (n_ == 0) return;
-  const ForceArgs f = force_args("symplectic_euler_step (dem contacts)");
+  const ForceArgs f = force_args(u0, "symplectic_euler_step (dem contacts)");
   const auto count = [with_colliders](int k) { return static_cast<std::int32_t>(with_colliders ? k : 0); };
   launch(K::dr_symplectic_euler, n_, n_, s.buf, o.buf, RealArg{h}, gravity_arg(), RealArg{drag_}, offsets_, other_,
          params_, f, planes_, count(n_planes_), spheres_, count(n_spheres_), boxes_, count(n_boxes_));
@@ -302,6 +306,7 @@ void DeviceBackend::spawn(DeviceVector& state, const std::vector<SpawnRecord>& r
   if (rec.empty()) return;
   const auto count = static_cast<std::int64_t>(rec.size() / 3);
   void* buf = ctx_->stage(rec.data(), rec.size() * sizeof(std::uint64_t), "spawn records");
+  invalidate_neighbour_list();  // a slot dead at the build is in no row
   launch(K::dr_spawn, count, count, buf, n_, s.buf, radius_, ids_, emitters_, seeds_);
 }
 
@@ -357,7 +362,7 @@ void DeviceBackend::implicit_rhs(const DeviceVector& state, double h, DeviceVect
   DeviceArray& o = array_of(rhs);
   ensure_size(o, n_);
   if (n_ == 0) return;
-  const ForceArgs f = force_args("implicit_rhs (dem contacts)");
+  const ForceArgs f = force_args(state, "implicit_rhs (dem contacts)");
   launch(K::dr_implicit_rhs, n_, n_, s.buf, RealArg{h}, gravity_arg(), RealArg{drag_}, o.buf, offsets_, other_,
          params_, f);
   if (f.dem) cross_dem_add(s.buf.get(), o.buf.get(), 0, 0, h);  // explicit, as the particle-particle contacts

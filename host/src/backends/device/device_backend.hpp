@@ -86,6 +86,7 @@ class DeviceBackend final : public Backend {
   void xpbd_velocity(const DeviceVector& prev, DeviceVector& state, double h) override;
   void vbd_sweep(const DeviceVector& start, const DeviceVector& target, DeviceVector& state, double h) override;
   std::int64_t vbd_colours() const override;
+  std::int64_t listed_force_passes() const override { return listed_passes_; }
 
   // ---- ids
   void download_ids(std::vector<std::int64_t>& ids) override;
@@ -152,7 +153,7 @@ class DeviceBackend final : public Backend {
   GridArgs grid_args() const { return grid_args(c_.b, c_.m); }
   GridArgs grid_args(std::int64_t b, std::int64_t m) const;
   CrossArgs cross_args(int side) const;
-  ForceArgs force_args(const char* op) const;
+  ForceArgs force_args(const DeviceVector& state, const char* op) const;
   void cross_dem_add(void* state, void* out, std::int64_t off, int times_w, double h);
   std::int64_t count_pairs(KernelId count_kernel, const std::vector<std::int32_t>& counts);
   void read_pairs(void* counts, std::int64_t m, std::int64_t total, std::vector<std::int32_t>& pairs,
@@ -160,6 +161,13 @@ class DeviceBackend final : public Backend {
   UIntArg sentinel() const { return UIntArg{static_cast<std::uint32_t>(c_.key_count)}; }
   void require_contacts(const char* op) const;
   void require_grid(const char* op) const;
+  // ---- the DEM neighbour list (device_neighbour_list.cpp)
+  void init_neighbour_list(const SystemDesc& desc);
+  void invalidate_neighbour_list();
+  void build_neighbour_list(const DeviceVector& state);
+  void note_copy(const DeviceVector& dst, const DeviceVector& src);
+  void note_motion(const DeviceVector& state, const DeviceVector& reference, double moved);
+  ListArgs list_for(const DeviceVector& state) const;
 
   std::unique_ptr<ComputeContext> ctx_;  // first: every Buffer below goes before it
   Precision precision_;
@@ -192,6 +200,15 @@ class DeviceBackend final : public Backend {
   int cur_ = 0;
   Buffer keys_[2], index_[2], cells_, tmp_cells_, start_, end_, tmp_state_, tmp_radius_, tmp_ids_, counts_,
       approach_, old_state_;
+  // The DEM neighbour list: (1 + cap) rows of c_.m ints (cap 0: none for this system);
+  // the stamps of the state it was built from, of a copy of that state (the pipeline's
+  // reference) and of the latest state max_motion showed it holds for.
+  Buffer nbr_;
+  std::int64_t nbr_cap_ = 0;
+  double list_r_max_ = 0.0;  // the largest radius a sortable slot can have
+  bool nbr_built_ = false, skin_seen_ = false;
+  std::uint64_t list_state_stamp_ = 0, list_ref_stamp_ = 0, list_holds_stamp_ = 0;
+  mutable std::int64_t listed_passes_ = 0;  // listed_force_passes()
   // Cloth against free particles (c_.cm > 0): the cloth vertices' grid (ckeys_[ccur_]
   // current), and per cloth vertex its impulse-sweep counts.
   int ccur_ = 0;

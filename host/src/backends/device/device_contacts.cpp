@@ -93,6 +93,7 @@ void DeviceBackend::grid_keys(const DeviceVector& state) {
   require_contacts("grid_keys");
   const DeviceArray& s = state_of(state);
   if (c_.mode == DR_BROAD_BRUTE) return;
+  invalidate_neighbour_list();  // the slots are about to move
   cur_ = 0;
   keys_done_ = true;
   if (c_.m == 0) return;
@@ -157,7 +158,11 @@ void DeviceBackend::take_reordered(DeviceArray& s) {
 // clears, cells, reorder) cost more than their work. The same keys, order, ranges and
 // reordered arrays. Not with a cloth grid (its own keys and sort).
 void DeviceBackend::broad_phase(DeviceVector& state) {
-  if (!one_block_broad_phase()) return Backend::broad_phase(state);
+  if (!one_block_broad_phase()) {
+    Backend::broad_phase(state);
+    build_neighbour_list(state);
+    return;
+  }
   DeviceArray& s = state_of(state);
   cur_ = 0;  // sorted in place
   keys_done_ = true;
@@ -167,6 +172,7 @@ void DeviceBackend::broad_phase(DeviceVector& state) {
                 tmp_cells_, static_cast<std::int32_t>(c_.end_bit));
   built_ = true;
   take_reordered(s);
+  build_neighbour_list(state);
 }
 bool DeviceBackend::one_block_broad_phase() const {
   // Bounds keep the one block's loops short: the cleared ranges (key_count) and the
@@ -189,7 +195,7 @@ CrossArgs DeviceBackend::cross_args(int side) const {
   return {1, c_.cb, c_.cm, or_dummy(cells_), or_dummy(cstart_), or_dummy(cend_), or_dummy(cindex_[ccur_])};
 }
 
-ForceArgs DeviceBackend::force_args(const char* op) const {
+ForceArgs DeviceBackend::force_args(const DeviceVector& state, const char* op) const {
   const bool dem = c_.enabled && c_.dem;
   if (dem) require_grid(op);
   return {static_cast<std::int32_t>(has_tris_ ? 1 : 0),
@@ -203,6 +209,7 @@ ForceArgs DeviceBackend::force_args(const char* op) const {
           or_dummy(cells_),
           or_dummy(start_),
           or_dummy(end_),
+          dem ? list_for(state) : ListArgs{dummy_.get(), 0},
           Real4Arg{c_.param[0], c_.param[1], c_.param[2], 0.0}};
 }
 

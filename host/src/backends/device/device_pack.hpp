@@ -120,6 +120,7 @@ struct PackedSystem {
 // ContactDesc. mode: 0 hashed, 1 grid, 2 brute force (DR_BROAD_*).
 struct PackedContacts {
   bool enabled = false, dem = false;
+  bool neighbour_list = true;  // ContactLaw::neighbour_list
   int mode = DR_BROAD_BRUTE;
   std::int64_t dims[3] = {1, 1, 1};
   std::uint32_t mask = 0;
@@ -146,6 +147,7 @@ inline PackedContacts pack_contacts(const SystemDesc& d) {
   p.enabled = c.enabled;
   if (!c.enabled) return p;
   p.dem = c.model == ContactModel::Dem;
+  p.neighbour_list = c.neighbour_list;
   p.mode = c.broad_phase == BroadPhase::HashedGrid ? DR_BROAD_HASHED
          : (c.broad_phase == BroadPhase::Grid ? DR_BROAD_GRID : DR_BROAD_BRUTE);
   if (c.sortable_begin < 0 || c.sortable_begin > d.capacity)

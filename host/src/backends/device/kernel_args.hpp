@@ -37,12 +37,18 @@ struct CrossArgs {
   std::int64_t cb, cm;
   void *own_cells, *other_start, *other_end, *other_index;
 };
+// The DEM neighbour list of a force evaluation (cap 0: scan the cells).
+struct ListArgs {
+  void* nbr;
+  std::int64_t cap;
+};
 struct ForceArgs {
   std::int32_t has_tris;
   void *tri_offsets, *vertex_tris, *tri_v, *tri_param;
   std::int32_t dem;
   GridArgs grid;
   void *radius, *cells, *start, *end;
+  ListArgs list;
   Real4Arg contact_param;
 };
 
@@ -70,7 +76,8 @@ class ArgList {
   }
   void add(const ForceArgs& f) {
     add(f.has_tris), add(f.tri_offsets), add(f.vertex_tris), add(f.tri_v), add(f.tri_param), add(f.dem);
-    add(f.grid), add(f.radius), add(f.cells), add(f.start), add(f.end), add(f.contact_param);
+    add(f.grid), add(f.radius), add(f.cells), add(f.start), add(f.end), add(f.list.nbr), add(f.list.cap);
+    add(f.contact_param);
   }
 
  private:
