@@ -27,8 +27,15 @@ per_step() {
   done
   printf "%.1f" "$best"
 }
-echo "| N | sample µs/step | drape grid | drape hashed_grid | drape grid + skin | best ratio (sample / drape) |"
-echo "|---|---|---|---|---|---|"
+# The skin scene without the neighbour list (contacts.neighbour_list false): the cell scan
+# in every step, for the list's share of the difference.
+scan_scene() {
+  local f="$out/$(basename "$1" .json)_scan.json"
+  sed 's/"skin"/"neighbour_list": false, "skin"/' "$1" >"$f"
+  echo "$f"
+}
+echo "| N | sample µs/step | drape grid | drape hashed_grid | drape grid + skin | drape grid + skin, no list | best ratio (sample / drape) |"
+echo "|---|---|---|---|---|---|---|"
 for side in 10 22 47 64 100; do
   n=$((side * side * side))
   case $side in 10|22) s=1000 l=6000;; 47) s=500 l=3000;; *) s=200 l=1200;; esac
@@ -36,7 +43,8 @@ for side in 10 22 47 64 100; do
   g=$(per_step "$anchor/scenes/s${side}_grid.json" $s $l)
   h=$(per_step "$anchor/scenes/s${side}_hashed_grid.json" $s $l)
   k=$(per_step "$anchor/scenes/s${side}_grid_skin.json" $s $l)
-  best=$(printf "%s\n%s\n%s\n" "$g" "$h" "$k" | sort -g | head -1)
-  awk -v n="$n" -v sm="$sample" -v g="$g" -v h="$h" -v k="$k" -v b="$best" \
-    'BEGIN{printf "| %d | %s | %s | %s | %s | %.2f× |\n", n, sm, g, h, k, sm / b}'
+  c=$(per_step "$(scan_scene "$anchor/scenes/s${side}_grid_skin.json")" $s $l)
+  best=$(printf "%s\n%s\n%s\n%s\n" "$g" "$h" "$k" "$c" | sort -g | head -1)
+  awk -v n="$n" -v sm="$sample" -v g="$g" -v h="$h" -v k="$k" -v c="$c" -v b="$best" \
+    'BEGIN{printf "| %d | %s | %s | %s | %s | %s | %.2f× |\n", n, sm, g, h, k, c, sm / b}'
 done
