@@ -35,6 +35,17 @@ FluidReport project_fluid(std::vector<Vec4Of<Real>>& state, const SystemDesc& de
   std::vector<V3<Real>> delta(at(n));
   if (pressure) pressure->assign(at(n), 0.0);
 
+  if (f.hydrostatic_walls) {
+    // The walls' depth term (WallPressure::Hydrostatic) once a step, as the displacement
+    // dt² a its pressure force gives: it does not depend on the multipliers (the walls'
+    // own λ_b stays 0), so it moves the predicted positions before the iterations.
+    const V3<Real> gravity(Real(desc.gravity[0]), Real(desc.gravity[1]), Real(desc.gravity[2]));
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (state[at(first + i)][3] == Real(0)) continue;  // pinned
+      const sph::WallShare<Real> solid = sph::nearest_wall(p[at(i)], desc.planes, fr.wall);
+      p[at(i)] += Real(dt * dt) * solid.hydrostatic(gravity);
+    }
+  }
   FluidReport report;
   for (;;) {
     sph::densities(p, nb, fr, desc.planes, rho, err);

@@ -39,6 +39,12 @@ class PlaneBoundary {
     for (double z = std::max(0.0, double(d)) + 0.5 * s_; z < h_; z += s_) sum += s_ * area(z);
     return Real(sum);
   }
+  // The layers' normal second moment s Σ_k 2π z_k² W(z_k) (docs/fluids.md, "Boundaries").
+  Real moment(Real d) const {
+    double sum = 0.0;
+    for (double z = std::max(0.0, double(d)) + 0.5 * s_; z < h_; z += s_) sum += s_ * 2.0 * M_PI * z * z * w_(z);
+    return Real(sum);
+  }
   Real slope(Real d) const {  // −d share/dd
     double sum = 0.0;
     for (double z = std::max(0.0, double(d)) + 0.5 * s_; z < h_; z += s_) sum += s_ * 2.0 * M_PI * z * w_(z);

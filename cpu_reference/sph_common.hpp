@@ -31,8 +31,17 @@ Real plane_distance(const V3<Real>& p, const Plane& plane) {
 // the layers of two walls overlap behind an edge and their sum would count that twice.
 template <typename Real>
 struct WallShare {
-  Real share = Real(0), slope = Real(0);
+  Real share = Real(0), slope = Real(0), moment = Real(0);
   V3<Real> normal = V3<Real>::Zero();
+  // The acceleration the wall's boundary particles add by the depth their pressure has
+  // beyond the particle's own, P_b − P_i = ρ0 g·(x_b − x_i) (Adami et al. 2012): summed
+  // over the layers in closed form it is −(moment g_n n + share g_t), g_n and g_t
+  // gravity's parts along the normal and along the plane. It carries the part of the
+  // hydrostatic gradient that the fluid neighbours the wall replaces would have carried.
+  V3<Real> hydrostatic(const V3<Real>& g) const {
+    const Real gn = g.dot(normal);
+    return -(moment * gn * normal + share * (g - gn * normal));
+  }
 };
 template <typename Real>
 WallShare<Real> nearest_wall(const V3<Real>& p, const std::vector<Plane>& planes, const PlaneBoundary<Real>& wall) {
@@ -43,6 +52,7 @@ WallShare<Real> nearest_wall(const V3<Real>& p, const std::vector<Plane>& planes
     if (share > best.share) {
       best.share = share;
       best.slope = wall.slope(d);
+      best.moment = wall.moment(d);
       best.normal = V3<Real>(Real(plane.normal[0]), Real(plane.normal[1]), Real(plane.normal[2]));
     }
   }

@@ -44,6 +44,7 @@ FluidReport wcsph_step(std::vector<Vec4Of<Real>>& state, const SystemDesc& desc,
     if (pressure) (*pressure)[at(i)] = pi;
   }
   const Real dt2 = Real(dt * dt);
+  const V3<Real> gravity(Real(desc.gravity[0]), Real(desc.gravity[1]), Real(desc.gravity[2]));
 #pragma omp parallel for schedule(static) if (n >= kFluidParallelFrom)
   for (std::int64_t i = 0; i < n; ++i) {
     V3<Real> a = V3<Real>::Zero();
@@ -56,6 +57,7 @@ FluidReport wcsph_step(std::vector<Vec4Of<Real>>& state, const SystemDesc& desc,
     // Σ ρ0 V_b ∇W_ib is ρ0 ∇share = −ρ0 slope n (plane_boundary.hpp).
     const sph::WallShare<Real> solid = sph::nearest_wall(p[at(i)], desc.planes, fr.wall);
     a += Real(2) * scaled[at(i)] * fr.rho0 * solid.slope * solid.normal;
+    if (f.hydrostatic_walls) a += solid.hydrostatic(gravity);  // P_b − P_i = ρ0 g·(x_b − x_i)
     if (state[at(first + i)][3] == Real(0)) continue;  // pinned
     p[at(i)] += dt2 * a;
     push_out_of_colliders<Real>(p[at(i)], radius[at(first + i)], desc.planes, desc.spheres, desc.boxes);

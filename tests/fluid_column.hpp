@@ -4,6 +4,7 @@
 #pragma once
 
 #include <algorithm>
+#include <numeric>
 #include <string>
 #include <vector>
 
@@ -75,6 +76,7 @@ inline Pressures pressures_after(const Scene& scene, const ParticleSnapshot& set
   f.model = scene.fluid.model;
   f.kernel = scene.fluid.kernel;
   f.speed_of_sound = scene_rules::resolved_speed_of_sound(scene);
+  f.hydrostatic_walls = scene.fluid.wall_pressure == WallPressure::Hydrostatic;
   std::vector<reference::Vec4Of<double>> state(static_cast<std::size_t>(2 * n));
   std::vector<double> radius(static_cast<std::size_t>(n), 0.5 * s);
   for (std::int64_t i = 0; i < n; ++i) {
@@ -107,6 +109,40 @@ inline Pressures pressures_after(const Scene& scene, const ParticleSnapshot& set
     out.positions.push_back(Vec3{x[0], x[1], x[2]});
   }
   return out;
+}
+
+// The particles sorted by height into layers of `layer` each (the settled column's
+// lattice layers), bottom first: each layer's mean height and mean pressure.
+struct Layer {
+  double y = 0.0, pressure = 0.0;
+};
+inline std::vector<Layer> layer_means(const Pressures& p, std::size_t layer) {
+  std::vector<std::size_t> order(p.positions.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.positions[a][1] < p.positions[b][1]; });
+  std::vector<Layer> out(order.size() / layer);
+  for (std::size_t k = 0; k < out.size() * layer; ++k) {
+    out[k / layer].y += p.positions[order[k]][1] / double(layer);
+    out[k / layer].pressure += p.pressure[order[k]] / double(layer);
+  }
+  return out;
+}
+
+// The least-squares line P = slope · (zero − y) through layers first .. last: the pressure
+// per metre of depth, and the height where it reaches 0.
+struct PressureLine {
+  double slope = 0.0, zero = 0.0;
+};
+inline PressureLine fit_pressure(const std::vector<Layer>& layers, std::size_t first, std::size_t last) {
+  double sy = 0.0, sp = 0.0, syy = 0.0, syp = 0.0, m = 0.0;
+  for (std::size_t k = first; k <= last; ++k) {
+    sy += layers[k].y, sp += layers[k].pressure, syy += layers[k].y * layers[k].y, syp += layers[k].y * layers[k].pressure;
+    m += 1.0;
+  }
+  PressureLine line;
+  line.slope = -(m * syp - sy * sp) / (m * syy - sy * sy);
+  line.zero = (sp + line.slope * sy) / (m * line.slope);
+  return line;
 }
 
 }  // namespace drape::fluid_test

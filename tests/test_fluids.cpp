@@ -102,6 +102,9 @@ TEST(Fluids, SceneErrorsNameTheKeyPath) {
                 .find("fluid.speed_of_sound: must be given"), std::string::npos);
   EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02}], "fluid": {"kernel": "quintic"})").find("fluid.kernel"),
             std::string::npos);
+  EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02}], "fluid": {"wall_pressure": "extrapolated"})")
+                .find("fluid.wall_pressure: unknown value \"extrapolated\"; expected one of mirror, hydrostatic"),
+            std::string::npos);
   EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02}, {)" + block + R"(, "spacing": 0.03}])")
                 .find("fluids[1].spacing: must equal fluids[0].spacing"), std::string::npos);
   EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02}], "contacts": {})").find("contacts: cannot be combined"),

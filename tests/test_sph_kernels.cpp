@@ -7,6 +7,7 @@
 #include <random>
 
 #include "cpu_reference/plane_boundary.hpp"
+#include "cpu_reference/sph_common.hpp"
 #include "cpu_reference/sph_kernel.hpp"
 
 namespace drape {
@@ -77,6 +78,37 @@ TEST_P(SphKernels, PlaneShareEqualsTheLatticeBehindIt) {
         for (int j = -reach; j <= reach; ++j)
           lattice += w.value(V3(i * s / fine, j * s / fine, d - z).norm()) * s * (s / fine) * (s / fine);
     EXPECT_NEAR(wall.share(d), lattice, 2e-3 * lattice + 1e-9) << "d = " << d;
+  }
+}
+
+// The walls' depth term (fluid.wall_pressure "hydrostatic"): boundary particles behind
+// the plane whose pressure exceeds the particle's by ρ0 g·(x_b − x_i) push it by
+// −Σ_b V_b (g·(x_b − x_i)) ∇W(x_i − x_b); summed over the layers (sampled finely in the
+// plane, as above) for a gravity with parts along and across the wall, it equals the
+// closed form −(moment g_n n + share g_t). For a floor that is the share of the particle's
+// weight the missing neighbours would carry; for a side wall, the vertical gradient its
+// truncated kernel misses.
+TEST_P(SphKernels, WallDepthTermEqualsTheLatticeBehindIt) {
+  const double s = 0.02, h = (GetParam() == SphKernel::Wendland ? 3.0 : 2.0) * s;
+  const SmoothingKernel<double> w(GetParam(), h);
+  const reference::PlaneBoundary<double> wall(w, s);
+  const V3 g(-3.0, -9.0, 1.5), n(0, 0, 1);  // the plane z = 0, the fluid above it
+  for (double d : {0.5 * s, 0.8 * s, 1.3 * s, 2.0 * s}) {
+    const int fine = 8, reach = static_cast<int>(std::ceil(h / s)) * fine;
+    const V3 xi(0, 0, d);
+    V3 lattice = V3::Zero();
+    for (double z = -0.5 * s; d - z < h; z -= s)
+      for (int i = -reach; i <= reach; ++i)
+        for (int j = -reach; j <= reach; ++j) {
+          const V3 xb(i * s / fine, j * s / fine, z);
+          lattice -= s * (s / fine) * (s / fine) * g.dot(xb - xi) * w.gradient(xi - xb);
+        }
+    reference::sph::WallShare<double> solid;
+    solid.share = wall.share(d), solid.slope = wall.slope(d), solid.moment = wall.moment(d), solid.normal = n;
+    const V3 closed = solid.hydrostatic(g);
+    EXPECT_LT((closed - lattice).norm(), 2e-3 * lattice.norm() + 1e-9) << "d = " << d << ": " << closed.transpose()
+                                                                      << " against " << lattice.transpose();
+    if (d < s) EXPECT_GT(lattice.norm(), 0.05 * g.norm()) << "the wall carries a real share at d = " << d;
   }
 }
 

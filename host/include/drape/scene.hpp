@@ -36,6 +36,8 @@ enum class BroadPhase { HashedGrid, Grid, BruteForce };
 // Fluids (scene keys "fluids" and "fluid", docs/fluids.md).
 enum class FluidModel { Pbf, Wcsph };
 enum class SphKernel { Cubic, Wendland };
+// The pressure the plane walls' boundary particles carry (docs/fluids.md, "Boundaries").
+enum class WallPressure { Mirror, Hydrostatic };
 
 struct AdaptiveSettings {
   bool enabled = false;
@@ -244,6 +246,9 @@ struct FluidSettings {
   // WCSPH (explicit, Tait equation of state): the speed of sound c fixes the stiffness
   // B = ρ0 c² / 7; 0 picks 10 · √(2 |g| H), H the fluids' initial height along gravity.
   double speed_of_sound = 0.0;       // m/s, >= 0; wcsph only
+  // Mirror: each wall particle carries the fluid particle's own pressure. Hydrostatic:
+  // that plus the depth below it, P_b = P_i + ρ0 g·(x_b − x_i) (Adami et al. 2012).
+  WallPressure wall_pressure = WallPressure::Mirror;
 };
 
 struct Scene {

@@ -105,6 +105,7 @@ struct FluidDesc {
   SphKernel kernel = SphKernel::Cubic;
   double spacing = 0.0;         // m: the particles' rest spacing (support_radius / 2)
   double speed_of_sound = 0.0;  // m/s, wcsph (resolved: > 0)
+  bool hydrostatic_walls = false;  // the walls' pressure gains the depth term (WallPressure::Hydrostatic)
   std::int64_t count() const { return end - begin; }
 };
 
@@ -575,6 +576,11 @@ class Backend {
   //   nearest plane as boundary particles of mirrored pressure); v += dt a, p += dt² a,
   //   push out of the colliders, then v += (p_pushed − p)/dt and XSPH as above
   //   (iterations reported as 1, errors from the ρ of that pass).
+  // hydrostatic_walls (fluid.wall_pressure "hydrostatic"): the nearest plane's boundary
+  //   particles also carry the depth below the particle, P_b − P_i = ρ0 g·(x_b − x_i),
+  //   whose force is h_i = −(moment g_n n + share g_t) (g_n, g_t gravity along n and along
+  //   the plane; plane_boundary.hpp): wcsph adds h_i to a_i; pbf moves p_i += dt² h_i once,
+  //   before the first iteration.
   // kernel: cubic spline or Wendland C2, both of support h (docs/fluids.md).
   // Non-fluid slots are untouched. Returns the iterations and the final errors.
   virtual FluidReport solve_fluid(DeviceVector& /*state*/, double /*dt*/) {

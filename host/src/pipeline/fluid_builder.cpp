@@ -52,6 +52,7 @@ void attach_fluid(const FluidParticles& fluid, const std::vector<std::int64_t>& 
   f.model = fluid.settings.model;
   f.kernel = fluid.settings.kernel;
   f.speed_of_sound = fluid.settings.speed_of_sound;
+  f.hydrostatic_walls = fluid.settings.wall_pressure == WallPressure::Hydrostatic;
   f.viscosity = fluid.viscosity;
   f.max_density_error = fluid.settings.max_density_error;
   f.max_iterations = fluid.settings.max_iterations;

@@ -52,6 +52,11 @@ void check_fluid_settings(const FluidSettings& fluid, const std::string& path) {
   for (const auto& entry : scene_names::kSphKernels) known_kernel = known_kernel || entry.second == fluid.kernel;
   if (!known_kernel)
     fail(at(path, "kernel"), fmt::format("must be a value of its enum, got {}", static_cast<int>(fluid.kernel)));
+  bool known_walls = false;
+  for (const auto& entry : scene_names::kWallPressures) known_walls = known_walls || entry.second == fluid.wall_pressure;
+  if (!known_walls)
+    fail(at(path, "wall_pressure"),
+         fmt::format("must be a value of its enum, got {}", static_cast<int>(fluid.wall_pressure)));
   if (!(std::isfinite(fluid.speed_of_sound) && fluid.speed_of_sound >= 0.0))
     fail(at(path, "speed_of_sound"),
          fmt::format("must be a finite number >= 0 (m/s; 0 derives it from the fluid's height), got {}",

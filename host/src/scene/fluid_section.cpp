@@ -2,7 +2,7 @@
 //   "fluids": [{ "block": {"min": [...], "max": [...]} | "positions": [[x, y, z], ...],
 //                "spacing": 0.02, "rest_density": 1000, "viscosity": 0.01, "velocity": [0, 0, 0] }]
 //   "fluid": { "model": "pbf" | "wcsph", "kernel": "cubic" | "wendland", "max_density_error": 0.001,
-//              "max_iterations": 100, "speed_of_sound": 0 }
+//              "max_iterations": 100, "speed_of_sound": 0, "wall_pressure": "mirror" | "hydrostatic" }
 #include <cmath>
 
 #include <fmt/format.h>
@@ -78,13 +78,15 @@ void parse_fluids(const Node& value, const SceneContext& context, Scene& scene) 
 }
 
 void parse_fluid(const Node& value, const SceneContext&, Scene& scene) {
-  const ObjectReader fluid(value, {"model", "kernel", "max_density_error", "max_iterations", "speed_of_sound"});
+  const ObjectReader fluid(value, {"model", "kernel", "max_density_error", "max_iterations", "speed_of_sound",
+                                   "wall_pressure"});
   FluidSettings& settings = scene.fluid;
   if (const auto model = fluid.find("model")) settings.model = model->enumerated(scene_names::kFluidModels);
   if (const auto kernel = fluid.find("kernel")) settings.kernel = kernel->enumerated(scene_names::kSphKernels);
   settings.max_density_error = fluid.number_or("max_density_error", settings.max_density_error);
   if (const auto iterations = fluid.find("max_iterations")) settings.max_iterations = iterations->integer();
   settings.speed_of_sound = fluid.number_or("speed_of_sound", settings.speed_of_sound);
+  if (const auto walls = fluid.find("wall_pressure")) settings.wall_pressure = walls->enumerated(scene_names::kWallPressures);
   scene_rules::check_fluid_settings(settings, value.path());
 }
 

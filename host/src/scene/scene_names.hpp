@@ -54,4 +54,9 @@ inline constexpr std::pair<const char*, SphKernel> kSphKernels[] = {
     {"wendland", SphKernel::Wendland},
 };
 
+inline constexpr std::pair<const char*, WallPressure> kWallPressures[] = {
+    {"mirror", WallPressure::Mirror},
+    {"hydrostatic", WallPressure::Hydrostatic},
+};
+
 }  // namespace drape::scene_names
