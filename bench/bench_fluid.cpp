@@ -1,0 +1,87 @@
+// SPH fluids on the cpu backend (docs/fluids.md): the whole step (Simulation::advance) of
+// a dam break, a cube of side ∛n particles (spacing 0.02 m) released at one end of a tank
+// twice its width, both models; and PBF's density-error tolerance against its cost (the
+// speed–accuracy trade of issue 18), at 10^4 particles. The timed steps start 25 steps
+// after the release (the column already falling and spreading). Counters: particles,
+// iterations a step (PBF's corrections; WCSPH: 1), the average density error over the
+// timed steps, µs a step per pipeline stage. Threads from OMP_NUM_THREADS.
+//   drape_bench --benchmark_filter='fluid_'
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "drape/scene_io.hpp"
+#include "drape/simulation.hpp"
+
+namespace {
+
+using namespace drape;
+
+std::string dam_break(std::int64_t count, const std::string& model, double max_error) {
+  const int side = static_cast<int>(std::lround(std::cbrt(static_cast<double>(count))));
+  const double s = 0.02, w = side * s;
+  // WCSPH's step from its CFL limit 0.4 s / c at the default c = 10 √(2 g H).
+  const double dt = model == "wcsph" ? 0.9 * 0.4 * s / (10.0 * std::sqrt(2.0 * 9.81 * w)) : 0.002;
+  return fmt::format(R"({{"time": {{"dt": {}, "steps": 1000000, "output_every": 1000000}},
+     "fluids": [{{"block": {{"min": [0, 0, 0], "max": [{}, {}, {}]}}, "spacing": {}}}],
+     "fluid": {{"model": "{}", "max_density_error": {}}},
+     "planes": [{{"point": [0,0,0], "normal": [0,1,0]}}, {{"point": [0,0,0], "normal": [1,0,0]}},
+                {{"point": [{},0,0], "normal": [-1,0,0]}}, {{"point": [0,0,0], "normal": [0,0,1]}},
+                {{"point": [0,0,{}], "normal": [0,0,-1]}}]}})",
+                     dt, w, w, w, s, model, max_error, 2.0 * w, w);
+}
+
+void fluid_step(benchmark::State& st, const std::string& model, double max_error) {
+  try {
+    RunOptions o;
+    o.backend = BackendKind::Cpu;
+    o.precision = Precision::Float64;
+    Simulation sim(parse_scene(dam_break(st.range(0), model, max_error)), o);
+    for (int k = 0; k < 25; ++k) sim.advance();
+    sim.stats();  // iterations, errors and stage times counted from here on
+    for (auto _ : st) sim.advance();
+    const SimulationStats stats = sim.stats();
+    const double steps = static_cast<double>(std::max<benchmark::IterationCount>(1, st.iterations()));
+    st.counters["particles"] = static_cast<double>(stats.particles);
+    st.counters["iterations/step"] = static_cast<double>(stats.pressure_iterations) / steps;
+    st.counters["density_error"] = stats.density_error_average;
+    for (const auto& [name, seconds] : stats.stage_seconds) {
+      std::string counter = "us_" + name;
+      std::replace(counter.begin(), counter.end(), ' ', '_');
+      st.counters[counter] = 1e6 * seconds / steps;
+    }
+    st.counters["particle_steps/s"] =
+        benchmark::Counter(static_cast<double>(stats.particles) * steps, benchmark::Counter::kIsRate);
+  } catch (const std::exception& e) {
+    st.SkipWithError(e.what());
+  }
+}
+
+int register_all() {
+  for (const char* model : {"pbf", "wcsph"}) {
+    const std::string label = std::string("fluid_step/cpu_float64/") + model;
+    benchmark::RegisterBenchmark(label.c_str(), [m = std::string(model)](benchmark::State& st) { fluid_step(st, m, 1e-3); })
+        ->Arg(1000)
+        ->Arg(10000)
+        ->Iterations(20)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
+  for (double tolerance : {1e-2, 1e-3, 1e-4}) {
+    const std::string label = fmt::format("fluid_tolerance/cpu_float64/pbf_{:g}", tolerance);
+    benchmark::RegisterBenchmark(label.c_str(), [tolerance](benchmark::State& st) { fluid_step(st, "pbf", tolerance); })
+        ->Arg(10000)
+        ->Iterations(20)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
+  return 0;
+}
+
+const int registered = register_all();
+
+}  // namespace
