@@ -13,6 +13,7 @@ option(DRAPE_ENABLE_CUDA "Build the cuda backend when nvcc is found" ON)
 option(DRAPE_ENABLE_OPENCL "Build the opencl backend when OpenCL is found" ON)
 option(DRAPE_BUILD_TESTS "Build the tests" ON)
 option(DRAPE_BUILD_BENCH "Build the benchmarks" ON)
+option(DRAPE_ENABLE_MPI "Build the domain-decomposed run (mpirun -np N drape run) when MPI is found" ON)
 option(DRAPE_BUILD_PYTHON "Build the Python module when pybind11 and Python's headers are found" ON)
 
 include(GNUInstallDirs)
@@ -69,6 +70,7 @@ file(GLOB_RECURSE DRAPE_HOST_SOURCES CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/host/src/*.cpp ${PROJECT_SOURCE_DIR}/cpu_reference/*.cpp)
 list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/(cli|bench|preview)/")
 list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/omp_defaults/")
+list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/mpi/")
 list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/backends/opencl/")
 list(FILTER DRAPE_HOST_SOURCES EXCLUDE REGEX "/host/src/backends/cuda/")
 
@@ -183,12 +185,36 @@ add_library(drape_tools STATIC ${DRAPE_TOOLS_SOURCES})
 target_link_libraries(drape_tools PUBLIC drape_internal PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(drape_tools PRIVATE ${DRAPE_WARNINGS})
 
+# ---- the domain decomposition over MPI (host/src/mpi/, docs/mpi.md) --------------------
+# A static library of its own, linked by the CLI and the MPI tests only: libdrape.so and
+# every single-process path stay free of MPI. Optional: without MPI, `drape run` under
+# an MPI launcher with several ranks refuses (exit 2) instead.
+set(DRAPE_HAVE_MPI OFF)
+if(DRAPE_ENABLE_MPI)
+  find_package(MPI COMPONENTS CXX QUIET)
+  if(MPI_CXX_FOUND)
+    set(DRAPE_HAVE_MPI ON)
+    file(GLOB DRAPE_MPI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/host/src/mpi/*.cpp)
+    add_library(drape_mpi STATIC ${DRAPE_MPI_SOURCES})
+    target_link_libraries(drape_mpi PUBLIC drape_internal MPI::MPI_CXX PRIVATE fmt::fmt)
+    target_compile_options(drape_mpi PRIVATE ${DRAPE_WARNINGS})
+    # The C API only: no MPI C++ bindings (deprecated, and they drag in <map> etc.).
+    target_compile_definitions(drape_mpi PUBLIC DRAPE_HAVE_MPI=1 OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+    message(STATUS "drape: MPI found (${MPI_CXX_LIBRARIES}): building the decomposed run")
+  else()
+    message(STATUS "drape: MPI not found: no decomposed run (apt-get install libopenmpi-dev openmpi-bin)")
+  endif()
+endif()
+
 # ---- the CLI --------------------------------------------------------------------------
 file(GLOB DRAPE_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/host/src/cli/*.cpp)
 add_executable(drape_cli ${DRAPE_CLI_SOURCES})
 set_target_properties(drape_cli PROPERTIES OUTPUT_NAME drape)
 target_include_directories(drape_cli PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(drape_cli PRIVATE drape_tools drape_internal nlohmann_json::nlohmann_json fmt::fmt)
+if(DRAPE_HAVE_MPI)
+  target_link_libraries(drape_cli PRIVATE drape_mpi)
+endif()
 if(TARGET CLI11::CLI11)
   target_link_libraries(drape_cli PRIVATE CLI11::CLI11)
 endif()

@@ -6,6 +6,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev libstb-dev libtinyobjloader-dev
   opencl-headers ocl-icd-opencl-dev pocl-opencl-icd clinfo
+  libopenmpi-dev openmpi-bin
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
   pybind11-dev python3-dev python3-numpy python3-pytest python3-jsonschema

@@ -12,6 +12,7 @@
 #include <tuple>
 
 #include "cli/commands.hpp"
+#include "cli/mpi_run.hpp"
 #include "cli/progress.hpp"
 #include "drape/drape_c.h"
 #include "drape/scene_io.hpp"
@@ -363,7 +364,29 @@ class Run {
   RunArguments args_;  // from the checkpoint when resuming
 };
 
+// Several ranks of an MPI launcher: the decomposed run (cli/mpi_run.cpp). One process,
+// mpirun -np 1 included, never starts MPI.
+int decomposed_run_command(const RunArguments& a) {
+  MpiRunRequest r;
+  r.scene_path = a.scene_path;
+  r.backend = a.backend;
+  r.precision = a.precision;
+  r.out_dir = a.out_dir;
+  r.format = a.format;
+  r.steps = a.steps;
+  r.overwrite = a.overwrite;
+  r.quiet = a.quiet;
+  r.verbose = a.verbose;
+  if (a.preview) r.unsupported = "--preview";
+  else if (a.video) r.unsupported = "--video";
+  else if (a.checkpoint_every > 0) r.unsupported = "--checkpoint-every";
+  else if (!a.resume_dir.empty()) r.unsupported = "--resume";
+  else if (a.surface) r.unsupported = "--surface";
+  return mpi_run_command(r);
+}
+
 int run_command(const RunArguments& args) {
+  if (launcher_world_size() > 1) return decomposed_run_command(args);
   try {
     return Run(args).execute();
   } catch (const Error& e) {

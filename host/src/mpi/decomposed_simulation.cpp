@@ -1,0 +1,314 @@
+#include "mpi/decomposed_simulation.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <climits>
+#include <cmath>
+#include <unordered_map>
+
+#include "mpi/comm.hpp"
+#include "mpi/decomposable.hpp"
+#include "scene/validate_scene.hpp"
+
+namespace drape::mpi {
+
+namespace {
+
+double norm(const Vec3& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
+double distance(const Vec3& a, const Vec3& b) { return norm({a[0] - b[0], a[1] - b[1], a[2] - b[2]}); }
+bool finite(const Vec3& a) { return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]); }
+
+const Scene& checked(const Scene& scene, const RunOptions& options, MPI_Comm comm) {
+  scene_rules::validate_scene(scene, SceneLimits{}, !options.steps);  // the single-process rules first
+  refuse_undecomposable(scene, size(comm));
+  if (options.backend && *options.backend != BackendKind::Cpu && *options.backend != BackendKind::Auto && size(comm) > 1)
+    throw Error(ExitCode::BadInput, fmt::format("--backend {}: the domain decomposition (mpirun -np N > 1) runs the cpu "
+                                                "backend only so far (docs/mpi.md); use --backend cpu",
+                                                to_string(*options.backend)));
+  return scene;
+}
+
+}  // namespace
+
+DecomposedSimulation::DecomposedSimulation(const Scene& scene, const RunOptions& options, MPI_Comm comm)
+    : scene_(checked(scene, options, comm)),
+      options_(options),
+      comm_(comm),
+      rank_(mpi::rank(comm)),
+      ranks_(mpi::size(comm)),
+      precision_(options.precision.value_or(scene.precision)),
+      clock_(scene.time, options.steps) {
+  options_.backend = BackendKind::Cpu;
+  depth_ = dependency_depth(scene_.time.integrator);
+  // Every rank expands the same scene into the same records, ids in declaration order
+  // (the single-process numbering), and cuts the same partition from them.
+  std::vector<ParticleRecord> all;
+  std::vector<Vec3> points;
+  double max_radius = 0.0;
+  for (const ParticleGroup& g : scene_.particles)
+    for (std::size_t k = 0; k < g.positions.size(); ++k) {
+      ParticleRecord p;
+      p.id = static_cast<std::int64_t>(all.size());
+      p.x = g.positions[k];
+      p.v = g.velocities.empty() || g.pinned ? Vec3{0, 0, 0} : g.velocities[k];
+      p.mass = g.mass;
+      p.radius = g.radius;
+      p.pinned = g.pinned ? 1 : 0;
+      max_radius = std::max(max_radius, g.radius);
+      all.push_back(p);
+      points.push_back(p.x);
+    }
+  if (scene_.contacts.enabled) contact_width_ = 2.0 * max_radius;
+  // The runaway rule of the single-process check (pipeline/simulation_impl.cpp): the
+  // initial bounding box of all particles, not of this rank's.
+  Vec3 lo = points.empty() ? Vec3{0, 0, 0} : points.front(), hi = lo;
+  for (const Vec3& p : points)
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], p[k]);
+      hi[k] = std::max(hi[k], p[k]);
+    }
+  for (int k = 0; k < 3; ++k) box_center_[k] = 0.5 * (lo[k] + hi[k]);
+  const double diag = distance(lo, hi);
+  runaway_distance_ = 0.5 * diag + 1e6 * std::max(1.0, diag);
+
+  partition_ = std::make_unique<Partition>(points, ranks_);
+  for (const ParticleRecord& p : all)
+    if (partition_->owner(p.x) == rank_) owned_.push_back(p);
+  rebuild(clock_.plan().h);
+}
+
+DecomposedSimulation::~DecomposedSimulation() = default;
+
+void DecomposedSimulation::rebuild(double h) {
+  // Migration: each owned particle goes to the rank whose box holds it now.
+  std::vector<std::vector<ParticleRecord>> out(static_cast<std::size_t>(ranks_));
+  std::vector<ParticleRecord> kept;
+  for (const ParticleRecord& p : owned_) {
+    const int to = partition_->owner(p.x);
+    (to == rank_ ? kept : out[static_cast<std::size_t>(to)]).push_back(p);
+  }
+  std::vector<ParticleRecord> arrived = exchange_records(comm_, out);
+  kept.insert(kept.end(), arrived.begin(), arrived.end());
+  std::sort(kept.begin(), kept.end(), [](const ParticleRecord& a, const ParticleRecord& b) { return a.id < b.id; });
+  owned_ = std::move(kept);
+
+  // The halo: depth_ contact widths, each widened by how far two particles can close in
+  // within a step (4·h·v_max: the broad phase's own reach rule, 2·h·|v|, for each of
+  // them), plus the migration margin that lets the ghost set stand for several steps.
+  std::vector<double> speed{0.0};
+  for (const ParticleRecord& p : owned_) speed[0] = std::max(speed[0], norm(p.v));
+  allreduce_max(comm_, speed);
+  const double vmax = std::isfinite(speed[0]) ? speed[0] : 0.0;
+  margin_ = std::max({scene_.contacts.skin, 0.5 * contact_width_, 10.0 * h * vmax});
+  halo_width_ = contact_width_ > 0.0 ? depth_ * (contact_width_ + 4.0 * h * vmax) + margin_ : 0.0;
+
+  send_.assign(static_cast<std::size_t>(ranks_), {});
+  std::vector<std::vector<ParticleRecord>> ghosts_out(static_cast<std::size_t>(ranks_));
+  if (halo_width_ > 0.0)
+    for (std::size_t k = 0; k < owned_.size(); ++k)
+      for (int r = 0; r < ranks_; ++r)
+        if (r != rank_ && partition_->box(r).distance(owned_[k].x) < halo_width_) {
+          send_[static_cast<std::size_t>(r)].push_back(k);
+          ghosts_out[static_cast<std::size_t>(r)].push_back(owned_[k]);
+        }
+  ghosts_ = exchange_records(comm_, ghosts_out);
+
+  if (local_) force_evaluations_ += local_->simulation().stats().force_evaluations;
+  local_.reset();
+  if (!owned_.empty()) local_ = std::make_unique<LocalSystem>(scene_, options_, owned_, ghosts_, h);
+  build_positions_.clear();
+  for (const ParticleRecord& p : owned_) build_positions_.push_back(p.x);
+  need_rebuild_ = false;
+  ghosts_current_ = true;
+  ++halo_.rebuilds;
+  halo_.ghosts = static_cast<std::int64_t>(ghosts_.size());
+  halo_.bytes_sent += take_bytes_sent();
+}
+
+void DecomposedSimulation::refresh_ghosts() {
+  std::vector<std::vector<GhostState>> out(static_cast<std::size_t>(ranks_));
+  for (int r = 0; r < ranks_; ++r)
+    for (std::size_t k : send_[static_cast<std::size_t>(r)])
+      out[static_cast<std::size_t>(r)].push_back({owned_[k].x, owned_[k].v});
+  const std::vector<GhostState> in = exchange_records(comm_, out);
+  for (std::size_t k = 0; k < in.size(); ++k) {
+    ghosts_[k].x = in[k].x;
+    ghosts_[k].v = in[k].v;
+  }
+  if (local_) local_->set_ghosts(in);
+  ghosts_current_ = true;
+  ++halo_.ghost_refreshes;
+  halo_.bytes_sent += take_bytes_sent();
+}
+
+void DecomposedSimulation::advance() {
+  if (clock_.finished()) throw Error(ExitCode::Failure, "DecomposedSimulation::advance called after the run finished");
+  PlannedStep step = clock_.plan();
+  if (need_rebuild_ || !local_ || step.h != local_->dt()) {
+    rebuild(step.h);
+  } else if (!ghosts_current_) {
+    refresh_ghosts();
+  }
+  int code = 0;
+  std::string message;
+  try {
+    if (local_) {
+      local_->advance();
+      local_->read_owned(owned_);
+    }
+  } catch (const Error& e) {
+    code = static_cast<int>(e.code());
+    message = e.what();
+  } catch (const std::exception& e) {
+    code = static_cast<int>(ExitCode::Failure);
+    message = e.what();
+  }
+  ghosts_current_ = false;
+  clock_.complete(step);
+  clock_.update_frame_schedule();
+
+  // The instability check on the owned particles, with the single-process rule and
+  // message (pinned particles never move and are not checked, as there).
+  double displacement = 0.0, vmax = 0.0;
+  for (std::size_t k = 0; k < owned_.size() && code == 0; ++k) {
+    const ParticleRecord& p = owned_[k];
+    if (p.pinned) continue;
+    const bool non_finite = !finite(p.x) || !finite(p.v);
+    if (non_finite || distance(p.x, box_center_) > runaway_distance_) {
+      code = static_cast<int>(ExitCode::Unstable);
+      message = fmt::format(
+          "the run became unstable at step {} (t = {:.9g} s): particle {} {}. Remedy: a smaller time.dt (now {:g} s), "
+          "stiffer-safe time.integrator \"implicit_euler\", or an adaptive step (time.adaptive).",
+          clock_.step(), clock_.time(), p.id,
+          non_finite ? "has a non-finite position or velocity"
+                     : fmt::format("went farther than {:.3g} m from the initial bounding box", runaway_distance_),
+          clock_.last_dt());
+      break;
+    }
+    displacement = std::max(displacement, distance(p.x, build_positions_[k]));
+    vmax = std::max(vmax, norm(p.v));
+  }
+  // One reduction a step: any rank's failure, the largest move since the rebuild and the
+  // top speed (which decide whether the ghost set still covers the reach).
+  std::vector<double> r{static_cast<double>(code), displacement, vmax};
+  allreduce_max(comm_, r);
+  if (r[0] > 0) {
+    const int bad_rank = allreduce_min(comm_, code != 0 ? rank_ : INT_MAX);
+    const int bad_code = static_cast<int>(r[0]);
+    stop(bad_code, bad_rank, rank_ == bad_rank ? message : std::string());
+  }
+  const double reach = contact_width_ > 0.0 ? depth_ * (contact_width_ + 4.0 * step.h * r[2]) : 0.0;
+  const double slack = contact_width_ > 0.0 ? halo_width_ - reach : margin_;
+  need_rebuild_ = 2.0 * r[1] >= slack;
+}
+
+void DecomposedSimulation::stop(int code, int bad_rank, const std::string& message) {
+  failed_rank_ = bad_rank;
+  const std::string text =
+      rank_ == bad_rank ? message : fmt::format("rank {} stopped the run (its message says why)", bad_rank);
+  if (code == static_cast<int>(ExitCode::Unstable)) throw UnstableError(text);
+  throw Error(static_cast<ExitCode>(code), text);
+}
+
+std::vector<std::int64_t> DecomposedSimulation::owned_ids() const {
+  std::vector<std::int64_t> ids;
+  for (const ParticleRecord& p : owned_) ids.push_back(p.id);
+  return ids;
+}
+
+ParticleSnapshot DecomposedSimulation::gather() {
+  std::vector<ParticleRecord> all = gather_to_root(comm_, owned_);
+  std::sort(all.begin(), all.end(), [](const ParticleRecord& a, const ParticleRecord& b) { return a.id < b.id; });
+  ParticleSnapshot snap;
+  for (const ParticleRecord& p : all) {
+    snap.ids.push_back(p.id);
+    snap.positions.push_back(p.x);
+    snap.velocities.push_back(p.v);
+    snap.radii.push_back(p.radius);
+  }
+  return snap;
+}
+
+std::int64_t DecomposedSimulation::count_contacts() const {
+  if (contact_width_ <= 0.0 || owned_.empty()) return 0;
+  // A hashed grid of cell = the largest diameter over owned and ghosts; each pair in
+  // contact with an owned i is counted here when id_i < id_j, so the rank owning a
+  // pair's lower id counts it, once. Pinned particles are not counted (as the backends
+  // do: their inverse mass is 0).
+  const double cell = contact_width_;
+  auto key = [cell](const Vec3& x) {
+    return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(x[0] / cell)),
+                                       static_cast<std::int64_t>(std::floor(x[1] / cell)),
+                                       static_cast<std::int64_t>(std::floor(x[2] / cell))};
+  };
+  auto hash = [](const std::array<std::int64_t, 3>& c) {
+    return static_cast<std::uint64_t>(c[0]) * 73856093u ^ static_cast<std::uint64_t>(c[1]) * 19349663u ^
+           static_cast<std::uint64_t>(c[2]) * 83492791u;
+  };
+  std::vector<const ParticleRecord*> pts;
+  for (const ParticleRecord& p : owned_) pts.push_back(&p);
+  for (const ParticleRecord& p : ghosts_) pts.push_back(&p);
+  std::unordered_multimap<std::uint64_t, const ParticleRecord*> grid;
+  grid.reserve(pts.size());
+  for (const ParticleRecord* p : pts)
+    if (!p->pinned && finite(p->x)) grid.emplace(hash(key(p->x)), p);
+  std::int64_t count = 0;
+  for (const ParticleRecord& a : owned_) {
+    if (a.pinned || !finite(a.x)) continue;
+    const auto c = key(a.x);
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto range = grid.equal_range(hash({c[0] + dx, c[1] + dy, c[2] + dz}));
+          for (auto it = range.first; it != range.second; ++it) {
+            const ParticleRecord& b = *it->second;
+            if (b.id <= a.id || key(b.x) != std::array<std::int64_t, 3>{c[0] + dx, c[1] + dy, c[2] + dz}) continue;
+            const double ex = b.x[0] - a.x[0], ey = b.x[1] - a.x[1], ez = b.x[2] - a.x[2];
+            const double rr = a.radius + b.radius;
+            if (ex * ex + ey * ey + ez * ez < rr * rr) ++count;
+          }
+        }
+  }
+  return count;
+}
+
+SimulationStats DecomposedSimulation::stats() {
+  if (!ghosts_current_) refresh_ghosts();  // the contact count reads the ghosts
+  SimulationStats st;
+  st.step = clock_.step();
+  st.time = clock_.time();
+  st.dt = clock_.last_dt();
+  const Vec3 g = scene_.gravity;
+  std::vector<double> sums(7, 0.0);  // kinetic, potential, momentum xyz, particles, contacts
+  double max_speed = 0.0;
+  for (const ParticleRecord& p : owned_) {
+    const double v2 = p.v[0] * p.v[0] + p.v[1] * p.v[1] + p.v[2] * p.v[2];
+    max_speed = std::max(max_speed, std::sqrt(v2));
+    sums[1] -= p.mass * (g[0] * p.x[0] + g[1] * p.x[1] + g[2] * p.x[2]);
+    sums[5] += 1.0;
+    if (p.pinned) continue;
+    sums[0] += 0.5 * p.mass * v2;
+    for (int k = 0; k < 3; ++k) sums[2 + static_cast<std::size_t>(k)] += p.mass * p.v[k];
+  }
+  sums[6] = static_cast<double>(count_contacts());
+  allreduce_sum(comm_, sums);
+  SimulationStats local;
+  if (local_) local = local_->simulation().stats();
+  std::vector<double> maxima{max_speed, static_cast<double>(force_evaluations_ + local.force_evaluations),
+                             static_cast<double>(local.broad_phase_builds)};
+  allreduce_max(comm_, maxima);
+  st.kinetic_energy = sums[0];
+  st.potential_energy = sums[1];
+  st.momentum = {sums[2], sums[3], sums[4]};
+  st.particles = static_cast<std::int64_t>(sums[5]);
+  st.contacts = static_cast<std::int64_t>(sums[6]);
+  st.max_speed = maxima[0];
+  st.force_evaluations = static_cast<std::int64_t>(maxima[1]);
+  st.broad_phase_builds = static_cast<std::int64_t>(maxima[2]);
+  st.stage_seconds = local.stage_seconds;
+  return st;
+}
+
+}  // namespace drape::mpi
