@@ -63,3 +63,29 @@ if(Python3_Interpreter_FOUND)
 else()
   message(STATUS "drape: scene_schema test off (no python3)")
 endif()
+
+# ---- the domain decomposition over MPI (docs/mpi.md) -----------------------------------
+# tests/mpi/ runs under `mpirun -np 2` (oversubscribed: CI has 2 cores, one thread per
+# rank); as root Open MPI needs the two OMPI_ALLOW_RUN_AS_ROOT variables. Without MPI
+# the same test names report themselves skipped with the reason.
+# btl self,vader (shared memory): no probing of network interfaces, half the start-up.
+set(DRAPE_MPI_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;OMPI_MCA_btl=self,vader")
+if(DRAPE_HAVE_MPI)
+  file(GLOB DRAPE_MPI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpi/*.cpp)
+  add_executable(drape_mpi_tests ${DRAPE_MPI_TEST_SOURCES})
+  target_link_libraries(drape_mpi_tests PRIVATE drape_mpi GTest::gtest fmt::fmt)
+  target_compile_options(drape_mpi_tests PRIVATE ${DRAPE_WARNINGS})
+  add_dependencies(drape_tests drape_mpi_tests)
+  add_test(NAME mpi_decomposition
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe $<TARGET_FILE:drape_mpi_tests>)
+  add_test(NAME mpi_cli
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_mpi_cli.py $<TARGET_FILE:drape_cli>
+                   ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(mpi_decomposition mpi_cli PROPERTIES ENVIRONMENT "${DRAPE_MPI_TEST_ENV}" TIMEOUT 120)
+else()
+  foreach(name mpi_decomposition mpi_cli)
+    add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -E echo
+             "skipped: drape was built without MPI (apt-get install libopenmpi-dev openmpi-bin, then reconfigure)")
+    set_tests_properties(${name} PROPERTIES SKIP_REGULAR_EXPRESSION "skipped:")
+  endforeach()
+endif()

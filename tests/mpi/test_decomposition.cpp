@@ -1,0 +1,176 @@
+// The decomposed run on the ranks of MPI_COMM_WORLD (ctest runs this with 2) against the
+// single-process Simulation of the same scene, which every rank also runs: ownership
+// after every step, the contact count at every frame, the trajectories, the instability
+// check and the refusals.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+
+#include "drape/scene_io.hpp"
+#include "mpi/comm.hpp"
+#include "mpi/decomposed_simulation.hpp"
+
+namespace drape::mpi {
+namespace {
+
+// Two blocks of DEM spheres (different radii and masses) thrown at each other at 4 m/s
+// across the middle, where the two-rank cut falls, over a floor: particles cross the
+// cut at speed, and contacts straddle it from step ~25 on.
+const char* const kCollision = R"({
+  "name": "collision",
+  "backend": "cpu",
+  "time": {"dt": 0.0005, "steps": 120, "output_every": 10, "integrator": "INTEGRATOR"},
+  "particles": [
+    {"lattice": {"min": [-0.4, 0.03, -0.05], "max": [-0.05, 0.2, 0.05], "spacing": 0.05, "jitter": 0.005, "seed": 1},
+     "mass": 0.01, "radius": 0.024, "velocity": [4, 0, 0]},
+    {"lattice": {"min": [0.05, 0.03, -0.05], "max": [0.4, 0.2, 0.05], "spacing": 0.05, "jitter": 0.005, "seed": 2},
+     "mass": 0.02, "radius": 0.02, "velocity": [-4, 0, 0]},
+    {"positions": [[0.0, 0.5, 0.0]], "mass": 1, "radius": 0.03, "pinned": true}
+  ],
+  "planes": [{"point": [0, 0, 0], "normal": [0, 1, 0], "restitution": 0.3, "friction": 0.2}],
+  "contacts": {"model": "dem", "stiffness": 2000, "damping": 0.5, "friction": 0.2, "skin": 0.01}
+})";
+
+Scene collision(const std::string& integrator = "symplectic_euler") {
+  std::string text = kCollision;
+  text.replace(text.find("INTEGRATOR"), 10, integrator);
+  return parse_scene(text, "collision");
+}
+
+MPI_Comm world() { return MPI_COMM_WORLD; }
+
+void expect_agreement(const std::string& integrator) {
+  const Scene scene = collision(integrator);
+  Simulation reference(scene);
+  DecomposedSimulation sim(scene, {}, world());
+  const std::int64_t n = scene.declared_particle_count();
+  std::map<std::int64_t, int> owner_before;
+  std::int64_t migrations = 0, frames = 0;
+  double fastest_migrant = 0.0, worst = 0.0;
+  while (!sim.done()) {
+    reference.advance();
+    sim.advance();
+    // Ownership: the owned ids of all ranks are 0..n-1, each exactly once.
+    const std::vector<std::int64_t> mine = sim.owned_ids();
+    std::vector<std::int64_t> tagged;  // id, rank
+    for (auto id : mine) tagged.insert(tagged.end(), {id, sim.rank()});
+    const std::vector<std::int64_t> all = gather_to_root(world(), tagged);
+    if (sim.rank() == 0) {
+      std::vector<std::int64_t> ids;
+      const ParticleSnapshot ref = reference.particles();
+      for (std::size_t k = 0; k < all.size(); k += 2) {
+        ids.push_back(all[k]);
+        auto it = owner_before.find(all[k]);
+        if (it != owner_before.end() && it->second != all[k + 1]) {
+          ++migrations;
+          const Vec3& v = ref.velocities[static_cast<std::size_t>(all[k])];
+          fastest_migrant = std::max(fastest_migrant, std::abs(v[0]));
+        }
+        owner_before[all[k]] = static_cast<int>(all[k + 1]);
+      }
+      std::sort(ids.begin(), ids.end());
+      std::vector<std::int64_t> expected(static_cast<std::size_t>(n));
+      std::iota(expected.begin(), expected.end(), 0);
+      ASSERT_EQ(ids, expected) << "step " << sim.step_index() << ": an id lost or owned twice";
+    }
+    ASSERT_EQ(sim.frame_due(), reference.frame_due());
+    if (!sim.frame_due()) continue;
+    ++frames;
+    const SimulationStats st = sim.stats();
+    const SimulationStats rs = reference.stats();
+    EXPECT_EQ(st.contacts, rs.contacts) << "step " << st.step;
+    EXPECT_EQ(st.particles, rs.particles);
+    EXPECT_NEAR(st.kinetic_energy, rs.kinetic_energy, 1e-12 * (1.0 + rs.kinetic_energy));
+    EXPECT_NEAR(st.momentum[0], rs.momentum[0], 1e-12);
+    EXPECT_EQ(st.step, rs.step);
+    EXPECT_DOUBLE_EQ(st.time, rs.time);
+    const ParticleSnapshot got = sim.gather();
+    if (sim.rank() != 0) continue;
+    const ParticleSnapshot want = reference.particles();
+    ASSERT_EQ(got.ids, want.ids);
+    for (std::size_t i = 0; i < want.ids.size(); ++i)
+      for (int k = 0; k < 3; ++k) {
+        worst = std::max(worst, std::abs(got.positions[i][k] - want.positions[i][k]));
+        worst = std::max(worst, std::abs(got.velocities[i][k] - want.velocities[i][k]) * scene.time.dt);
+      }
+  }
+  EXPECT_EQ(frames, 12);
+  if (sim.ranks() > 1 && sim.rank() == 0) {
+    // The sums of the forces run in another order on each rank: rounding, not physics.
+    EXPECT_LT(worst, 1e-10) << integrator;
+    EXPECT_GT(migrations, 5) << "the scene must move particles across the cut";
+    EXPECT_GT(fastest_migrant, 1.0) << "some at speed";
+  }
+  if (sim.ranks() > 1) {
+    EXPECT_GT(sim.halo().ghosts + allreduce_sum(world(), sim.halo().ghosts), 0);
+    EXPECT_GT(sim.halo().bytes_sent, 0);
+  }
+}
+
+TEST(Decomposition, OwnershipContactsAndTrajectoriesMatchOneProcessSymplecticEuler) {
+  expect_agreement("symplectic_euler");
+}
+// Four force evaluations a step: the halo is four contact widths deep.
+TEST(Decomposition, OwnershipContactsAndTrajectoriesMatchOneProcessRk4) { expect_agreement("rk4"); }
+
+TEST(Decomposition, TheInstabilityCheckOnOneRankStopsAllWithTheSameMessage) {
+  // Particle 3 (far right: the last rank's box) is thrown at 1e12 m/s: after one step it
+  // is past the runaway distance. The others are well behaved.
+  const Scene scene = parse_scene(R"({
+    "backend": "cpu", "time": {"dt": 0.001, "steps": 5},
+    "particles": [
+      {"positions": [[-1, 0, 0], [-0.5, 0, 0], [0.5, 0, 0]], "mass": 1, "radius": 0.1},
+      {"positions": [[1, 0, 0]], "velocities": [[1e12, 0, 0]], "mass": 1, "radius": 0.1}
+    ],
+    "contacts": {"model": "dem"}
+  })", "runaway");
+  std::string want;
+  try {
+    Simulation reference(scene);
+    while (!reference.done()) reference.advance();
+  } catch (const UnstableError& e) {
+    want = e.what();
+  }
+  ASSERT_NE(want.find("particle 3"), std::string::npos) << want;
+  DecomposedSimulation sim(scene, {}, world());
+  std::string got;
+  int code = 0;
+  try {
+    while (!sim.done()) sim.advance();
+  } catch (const Error& e) {
+    code = static_cast<int>(e.code());
+    got = e.what();
+  }
+  EXPECT_EQ(code, 3) << "every rank stops with exit 3";
+  EXPECT_EQ(sim.step_index(), 1);
+  EXPECT_EQ(sim.failed_rank(), sim.ranks() - 1);
+  if (sim.rank() == sim.failed_rank())
+    EXPECT_EQ(got, want);  // the single-process message, naming particle 3
+  else
+    EXPECT_NE(got.find("stopped the run"), std::string::npos) << got;
+}
+
+TEST(Decomposition, ScenesItCannotSplitAreRefusedOnEveryRank) {
+  if (size(world()) < 2) GTEST_SKIP() << "refusals apply to several ranks";
+  const Scene scene = parse_scene(R"({
+    "time": {"dt": 0.001, "steps": 5},
+    "particles": [{"positions": [[0, 0, 0], [1, 0, 0]], "mass": 1, "radius": 0.1}],
+    "springs": [{"a": 0, "b": 1, "stiffness": 10}]
+  })", "spring");
+  try {
+    DecomposedSimulation sim(scene, {}, world());
+    FAIL() << "a spring scene was decomposed";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::BadInput);
+    EXPECT_NE(std::string(e.what()).find("springs:"), std::string::npos) << e.what();
+  }
+  Scene impulse = collision();
+  impulse.contacts.model = ContactModel::Impulse;
+  EXPECT_THROW(DecomposedSimulation(impulse, {}, world()), Error);
+}
+
+}  // namespace
+}  // namespace drape::mpi
