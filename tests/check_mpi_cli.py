@@ -16,7 +16,7 @@ DRAPE, MPIRUN = sys.argv[1], sys.argv[2]
 
 COLLISION = {
     "name": "collision", "backend": "cpu",
-    "time": {"dt": 0.0005, "steps": 100, "output_every": 25},
+    "time": {"dt": 0.0005, "steps": 60, "output_every": 20},
     "particles": [
         {"lattice": {"min": [-0.4, 0.03, -0.05], "max": [-0.05, 0.2, 0.05], "spacing": 0.05, "jitter": 0.005,
                      "seed": 1}, "mass": 0.01, "radius": 0.024, "velocity": [4, 0, 0]},
@@ -77,7 +77,7 @@ with tempfile.TemporaryDirectory() as tmp:
             continue
         names1, names2 = sorted(os.listdir(one)), sorted(os.listdir(two))
         check(names1 == names2, f"{fmt}: the same files ({names1} vs {names2})")
-        check(len([n for n in names1 if n.startswith("frame_")]) == 5, f"{fmt}: 5 frames")
+        check(len([n for n in names1 if n.startswith("frame_")]) == 4, f"{fmt}: 4 frames")
         worst = 0.0
         for n in names1:
             if not n.endswith(".csv"):

@@ -99,9 +99,58 @@ TEST_P(HostApi, BadWritesAreRefusedAndChangeNothing) {
   expect_bad([&] { sim.set_velocities({0}, {}); });                              // lengths
   expect_bad([&] { sim.set_velocities({0}, {{NAN, 0, 0}}); });                   // non-finite
   expect_bad([&] { sim.set_external_forces({-1}, {{1, 0, 0}}); });              // no id -1
+  expect_bad([&] { sim.set_states({0}, {{5, 5, 5}}, {}); });                      // lengths
+  expect_bad([&] { sim.set_states({1}, {{5, 5, 5}}, {{INFINITY, 0, 0}}); });      // non-finite
   const ParticleSnapshot p = sim.particles();
   EXPECT_EQ(p.positions[0], (Vec3{0, 0, 0}));
   EXPECT_EQ(p.positions[1], (Vec3{1, 1, 1}));
+}
+
+// set_states (one upload, a kept grid rebuilt only as far as the moves need) against
+// set_positions + set_velocities (a grid built each call): a DEM pile with a skin whose
+// particles are all nudged every step, as the MPI halo refresh does with its ghosts.
+TEST_P(HostApi, SetStatesActsAsSetPositionsAndSetVelocities) {
+  Scene scene = empty_scene(0.0005, 60, Integrator::SymplecticEuler);
+  scene.time.output_every = 1;  // stats().contacts is counted on frames
+  std::vector<Vec3> x, v;
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) {
+      x.push_back({0.05 * i + 0.002 * j, 0.03 + 0.05 * j, 0.0});
+      v.push_back({i < 3 ? 2.0 : -2.0, 0.0, 0.0});
+    }
+  scene.particles.push_back(particles_at(x, v, 0.01));
+  scene.particles.back().radius = 0.024;
+  scene.planes.push_back(Plane{});
+  scene.contacts.enabled = true;
+  scene.contacts.model = ContactModel::Dem;
+  scene.contacts.stiffness = 2000;
+  scene.contacts.skin = 0.01;
+  Simulation a(scene, options()), b(scene, options());
+  std::vector<std::int64_t> ids(x.size());
+  for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = static_cast<std::int64_t>(i);
+  std::int64_t contacts = 0;
+  while (!a.done()) {
+    a.advance();
+    b.advance();
+    ParticleSnapshot pa = a.particles();
+    for (auto& p : pa.positions) p[2] += 1e-4;  // an outside write: every particle moves
+    for (auto& w : pa.velocities) w[2] = 0.1;
+    a.set_positions(ids, pa.positions);
+    a.set_velocities(ids, pa.velocities);
+    ParticleSnapshot pb = b.particles();
+    for (auto& p : pb.positions) p[2] += 1e-4;
+    for (auto& w : pb.velocities) w[2] = 0.1;
+    b.set_states(ids, pb.positions, pb.velocities);
+    contacts = std::max(contacts, a.stats().contacts);
+  }
+  EXPECT_GT(contacts, 0) << "the blocks must collide";
+  const ParticleSnapshot pa = a.particles(), pb = b.particles();
+  const double tol = precision() == Precision::Float64 ? 1e-12 : 1e-5;
+  for (std::size_t i = 0; i < ids.size(); ++i)
+    for (std::size_t c = 0; c < 3; ++c) {
+      EXPECT_NEAR(pa.positions[i][c], pb.positions[i][c], tol) << i;
+      EXPECT_NEAR(pa.velocities[i][c], pb.velocities[i][c], 1e3 * tol) << i;
+    }
 }
 
 INSTANTIATE_TEST_SUITE_P(AllBackends, HostApi, ::testing::ValuesIn(all_backend_cases()), case_name);

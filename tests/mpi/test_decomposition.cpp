@@ -153,6 +153,42 @@ TEST(Decomposition, TheInstabilityCheckOnOneRankStopsAllWithTheSameMessage) {
     EXPECT_NE(got.find("stopped the run"), std::string::npos) << got;
 }
 
+// One particle: the cut leaves a rank empty, and the particle crosses into it. The ranks
+// must still make the same collective calls (a rank without particles steps nothing).
+TEST(Decomposition, ARankWithoutParticlesTakesPartAndReceivesAMigrant) {
+  const Scene scene = parse_scene(R"({
+    "backend": "cpu", "time": {"dt": 0.01, "steps": 40, "output_every": 10},
+    "particles": [{"positions": [[0, 1, 0]], "velocities": [[-2, 0, 0]], "mass": 1, "radius": 0.1}],
+    "planes": [{"point": [0, 0, 0], "normal": [0, 1, 0], "restitution": 0.5}],
+    "contacts": {"model": "dem"}
+  })", "lonely");
+  Simulation reference(scene);
+  DecomposedSimulation sim(scene, {}, world());
+  std::vector<std::int64_t> owners_seen;
+  while (!sim.done()) {
+    reference.advance();
+    sim.advance();
+    const auto mine = sim.owned_ids();
+    EXPECT_EQ(allreduce_sum(world(), static_cast<std::int64_t>(mine.size())), 1) << "step " << sim.step_index();
+    if (!mine.empty()) owners_seen.push_back(sim.step_index());
+    if (sim.frame_due()) {
+      const SimulationStats st = sim.stats();
+      EXPECT_EQ(st.particles, 1);
+      const ParticleSnapshot got = sim.gather();
+      if (sim.rank() == 0) {
+        const ParticleSnapshot want = reference.particles();
+        ASSERT_EQ(got.ids, want.ids);
+        for (int k = 0; k < 3; ++k) EXPECT_NEAR(got.positions[0][k], want.positions[0][k], 1e-12);
+      }
+    }
+  }
+  // It started right of the cut (the last rank) and ends left of it, on rank 0.
+  if (sim.ranks() > 1) {
+    EXPECT_EQ(sim.rank() == 0, !sim.owned_ids().empty());
+    EXPECT_LT(static_cast<std::int64_t>(owners_seen.size()), 40) << "it changed owner";
+  }
+}
+
 TEST(Decomposition, ScenesItCannotSplitAreRefusedOnEveryRank) {
   if (size(world()) < 2) GTEST_SKIP() << "refusals apply to several ranks";
   const Scene scene = parse_scene(R"({

@@ -102,6 +102,12 @@ class DRAPE_API Simulation {
   // moves by itself) or velocities (a pinned particle's velocity stays zero).
   void set_positions(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& positions);
   void set_velocities(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& velocities);
+  // Both at once, for a caller that overwrites some particles every step (a coupling;
+  // the MPI halo refresh, docs/mpi.md): one upload, and with contacts.skin > 0 the kept
+  // grid is rebuilt only where the new states have moved past half the skin, as after
+  // a step, rather than every call. The same checks; the same result as the two calls.
+  void set_states(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& positions,
+                  const std::vector<Vec3>& velocities);
 
   // External forces in newtons, one per id, replacing all earlier ones; they stay
   // constant until the next call (an empty call removes them). Particles not listed get

@@ -120,6 +120,7 @@ void DecomposedSimulation::rebuild(double h) {
   if (!owned_.empty()) local_ = std::make_unique<LocalSystem>(scene_, options_, owned_, ghosts_, h);
   build_positions_.clear();
   for (const ParticleRecord& p : owned_) build_positions_.push_back(p.x);
+  built_h_ = h;
   need_rebuild_ = false;
   ghosts_current_ = true;
   ++halo_.rebuilds;
@@ -146,7 +147,9 @@ void DecomposedSimulation::refresh_ghosts() {
 void DecomposedSimulation::advance() {
   if (clock_.finished()) throw Error(ExitCode::Failure, "DecomposedSimulation::advance called after the run finished");
   PlannedStep step = clock_.plan();
-  if (need_rebuild_ || !local_ || step.h != local_->dt()) {
+  // Both conditions are the same on every rank (a reduced flag, the shared clock), so
+  // all ranks rebuild together: the exchanges inside are collective.
+  if (need_rebuild_ || step.h != built_h_) {
     rebuild(step.h);
   } else if (!ghosts_current_) {
     refresh_ghosts();

@@ -94,6 +94,7 @@ class DecomposedSimulation {
   std::vector<std::vector<std::size_t>> send_;
   std::unique_ptr<LocalSystem> local_;
   bool need_rebuild_ = true;
+  double built_h_ = 0.0;  // the step size of the last rebuild (the local systems' dt)
   bool ghosts_current_ = false;  // ghost states equal their owners' (after a refresh)
   double halo_width_ = 0.0;
   double margin_ = 0.0;  // halo width beyond the dependency reach (the migration skin)

@@ -59,8 +59,7 @@ void LocalSystem::set_ghosts(const std::vector<GhostState>& states) {
     x[k] = states[k].x;
     v[k] = states[k].v;
   }
-  sim_->set_positions(ghost_local_ids_, x);
-  sim_->set_velocities(ghost_local_ids_, v);
+  sim_->set_states(ghost_local_ids_, x, v);
 }
 
 void LocalSystem::read_owned(std::vector<ParticleRecord>& owned) const {

@@ -14,6 +14,31 @@ namespace drape {
 
 namespace {
 
+// (id, slot) of the live slots, ascending id. Ids below the slot count (every scene
+// without emitters, whose ids run past it) are placed directly, in O(N): the halo
+// refresh of a decomposed run (docs/mpi.md) calls this every step. Otherwise a sort.
+std::vector<std::pair<std::int64_t, std::int64_t>> live_by_id(const std::vector<std::int64_t>& slot_id) {
+  const std::size_t n = slot_id.size();
+  std::vector<std::pair<std::int64_t, std::int64_t>> live;
+  std::vector<std::int64_t> slot_of(n, -1);
+  bool dense = true;
+  for (std::size_t s = 0; s < n && dense; ++s) {
+    const std::int64_t id = slot_id[s];
+    if (id < 0) continue;
+    if (static_cast<std::size_t>(id) >= n) dense = false;
+    else slot_of[static_cast<std::size_t>(id)] = static_cast<std::int64_t>(s);
+  }
+  if (dense) {
+    for (std::size_t id = 0; id < n; ++id)
+      if (slot_of[id] >= 0) live.emplace_back(static_cast<std::int64_t>(id), slot_of[id]);
+    return live;
+  }
+  for (std::size_t s = 0; s < n; ++s)
+    if (slot_id[s] >= 0) live.emplace_back(slot_id[s], static_cast<std::int64_t>(s));
+  std::sort(live.begin(), live.end());
+  return live;
+}
+
 // drape::validate before anything is built: no scene reaches a backend unchecked. A step
 // count fixed by the caller replaces time.steps / time.duration.
 const Scene& validated(const Scene& scene, const RunOptions& options) {
@@ -110,12 +135,7 @@ ParticleSnapshot Simulation::particles() const {
   impl_->sync_slots();
   const auto host = impl_->download_state();
   const std::int64_t n = impl_->n;
-  std::vector<std::pair<std::int64_t, std::int64_t>> order;  // (id, slot)
-  for (std::int64_t s = 0; s < n; ++s) {
-    const std::int64_t id = impl_->slots.slot_id()[static_cast<std::size_t>(s)];
-    if (id >= 0) order.emplace_back(id, s);
-  }
-  std::sort(order.begin(), order.end());
+  const std::vector<std::pair<std::int64_t, std::int64_t>> order = live_by_id(impl_->slots.slot_id());  // (id, slot)
   ParticleSnapshot snap;
   for (const auto& [id, s] : order) {
     const Real4& x = host[static_cast<std::size_t>(s)];
@@ -198,10 +218,7 @@ std::vector<std::int64_t> slots_of(const char* call, const std::vector<std::int6
                                    const std::vector<std::int64_t>& ids, const std::vector<Vec3>& values) {
   if (ids.size() != values.size())
     throw Error(ExitCode::BadInput, fmt::format("{}: {} ids but {} values", call, ids.size(), values.size()));
-  std::vector<std::pair<std::int64_t, std::int64_t>> live;  // (id, slot), ascending id
-  for (std::size_t s = 0; s < slot_id.size(); ++s)
-    if (slot_id[s] >= 0) live.emplace_back(slot_id[s], static_cast<std::int64_t>(s));
-  std::sort(live.begin(), live.end());
+  const std::vector<std::pair<std::int64_t, std::int64_t>> live = live_by_id(slot_id);  // (id, slot), ascending id
   std::vector<std::int64_t> slots;
   std::vector<bool> seen(slot_id.size(), false);
   for (std::size_t k = 0; k < ids.size(); ++k) {
@@ -248,6 +265,31 @@ void Simulation::set_velocities(const std::vector<std::int64_t>& ids, const std:
   m.stepper->invalidate_cache();
   // A kept grid was checked against the old speeds' reach: build it afresh.
   if (m.contacts && m.layout.grid_margin > 0.0) m.run_broad_phase();
+}
+
+void Simulation::set_states(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& positions,
+                            const std::vector<Vec3>& velocities) {
+  Impl& m = *impl_;
+  m.settle_queued_check();
+  m.sync_slots();
+  const auto slots = slots_of("set_states", m.slots.slot_id(), ids, positions);
+  slots_of("set_states", m.slots.slot_id(), ids, velocities);  // checked before anything changes
+  auto host = m.download_state();
+  for (std::size_t k = 0; k < slots.size(); ++k) {
+    const auto s = static_cast<std::size_t>(slots[k]);
+    for (std::size_t c = 0; c < 3; ++c) host[s][c] = positions[k][c];
+    if (host[s][3] == 0.0) continue;  // pinned: velocity stays zero
+    for (std::size_t c = 0; c < 3; ++c) host[static_cast<std::size_t>(m.n) + s][c] = velocities[k][c];
+  }
+  m.backend->upload(*m.state, host);
+  m.stepper->invalidate_cache();
+  if (!m.contacts) return;
+  // A kept grid (DEM with a skin) measures the moves since its build, whoever made them:
+  // the check after a step applies as it is. Otherwise build it, as set_positions does.
+  if (m.scene.contacts.model == ContactModel::Dem && m.grid && m.grid->margin() > 0.0)
+    m.recheck_grid_after_moves();
+  else
+    m.run_broad_phase();
 }
 
 void Simulation::set_external_forces(const std::vector<std::int64_t>& ids, const std::vector<Vec3>& forces) {
