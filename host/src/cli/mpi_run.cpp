@@ -135,10 +135,11 @@ int run(const MpiRunRequest& req, MPI_Comm comm) {
     }
   }
   const std::int64_t bytes = mpi::allreduce_sum(comm, sim->halo().bytes_sent);
+  const std::int64_t ghosts = mpi::allreduce_sum(comm, sim->halo().ghosts);
   if (me == 0 && !req.quiet)
-    fmt::print("drape: {} steps, t = {:g} s on {} ranks ({} halo rebuilds, {:.3g} MB exchanged), {} {} frame(s), "
-               "stats.json written to {}\n",
-               sim->step_index(), sim->time(), sim->ranks(), sim->halo().rebuilds, bytes * 1e-6, frame_index,
+    fmt::print("drape: {} steps, t = {:g} s on {} ranks ({} halo rebuilds, {} ghosts now, {:.3g} MB exchanged), {} {} "
+               "frame(s), stats.json written to {}\n",
+               sim->step_index(), sim->time(), sim->ranks(), sim->halo().rebuilds, ghosts, bytes * 1e-6, frame_index,
                to_string(format), req.out_dir);
   return 0;
 }
