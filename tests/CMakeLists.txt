@@ -82,6 +82,12 @@ if(DRAPE_HAVE_MPI)
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_mpi_cli.py $<TARGET_FILE:drape_cli>
                    ${MPIEXEC_EXECUTABLE})
   set_tests_properties(mpi_decomposition mpi_cli PROPERTIES ENVIRONMENT "${DRAPE_MPI_TEST_ENV}" TIMEOUT 120)
+  # Under .ci/sanitizers.sh: Open MPI's libraries have no frame pointers, so LeakSanitizer's
+  # fast unwinder cannot see that the allocations it keeps past MPI_Finalize are its own
+  # (tests/sanitizers/lsan.supp names them); the DWARF unwinder can. Appended, so the
+  # script's other options stay.
+  set_tests_properties(mpi_decomposition mpi_cli PROPERTIES
+    ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::fast_unwind_on_malloc=0")
 else()
   foreach(name mpi_decomposition mpi_cli)
     add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -E echo
