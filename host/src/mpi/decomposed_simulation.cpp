@@ -6,10 +6,11 @@
 #include <chrono>
 #include <climits>
 #include <cmath>
-#include <unordered_map>
 
 #include "mpi/comm.hpp"
+#include "mpi/contact_count.hpp"
 #include "mpi/decomposable.hpp"
+#include "pipeline/unstable_message.hpp"
 #include "scene/validate_scene.hpp"
 
 namespace drape::mpi {
@@ -181,13 +182,9 @@ void DecomposedSimulation::advance() {
     const bool non_finite = !finite(p.x) || !finite(p.v);
     if (non_finite || distance(p.x, box_center_) > runaway_distance_) {
       code = static_cast<int>(ExitCode::Unstable);
-      message = fmt::format(
-          "the run became unstable at step {} (t = {:.9g} s): particle {} {}. Remedy: a smaller time.dt (now {:g} s), "
-          "stiffer-safe time.integrator \"implicit_euler\", or an adaptive step (time.adaptive).",
-          clock_.step(), clock_.time(), p.id,
-          non_finite ? "has a non-finite position or velocity"
-                     : fmt::format("went farther than {:.3g} m from the initial bounding box", runaway_distance_),
-          clock_.last_dt());
+      message = unstable_message_text(
+          clock_.step(), clock_.time(), p.id, non_finite,
+          fmt::format("went farther than {:.3g} m from the initial bounding box", runaway_distance_), clock_.last_dt());
       break;
     }
     displacement = std::max(displacement, distance(p.x, build_positions_[k]));
@@ -204,7 +201,9 @@ void DecomposedSimulation::advance() {
   }
   const double reach = contact_width_ > 0.0 ? depth_ * (contact_width_ + 4.0 * step.h * r[2]) : 0.0;
   const double slack = contact_width_ > 0.0 ? halo_width_ - reach : margin_;
-  need_rebuild_ = 2.0 * r[1] >= slack;
+  // A non-ghost is at least halo_width_ − 2Δ from every owned particle; it matters only
+  // closer than the reach (without contacts: migrate once a particle may have left).
+  need_rebuild_ = 2.0 * r[1] > slack;
 }
 
 void DecomposedSimulation::stop(int code, int bad_rank, const std::string& message) {
@@ -235,46 +234,7 @@ ParticleSnapshot DecomposedSimulation::gather() {
 }
 
 std::int64_t DecomposedSimulation::count_contacts() const {
-  if (contact_width_ <= 0.0 || owned_.empty()) return 0;
-  // A hashed grid of cell = the largest diameter over owned and ghosts; each pair in
-  // contact with an owned i is counted here when id_i < id_j, so the rank owning a
-  // pair's lower id counts it, once. Pinned particles are not counted (as the backends
-  // do: their inverse mass is 0).
-  const double cell = contact_width_;
-  auto key = [cell](const Vec3& x) {
-    return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(x[0] / cell)),
-                                       static_cast<std::int64_t>(std::floor(x[1] / cell)),
-                                       static_cast<std::int64_t>(std::floor(x[2] / cell))};
-  };
-  auto hash = [](const std::array<std::int64_t, 3>& c) {
-    return static_cast<std::uint64_t>(c[0]) * 73856093u ^ static_cast<std::uint64_t>(c[1]) * 19349663u ^
-           static_cast<std::uint64_t>(c[2]) * 83492791u;
-  };
-  std::vector<const ParticleRecord*> pts;
-  for (const ParticleRecord& p : owned_) pts.push_back(&p);
-  for (const ParticleRecord& p : ghosts_) pts.push_back(&p);
-  std::unordered_multimap<std::uint64_t, const ParticleRecord*> grid;
-  grid.reserve(pts.size());
-  for (const ParticleRecord* p : pts)
-    if (!p->pinned && finite(p->x)) grid.emplace(hash(key(p->x)), p);
-  std::int64_t count = 0;
-  for (const ParticleRecord& a : owned_) {
-    if (a.pinned || !finite(a.x)) continue;
-    const auto c = key(a.x);
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
-          const auto range = grid.equal_range(hash({c[0] + dx, c[1] + dy, c[2] + dz}));
-          for (auto it = range.first; it != range.second; ++it) {
-            const ParticleRecord& b = *it->second;
-            if (b.id <= a.id || key(b.x) != std::array<std::int64_t, 3>{c[0] + dx, c[1] + dy, c[2] + dz}) continue;
-            const double ex = b.x[0] - a.x[0], ey = b.x[1] - a.x[1], ez = b.x[2] - a.x[2];
-            const double rr = a.radius + b.radius;
-            if (ex * ex + ey * ey + ez * ez < rr * rr) ++count;
-          }
-        }
-  }
-  return count;
+  return contact_width_ > 0.0 ? count_owned_contacts(owned_, ghosts_, contact_width_) : 0;
 }
 
 SimulationStats DecomposedSimulation::stats() {

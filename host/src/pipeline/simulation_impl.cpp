@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "pipeline/collider_motion.hpp"
+#include "pipeline/unstable_message.hpp"
 
 namespace drape {
 namespace {
@@ -157,10 +158,7 @@ void Simulation::Impl::emit_fixed(const EmissionSchedule::Update& up) {
 }
 
 std::string Simulation::Impl::unstable_message(std::int64_t particle, bool non_finite, const std::string& what) const {
-  return fmt::format(
-      "the run became unstable at step {} (t = {:.9g} s): particle {} {}. Remedy: a smaller time.dt "
-      "(now {:g} s), stiffer-safe time.integrator \"implicit_euler\", or an adaptive step (time.adaptive).",
-      time.step(), time.time(), particle, non_finite ? "has a non-finite position or velocity" : what, time.last_dt());
+  return unstable_message_text(time.step(), time.time(), particle, non_finite, what, time.last_dt());
 }
 
 double Simulation::Impl::take_trial_step(double h) {
