@@ -138,6 +138,8 @@ if(DRAPE_HAVE_OPENCL)
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_vbd.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_particles.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_colliders.h
+    ${PROJECT_SOURCE_DIR}/kernels/common/dr_mesh.h
+    ${PROJECT_SOURCE_DIR}/kernels/common/dr_posed.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_step.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_reduce.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_cg.h

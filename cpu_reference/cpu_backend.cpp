@@ -444,6 +444,32 @@ void CpuBackend<Real>::derivative(const DeviceVector& state_vec, DeviceVector& d
 }
 
 template <typename Real>
+std::vector<MeshQueryHit> CpuBackend<Real>::mesh_query(int mesh, const std::vector<Vec3>& points, double radius,
+                                                       bool segments) {
+  std::vector<const TriangleBvh*> trees;
+  for (const MeshObstacle& o : meshes_) trees.push_back(&o.bvh);
+  for (std::size_t i = 0; i < posed_.size(); ++i)
+    if (posed_[i].shape == PosedCollider::Shape::Mesh) trees.push_back(&posed_[i].mesh->bvh);
+  if (mesh < 0 || mesh >= static_cast<int>(trees.size()))
+    throw Error(ExitCode::Failure, "cpu: mesh_query: no mesh " + std::to_string(mesh));
+  const TriangleBvh& bvh = *trees[static_cast<std::size_t>(mesh)];
+  const auto p = [&](std::size_t k) { return Point3(points[k][0], points[k][1], points[k][2]); };
+  std::vector<MeshQueryHit> out;
+  if (segments) {
+    for (std::size_t k = 0; k + 1 < points.size(); k += 2) {
+      const FirstContact c = first_contact(bvh, p(k), p(k + 1), radius);
+      out.push_back({c.triangle, c.s});
+    }
+  } else {
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      const NearestTriangle t = nearest_triangle(bvh, p(k), radius);
+      out.push_back({t.triangle, t.distance});
+    }
+  }
+  return out;
+}
+
+template <typename Real>
 bool CpuBackend<Real>::has_colliders() const {
   return !desc_.planes.empty() || !has_only_planes();
 }

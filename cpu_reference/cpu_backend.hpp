@@ -46,6 +46,8 @@ class CpuBackend final : public Backend {
   void derivative(const DeviceVector& state, DeviceVector& deriv) override;
   void collide(const DeviceVector& before, DeviceVector& after, double dt) override;
   void set_collider_time(double t) override { collider_time_ = t; }
+  std::vector<MeshQueryHit> mesh_query(int mesh, const std::vector<Vec3>& points, double radius,
+                                       bool segments) override;
   void spawn(DeviceVector& state, const std::vector<SpawnRecord>& records) override;
   void kill(DeviceVector& state, const std::vector<std::int32_t>& slots) override;
   InstabilityReport find_unstable(const DeviceVector& state, const Vec3& center, double limit) override;

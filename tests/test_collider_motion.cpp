@@ -1,11 +1,11 @@
-// Moving and turned colliders on the cpu backend (docs/meshes.md, "Moving and turned
+// Moving and turned colliders on every backend (docs/meshes.md, "Moving and turned
 // colliders"): friction on a box (or mesh floor) moving at constant velocity brings a
 // resting particle up to the box's speed at Coulomb's rate μ g, and on a turning mesh up
 // to the surface velocity ω × r; a sphere sweeping through particles far
 // faster than its diameter a step pushes every one (continuous detection against the
 // moving surface); a turned box reflects about its analytic face normal at the closed-form
-// time; a motion of one key is the static collider bit for bit; the device backends
-// refuse moving and turned colliders with exit 2; the shipped scene runs on cpu.
+// time; a motion of one key is the static collider bit for bit; the shipped scene runs
+// on every backend.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -38,10 +38,23 @@ std::vector<MotionKey> sliding_at(double speed) { return {{0.0, {0, 0, 0}, {1, 0
 
 struct FrictionCase {
   bool mesh;
-  Precision precision;
+  BackendCase backend;
 };
 
-class MovingFloorTest : public ::testing::TestWithParam<FrictionCase> {};
+std::vector<FrictionCase> friction_cases() {
+  std::vector<FrictionCase> out;
+  for (const BackendCase& b : all_backend_cases())
+    for (bool mesh : {false, true}) out.push_back({mesh, b});
+  return out;
+}
+
+class MovingFloorTest : public ::testing::TestWithParam<FrictionCase> {
+ protected:
+  void SetUp() override {
+    const std::string why = unavailable_reason(GetParam().backend.backend);
+    if (!why.empty()) GTEST_SKIP() << to_string(GetParam().backend.backend) << " not available here: " << why;
+  }
+};
 
 // The particle starts at rest on the top; the floor moves at V. The relative velocity
 // loses μ g dt a step (the resting contact's impulse is the step's g dt), so the
@@ -64,10 +77,10 @@ TEST_P(MovingFloorTest, FrictionBringsARestingParticleToTheFloorsSpeedAtMuG) {
     s.boxes.push_back(b);
   }
   RunOptions o;
-  o.backend = BackendKind::Cpu;
-  o.precision = GetParam().precision;
+  o.backend = GetParam().backend.backend;
+  o.precision = GetParam().backend.precision;
   Simulation sim(s, o);
-  const double tol = GetParam().precision == Precision::Float32 ? 2e-5 : 1e-9;
+  const double tol = o.precision == Precision::Float32 ? 2e-5 : 1e-9;
   std::int64_t reached = -1;
   while (!sim.done()) {
     sim.advance();
@@ -88,17 +101,18 @@ TEST_P(MovingFloorTest, FrictionBringsARestingParticleToTheFloorsSpeedAtMuG) {
   EXPECT_NEAR(sim.particles().positions[0][0], travelled, 2 * speed * dt);
 }
 
-INSTANTIATE_TEST_SUITE_P(Cpu, MovingFloorTest,
-                         ::testing::Values(FrictionCase{false, Precision::Float64}, FrictionCase{false, Precision::Float32},
-                                           FrictionCase{true, Precision::Float64}, FrictionCase{true, Precision::Float32}),
+INSTANTIATE_TEST_SUITE_P(AllBackends, MovingFloorTest, ::testing::ValuesIn(friction_cases()),
                          [](const ::testing::TestParamInfo<FrictionCase>& p) {
-                           return std::string(p.param.mesh ? "Mesh" : "Box") + to_string(p.param.precision);
+                           return std::string(p.param.mesh ? "Mesh_" : "Box_") + to_string(p.param.backend.backend) +
+                                  "_" + to_string(p.param.backend.precision);
                          });
 
 // A mesh floor turning about the vertical axis at ω: a particle at rest on it at radius ρ
 // is dragged at μ g up to the surface's speed ω ρ (reached after ω ρ / (μ g)) and then
 // rides along the circle, friction supplying the centripetal ω² ρ ≪ μ g.
-TEST(TurningMesh, FrictionDragsARestingParticleWithTheSurfaceVelocity) {
+class TurningMesh : public BackendTest {};
+
+TEST_P(TurningMesh, FrictionDragsARestingParticleWithTheSurfaceVelocity) {
   const double g = 9.81, mu = 1.0, dt = 1e-3, r = 0.01, thickness = 2e-3, omega = 1.0, rho = 0.5;
   const double top = r + thickness / 2;
   Scene s = empty_scene(dt, 500, Integrator::SymplecticEuler);
@@ -107,18 +121,18 @@ TEST(TurningMesh, FrictionDragsARestingParticleWithTheSurfaceVelocity) {
   s.meshes.push_back(floor_square(2, thickness, mu));
   const double turn = 2.0 * omega;  // 2 rad over 2 s (slerp takes the shorter arc: keep it below π)
   s.meshes[0].motion = {{0.0, {0, 0, 0}, {1, 0, 0, 0}}, {2.0, {0, 0, 0}, {std::cos(turn / 2), 0, std::sin(turn / 2), 0}}};
-  RunOptions o;
-  o.backend = BackendKind::Cpu;
-  Simulation sim(s, o);
+  Simulation sim(s, options());
   const auto p = run_to_end(sim);
   const double t = 500 * dt;
+  // float32 rounds the surface's pose and the contact at ~1e-7 of a metre a step.
+  const double loose = is_float32() ? 1e3 : 1.0;
   const Vec3& x = p.positions[0];
   const Vec3& v = p.velocities[0];
-  EXPECT_NEAR(x[1], top, 1e-9);
+  EXPECT_NEAR(x[1], top, 1e-9 * loose);
   EXPECT_NEAR(std::hypot(x[0], x[2]), rho, 2e-3 * rho) << "drifted off its circle";
   // The surface velocity at x: ω ŷ × x = ω (x_z, 0, −x_x).
   const Vec3 surface{omega * x[2], 0, -omega * x[0]};
-  EXPECT_LT(norm({v[0] - surface[0], v[1] - surface[1], v[2] - surface[2]}), 1e-6) << "not riding with the surface";
+  EXPECT_LT(norm({v[0] - surface[0], v[1] - surface[1], v[2] - surface[2]}), 1e-6 * loose) << "not riding with the surface";
   // It lagged the surface only while catching up: its angle is ω t less the lost part
   // ω ρ / (2 μ g) · ω (the spin-up's mean lag), to a step's rounding.
   const double angle = std::atan2(-x[2], x[0]);
@@ -126,7 +140,9 @@ TEST(TurningMesh, FrictionDragsARestingParticleWithTheSurfaceVelocity) {
   EXPECT_NEAR(angle, omega * (t - 0.5 * spin_up), 3 * omega * dt);
 }
 
-class MovingSphereTest : public ::testing::TestWithParam<Precision> {};
+INSTANTIATE_TEST_SUITE_P(AllBackends, TurningMesh, ::testing::ValuesIn(all_backend_cases()), case_name);
+
+class MovingSphereTest : public BackendTest {};
 
 // A sphere of radius 0.05 at 20 m/s with dt = 0.01 moves 0.2 m, twice its diameter, a
 // step: an end-of-step overlap test misses every particle in its path. Swept in the
@@ -144,11 +160,8 @@ TEST_P(MovingSphereTest, ASphereSweepingThroughParticlesPushesEveryOne) {
   sp.radius = big_r;
   sp.motion = {{0.0, {0, 0, 0}, {1, 0, 0, 0}}, {0.1, {speed * 0.1, 0, 0}, {1, 0, 0, 0}}};
   s.spheres.push_back(sp);
-  RunOptions o;
-  o.backend = BackendKind::Cpu;
-  o.precision = GetParam();
-  Simulation sim(s, o);
-  const double slack = GetParam() == Precision::Float32 ? 1e-5 : 1e-9;
+  Simulation sim(s, options());
+  const double slack = is_float32() ? 1e-5 : 1e-9;
   while (!sim.done()) {
     sim.advance();
     const double t = std::min(0.1, static_cast<double>(sim.step_index()) * dt);
@@ -168,8 +181,7 @@ TEST_P(MovingSphereTest, ASphereSweepingThroughParticlesPushesEveryOne) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Cpu, MovingSphereTest, ::testing::Values(Precision::Float64, Precision::Float32),
-                         [](const ::testing::TestParamInfo<Precision>& p) { return std::string(to_string(p.param)); });
+INSTANTIATE_TEST_SUITE_P(AllBackends, MovingSphereTest, ::testing::ValuesIn(all_backend_cases()), case_name);
 
 // A box turned 30° about z; a point particle falls straight down onto its top face with
 // e = 1 and no friction or acceleration: it is reflected about n = R e_y = (−sin 30°,
@@ -205,9 +217,11 @@ TEST(TurnedBox, ReflectsAboutTheAnalyticNormalAtTheClosedFormTime) {
 }
 
 // A collider whose motion has one key sits at that pose: the same bits as the collider
-// written there.
-TEST(FixedPoseMotion, OneKeyIsTheStaticColliderBitForBit) {
-  const auto run = [](bool keyed) {
+// written there (on every backend).
+class FixedPoseMotion : public BackendTest {};
+
+TEST_P(FixedPoseMotion, OneKeyIsTheStaticColliderBitForBit) {
+  const auto run = [this](bool keyed) {
     Scene s = empty_scene(1e-3, 400, Integrator::SymplecticEuler);
     std::vector<Vec3> x;
     for (int i = 0; i < 12; ++i) x.push_back({0.03 * i - 0.15, 0.2 + 0.01 * i, 0.02 * (i % 4) - 0.03});
@@ -225,9 +239,7 @@ TEST(FixedPoseMotion, OneKeyIsTheStaticColliderBitForBit) {
     b.friction = 0.2;
     if (keyed) b.motion = {{0.0, t, {1, 0, 0, 0}}};
     s.boxes.push_back(b);
-    RunOptions o;
-    o.backend = BackendKind::Cpu;
-    Simulation sim(s, o);
+    Simulation sim(s, options());
     return run_to_end(sim);
   };
   const auto a = run(false), b = run(true);
@@ -240,49 +252,22 @@ TEST(FixedPoseMotion, OneKeyIsTheStaticColliderBitForBit) {
   for (std::size_t i = 0; i < a.positions.size(); ++i) EXPECT_GT(a.positions[i][1], -0.3) << "particle " << i;
 }
 
-// The device backends refuse what their collider kernels do not have yet, naming it.
-TEST(MovingColliders, DeviceBackendsRefuseThemWithTheWayOut) {
-  int tried = 0;
-  for (BackendKind kind : {BackendKind::OpenCL, BackendKind::Cuda}) {
-    if (!unavailable_reason(kind).empty()) continue;
-    ++tried;
-    for (const char* feature : {"moving_colliders", "oriented_boxes"}) {
-      Scene s = empty_scene(1e-3, 1, Integrator::SymplecticEuler);
-      s.particles.push_back(particles_at({{0, 1, 0}}, {}, 1.0, 0.01));
-      Box b;
-      if (std::string(feature) == "moving_colliders")
-        b.motion = sliding_at(1.0);
-      else
-        b.rotation = {std::sqrt(0.5), std::sqrt(0.5), 0, 0};
-      s.boxes.push_back(b);
-      RunOptions o;
-      o.backend = kind;
-      try {
-        Simulation sim(s, o);
-        ADD_FAILURE() << to_string(kind) << " accepted " << feature;
-      } catch (const Error& error) {
-        EXPECT_EQ(error.code(), ExitCode::BadInput);
-        EXPECT_EQ(std::string(error.what()),
-                  std::string("backend ") + to_string(kind) + " does not support " + feature + " yet; use --backend cpu");
-      }
-    }
-  }
-  if (tried == 0) GTEST_SKIP() << "no device backend available here";
-}
+INSTANTIATE_TEST_SUITE_P(AllBackends, FixedPoseMotion, ::testing::ValuesIn(all_backend_cases()), case_name);
 
 }  // namespace
 
 namespace {
 
-// The shipped scene runs on cpu (its first 0.8 s, to stay quick) with every particle
-// above the floor and outside the conveyor box at its pose then, and the particles on the
-// conveyor's top carried along it by friction.
-TEST(MovingCollidersScene, RunsOnCpuWithNothingInsideTheConveyor) {
+// The shipped scene runs on every backend (its first 0.8 s, to stay quick) with every
+// particle above the floor and outside the conveyor box at its pose then, and the
+// particles on the conveyor's top carried along it by friction.
+class MovingCollidersScene : public BackendTest {};
+
+TEST_P(MovingCollidersScene, RunsWithNothingInsideTheConveyor) {
   Scene s = load_scene_file(std::string(DRAPE_SOURCE_DIR) + "/scenes/moving_colliders.json");
   ASSERT_EQ(s.boxes.size(), 2u);
   ASSERT_EQ(s.boxes[1].motion.size(), 2u);
-  RunOptions o;
-  o.backend = BackendKind::Cpu;
+  RunOptions o = options();
   o.steps = 800;
   o.stop_when_unstable = true;
   Simulation sim(s, o);
@@ -312,6 +297,8 @@ TEST(MovingCollidersScene, RunsOnCpuWithNothingInsideTheConveyor) {
   ASSERT_GE(on_top, 10);
   EXPECT_GT(carried / on_top, 0.6 * speed) << on_top << " on the conveyor";
 }
+
+INSTANTIATE_TEST_SUITE_P(AllBackends, MovingCollidersScene, ::testing::ValuesIn(all_backend_cases()), case_name);
 
 }  // namespace
 

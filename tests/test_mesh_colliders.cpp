@@ -1,8 +1,8 @@
-// Particles against static triangle-mesh colliders on the cpu backend, both precisions:
+// Particles against static triangle-mesh colliders on every backend, both precisions:
 // continuous collision detection through a 1 mm shell at 100 m/s and beyond, a rain that
 // never ends inside a closed icosphere, an icosphere that bounces like the analytic
-// sphere within its tessellation error, and Coulomb friction on a mesh floor. The device
-// backends refuse meshes (until their BVH kernel exists).
+// sphere within its tessellation error, and Coulomb friction on a mesh floor (the device
+// backends walk the same tree, uploaded flat: kernels/common/dr_mesh.h).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -45,15 +45,9 @@ MeshCollider floor_square(double half, double thickness, double mu) {
   return m;
 }
 
-class MeshColliderTest : public ::testing::TestWithParam<Precision> {
+class MeshColliderTest : public BackendTest {
  protected:
-  RunOptions options() const {
-    RunOptions o;
-    o.backend = BackendKind::Cpu;
-    o.precision = GetParam();
-    return o;
-  }
-  double eps() const { return epsilon_of(GetParam()); }
+  double eps() const { return epsilon_of(GetParam().precision); }
 };
 
 // Radius 0 against a shell 1 mm thick: contact at 0.5 mm, s = (0.03 - 0.0005) / 0.1 of
@@ -144,7 +138,9 @@ TEST_P(MeshColliderTest, IcosphereBouncesLikeTheAnalyticSphere) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> off(-0.25, 0.25);  // well inside the silhouette
   for (const auto& [e, mu] : {std::pair{1.0, 0.0}, std::pair{0.5, 0.3}}) {
-    for (int k = 0; k < 6; ++k) {
+    // Six shots each on cpu; two on a device (500 launches a shot), which walks the same tree.
+    const int shots = GetParam().backend == BackendKind::Cpu ? 6 : 2;
+    for (int k = 0; k < shots; ++k) {
       const Vec3 x0{off(rng), 0.8, off(rng)};
       const auto final_velocity = [&](bool as_mesh) {
         Scene s = empty_scene(dt, 500, Integrator::SymplecticEuler);
@@ -229,31 +225,6 @@ TEST_P(MeshColliderTest, ClothComesToRestOnAMeshFloor) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Cpu, MeshColliderTest, ::testing::Values(Precision::Float64, Precision::Float32),
-                         [](const ::testing::TestParamInfo<Precision>& p) { return std::string(to_string(p.param)); });
-
-// Until the device BVH exists, opencl and cuda refuse a scene with meshes before
-// allocating anything, naming the way out.
-TEST(MeshColliders, DeviceBackendsRefuseMeshes) {
-  int tried = 0;
-  for (BackendKind kind : {BackendKind::OpenCL, BackendKind::Cuda}) {
-    if (!unavailable_reason(kind).empty()) continue;
-    ++tried;
-    Scene s = empty_scene(1e-3, 1, Integrator::SymplecticEuler);
-    s.particles.push_back(particles_at({{0, 1, 0}}, {}, 1.0, 0.01));
-    s.meshes.push_back(one_triangle(1e-3, 0.0, 0.0));
-    RunOptions o;
-    o.backend = kind;
-    try {
-      Simulation sim(s, o);
-      ADD_FAILURE() << to_string(kind) << " accepted a scene with meshes";
-    } catch (const Error& error) {
-      EXPECT_EQ(error.code(), ExitCode::BadInput);
-      EXPECT_EQ(std::string(error.what()),
-                std::string("backend ") + to_string(kind) + " does not support meshes yet; use --backend cpu");
-    }
-  }
-  if (tried == 0) GTEST_SKIP() << "no device backend available here";
-}
+INSTANTIATE_TEST_SUITE_P(AllBackends, MeshColliderTest, ::testing::ValuesIn(all_backend_cases()), case_name);
 
 }  // namespace

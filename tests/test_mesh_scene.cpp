@@ -180,19 +180,17 @@ TEST(MeshBowlScene, RunsToTheEndOnCpuWithEveryParticleAboveTheBowl) {
   for (const Vec3& x : p.positions) EXPECT_GT(x[1], -0.05);
 }
 
-TEST(MeshBowlScene, DeviceBackendsRefuseItWithExit2) {
+// The device backends run it too (they have the mesh tree walk): exit 0 from the CLI.
+TEST(MeshBowlScene, DeviceBackendsRunItWithExit0) {
   const fs::path dir = fs::temp_directory_path() / ("drape_bowl_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   int tried = 0;
   for (BackendKind kind : {BackendKind::OpenCL, BackendKind::Cuda}) {
     if (!drape::testing::unavailable_reason(kind).empty()) continue;
     ++tried;
-    const auto r = run_cli(dir, "run '" + kBowlScene.string() + "' --backend " + to_string(kind) + " --steps 1 --quiet --out '" +
+    const auto r = run_cli(dir, "run '" + kBowlScene.string() + "' --backend " + to_string(kind) + " --steps 50 --quiet --out '" +
                                    (dir / "out").string() + "' --overwrite");
-    EXPECT_EQ(r.code, 2);
-    EXPECT_NE(r.err.find(std::string("backend ") + to_string(kind) + " does not support meshes yet; use --backend cpu"),
-              std::string::npos)
-        << r.err;
+    EXPECT_EQ(r.code, 0) << r.err;
   }
   fs::remove_all(dir);
   if (tried == 0) GTEST_SKIP() << "no device backend available here";

@@ -159,36 +159,12 @@ DR_INLINE dr_vec3 dr_reflect(dr_vec3 v, const dr_impact* hit) {
   return dr_sub(vt, dr_scale(hit->restitution * vn, hit->normal));
 }
 
-/* Resolves the step (x0, v0) -> (*x1, *v1) of length dt for a particle of radius r. */
-DR_INLINE void dr_resolve_colliders(dr_vec3 x0, dr_vec3 v0, dr_vec3* x1_io, dr_vec3* v1_io, dr_real r, dr_real dt,
-                                    DR_GLOBAL const dr_real4* planes, int n_planes,
-                                    DR_GLOBAL const dr_real4* spheres, int n_spheres,
-                                    DR_GLOBAL const dr_real4* boxes, int n_boxes) {
-  if (n_planes == 0 && n_spheres == 0 && n_boxes == 0) return;
+/* Still inside after the impacts allowed in one step (resting contact, corners):
+ * project onto the surface and drop the inward normal velocity. */
+DR_INLINE void dr_project_out_of_static(dr_vec3* x1_io, dr_vec3* v1_io, dr_real r, DR_GLOBAL const dr_real4* planes,
+                                        int n_planes, DR_GLOBAL const dr_real4* spheres, int n_spheres,
+                                        DR_GLOBAL const dr_real4* boxes, int n_boxes) {
   dr_vec3 x1 = *x1_io, v1 = *v1_io;
-  const dr_vec3 accel = dr_div(dr_sub(v1, v0), dt); /* the step's mean acceleration */
-  dr_real remaining = dt;
-  for (int k = 0; k < DR_MAX_IMPACTS; ++k) {
-    dr_impact hit;
-    hit.s = DR_R(2.0);
-    hit.point = dr_v3_zero();
-    hit.normal = dr_v3_zero();
-    hit.restitution = DR_R(0.0);
-    hit.friction = DR_R(0.0);
-    for (int q = 0; q < n_planes; ++q) dr_plane_impact(planes[2 * q], planes[2 * q + 1], x0, x1, r, &hit);
-    for (int q = 0; q < n_spheres; ++q) dr_sphere_impact(spheres[2 * q], spheres[2 * q + 1], x0, x1, r, &hit);
-    for (int q = 0; q < n_boxes; ++q) dr_box_impact(boxes[2 * q], boxes[2 * q + 1], x0, x1, r, &hit);
-    if (hit.s > DR_R(1.0)) break;
-    const dr_vec3 v_hit = dr_reflect(dr_add_scaled(v0, hit.s, dr_sub(v1, v0)), &hit);
-    remaining *= (DR_R(1.0) - hit.s);
-    x0 = hit.point;
-    v0 = v_hit;
-    const dr_real half_rr = DR_R(0.5) * remaining * remaining;
-    x1 = dr_add(dr_add_scaled(x0, remaining, v_hit), dr_scale(half_rr, accel));
-    v1 = dr_add_scaled(v_hit, remaining, accel);
-  }
-  /* Still inside after the impacts allowed in one step (resting contact, corners):
-   * project onto the surface and drop the inward normal velocity. */
   for (int q = 0; q < n_planes; ++q) {
     const dr_vec3 n = dr_xyz(planes[2 * q + 1]);
     const dr_real d = dr_dot3(dr_sub(x1, dr_xyz(planes[2 * q])), n) - r;
@@ -221,6 +197,39 @@ DR_INLINE void dr_resolve_colliders(dr_vec3 x0, dr_vec3 v0, dr_vec3* x1_io, dr_v
     x1 = dr_v3_set(x1, axis, side > DR_R(0.0) ? dr_v3_get(hi, axis) : dr_v3_get(lo, axis));
     if (dr_v3_get(v1, axis) * side < DR_R(0.0)) v1 = dr_v3_set(v1, axis, DR_R(0.0));
   }
+  *x1_io = x1;
+  *v1_io = v1;
+}
+
+/* Resolves the step (x0, v0) -> (*x1, *v1) of length dt for a particle of radius r. */
+DR_INLINE void dr_resolve_colliders(dr_vec3 x0, dr_vec3 v0, dr_vec3* x1_io, dr_vec3* v1_io, dr_real r, dr_real dt,
+                                    DR_GLOBAL const dr_real4* planes, int n_planes,
+                                    DR_GLOBAL const dr_real4* spheres, int n_spheres,
+                                    DR_GLOBAL const dr_real4* boxes, int n_boxes) {
+  if (n_planes == 0 && n_spheres == 0 && n_boxes == 0) return;
+  dr_vec3 x1 = *x1_io, v1 = *v1_io;
+  const dr_vec3 accel = dr_div(dr_sub(v1, v0), dt); /* the step's mean acceleration */
+  dr_real remaining = dt;
+  for (int k = 0; k < DR_MAX_IMPACTS; ++k) {
+    dr_impact hit;
+    hit.s = DR_R(2.0);
+    hit.point = dr_v3_zero();
+    hit.normal = dr_v3_zero();
+    hit.restitution = DR_R(0.0);
+    hit.friction = DR_R(0.0);
+    for (int q = 0; q < n_planes; ++q) dr_plane_impact(planes[2 * q], planes[2 * q + 1], x0, x1, r, &hit);
+    for (int q = 0; q < n_spheres; ++q) dr_sphere_impact(spheres[2 * q], spheres[2 * q + 1], x0, x1, r, &hit);
+    for (int q = 0; q < n_boxes; ++q) dr_box_impact(boxes[2 * q], boxes[2 * q + 1], x0, x1, r, &hit);
+    if (hit.s > DR_R(1.0)) break;
+    const dr_vec3 v_hit = dr_reflect(dr_add_scaled(v0, hit.s, dr_sub(v1, v0)), &hit);
+    remaining *= (DR_R(1.0) - hit.s);
+    x0 = hit.point;
+    v0 = v_hit;
+    const dr_real half_rr = DR_R(0.5) * remaining * remaining;
+    x1 = dr_add(dr_add_scaled(x0, remaining, v_hit), dr_scale(half_rr, accel));
+    v1 = dr_add_scaled(v_hit, remaining, accel);
+  }
+  dr_project_out_of_static(&x1, &v1, r, planes, n_planes, spheres, n_spheres, boxes, n_boxes);
   *x1_io = x1;
   *v1_io = v1;
 }

@@ -17,6 +17,9 @@
   X(dr_derivative)                    \
   X(dr_symplectic_euler)              \
   X(dr_collide)                       \
+  X(dr_collide_posed)                 \
+  X(dr_mesh_nearest_query)            \
+  X(dr_mesh_contact_query)            \
   X(dr_spawn)                         \
   X(dr_kill)                          \
   X(dr_kill_ids)                      \

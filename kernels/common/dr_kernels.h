@@ -89,6 +89,43 @@ DR_KERNEL dr_collide(dr_long n, DR_GLOBAL const dr_real4* before, DR_GLOBAL dr_r
   dr_collide_slot(before, after, n, i, radius, dt, planes, n_planes, spheres, n_spheres, boxes, n_boxes);
 }
 
+/* dr_collide with triangle meshes and posed colliders (dr_posed.h). */
+DR_KERNEL dr_collide_posed(dr_long n, DR_GLOBAL const dr_real4* before, DR_GLOBAL dr_real4* after,
+                           DR_GLOBAL const dr_real* radius, dr_real dt, DR_GLOBAL const dr_real4* planes, int n_planes,
+                           DR_GLOBAL const dr_real4* spheres, int n_spheres, DR_GLOBAL const dr_real4* boxes,
+                           int n_boxes, DR_MESH_ARGS) {
+  const dr_long i = DR_GLOBAL_ID;
+  if (i >= n) return;
+  dr_collide_posed_slot(before, after, n, i, radius, dt, planes, n_planes, spheres, n_spheres, boxes, n_boxes,
+                        DR_MESH_PASS);
+}
+
+/* Mesh m's BVH walks for the tests and the bench (dr_mesh.h): per point (x, y, z, -) the
+ * nearest triangle within `radius` as (input index, distance) in out[k] = (id, value, -, -);
+ * per segment (a[2k] -> a[2k + 1]) the first contact at `radius` as (id, s, -, -). */
+DR_KERNEL dr_mesh_nearest_query(dr_long count, DR_GLOBAL const dr_real4* points, DR_GLOBAL dr_real4* out,
+                                dr_real radius, int m, DR_GLOBAL const dr_int* mesh_info,
+                                DR_GLOBAL const dr_real4* mesh_nodes, DR_GLOBAL const dr_int* mesh_links,
+                                DR_GLOBAL const dr_real4* mesh_corners, DR_GLOBAL const dr_int* mesh_tri_id) {
+  const dr_long k = DR_GLOBAL_ID;
+  if (k >= count) return;
+  const dr_mesh_query q =
+      dr_mesh_nearest(mesh_info, m, mesh_nodes, mesh_links, mesh_corners, mesh_tri_id, dr_xyz(points[k]), radius);
+  out[k] = dr_make_real4((dr_real)q.triangle, q.value, DR_R(0.0), DR_R(0.0));
+}
+
+DR_KERNEL dr_mesh_contact_query(dr_long count, DR_GLOBAL const dr_real4* segments, DR_GLOBAL dr_real4* out,
+                                dr_real radius, int m, DR_GLOBAL const dr_int* mesh_info,
+                                DR_GLOBAL const dr_real4* mesh_nodes, DR_GLOBAL const dr_int* mesh_links,
+                                DR_GLOBAL const dr_real4* mesh_corners, DR_GLOBAL const dr_int* mesh_tri_id) {
+  const dr_long k = DR_GLOBAL_ID;
+  if (k >= count) return;
+  dr_int leaf;
+  const dr_mesh_query q = dr_mesh_first_contact(mesh_info, m, mesh_nodes, mesh_links, mesh_corners, mesh_tri_id,
+                                                dr_xyz(segments[2 * k]), dr_xyz(segments[2 * k + 1]), radius, &leaf);
+  out[k] = dr_make_real4((dr_real)q.triangle, q.value, DR_R(0.0), DR_R(0.0));
+}
+
 /* records: (slot | emitter << 32, index, id) triples, slots distinct */
 DR_KERNEL dr_spawn(dr_long count, DR_GLOBAL const dr_ulong* records, dr_long n, DR_GLOBAL dr_real4* state,
                    DR_GLOBAL dr_real* radius, DR_GLOBAL dr_long* ids, DR_GLOBAL const dr_real4* emitters,

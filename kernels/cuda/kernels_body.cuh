@@ -18,6 +18,8 @@
 #include "kernels/common/dr_vbd.h"
 #include "kernels/common/dr_particles.h"
 #include "kernels/common/dr_colliders.h"
+#include "kernels/common/dr_mesh.h"
+#include "kernels/common/dr_posed.h"
 #include "kernels/common/dr_step.h"
 #include "kernels/common/dr_reduce.h"
 #include "kernels/common/dr_cg.h"

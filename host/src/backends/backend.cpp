@@ -5,6 +5,8 @@
 
 #include <cmath>
 
+#include "drape/error.hpp"
+
 namespace drape {
 
 void Backend::symplectic_euler_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work, double h) {
@@ -17,6 +19,11 @@ void Backend::symplectic_euler_collide_step(const DeviceVector& u0, DeviceVector
                                             double h) {
   symplectic_euler_step(u0, u1, work, h);
   collide(u0, u1, h);
+}
+
+std::vector<MeshQueryHit> Backend::mesh_query(int /*mesh*/, const std::vector<Vec3>& /*points*/, double /*radius*/,
+                                              bool /*segments*/) {
+  throw Error(ExitCode::Failure, "backend " + name() + " has no mesh queries");
 }
 
 double Backend::implicit_matvec_dot(const DeviceVector& state, double h, const DeviceVector& p, DeviceVector& out) {

@@ -184,6 +184,12 @@ struct ContactDesc : ContactLaw {
 };
 
 // Everything static a backend needs, resolved to slots.
+// One answer of Backend::mesh_query.
+struct MeshQueryHit {
+  std::int32_t triangle = -1;
+  double value = 0.0;
+};
+
 struct SystemDesc {
   Precision precision = Precision::Float64;
   std::int64_t capacity = 0;  // N slots
@@ -353,6 +359,14 @@ class Backend {
   // (feature "moving_colliders") take their poses over [t, t + dt] from it. The pipeline
   // sets it before each (sub)step; a backend without the feature ignores it.
   virtual void set_collider_time(double t) { (void)t; }
+
+  // The tree walks collide() makes against mesh `mesh` (feature "meshes"; the static
+  // meshes in SystemDesc order, then the moving ones in their body frame), for the tests
+  // and the bench: per point, the nearest triangle within `radius` (value: its distance);
+  // with `segments`, per pair of points (x0, x1), the first contact of the segment at
+  // `radius` (value: s in [0, 1]). Triangle -1: none; ties to the lowest input index.
+  virtual std::vector<MeshQueryHit> mesh_query(int mesh, const std::vector<Vec3>& points, double radius,
+                                               bool segments);
 
   // Initialise spawned slots from their emitter (counter-based random direction) and
   // mark killed slots dead.

@@ -54,10 +54,14 @@ DeviceBackend::~DeviceBackend() {
 
 bool DeviceBackend::supports(const std::string& feature) const {
   return feature == kFeatureBoxes || feature == kFeatureTriangleAero || feature == kFeatureClothSelfCollision ||
+         feature == kFeatureMeshes || feature == kFeatureMovingColliders || feature == kFeatureOrientedBoxes ||
          Backend::supports(feature);
 }
 
-void DeviceBackend::initialize(const SystemDesc& desc) {
+void DeviceBackend::initialize(const SystemDesc& desc_in) {
+  SystemDesc desc = desc_in;
+  dummy_ = buffer(64, "placeholder");
+  init_meshes(desc);  // takes the posed colliders out of desc's spheres, boxes and meshes
   const devpack::PackedSystem p = devpack::pack_system(desc);
   c_ = devpack::pack_contacts(desc);
   n_ = p.capacity;
@@ -87,7 +91,6 @@ void DeviceBackend::initialize(const SystemDesc& desc) {
   tri_param_ = reals_of(p.tri_param, "triangle parameters");
   tri_offsets_ = buffer_of(p.tri_offsets.data(), p.tri_offsets.size() * sizeof(std::int64_t), "triangle offsets");
   vertex_tris_ = buffer_of(p.vertex_tris.data(), p.vertex_tris.size() * sizeof(std::int32_t), "vertex triangles");
-  dummy_ = buffer(64, "placeholder");
   init_contacts();
   init_self_collision(desc);
   init_vbd(desc);
@@ -276,6 +279,10 @@ void DeviceBackend::symplectic_euler_step(const DeviceVector& u0, DeviceVector& 
 void DeviceBackend::symplectic_euler_collide_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work,
                                                   double h) {
   if (!single_pass_step(u0, u1)) return Backend::symplectic_euler_collide_step(u0, u1, work, h);
+  if (ext_colliders_) {  // the fused pass without colliders, then dr_collide_posed: the same composition
+    launch_symplectic_euler(u0, u1, h, false);
+    return collide(u0, u1, h);
+  }
   launch_symplectic_euler(u0, u1, h, true);
 }
 void DeviceBackend::launch_symplectic_euler(const DeviceVector& u0, DeviceVector& u1, double h, bool with_colliders) {
@@ -290,7 +297,8 @@ void DeviceBackend::launch_symplectic_euler(const DeviceVector& u0, DeviceVector
 }
 
 void DeviceBackend::collide(const DeviceVector& before, DeviceVector& after, double dt) {
-  if ((n_planes_ == 0 && n_spheres_ == 0 && n_boxes_ == 0) || n_ == 0) return;
+  if ((n_planes_ == 0 && n_spheres_ == 0 && n_boxes_ == 0 && !ext_colliders_) || n_ == 0) return;
+  if (ext_colliders_) return collide_posed(state_of(before), state_of(after), dt);
   launch(K::dr_collide, n_, n_, state_of(before).buf, state_of(after).buf, radius_, RealArg{dt}, planes_,
          static_cast<std::int32_t>(n_planes_), spheres_, static_cast<std::int32_t>(n_spheres_), boxes_,
          static_cast<std::int32_t>(n_boxes_));

@@ -15,6 +15,7 @@
 #include "backends/device/compute_context.hpp"
 #include "backends/device/device_pack.hpp"
 #include "backends/device/kernel_args.hpp"
+#include "cpu_reference/posed_colliders.hpp"
 
 namespace drape::device {
 
@@ -59,6 +60,9 @@ class DeviceBackend final : public Backend {
   void symplectic_euler_collide_step(const DeviceVector& u0, DeviceVector& u1, DeviceVector& work,
                                      double h) override;
   void collide(const DeviceVector& before, DeviceVector& after, double dt) override;
+  void set_collider_time(double t) override { collider_time_ = t; }
+  std::vector<MeshQueryHit> mesh_query(int mesh, const std::vector<Vec3>& points, double radius,
+                                       bool segments) override;
   void spawn(DeviceVector& state, const std::vector<SpawnRecord>& records) override;
   void kill(DeviceVector& state, const std::vector<std::int32_t>& slots) override;
   InstabilityReport find_unstable(const DeviceVector& state, const Vec3& center, double limit) override;
@@ -144,6 +148,9 @@ class DeviceBackend final : public Backend {
   void* kept_diagonal(const DeviceArray& s, double h);
   Real4Arg gravity_arg() const { return {gravity_[0], gravity_[1], gravity_[2], 0.0}; }
 
+  void init_meshes(SystemDesc& desc);  // device_meshes.cpp
+  void* stage_posed(double dt);
+  void collide_posed(const DeviceArray& before, DeviceArray& after, double dt);
   void init_contacts();
   void init_self_collision(const SystemDesc& desc);
   bool one_block_broad_phase() const;
@@ -181,6 +188,16 @@ class DeviceBackend final : public Backend {
   bool has_tris_ = false;
   Buffer offsets_, other_, params_, planes_, spheres_, emitters_, seeds_, radius_, partial_, boxes_, ids_, tri_v_,
       tri_param_, tri_offsets_, vertex_tris_, dummy_;
+  // Meshes and posed colliders (device_meshes.cpp): the posed ones' poses as the cpu
+  // backend has them, the device mesh of each posed mesh (-1: a sphere or box), the
+  // trees of every mesh flat, and the staged records' bytes (kept until the next stage).
+  reference::PosedColliders posed_;
+  std::vector<int> posed_mesh_index_;
+  int n_posed_ = 0, n_static_meshes_ = 0, n_meshes_ = 0;
+  bool ext_colliders_ = false;  // meshes or posed colliders: dr_collide_posed
+  double collider_time_ = 0.0;
+  Buffer mesh_info_, mesh_coef_, mesh_nodes_, mesh_links_, mesh_corners_, mesh_tri_id_;
+  std::vector<unsigned char> posed_bytes_;
   std::int64_t check_groups_ = 0;  // the queued instability check's partials (0: none queued)
 
   // Broad phase and contacts: (keys, index) ping-pong pairs of the sort, keys_[cur_]
