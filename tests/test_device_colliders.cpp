@@ -94,10 +94,14 @@ TEST_P(MeshQueries, NearestTriangleEqualsBruteForce) {
         const auto& t = soup[static_cast<std::size_t>(got[k].triangle)];
         const double d = (reference::closest_point_on_triangle(p, pt(t[0]), pt(t[1]), pt(t[2])) - p).norm();
         EXPECT_NEAR(d, brute.distance, tol()) << "point " << k << ": triangle " << got[k].triangle << " is not nearest";
-        if (k >= 200) EXPECT_LE(got[k].value, tol()) << "a point on the soup, point " << k;
+        if (k >= 200) {
+          EXPECT_LE(got[k].value, tol()) << "a point on the soup, point " << k;
+        }
       }
       EXPECT_GT(found, static_cast<int>(points.size() / 3)) << "the queries must find triangles";
-      if (!is_float32()) EXPECT_EQ(same, found) << "float64 ties are exact";
+      if (!is_float32()) {
+        EXPECT_EQ(same, found) << "float64 ties are exact";
+      }
     }
   }
 }
@@ -126,7 +130,9 @@ TEST_P(MeshQueries, FirstContactEqualsBruteForce) {
       hits += brute.triangle >= 0;
       if (!is_float32()) {
         ASSERT_EQ(got[k].triangle, brute.triangle) << "segment " << k << " radius " << radius;
-        if (brute.triangle >= 0) EXPECT_NEAR(got[k].value, brute.s, 1e-12) << "segment " << k;
+        if (brute.triangle >= 0) {
+          EXPECT_NEAR(got[k].value, brute.s, 1e-12) << "segment " << k;
+        }
         agree += 1;
         continue;
       }

@@ -350,9 +350,10 @@ class Backend {
   virtual void derivative(const DeviceVector& state, DeviceVector& deriv) = 0;
 
   // Resolves collider crossings of each live particle moving from `before` to `after`
-  // over one step of length dt, by backtracking to the time of impact (planes, static
-  // spheres, boxes with feature "boxes"; restitution, Coulomb friction). Updates `after`
-  // in place.
+  // over one step of length dt, by backtracking to the time of impact (planes, spheres,
+  // boxes with feature "boxes", triangle meshes with "meshes", moving and turned ones
+  // with "moving_colliders" / "oriented_boxes"; restitution, Coulomb friction). Updates
+  // `after` in place.
   virtual void collide(const DeviceVector& before, DeviceVector& after, double dt) = 0;
 
   // The time at the start of the steps collide() is called for next: moving colliders

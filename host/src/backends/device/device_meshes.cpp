@@ -129,7 +129,8 @@ std::vector<MeshQueryHit> DeviceBackend::mesh_query(int mesh, const std::vector<
   Buffer src = reals_of(in, "mesh query points");
   Buffer dst = buffer(static_cast<std::size_t>(count) * 4 * real_size_, "mesh query results");
   launch(segments ? K::dr_mesh_contact_query : K::dr_mesh_nearest_query, count, count, src, dst, RealArg{radius},
-         static_cast<std::int32_t>(mesh), mesh_info_, mesh_nodes_, mesh_links_, mesh_corners_, mesh_tri_id_);
+         static_cast<std::int32_t>(mesh), or_dummy(mesh_info_), or_dummy(mesh_nodes_), or_dummy(mesh_links_),
+         or_dummy(mesh_corners_), or_dummy(mesh_tri_id_));
   std::vector<unsigned char> bytes(static_cast<std::size_t>(count) * 4 * real_size_);
   ctx_->read(bytes.data(), dst.get(), bytes.size(), "mesh query results");
   std::vector<Real4> r;
