@@ -339,6 +339,16 @@ TEST(Cli, ValidateGoodAndBadScene) {
   EXPECT_EQ(missing.code, 2) << missing.err;
 }
 
+// A fluid block holds one particle per spacing³ cell: 0.3 x 0.2 x 0.2 m at 0.1 m is 3 x 2 x 2.
+TEST(Cli, ValidateCountsFluidParticles) {
+  TempDir tmp;
+  write_file(tmp / "fluid.json", R"({"time": {"dt": 0.001, "steps": 5}, "planes": [{"point": [0, 0, 0], "normal": [0, 1, 0]}],
+    "fluids": [{"block": {"min": [0, 0, 0], "max": [0.3, 0.2, 0.2]}, "spacing": 0.1}]})");
+  const auto r = drape(tmp, "validate " + quote((tmp / "fluid.json").string()));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("1 fluid(s) of 12 particles"), std::string::npos) << r.out;
+}
+
 TEST(Cli, BogusBackendIsBadUsage) {
   TempDir tmp;
   write_file(tmp / "small.json", kSmallScene);

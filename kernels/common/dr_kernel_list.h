@@ -16,6 +16,7 @@
   X(dr_kick_drift)                    \
   X(dr_derivative)                    \
   X(dr_symplectic_euler)              \
+  X(dr_symplectic_euler_measured)     \
   X(dr_collide)                       \
   X(dr_collide_posed)                 \
   X(dr_mesh_nearest_query)            \

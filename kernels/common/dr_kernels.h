@@ -82,6 +82,35 @@ DR_STEP_KERNEL dr_symplectic_euler(dr_long n, DR_GLOBAL const dr_real4* state, D
                            DR_FORCE_PASS, planes, n_planes, spheres, n_spheres, boxes, n_boxes);
 }
 
+/* dr_symplectic_euler in the reduction partition (groups of DR_REDUCE_WG, each over the
+ * slots g WG + t, + groups WG, ...), measuring what it writes for the pipeline's two
+ * per-step reductions: the instability check's codes (dr_unstable_group's partials) and,
+ * with has_ref, the motion from ref (dr_motion_group's). Both are order-free (a minimum,
+ * maxima), so they equal the separate kernels' results on `out`. */
+DR_MEASURED_STEP_KERNEL dr_symplectic_euler_measured(
+    dr_long n, DR_GLOBAL const dr_real4* state, DR_GLOBAL dr_real4* out, dr_real h, dr_real4 gravity, dr_real drag,
+    DR_GLOBAL const dr_long* link_offsets, DR_GLOBAL const int* link_other, DR_GLOBAL const dr_real4* link_param,
+    DR_FORCE_ARGS, DR_GLOBAL const dr_real4* planes, int n_planes, DR_GLOBAL const dr_real4* spheres, int n_spheres,
+    DR_GLOBAL const dr_real4* boxes, int n_boxes, DR_GLOBAL const dr_real4* ref, int has_ref, dr_acc cx, dr_acc cy,
+    dr_acc cz, dr_acc limit, DR_GLOBAL dr_acc* motion_partial, DR_GLOBAL dr_long* check_partial) {
+  DR_LOCAL_ARRAY(dr_acc, buf, 2 * DR_REDUCE_WG);
+  DR_LOCAL_ARRAY(dr_long, codes, DR_REDUCE_WG);
+  const dr_long g = DR_GROUP_ID, groups = DR_NUM_GROUPS;
+  const int t = DR_LOCAL_ID;
+  dr_acc d2 = (dr_acc)0, v2 = (dr_acc)0;
+  dr_long code = DR_CODE_NONE;
+  for (dr_long i = g * DR_REDUCE_WG + t; i < n; i += groups * DR_REDUCE_WG) {
+    dr_symplectic_euler_slot(state, out, n, i, h, dr_xyz(gravity), drag, link_offsets, link_other, link_param,
+                             DR_FORCE_PASS, planes, n_planes, spheres, n_spheres, boxes, n_boxes);
+    const dr_long c = dr_unstable_code(out, n, i, cx, cy, cz, limit);
+    if (c < code) code = c;
+    if (has_ref) dr_motion_entry(out, ref, n, i, &d2, &v2);
+  }
+  code = dr_group_min_long(codes, t, code);
+  if (t == 0) check_partial[g] = code;
+  if (has_ref) dr_motion_store(d2, v2, g, groups, t, buf, motion_partial);
+}
+
 DR_KERNEL dr_collide(dr_long n, DR_GLOBAL const dr_real4* before, DR_GLOBAL dr_real4* after,
                      DR_GLOBAL const dr_real* radius, dr_real dt, DR_GLOBAL const dr_real4* planes, int n_planes,
                      DR_GLOBAL const dr_real4* spheres, int n_spheres, DR_GLOBAL const dr_real4* boxes, int n_boxes) {

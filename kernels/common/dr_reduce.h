@@ -106,23 +106,33 @@ DR_INLINE void dr_unstable_group(DR_GLOBAL const dr_real4* state, dr_long n, dr_
  * halves). */
 DR_INLINE dr_acc dr_max_nan_inf(dr_acc m, dr_acc e) { return dr_isnan(e) ? DR_ACC_INF : ((m < e) ? e : m); }
 
-DR_INLINE void dr_motion_group(DR_GLOBAL const dr_real4* state, DR_GLOBAL const dr_real4* ref, dr_long n, dr_long g,
-                               dr_long groups, int t, DR_LOCAL dr_acc* buf, DR_GLOBAL dr_acc* partial) {
-  dr_acc d2 = (dr_acc)0, v2 = (dr_acc)0;
-  for (dr_long i = g * DR_REDUCE_WG + t; i < n; i += groups * DR_REDUCE_WG) {
-    const dr_real4 v = state[n + i];
-    if (v.w == (dr_real)0) continue; /* dead slot */
-    const dr_real4 x = state[i], x0 = ref[i];
-    const dr_acc dx = (dr_acc)x.x - (dr_acc)x0.x, dy = (dr_acc)x.y - (dr_acc)x0.y, dz = (dr_acc)x.z - (dr_acc)x0.z;
-    d2 = dr_max_nan_inf(d2, dx * dx + dy * dy + dz * dz);
-    v2 = dr_max_nan_inf(v2, dr_dot_entry(v, v));
-  }
+/* Slot i's share of both maxima, folded into *d2 and *v2 (nothing for a dead slot). */
+DR_INLINE void dr_motion_entry(DR_GLOBAL const dr_real4* state, DR_GLOBAL const dr_real4* ref, dr_long n, dr_long i,
+                               dr_acc* d2, dr_acc* v2) {
+  const dr_real4 v = state[n + i];
+  if (v.w == (dr_real)0) return; /* dead slot */
+  const dr_real4 x = state[i], x0 = ref[i];
+  const dr_acc dx = (dr_acc)x.x - (dr_acc)x0.x, dy = (dr_acc)x.y - (dr_acc)x0.y, dz = (dr_acc)x.z - (dr_acc)x0.z;
+  *d2 = dr_max_nan_inf(*d2, dx * dx + dy * dy + dz * dz);
+  *v2 = dr_max_nan_inf(*v2, dr_dot_entry(v, v));
+}
+
+/* The group's two maxima into partial[g] and partial[groups + g]. */
+DR_INLINE void dr_motion_store(dr_acc d2, dr_acc v2, dr_long g, dr_long groups, int t, DR_LOCAL dr_acc* buf,
+                               DR_GLOBAL dr_acc* partial) {
   d2 = dr_group_max(buf, t, d2);
   v2 = dr_group_max(buf + DR_REDUCE_WG, t, v2);
   if (t == 0) {
     partial[g] = d2;
     partial[groups + g] = v2;
   }
+}
+
+DR_INLINE void dr_motion_group(DR_GLOBAL const dr_real4* state, DR_GLOBAL const dr_real4* ref, dr_long n, dr_long g,
+                               dr_long groups, int t, DR_LOCAL dr_acc* buf, DR_GLOBAL dr_acc* partial) {
+  dr_acc d2 = (dr_acc)0, v2 = (dr_acc)0;
+  for (dr_long i = g * DR_REDUCE_WG + t; i < n; i += groups * DR_REDUCE_WG) dr_motion_entry(state, ref, n, i, &d2, &v2);
+  dr_motion_store(d2, v2, g, groups, t, buf, partial);
 }
 
 /* Sum of per-slot integer counts (contact counting): exact, so any order would do. */

@@ -19,13 +19,16 @@
 // of exactly DR_REDUCE_WG threads), and the one-pass step. The step is capped at 56
 // registers in float32 (9 blocks of DR_ELEMENT_WG per SM): uncapped, the colliders' code
 // lifts it to 68 registers, and the DEM gather is latency bound; float64 stays uncapped
-// (a cap at 56 spills 1.4 kB a thread).
+// (a cap at 56 spills 1.4 kB a thread). The measured step (the step in reduction groups
+// of DR_REDUCE_WG) is capped at 64 registers in float32: 4 blocks of 256 per SM.
 #define DR_KERNEL __global__ void
 #define DR_REDUCE_KERNEL __global__ void __launch_bounds__(DR_REDUCE_WG)
 #ifdef DR_REAL_IS_DOUBLE
 #define DR_STEP_KERNEL __global__ void __launch_bounds__(DR_ELEMENT_WG, 1)
+#define DR_MEASURED_STEP_KERNEL __global__ void __launch_bounds__(DR_REDUCE_WG, 1)
 #else
 #define DR_STEP_KERNEL __global__ void __launch_bounds__(DR_ELEMENT_WG, 9)
+#define DR_MEASURED_STEP_KERNEL __global__ void __launch_bounds__(DR_REDUCE_WG, 4)
 #endif
 #define DR_GLOBAL_ID (static_cast<dr_long>(blockIdx.x) * blockDim.x + threadIdx.x)
 #define DR_GROUP_ID (static_cast<dr_long>(blockIdx.x))

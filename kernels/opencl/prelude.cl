@@ -24,6 +24,7 @@
 #define DR_KERNEL __kernel void
 #define DR_REDUCE_KERNEL __kernel __attribute__((reqd_work_group_size(DR_REDUCE_WG, 1, 1))) void
 #define DR_STEP_KERNEL __kernel void
+#define DR_MEASURED_STEP_KERNEL DR_REDUCE_KERNEL
 #define DR_GLOBAL_ID ((dr_long)get_global_id(0))
 #define DR_GROUP_ID ((dr_long)get_group_id(0))
 #define DR_NUM_GROUPS ((dr_long)get_num_groups(0))

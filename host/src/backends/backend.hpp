@@ -388,6 +388,12 @@ class Backend {
     queued_report_ = find_unstable(state, center, limit);
   }
   virtual InstabilityReport take_unstable_check() { return queued_report_; }
+  // The pipeline's per-step measures, announced once: a backend may have its fused
+  // symplectic steps measure the state they write for max_motion(u1, *reference)
+  // (nullptr: no motion) and queue_unstable_check(u1, center, limit), which then need not
+  // read it again. The results are the same either way. `reference` must outlive the
+  // backend's later steps. Default: ignored.
+  virtual void measure_steps(const DeviceVector* /*reference*/, const Vec3& /*center*/, double /*limit*/) {}
 
   // ---- implicit Euler (Baraff–Witkin), on velocity-sized vectors (N entries) -------
   // A = M − h ∂f/∂v − h² K̃, with K̃ the spring stiffness Jacobian whose indefinite part

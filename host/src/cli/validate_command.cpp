@@ -27,10 +27,13 @@ int validate_command(const std::string& scene_path) {
     for (const auto& e : scene.emitters) emitted += e.max_particles;
     std::int64_t cloth_vertices = 0;  // cloths are expanded into vertices only when a run builds them
     for (const auto& c : scene.cloths) cloth_vertices += c.vertex_count();
-    fmt::print("{}: valid scene \"{}\": {} particle(s), {} cloth(s) of {} vertices, {} spring(s), {} plane(s), "
+    std::int64_t fluid_particles = 0;  // the parser has expanded each block into its lattice already
+    for (const auto& f : scene.fluids) fluid_particles += static_cast<std::int64_t>(f.positions.size());
+    fmt::print("{}: valid scene \"{}\": {} particle(s), {} cloth(s) of {} vertices, {} fluid(s) of {} particles, "
+               "{} spring(s), {} plane(s), "
                "{} sphere(s), {} box(es), {} mesh(es), {} emitter(s) (up to {} emitted), integrator {}, backend {}, precision {}\n",
                scene_path, scene.name, scene.declared_particle_count(), scene.cloths.size(), cloth_vertices,
-               scene.springs.size(), scene.planes.size(), scene.spheres.size(), scene.boxes.size(),
+               scene.fluids.size(), fluid_particles, scene.springs.size(), scene.planes.size(), scene.spheres.size(), scene.boxes.size(),
                scene.meshes.size(), scene.emitters.size(), emitted, to_string(scene.time.integrator),
                to_string(scene.backend), to_string(scene.precision));
     for (std::size_t i = 0; i < scene.meshes.size(); ++i) {

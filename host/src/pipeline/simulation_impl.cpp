@@ -113,6 +113,10 @@ Simulation::Impl::Impl(const Scene& s, const RunOptions& opts)
     run_broad_phase();
     last_contacts = backend->count_contacts(*state, nullptr);
   }
+  // What the after-step stages measure on every step (the skin's motion, the check), so
+  // that a fused step can measure it on the way.
+  const DeviceVector* motion_reference = grid && grid->margin() > 0.0 ? grid->reference() : nullptr;
+  if (stages.has(Stage::Check)) backend->measure_steps(motion_reference, box_center, runaway_distance);
 }
 
 void Simulation::Impl::run_broad_phase() {

@@ -85,6 +85,9 @@ void DeviceBackend::initialize(const SystemDesc& desc_in) {
   partial_ = buffer(2 * devpack::kReduceMaxGroups * sizeof(double), "reduction partials");
   diagonal_ = Buffer();
   diagonal_stamp_ = 0;
+  measuring_ = false;  // until the pipeline announces its measures (measure_steps)
+  measure_ref_ = nullptr;
+  measured_stamp_ = measured_ref_stamp_ = 0;
   boxes_ = reals_of(p.boxes, "boxes");
   ids_ = buffer_of(p.slot_id.data(), p.slot_id.size() * sizeof(std::int64_t), "particle ids");
   tri_v_ = buffer_of(p.tri_v.data(), p.tri_v.size() * sizeof(std::int32_t), "triangles");
@@ -125,13 +128,14 @@ void DeviceBackend::ensure_size(DeviceArray& v, std::int64_t count) {
   v.count = count;
 }
 
-std::vector<double> DeviceBackend::read_partials(std::int64_t count) {
+std::vector<double> DeviceBackend::read_partials(std::int64_t count) { return read_partials(partial_, count); }
+std::vector<double> DeviceBackend::read_partials(const Buffer& from, std::int64_t count) {
   std::vector<double> out(static_cast<std::size_t>(count));
   if (acc_dbl_) {
-    ctx_->read(out.data(), partial_.get(), out.size() * sizeof(double), "reduction partials");
+    ctx_->read(out.data(), from.get(), out.size() * sizeof(double), "reduction partials");
   } else {
     std::vector<float> f(out.size());
-    ctx_->read(f.data(), partial_.get(), f.size() * sizeof(float), "reduction partials");
+    ctx_->read(f.data(), from.get(), f.size() * sizeof(float), "reduction partials");
     std::copy(f.begin(), f.end(), out.begin());
   }
   return out;
@@ -247,8 +251,11 @@ std::array<double, 2> DeviceBackend::max_motion(const DeviceVector& state, const
   const DeviceArray& r = state_of(reference);
   if (n_ == 0) return {0.0, 0.0};
   const std::int64_t groups = devpack::reduce_groups(n_, reduce_wg_);
-  launch_groups(K::dr_motion_partial, groups, n_, s.buf, r.buf, partial_);
-  const std::array<double, 2> motion = devpack::fold_two_maxima_sqrt(read_partials(2 * groups), groups);
+  // The step that wrote this state measured it against this reference already.
+  const bool measured = measured_for(state) && measure_ref_ == &reference && reference.stamp() == measured_ref_stamp_;
+  if (!measured) launch_groups(K::dr_motion_partial, groups, n_, s.buf, r.buf, partial_);
+  const std::array<double, 2> motion =
+      devpack::fold_two_maxima_sqrt(read_partials(measured ? step_motion_ : partial_, 2 * groups), groups);
   note_motion(state, reference, motion[0]);
   return motion;
 }
@@ -296,14 +303,39 @@ void DeviceBackend::launch_symplectic_euler(const DeviceVector& u0, DeviceVector
   if (n_ == 0) return;
   const ForceArgs f = force_args(u0, "symplectic_euler_step (dem contacts)");
   const auto count = [with_colliders](int k) { return static_cast<std::int32_t>(with_colliders ? k : 0); };
-  launch(K::dr_symplectic_euler, n_, n_, s.buf, o.buf, RealArg{h}, gravity_arg(), RealArg{drag_}, offsets_, other_,
-         params_, f, planes_, count(n_planes_), spheres_, count(n_spheres_), boxes_, count(n_boxes_));
+  if (!measuring_) {
+    launch(K::dr_symplectic_euler, n_, n_, s.buf, o.buf, RealArg{h}, gravity_arg(), RealArg{drag_}, offsets_, other_,
+           params_, f, planes_, count(n_planes_), spheres_, count(n_spheres_), boxes_, count(n_boxes_));
+    return;
+  }
+  // The same step in the reductions' groups, measuring u1 for max_motion and the check.
+  const std::int64_t groups = devpack::reduce_groups(n_, reduce_wg_);
+  const DeviceArray* ref = measure_ref_ ? &state_of(*measure_ref_) : nullptr;
+  launch_groups(K::dr_symplectic_euler_measured, groups, n_, s.buf, o.buf, RealArg{h}, gravity_arg(), RealArg{drag_},
+                offsets_, other_, params_, f, planes_, count(n_planes_), spheres_, count(n_spheres_), boxes_,
+                count(n_boxes_), ref ? ref->buf.get() : dummy_.get(), static_cast<std::int32_t>(ref ? 1 : 0),
+                AccArg{measure_center_[0]}, AccArg{measure_center_[1]}, AccArg{measure_center_[2]},
+                AccArg{measure_limit_}, step_motion_, step_check_);
+  measured_stamp_ = u1.stamp();
+  measured_ref_stamp_ = measure_ref_ ? measure_ref_->stamp() : 0;
+}
+
+void DeviceBackend::measure_steps(const DeviceVector* reference, const Vec3& center, double limit) {
+  measuring_ = n_ > 0;
+  measure_ref_ = reference;
+  measure_center_ = center;
+  measure_limit_ = limit;
+  measured_stamp_ = measured_ref_stamp_ = 0;
+  if (!measuring_) return;
+  // As partial_: two accumulators a group at most, 8 bytes each (double or int64).
+  if (!step_motion_) step_motion_ = buffer(2 * devpack::kReduceMaxGroups * sizeof(double), "step motion partials");
+  if (!step_check_) step_check_ = buffer(devpack::kReduceMaxGroups * sizeof(std::int64_t), "step check partials");
 }
 
 void DeviceBackend::collide(const DeviceVector& before, DeviceVector& after, double dt) {
   if ((n_planes_ == 0 && n_spheres_ == 0 && n_boxes_ == 0 && !ext_colliders_) || n_ == 0) return;
-  if (ext_colliders_) return collide_posed(state_of(before), state_of(after), dt);
-  launch(K::dr_collide, n_, n_, state_of(before).buf, state_of(after).buf, radius_, RealArg{dt}, planes_,
+  if (ext_colliders_) return collide_posed(state_of(before), array_of(after), dt);
+  launch(K::dr_collide, n_, n_, state_of(before).buf, array_of(after).buf, radius_, RealArg{dt}, planes_,
          static_cast<std::int32_t>(n_planes_), spheres_, static_cast<std::int32_t>(n_spheres_), boxes_,
          static_cast<std::int32_t>(n_boxes_));
 }
@@ -337,6 +369,13 @@ InstabilityReport DeviceBackend::find_unstable(const DeviceVector& state, const 
 // Deferred: the context's one queued read brings the partials behind the kernel.
 void DeviceBackend::queue_unstable_check(const DeviceVector& state, const Vec3& center, double limit) {
   if (check_groups_ > 0) ctx_->take_read();  // the previous one is done with its memory
+  // The step that wrote this state measured it with these bounds already.
+  if (measured_for(state) && center == measure_center_ && limit == measure_limit_) {
+    state_of(state);  // the same checks as a launch
+    check_groups_ = devpack::reduce_groups(n_, reduce_wg_);
+    ctx_->queue_read(step_check_.get(), static_cast<std::size_t>(check_groups_) * sizeof(std::int64_t));
+    return;
+  }
   check_groups_ = launch_unstable_partial(state, center, limit);
   if (check_groups_ > 0) ctx_->queue_read(partial_.get(), static_cast<std::size_t>(check_groups_) * sizeof(std::int64_t));
 }

@@ -69,6 +69,7 @@ class DeviceBackend final : public Backend {
   bool defers_unstable_checks() const override { return true; }
   void queue_unstable_check(const DeviceVector& state, const Vec3& center, double limit) override;
   InstabilityReport take_unstable_check() override;
+  void measure_steps(const DeviceVector* reference, const Vec3& center, double limit) override;
 
   // ---- implicit Euler and its CG loop
   void implicit_matvec(const DeviceVector& state, double h, const DeviceVector& in, DeviceVector& out) override;
@@ -128,6 +129,7 @@ class DeviceBackend final : public Backend {
   void ensure_size(DeviceArray& v, std::int64_t count);
   void* or_dummy(const Buffer& b) const { return b ? b.get() : dummy_.get(); }
   std::vector<double> read_partials(std::int64_t count);  // accumulators of partial_, as double
+  std::vector<double> read_partials(const Buffer& from, std::int64_t count);
   std::int64_t read_count_partials(std::int64_t groups);  // the sum of integer partials
 
   DeviceArray& state_of(DeviceVector& v);
@@ -207,6 +209,16 @@ class DeviceBackend final : public Backend {
   Buffer mesh_info_, mesh_coef_, mesh_nodes_, mesh_links_, mesh_corners_, mesh_tri_id_;
   std::vector<unsigned char> posed_bytes_;
   std::int64_t check_groups_ = 0;  // the queued instability check's partials (0: none queued)
+  // measure_steps(): the pipeline's reference and check bounds; the measured step's
+  // partials (motion, check codes) and the stamps of the state they describe and of the
+  // reference when they were taken.
+  bool measuring_ = false;
+  const DeviceVector* measure_ref_ = nullptr;
+  Vec3 measure_center_{0, 0, 0};
+  double measure_limit_ = 0.0;
+  Buffer step_motion_, step_check_;
+  std::uint64_t measured_stamp_ = 0, measured_ref_stamp_ = 0;
+  bool measured_for(const DeviceVector& state) const { return measuring_ && state.stamp() == measured_stamp_; }
 
   // Broad phase and contacts: (keys, index) ping-pong pairs of the sort, keys_[cur_]
   // current; cells per sortable position; start/end per key; the reorder's full-size

@@ -55,7 +55,7 @@ struct ForceArgs {
 // The arguments of one launch, in order.
 class ArgList {
  public:
-  static constexpr int kMax = 40;
+  static constexpr int kMax = 48;
   const KernelArg* data() const { return args_.data(); }
   int size() const { return count_; }
 
@@ -82,7 +82,7 @@ class ArgList {
 
  private:
   KernelArg& next(KernelArg::Kind kind) {
-    if (count_ == kMax) throw std::logic_error("device: more than 40 kernel arguments");
+    if (count_ == kMax) throw std::logic_error("device: more than 48 kernel arguments");
     KernelArg& a = args_[static_cast<std::size_t>(count_++)];
     a.kind = kind;
     return a;
