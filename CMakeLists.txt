@@ -184,7 +184,9 @@ endif()
 file(GLOB DRAPE_TOOLS_SOURCES CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/host/src/bench/*.cpp ${PROJECT_SOURCE_DIR}/host/src/preview/*.cpp)
 add_library(drape_tools STATIC ${DRAPE_TOOLS_SOURCES})
-target_link_libraries(drape_tools PUBLIC drape_internal PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+# Eigen: the preview poses mesh colliders with the cpu backend's rigid motion
+# (cpu_reference/rigid_motion.hpp), so a drawn body is where the simulation has it.
+target_link_libraries(drape_tools PUBLIC drape_internal PRIVATE nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
 target_compile_options(drape_tools PRIVATE ${DRAPE_WARNINGS})
 
 # ---- the domain decomposition over MPI (host/src/mpi/, docs/mpi.md) --------------------

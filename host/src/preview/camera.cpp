@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "preview/renderer.hpp"
 #include "preview/vec3_ops.hpp"
 
 namespace drape::preview {
@@ -44,6 +45,19 @@ Bounds initial_bounds(const Scene& scene) {
   for (const auto& s : scene.spheres) {
     b.add_sphere(s.center, s.radius);
     for (const MotionKey& key : s.motion) b.add_sphere(s.center + key.translation, s.radius);  // where it goes
+  }
+  for (const auto& m : scene.meshes) {
+    // Where the mesh goes: its poses at the keys and at eight times between each two
+    // (a turn can sweep beyond the keys' poses).
+    std::vector<double> times = {0.0};
+    for (std::size_t k = 0; k < m.motion.size(); ++k)
+      for (int i = 0; i < (k + 1 < m.motion.size() ? 8 : 1); ++i)
+        times.push_back(k + 1 < m.motion.size()
+                            ? m.motion[k].time + (m.motion[k + 1].time - m.motion[k].time) * i / 8.0
+                            : m.motion[k].time);
+    for (double t : times)
+      for (const auto& triangle : posed_mesh(m, t))
+        for (const Vec3& x : triangle) b.add(x);
   }
   const Plane* floor = scene.planes.empty() ? nullptr : &scene.planes.front();
   const double kPi = 3.14159265358979323846;

@@ -37,7 +37,7 @@ struct Bounds {
 };
 
 // What a picture of this scene must show before it has run: its declared particles,
-// spheres, the paths of what emitters emit, and the foot of all that on the first plane
+// spheres, mesh colliders (along their motions), the paths of what emitters emit, and the foot of all that on the first plane
 // (the floor things land on).
 Bounds initial_bounds(const Scene& scene);
 

@@ -2,7 +2,9 @@
 
 #include <cmath>
 
+#include "cpu_reference/rigid_motion.hpp"
 #include "preview/vec3_ops.hpp"
+#include "scene/mesh_geometry.hpp"
 
 namespace drape::preview {
 namespace {
@@ -34,7 +36,21 @@ Vec3 displacement_at(const std::vector<MotionKey>& motion, double t) {
   return motion.back().translation;
 }
 
-Renderer::Renderer(const Scene& scene, const Bounds& bounds, int width, int height) : spheres_(scene.spheres) {
+std::vector<std::array<Vec3, 3>> posed_mesh(const MeshCollider& mesh, double t) {
+  std::vector<std::array<Vec3, 3>> triangles = world_triangles(mesh);
+  if (mesh.motion.empty()) return triangles;
+  const reference::RigidPose pose = reference::pose_at(mesh.motion, t);
+  const Eigen::Vector3d origin(mesh.translation[0], mesh.translation[1], mesh.translation[2]);
+  for (auto& triangle : triangles)
+    for (Vec3& x : triangle) {
+      const Eigen::Vector3d y = origin + pose.translation + pose.rotation * (Eigen::Vector3d(x[0], x[1], x[2]) - origin);
+      x = {y[0], y[1], y[2]};
+    }
+  return triangles;
+}
+
+Renderer::Renderer(const Scene& scene, const Bounds& bounds, int width, int height)
+    : spheres_(scene.spheres), meshes_(scene.meshes) {
   camera_ = frame_bounds(bounds, scene.gravity, width, height);
   center_ = 0.5 * (bounds.min + bounds.max);
   extent_ = std::max(0.5 * norm(bounds.max - bounds.min), 1e-3);
@@ -45,6 +61,8 @@ Image Renderer::render(const ParticleSnapshot& frame, const std::vector<Trail>& 
   Canvas canvas(camera_);
   for (const Plane& p : floor_) canvas.floor(p, center_, 3.0 * extent_, checker_square(extent_));
   for (const Sphere& s : spheres_) canvas.sphere(s.center + displacement_at(s.motion, time), s.radius, kCollider);
+  for (const MeshCollider& m : meshes_)
+    for (const auto& t : posed_mesh(m, time)) canvas.triangle(t[0], t[1], t[2], kCollider);
   for (const auto& t : frame.triangles)
     canvas.triangle(frame.positions[static_cast<std::size_t>(t[0])], frame.positions[static_cast<std::size_t>(t[1])],
                     frame.positions[static_cast<std::size_t>(t[2])], kCloth);

@@ -1,8 +1,9 @@
-// Draws one frame of a run: the floor (the scene's first plane), the spheres (where their
-// motion has them at the frame's time), cloth triangles, particle trails and the
-// particles themselves.
+// Draws one frame of a run: the floor (the scene's first plane), the spheres and mesh
+// colliders (where their motion has them at the frame's time), cloth triangles, particle
+// trails and the particles themselves.
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "drape/scene.hpp"
@@ -28,6 +29,7 @@ class Renderer {
  private:
   Camera camera_;
   std::vector<Sphere> spheres_;
+  std::vector<MeshCollider> meshes_;
   std::vector<Plane> floor_;  // none or the first plane
   Vec3 center_{0, 0, 0};
   double extent_ = 1.0;  // scene radius
@@ -36,5 +38,10 @@ class Renderer {
 // Where a keyframed collider's origin is displaced at time t (translation linear between
 // keys, held outside them; zero without a motion). A sphere looks the same turned.
 Vec3 displacement_at(const std::vector<MotionKey>& motion, double t);
+
+// A mesh collider's triangles where the simulation has them at time t: each placed corner
+// x at origin + T + R·(x − origin), (T, R) its motion's pose then (the cpu backend's
+// interpolation, cpu_reference/rigid_motion.cpp); the placement itself without a motion.
+std::vector<std::array<Vec3, 3>> posed_mesh(const MeshCollider& mesh, double t);
 
 }  // namespace drape::preview
