@@ -7,6 +7,18 @@
 //                                                            (body-frame walk, posed records)
 // Each iteration restores the stepped state first (a device copy of 2n entries, a small
 // part of the time) and then collides. items/s are particle-collides per second.
+//   garment_step/<backend>/<precision>                       Simulation::advance of the
+//                                                            shipped scenes/garment_drape.json
+//                                                            during the body's turn: the
+//                                                            1152-vertex poncho draped over the
+//                                                            moving 5440-triangle body (implicit
+//                                                            Euler and its CG, then the posed
+//                                                            mesh's contacts); items/s are
+//                                                            vertex-steps per second
+// The garment rows run the scene untimed to the turn's start (0.8 s, 160 steps) and then
+// time a fixed 40 steps (0.2 s of the turn): a step's cost depends on the state, so the
+// rows measure one stretch of the run, and fixed iterations keep Google Benchmark from
+// repeating the untimed start.
 // Registered at static initialisation beside bench_step.cpp's main().
 #include <benchmark/benchmark.h>
 
@@ -18,6 +30,8 @@
 
 #include "backends/registry.hpp"
 #include "drape/config.hpp"
+#include "drape/scene_io.hpp"
+#include "drape/simulation.hpp"
 
 namespace {
 
@@ -90,6 +104,32 @@ void mesh_collide(benchmark::State& st, BackendKind kind, Precision p, std::int6
   st.SetLabel(b->device());
 }
 
+constexpr std::int64_t kGarmentSteps = 40;
+
+void garment_step(benchmark::State& st, BackendKind kind, Precision p) {
+  std::unique_ptr<Simulation> sim;
+  double turn_start = 0.0;
+  try {
+    const Scene scene = load_scene_file(std::string(DRAPE_SOURCE_DIR) + "/scenes/garment_drape.json");
+    turn_start = scene.meshes.at(0).motion.at(0).time;
+    RunOptions o;
+    o.backend = kind;
+    o.precision = p;
+    sim = std::make_unique<Simulation>(scene, o);
+    while (sim->time() < turn_start - 1e-9) sim->advance();
+  } catch (const std::exception& e) {
+    st.SkipWithError(e.what());
+    return;
+  }
+  sim->stats();  // restarts the CG counter
+  const std::int64_t vertices = static_cast<std::int64_t>(sim->particles().ids.size());
+  for (auto _ : st) sim->advance();
+  const SimulationStats s = sim->stats();
+  if (st.iterations() > 0) st.counters["cg_iterations_per_step"] = double(s.cg_iterations) / double(st.iterations());
+  st.SetItemsProcessed(st.iterations() * vertices);
+  st.SetLabel(sim->device());
+}
+
 struct Registration {
   Registration() {
     std::vector<std::pair<std::string, BackendKind>> backends = {{"cpu", BackendKind::Cpu}};
@@ -109,6 +149,12 @@ struct Registration {
                 ->Unit(benchmark::kMicrosecond)
                 ->UseRealTime();
           }
+    for (const auto& [name, kind] : backends)
+      for (Precision p : {Precision::Float64, Precision::Float32})
+        benchmark::RegisterBenchmark(("garment_step/" + name + "/" + to_string(p)).c_str(), garment_step, kind, p)
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime()
+            ->Iterations(kGarmentSteps);
   }
 };
 const Registration registration;
