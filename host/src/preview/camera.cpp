@@ -50,11 +50,12 @@ Bounds initial_bounds(const Scene& scene) {
     // Where the mesh goes: its poses at the keys and at eight times between each two
     // (a turn can sweep beyond the keys' poses).
     std::vector<double> times = {0.0};
-    for (std::size_t k = 0; k < m.motion.size(); ++k)
-      for (int i = 0; i < (k + 1 < m.motion.size() ? 8 : 1); ++i)
-        times.push_back(k + 1 < m.motion.size()
-                            ? m.motion[k].time + (m.motion[k + 1].time - m.motion[k].time) * i / 8.0
-                            : m.motion[k].time);
+    for (std::size_t k = 0; k < m.motion.size(); ++k) {
+      times.push_back(m.motion[k].time);
+      if (k + 1 < m.motion.size())
+        for (int i = 1; i < 8; ++i)
+          times.push_back(m.motion[k].time + (m.motion[k + 1].time - m.motion[k].time) * i / 8.0);
+    }
     for (double t : times)
       for (const auto& triangle : posed_mesh(m, t))
         for (const Vec3& x : triangle) b.add(x);

@@ -37,8 +37,8 @@ struct Bounds {
 };
 
 // What a picture of this scene must show before it has run: its declared particles,
-// spheres, mesh colliders (along their motions), the paths of what emitters emit, and the foot of all that on the first plane
-// (the floor things land on).
+// spheres, mesh colliders (along their motions), the paths of what emitters emit, and
+// the foot of all that on the first plane (the floor things land on).
 Bounds initial_bounds(const Scene& scene);
 
 // Grows `bounds` by every particle of a frame (as a sphere of its radius). Non-finite
