@@ -76,23 +76,22 @@ TEST(GarmentScene, DeviceBackendsRunItWithExit0) {
 class GarmentAgreement : public BackendTest {};
 
 // 60 steps (0.3 s) with the turn brought forward: the body turns 45° from t = 0.1 s to
-// 0.24 s while the poncho lands on the shoulders (first contacts at step 15), so the
+// 0.24 s while the poncho lands on the shoulders (first contacts from step ~15), so the
 // comparison covers landing, resting contacts and the moving mesh. Reference: the cpu in
-// float64 (CG tolerance 1e-10; float32 gets 1e-5, what it can reach), as in the cloth
-// agreement tests (test_cloth.cpp).
+// float64 at the scene's CG tolerance (1e-6; float32 gets 1e-5, what it can reach).
 //
 // Vertex by vertex the backends agree as closely as cloth does until the contacts begin
-// (measured at step 12: 2e-16 m float64, 7e-6 m float32); from then on no two runs agree
-// vertex by vertex, cpu with cpu included: a contact decides "resting" (slide along the
-// surface) or not by comparing two velocities, and a vertex at that threshold ends a
-// step's travel (~0.5 mm) apart for a rounding difference, which the springs spread.
-// Measured: the cpu against itself with gravity scaled by 1 + 1e-15 differs by 2e-4 m at
-// step 15 and 2e-2 m at step 60; PoCL float64 against the cpu by 8e-15 m at step 18 and
-// 1.6e-2 m at step 60. What must agree after the landing is the motion of the garment as
-// a whole, at step 60: its centroid (measured 1.4e-4 m float64, 1.2e-3 m float32; the
-// perturbed cpu 1.7e-4 m), how far it turned (7.792° against the cpu's 7.794° in float64,
-// the perturbed cpu 7.868°; float32 6.88°: float32 lags, the cpu's float32 too, 7.34°) and
-// its kinetic energy (0.3% float64, 0.4% float32).
+// (measured at step 12: 4e-22 m float64, 1.3e-7 m float32); from then on no two runs
+// agree vertex by vertex, cpu with cpu included: a contact decides "resting" (slide along
+// the surface) or not by comparing two velocities, and a vertex at that threshold ends a
+// step's travel (~0.5 mm) apart for a rounding difference, which the implicit solve
+// spreads over the sheet. Measured at step 60: the cpu against itself with gravity scaled
+// by 1 + 1e-15 differs by 1.2e-2 m, PoCL float64 against the cpu by 1.3e-2 m (float32
+// 1.5e-2 m). What must agree is the motion of the garment as a whole, at step 60: its
+// centroid (PoCL float64 3.4e-4 m, float32 1.2e-3 m; the perturbed cpu 2.2e-4 m), how far
+// it turned (7.756° against the cpu's 7.754° in float64, the perturbed cpu 7.821°;
+// float32 6.88°: float32 lags, the cpu's float32 too, 7.34°) and its kinetic energy
+// (0.64% float64, 0.06% float32, the perturbed cpu 0.37%).
 TEST_P(GarmentAgreement, AgreesWithTheCpuOverTheLandingAndATurn) {
   if (GetParam().backend == BackendKind::Cpu) GTEST_SKIP() << "the cpu backend is the reference";
   Scene s = load_scene_file(garment_scene_path());
@@ -102,7 +101,6 @@ TEST_P(GarmentAgreement, AgreesWithTheCpuOverTheLandingAndATurn) {
   s.meshes[0].motion[1].rotation = {std::cos(kPi / 8), 0, std::sin(kPi / 8), 0};
   s.time.steps = 60;
   s.time.duration.reset();
-  s.time.cg_tolerance = 1e-10;
   RunOptions c;
   c.backend = BackendKind::Cpu;
   c.precision = Precision::Float64;
@@ -126,10 +124,11 @@ TEST_P(GarmentAgreement, AgreesWithTheCpuOverTheLandingAndATurn) {
     SCOPED_TRACE(step);
     const ParticleSnapshot a = sim.particles(), b = ref.particles();
     ASSERT_EQ(a.ids, b.ids);
+    double worst = 0;
+    for (std::size_t i = 0; i < a.positions.size(); ++i)
+      for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(a.positions[i][k] - b.positions[i][k]));
+    std::printf("step %d: largest position difference %.2g m\n", step, worst);
     if (step == 12) {  // falling, before the first contacts: vertex by vertex
-      double worst = 0;
-      for (std::size_t i = 0; i < a.positions.size(); ++i)
-        for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(a.positions[i][k] - b.positions[i][k]));
       EXPECT_LT(worst, is_float32() ? 5e-5 : 1e-12);
       continue;
     }
@@ -137,6 +136,8 @@ TEST_P(GarmentAgreement, AgreesWithTheCpuOverTheLandingAndATurn) {
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(ma[k], mb[k], is_float32() ? 3e-3 : 1e-3) << "centroid axis " << k;
     EXPECT_NEAR(ma[3], mb[3], (is_float32() ? 0.03 : 0.02) * mb[3]) << "kinetic energy (times 2/m)";
     const double turned = turn_about_y(start, b);
+    std::printf("step 60: centroid differs by %.2g %.2g %.2g m, turn %.4f against %.4f deg, energy by %.2g\n",
+                ma[0] - mb[0], ma[1] - mb[1], ma[2] - mb[2], turn_about_y(start, a), turned, ma[3] / mb[3] - 1);
     EXPECT_GT(turned, 2.0) << "the turning body should have moved the poncho";
     EXPECT_NEAR(turn_about_y(start, a), turned, (is_float32() ? 0.2 : 0.03) * turned);
     // The body was met: the vertices over the shoulders are held up (free fall would have
