@@ -20,6 +20,15 @@ typedef struct {
   dr_real restitution, friction;
 } dr_impact;
 
+/* No impact yet: every test below only replaces a hit at a smaller s. */
+DR_INLINE void dr_impact_clear(dr_impact* h) {
+  h->s = DR_R(2.0);
+  h->point = dr_v3_zero();
+  h->normal = dr_v3_zero();
+  h->restitution = DR_R(0.0);
+  h->friction = DR_R(0.0);
+}
+
 DR_INLINE void dr_plane_impact(dr_real4 p0, dr_real4 p1, dr_vec3 x0, dr_vec3 x1, dr_real r, dr_impact* best) {
   const dr_vec3 p = dr_xyz(p0), n = dr_xyz(p1);
   const dr_real d0 = dr_dot3(dr_sub(x0, p), n) - r;
@@ -212,11 +221,7 @@ DR_INLINE void dr_resolve_colliders(dr_vec3 x0, dr_vec3 v0, dr_vec3* x1_io, dr_v
   dr_real remaining = dt;
   for (int k = 0; k < DR_MAX_IMPACTS; ++k) {
     dr_impact hit;
-    hit.s = DR_R(2.0);
-    hit.point = dr_v3_zero();
-    hit.normal = dr_v3_zero();
-    hit.restitution = DR_R(0.0);
-    hit.friction = DR_R(0.0);
+    dr_impact_clear(&hit);
     for (int q = 0; q < n_planes; ++q) dr_plane_impact(planes[2 * q], planes[2 * q + 1], x0, x1, r, &hit);
     for (int q = 0; q < n_spheres; ++q) dr_sphere_impact(spheres[2 * q], spheres[2 * q + 1], x0, x1, r, &hit);
     for (int q = 0; q < n_boxes; ++q) dr_box_impact(boxes[2 * q], boxes[2 * q + 1], x0, x1, r, &hit);

@@ -93,11 +93,7 @@ typedef struct {
 } dr_contact;
 
 DR_INLINE void dr_contact_clear(dr_contact* h) {
-  h->base.s = DR_R(2.0);
-  h->base.point = dr_v3_zero();
-  h->base.normal = dr_v3_zero();
-  h->base.restitution = DR_R(0.0);
-  h->base.friction = DR_R(0.0);
+  dr_impact_clear(&h->base);
   h->mesh = 0;
   h->posed = -1;
   h->surface_velocity = dr_v3_zero();
@@ -153,11 +149,7 @@ DR_INLINE void dr_posed_impact(DR_MESH_ARGS, int q, dr_real tau_a, dr_real dt, d
   const dr_frame f1 = dr_frame_stored(rec, 8);
   const dr_vec3 y0 = dr_frame_to_body(&fa, x0), y1 = dr_frame_to_body(&f1, x1);
   dr_impact body_hit;
-  body_hit.s = DR_R(2.0);
-  body_hit.point = dr_v3_zero();
-  body_hit.normal = dr_v3_zero();
-  body_hit.restitution = DR_R(0.0);
-  body_hit.friction = DR_R(0.0);
+  dr_impact_clear(&body_hit);
   const int kind = (int)head.x;
   if (kind == 0) {
     dr_sphere_impact(dr_make_real4(DR_R(0.0), DR_R(0.0), DR_R(0.0), shape.x), head, y0, y1, r, &body_hit);
@@ -236,11 +228,7 @@ DR_INLINE void dr_project_out_of_posed(DR_GLOBAL const dr_real4* posed, int n_po
 DR_INLINE void dr_static_mesh_impact(DR_MESH_ARGS, dr_vec3 x0, dr_vec3 x1, dr_real r, dr_contact* best) {
   if (n_static_meshes == 0) return;
   dr_impact m;
-  m.s = DR_R(2.0);
-  m.point = dr_v3_zero();
-  m.normal = dr_v3_zero();
-  m.restitution = DR_R(0.0);
-  m.friction = DR_R(0.0);
+  dr_impact_clear(&m);
   for (int k = 0; k < n_static_meshes; ++k) dr_mesh_impact(DR_MESH_PASS, k, x0, x1, r, &m);
   if (!(m.s < best->base.s)) return;
   best->base = m;
