@@ -31,11 +31,11 @@ namespace {
 using testing::BackendCase;
 
 
-Scene windy_cloth_scene() {
+Scene windy_cloth_scene(std::int64_t rows = 17, std::int64_t cols = 23) {
   Scene s = testing::empty_scene(1e-3, 1, Integrator::SymplecticEuler);
   Cloth c;
-  c.rows = 17;
-  c.cols = 23;
+  c.rows = rows;
+  c.cols = cols;
   c.spacing = 0.05;
   c.origin = {-0.5, 1, -0.4};
   c.total_mass = 0.3;
@@ -316,12 +316,19 @@ TEST_P(FusedOps, ConjugateGradientPassesEqualTheComposedOps) {
 // bits, iterations, final |r| and stop, for a solve that converges inside a batch (the
 // queued iterations after the stop must do nothing), one stopped by max_iterations, and
 // batches of odd sizes. The converged x solves the system (|b − A x| against |b|).
-TEST_P(FusedOps, ConjugateGradientLoopEqualsTheHostLoop) {
-  if (composes_cg()) GTEST_SKIP() << "the cpu backend runs Backend's host CG loop";
-  // Two backend objects built alike: the loop's override on one, Backend's default on the
-  // other (on one object, a backend that keeps the default — OpenCL without fp64 — would
-  // share the default's state between the two runs).
-  System dev_sys = build(GetParam(), windy_cloth_scene()), host_sys = build(GetParam(), windy_cloth_scene());
+struct CgLoopCase {
+  const char* what;
+  double tolerance;
+  std::int64_t max_iterations, batch;
+  CgStop stop;
+};
+
+// The device loop (one backend object) against Backend's host loop (another, built alike:
+// on one object, a backend that keeps the default — OpenCL without fp64 — would share the
+// default's state between the two runs) over the scene's cloth.
+void expect_device_loop_equals_host_loop(const BackendCase& backend, const Scene& scene,
+                                         std::initializer_list<CgLoopCase> cases) {
+  System dev_sys = build(backend, scene), host_sys = build(backend, scene);
   const std::int64_t n = dev_sys.layout.capacity;
   const std::vector<Real4> start_state = disturbed_state(dev_sys.layout, 5);
   const double h = 1.0 / 240;
@@ -337,17 +344,8 @@ TEST_P(FusedOps, ConjugateGradientLoopEqualsTheHostLoop) {
     c.loop = start_conjugate_gradient(b, *c.state, h, tolerance, max_iterations, ws);
     return c;
   };
-  struct Case {
-    const char* what;
-    double tolerance;
-    std::int64_t max_iterations, batch;
-    CgStop stop;
-  };
-  const Case cases[] = {{"converges", 1e-4, 1000, 8, CgStop::Converged},
-                        {"max_iterations", 1e-30, 13, 5, CgStop::MaxIterations},
-                        {"batches of 3", 1e-4, 1000, 3, CgStop::Converged}};
   Backend &db = *dev_sys.backend, &hb = *host_sys.backend;
-  for (const Case& k : cases) {
+  for (const CgLoopCase& k : cases) {
     SCOPED_TRACE(k.what);
     Cg dev = start(db, k.tolerance, k.max_iterations), host = start(hb, k.tolerance, k.max_iterations);
     ASSERT_GT(dev.loop.b_norm, 0.0);
@@ -379,6 +377,22 @@ TEST_P(FusedOps, ConjugateGradientLoopEqualsTheHostLoop) {
       EXPECT_LE(std::sqrt(db.dot(*dev.ap, *dev.ap)), 3.0 * k.tolerance * dev.loop.b_norm) << "the true residual";
     }
   }
+}
+
+TEST_P(FusedOps, ConjugateGradientLoopEqualsTheHostLoop) {
+  if (composes_cg()) GTEST_SKIP() << "the cpu backend runs Backend's host CG loop";
+  expect_device_loop_equals_host_loop(GetParam(), windy_cloth_scene(),
+                                      {{"converges", 1e-4, 1000, 8, CgStop::Converged},
+                                       {"max_iterations", 1e-30, 13, 5, CgStop::MaxIterations},
+                                       {"batches of 3", 1e-4, 1000, 3, CgStop::Converged}});
+}
+
+// Past 256 groups the loop's finishers stage their partials in several strides of the one
+// group (dr_cg_stage_partials): a 260 x 260 cloth has 265 groups of partials.
+TEST_P(FusedOps, ConjugateGradientLoopEqualsTheHostLoopPastOneStagingStride) {
+  if (composes_cg()) GTEST_SKIP() << "the cpu backend runs Backend's host CG loop";
+  expect_device_loop_equals_host_loop(GetParam(), windy_cloth_scene(260, 260),
+                                      {{"max_iterations", 1e-30, 5, 5, CgStop::MaxIterations}});
 }
 
 // The solve reports |b − A x| / |b| of its final x, not CG's recurrence residual: the

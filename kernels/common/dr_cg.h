@@ -58,12 +58,26 @@ DR_INLINE void dr_cg_advance_group(DR_GLOBAL const dr_real4* blocks, dr_long n, 
 
 DR_INLINE int dr_cg_running(DR_GLOBAL const dr_acc* cg) { return cg[DR_CG_STOP] == (dr_acc)DR_CG_RUNNING; }
 
-/* After matvec_dot's `groups` partials (one work-item): p . Ap, a stop on a curvature
- * that is not finite or not positive, else alpha = rz / p.Ap. */
-DR_INLINE void dr_cg_curvature(DR_GLOBAL dr_acc* cg, DR_GLOBAL const dr_acc* partial, dr_long groups) {
+/* The finishers' partials: the whole group copies them into local memory (coalesced),
+ * so the one work-item that then folds them in group order reads each at local-memory
+ * latency instead of waiting on a dependent chain of global loads. */
+DR_INLINE void dr_cg_stage_partials(DR_GLOBAL const dr_acc* partial, dr_long count, DR_LOCAL dr_acc* staged, int t) {
+  for (dr_long k = t; k < count; k += DR_REDUCE_WG) staged[k] = partial[k];
+  DR_LOCAL_BARRIER();
+}
+
+/* In group order, as the host folds a reduction's partials. */
+DR_INLINE dr_acc dr_cg_fold(DR_LOCAL const dr_acc* staged, dr_long groups) {
+  dr_acc sum = (dr_acc)0;
+  for (dr_long g = 0; g < groups; ++g) sum += staged[g];
+  return sum;
+}
+
+/* After matvec_dot's `groups` partials (one work-item, the partials staged): p . Ap, a
+ * stop on a curvature that is not finite or not positive, else alpha = rz / p.Ap. */
+DR_INLINE void dr_cg_curvature(DR_GLOBAL dr_acc* cg, DR_LOCAL const dr_acc* staged, dr_long groups) {
   if (!dr_cg_running(cg)) return;
-  dr_acc pap = (dr_acc)0;
-  for (dr_long g = 0; g < groups; ++g) pap += partial[g];
+  const dr_acc pap = dr_cg_fold(staged, groups);
   cg[DR_CG_PAP] = pap;
   if (!dr_isfinite(pap))
     cg[DR_CG_STOP] = (dr_acc)DR_CG_NON_FINITE_CURVATURE;
@@ -73,14 +87,12 @@ DR_INLINE void dr_cg_curvature(DR_GLOBAL dr_acc* cg, DR_GLOBAL const dr_acc* par
     cg[DR_CG_ALPHA] = cg[DR_CG_RZ] / pap;
 }
 
-/* After cg_advance's 2 x `groups` partials (one work-item): |r|, the iteration counted,
- * a stop when |r| is not finite or <= tol |b|; else beta = rz' / rz, rz = rz', and a stop
- * once max_iterations are done (the direction is then not updated). */
-DR_INLINE void dr_cg_residual(DR_GLOBAL dr_acc* cg, DR_GLOBAL const dr_acc* partial, dr_long groups) {
+/* After cg_advance's 2 x `groups` partials (one work-item, the partials staged): |r|, the
+ * iteration counted, a stop when |r| is not finite or <= tol |b|; else beta = rz' / rz,
+ * rz = rz', and a stop once max_iterations are done (the direction is then not updated). */
+DR_INLINE void dr_cg_residual(DR_GLOBAL dr_acc* cg, DR_LOCAL const dr_acc* staged, dr_long groups) {
   if (!dr_cg_running(cg)) return;
-  dr_acc rr = (dr_acc)0, rz = (dr_acc)0;
-  for (dr_long g = 0; g < groups; ++g) rr += partial[g];
-  for (dr_long g = 0; g < groups; ++g) rz += partial[groups + g];
+  const dr_acc rr = dr_cg_fold(staged, groups), rz = dr_cg_fold(staged + groups, groups);
   const dr_acc r_norm = dr_sqrt_acc(rr);
   cg[DR_CG_ITER] += (dr_acc)1;
   cg[DR_CG_R_NORM] = r_norm;

@@ -244,8 +244,11 @@ DR_REDUCE_KERNEL dr_cg_loop_matvec_dot(dr_long n, DR_GLOBAL const dr_real4* stat
                       DR_LOCAL_ID, buf, partial);
 }
 
-DR_KERNEL dr_cg_loop_curvature(DR_GLOBAL dr_acc* cg, DR_GLOBAL const dr_acc* partial, dr_long groups) {
-  if (DR_GLOBAL_ID == 0) dr_cg_curvature(cg, partial, groups);
+/* The finishers run as one group of DR_REDUCE_WG (groups <= DR_REDUCE_MAX_GROUPS). */
+DR_REDUCE_KERNEL dr_cg_loop_curvature(DR_GLOBAL dr_acc* cg, DR_GLOBAL const dr_acc* partial, dr_long groups) {
+  DR_LOCAL_ARRAY(dr_acc, staged, DR_REDUCE_MAX_GROUPS);
+  dr_cg_stage_partials(partial, groups, staged, DR_LOCAL_ID);
+  if (DR_LOCAL_ID == 0) dr_cg_curvature(cg, staged, groups);
 }
 
 DR_REDUCE_KERNEL dr_cg_loop_advance(dr_long n, DR_GLOBAL const dr_real4* blocks, DR_GLOBAL const dr_acc* cg,
@@ -259,8 +262,10 @@ DR_REDUCE_KERNEL dr_cg_loop_advance(dr_long n, DR_GLOBAL const dr_real4* blocks,
                       DR_LOCAL_ID, buf, partial);
 }
 
-DR_KERNEL dr_cg_loop_residual(DR_GLOBAL dr_acc* cg, DR_GLOBAL const dr_acc* partial, dr_long groups) {
-  if (DR_GLOBAL_ID == 0) dr_cg_residual(cg, partial, groups);
+DR_REDUCE_KERNEL dr_cg_loop_residual(DR_GLOBAL dr_acc* cg, DR_GLOBAL const dr_acc* partial, dr_long groups) {
+  DR_LOCAL_ARRAY(dr_acc, staged, 2 * DR_REDUCE_MAX_GROUPS);
+  dr_cg_stage_partials(partial, 2 * groups, staged, DR_LOCAL_ID);
+  if (DR_LOCAL_ID == 0) dr_cg_residual(cg, staged, groups);
 }
 
 DR_KERNEL dr_cg_loop_direction(dr_long n, DR_GLOBAL const dr_acc* cg, DR_GLOBAL const dr_real4* z,

@@ -478,10 +478,10 @@ void DeviceBackend::cg_iterate(const DeviceVector& state, double h, DeviceVector
   for (std::int64_t k = 0; k < count; ++k) {
     launch_groups(K::dr_cg_loop_matvec_dot, groups, n_, s.buf, RealArg{h}, RealArg{drag_}, pv.buf, qv.buf, offsets_,
                   other_, params_, cg_scalars_, partial_);
-    launch(K::dr_cg_loop_curvature, 1, cg_scalars_, partial_, groups);
+    launch_groups(K::dr_cg_loop_curvature, 1, cg_scalars_, partial_, groups);
     launch_groups(K::dr_cg_loop_advance, groups, n_, blocks, cg_scalars_, xv.buf, rv.buf, zv.buf, pv.buf, qv.buf,
                   partial_);
-    launch(K::dr_cg_loop_residual, 1, cg_scalars_, partial_, groups);
+    launch_groups(K::dr_cg_loop_residual, 1, cg_scalars_, partial_, groups);
     launch(K::dr_cg_loop_direction, n_, n_, cg_scalars_, zv.buf, pv.buf);
   }
   cg_queued_ = true;
