@@ -37,7 +37,11 @@ CollisionMesh placed_mesh(const MeshCollider& mesh) {
     placed.rotation = quaternion_product(placed.motion[0].rotation, placed.rotation);
     placed.motion.clear();
   }
-  CollisionMesh out{world_triangles(placed), placed.restitution, placed.friction, placed.thickness};
+  CollisionMesh out;
+  out.triangles = world_triangles(placed);
+  out.restitution = placed.restitution;
+  out.friction = placed.friction;
+  out.thickness = placed.thickness;
   out.origin = placed.translation;
   out.motion = placed.motion;
   return out;
