@@ -13,6 +13,7 @@
 #include "cpu_reference/collide.hpp"
 #include "cpu_reference/contacts.hpp"
 #include "cpu_reference/cpu_vector.hpp"
+#include "cpu_reference/implicit_lanes.hpp"
 #include "cpu_reference/rng.hpp"
 #include "cpu_reference/spring_gather.hpp"
 #include "cpu_reference/spring_terms.hpp"
@@ -597,113 +598,364 @@ InstabilityReport CpuBackend<Real>::find_unstable(const DeviceVector& state_vec,
 
 // ---- implicit Euler ------------------------------------------------------------------
 
+namespace {
+
+// The fused CG passes sum in chunks of this many rows (then over the chunks in order):
+// smaller than kReductionChunk so that a 10^4-vertex cloth splits evenly over 2 threads.
+constexpr std::int64_t kCgChunk = 1024;
+
+template <typename Real>
+inline bool slot_free(const std::vector<Vec4Of<Real>>& s, std::int64_t n, std::int64_t i) {
+  return s[i][3] != Real(0) && s[n + i][3] != Real(0);
+}
+
+// Row i of A p (implicit_blocks.hpp): D_i p_i − Σ_k (β_k p_j + u_k (u_k · p_j)).
+template <typename Real>
+inline void system_row(const ImplicitBlocks<Real>& B, const std::int64_t* offsets, const PackedLink* links,
+                       const Vec4Of<Real>* p, std::int64_t i, Real& r0, Real& r1, Real& r2) {
+  const Vec4Of<Real>& pi = p[i];
+  sym_mul(B.diagonal[static_cast<std::size_t>(i)].d, pi[0], pi[1], pi[2], r0, r1, r2);
+  const std::array<Real, 4>* rec = B.link.data();
+  for (std::int64_t k = offsets[i]; k < offsets[i + 1]; ++k) {
+    const Vec4Of<Real>& pj = p[links[k].other];
+    const std::array<Real, 4>& u = rec[k];
+    const Real s = u[0] * pj[0] + u[1] * pj[1] + u[2] * pj[2];
+    r0 = r0 - (u[3] * pj[0] + u[0] * s);
+    r1 = r1 - (u[3] * pj[1] + u[1] * s);
+    r2 = r2 - (u[3] * pj[2] + u[2] * s);
+  }
+}
+
+// Runs body(c, begin, end) over the fixed chunks of [0, n) and returns the per-chunk
+// sums that body returns, added in chunk order: bitwise the same at any thread count.
+template <std::size_t K, typename Fn>
+std::array<double, K> cg_chunks(std::int64_t n, bool split, std::vector<double>& partial, Fn&& body) {
+  const std::int64_t chunks = (n + kCgChunk - 1) / kCgChunk;
+  partial.resize(static_cast<std::size_t>(chunks) * K);
+#pragma omp parallel for schedule(static) if (split && chunks > 1)
+  for (std::int64_t c = 0; c < chunks; ++c) {
+    const std::array<double, K> s = body(c * kCgChunk, std::min(n, (c + 1) * kCgChunk));
+    for (std::size_t q = 0; q < K; ++q) partial[static_cast<std::size_t>(c) * K + q] = s[q];
+  }
+  std::array<double, K> total{};
+  for (std::int64_t c = 0; c < chunks; ++c)
+    for (std::size_t q = 0; q < K; ++q) total[q] += partial[static_cast<std::size_t>(c) * K + q];
+  return total;
+}
+
+}  // namespace
+
+template <typename Real>
+bool CpuBackend<Real>::implicit_lanes() const {
+  return std::is_same_v<Real, float> && !lane_links_.empty();
+}
+
+// Rows [begin, end) of A p into o (begin a multiple of 8): 8 at a time with AVX2 over the
+// lanes' layout, else row by row over the spring CSR; then, per row in order, `each(i)`.
+template <typename Real>
+template <typename Each>
+void CpuBackend<Real>::implicit_rows(const std::vector<Vec4Of<Real>>& p, std::vector<Vec4Of<Real>>& o,
+                                     std::int64_t begin, std::int64_t end, Each&& each) const {
+  const ImplicitBlocks<Real>& B = implicit_;
+  if constexpr (std::is_same_v<Real, float>) {
+    if (implicit_lanes()) {
+      const std::int64_t n = desc_.capacity;
+      for (std::int64_t b = begin / 8; 8 * b < end; ++b) {
+        float rows[3][8];
+        implicit_rows8_avx2(p.data(), n, lane_links_, B.diagonal.data(), B.link.data(), b, rows);
+        const int lanes = static_cast<int>(std::min<std::int64_t>(8, end - 8 * b));
+        for (int l = 0; l < lanes; ++l) {
+          o[8 * b + l] = {rows[0][l], rows[1][l], rows[2][l], 0};
+          each(8 * b + l);
+        }
+      }
+      return;
+    }
+  }
+  const std::int64_t* offsets = desc_.link_offsets.data();
+  const PackedLink* links = packed_links_.data();
+  for (std::int64_t i = begin; i < end; ++i) {
+    Real r0, r1, r2;
+    system_row(B, offsets, links, p.data(), i, r0, r1, r2);
+    o[i] = {r0, r1, r2, 0};
+    each(i);
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::implicit_matvec_scalar(const DeviceVector& state_vec, double h, const DeviceVector& in_vec,
+                                              DeviceVector& out_vec) {
+  const ImplicitBlocks<Real>& B = implicit_blocks(state_vec, h);
+  const auto& p = as_cpu<Real>(in_vec).data;
+  auto& o = as_cpu<Real>(out_vec).data;
+  o.resize(p.size());
+  for (std::int64_t i = 0; i < desc_.capacity; ++i) {
+    Real r0, r1, r2;
+    if constexpr (std::is_same_v<Real, float>) {
+      if (implicit_lanes()) {
+        implicit_row_lanes(p.data(), lane_links_, B.diagonal.data(), B.link.data(), i, r0, r1, r2);
+        o[i] = {r0, r1, r2, 0};
+        continue;
+      }
+    }
+    system_row(B, desc_.link_offsets.data(), packed_links_.data(), p.data(), i, r0, r1, r2);
+    o[i] = {r0, r1, r2, 0};
+  }
+}
+
+template <typename Real>
+bool CpuBackend<Real>::implicit_split() const {
+  // As derivative(): a link end costs about as much as a combine of several entries.
+  return desc_.capacity >= kParallelThreshold || static_cast<std::int64_t>(packed_links_.size()) >= kParallelThreshold;
+}
+
+template <typename Real>
+void CpuBackend<Real>::assemble_implicit(const std::vector<Vec4Of<Real>>& s, std::uint64_t stamp, double h,
+                                         std::vector<Vec4Of<Real>>* rhs) {
+  ImplicitBlocks<Real>& c = implicit_;
+  const std::int64_t n = desc_.capacity;
+  const Real hr = Real(h), drag = Real(desc_.drag);
+  const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
+  const bool lanes = implicit_lanes();
+  // Lanes: the records in LaneLinks' order (implicit_lanes.hpp); the padding's stay zero.
+  c.link.resize(lanes ? lane_links_.links.size() : packed_links_.size(), {0, 0, 0, 0});
+  c.diagonal.resize(static_cast<std::size_t>(n));
+  if (rhs) rhs->assign(static_cast<std::size_t>(n), {0, 0, 0, 0});
+  const std::int64_t* offsets = desc_.link_offsets.data();
+#pragma omp parallel for schedule(static) if (implicit_split())
+  for (std::int64_t i = 0; i < n; ++i) {
+    const bool free = slot_free(s, n, i);
+    Real D[6] = {1, 1, 1, 0, 0, 0};
+    if (free) {
+      const Real m = (Real(1) + hr * drag) / s[i][3];
+      D[0] = D[1] = D[2] = m;
+    }
+    const V3<Real> xi = xyz(s[i]), vi = xyz(s[n + i]);
+    V3<Real> f = V3<Real>::Zero();
+    for (std::int64_t k = offsets[i]; k < offsets[i + 1]; ++k) {
+      const PackedLink& L = packed_links_[static_cast<std::size_t>(k)];
+      const LinkParams<Real>& q = link_params_[static_cast<std::size_t>(L.param)];
+      // Where this link end's record lives: u_x, u_y, u_z, β `stride` reals apart.
+      Real* rec;
+      std::int64_t stride = 1;
+      if (lanes) {
+        rec = c.link[static_cast<std::size_t>(lane_links_.first[static_cast<std::size_t>(i / 8)] +
+                                              8 * (k - offsets[i]))].data() + i % 8;
+        stride = 8;
+      } else {
+        rec = c.link[static_cast<std::size_t>(k)].data();
+      }
+      for (int e = 0; e < 4; ++e) rec[e * stride] = 0;
+      if (!free) continue;
+      const V3<Real> xj = xyz(s[L.other]);
+      const V3<Real> dx = xi - xj;
+      const Real l = dx.norm();
+      if (!(l > Real(0))) continue;  // coincident ends: no force, no block
+      const Real inv_l = Real(1) / l;
+      const V3<Real> nrm = dx * inv_l;
+      Real lateral = Real(1) - q.rest_length * inv_l;
+      if (lateral < Real(0)) lateral = Real(0);  // compressed: the indefinite part dropped
+      const Real alpha = hr * q.damping + hr * hr * q.stiffness * (Real(1) - lateral);
+      const Real beta = hr * hr * q.stiffness * lateral;
+      D[0] += alpha * nrm[0] * nrm[0] + beta;
+      D[1] += alpha * nrm[1] * nrm[1] + beta;
+      D[2] += alpha * nrm[2] * nrm[2] + beta;
+      D[3] += alpha * nrm[0] * nrm[1];
+      D[4] += alpha * nrm[0] * nrm[2];
+      D[5] += alpha * nrm[1] * nrm[2];
+      if (slot_free(s, n, L.other)) {
+        const Real root = std::sqrt(std::max(alpha, Real(0)));
+        rec[0] = root * nrm[0];
+        rec[stride] = root * nrm[1];
+        rec[2 * stride] = root * nrm[2];
+        rec[3 * stride] = beta;
+      }
+      if (rhs) {
+        const V3<Real> vj = xyz(s[n + L.other]);
+        const V3<Real> dv = vi - vj;
+        // The spring force (spring_force), then h K̃ (v − vj), K̃ = k ((1 − λ) n nᵀ + λ I).
+        f += (q.stiffness * (q.rest_length - l) - q.damping * dv.dot(nrm)) * nrm;
+        const Real kn = q.stiffness * (Real(1) - lateral) * nrm.dot(dv), kl = q.stiffness * lateral;
+        f -= hr * (kl * dv + kn * nrm);
+      }
+    }
+    typename ImplicitBlocks<Real>::Diagonal& diag = c.diagonal[static_cast<std::size_t>(i)];
+    for (int e = 0; e < 6; ++e) diag.d[e] = D[e];
+    if (free) {
+      // The symmetric inverse by cofactors (D is symmetric positive definite).
+      const Real c00 = D[1] * D[2] - D[5] * D[5], c11 = D[0] * D[2] - D[4] * D[4], c22 = D[0] * D[1] - D[3] * D[3];
+      const Real c01 = D[4] * D[5] - D[3] * D[2], c02 = D[3] * D[5] - D[4] * D[1], c12 = D[3] * D[4] - D[0] * D[5];
+      const Real inv_det = Real(1) / (D[0] * c00 + D[3] * c01 + D[4] * c02);
+      diag.inv[0] = c00 * inv_det, diag.inv[1] = c11 * inv_det, diag.inv[2] = c22 * inv_det;
+      diag.inv[3] = c01 * inv_det, diag.inv[4] = c02 * inv_det, diag.inv[5] = c12 * inv_det;
+      if (rhs) {
+        const Real m = Real(1) / s[i][3];
+        f += m * (g - drag * vi) + aero_force<Real>(desc_, s, n, i);  // aerodynamics: explicit
+        (*rhs)[static_cast<std::size_t>(i)] = {hr * f[0], hr * f[1], hr * f[2], 0};
+      }
+    } else {
+      for (int e = 0; e < 6; ++e) diag.inv[e] = 0;
+    }
+  }
+  c.stamp = stamp;
+  c.h = h;
+}
+
 template <typename Real>
 const ImplicitBlocks<Real>& CpuBackend<Real>::implicit_blocks(const DeviceVector& state_vec, double h) {
   const auto& state = as_cpu<Real>(state_vec);
-  ImplicitBlocks<Real>& c = implicit_;
-  if (c.holds(state.stamp(), h)) return c;
-  const auto& s = state.data;
-  const std::int64_t n = desc_.capacity;
-  const Real hr = Real(h), drag = Real(desc_.drag);
-  c.link.resize(packed_links_.size());
-  c.diagonal_inverse.resize(static_cast<std::size_t>(n));
-#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
-  for (std::int64_t i = 0; i < n; ++i) {
-    const bool free = s[i][3] != Real(0) && s[n + i][3] != Real(0);
-    Eigen::Matrix<Real, 3, 3> block = Eigen::Matrix<Real, 3, 3>::Zero();
-    if (free) block = (Real(1) + hr * drag) / s[i][3] * Eigen::Matrix<Real, 3, 3>::Identity();
-    for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
-      const SpringLink L = link(k);
-      Eigen::Matrix<Real, 3, 3>& b = c.link[static_cast<std::size_t>(k)];
-      b = spring_system_block<Real>(xyz(s[i]), xyz(s[L.other]), L, hr);
-      if (free) block += b;
-    }
-    if (free) c.diagonal_inverse[static_cast<std::size_t>(i)] = block.inverse();
-  }
-  c.stamp = state.stamp();
-  c.h = h;
-  return c;
+  if (!implicit_.holds(state.stamp(), h)) assemble_implicit(state.data, state.stamp(), h, nullptr);
+  return implicit_;
 }
 
 template <typename Real>
 void CpuBackend<Real>::implicit_matvec(const DeviceVector& state_vec, double h, const DeviceVector& in_vec,
                                        DeviceVector& out_vec) {
   const ImplicitBlocks<Real>& blocks = implicit_blocks(state_vec, h);
-  const auto& s = as_cpu<Real>(state_vec).data;
   const auto& p = as_cpu<Real>(in_vec).data;
   auto& o = as_cpu<Real>(out_vec).data;
   const std::int64_t n = desc_.capacity;
   o.resize(p.size());
-  const Real hr = Real(h), drag = Real(desc_.drag);
-  auto is_free = [&](std::int64_t j) { return s[j][3] != Real(0) && s[n + j][3] != Real(0); };
-#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
-  for (std::int64_t i = 0; i < n; ++i) {
-    if (!is_free(i)) {
-      o[i] = p[i];
-      continue;
-    }
-    const V3<Real> pi = xyz(p[i]);
-    V3<Real> r = (Real(1) + hr * drag) / s[i][3] * pi;
-    for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
-      const std::int32_t j = packed_links_[static_cast<std::size_t>(k)].other;
-      const V3<Real> pj = is_free(j) ? xyz(p[j]) : V3<Real>::Zero();
-      r += blocks.link[static_cast<std::size_t>(k)] * (pi - pj);
-    }
-    o[i] = {r[0], r[1], r[2], 0};
-  }
+  (void)blocks;
+  const std::int64_t chunks = (n + kCgChunk - 1) / kCgChunk;
+#pragma omp parallel for schedule(static) if (implicit_split() && chunks > 1)
+  for (std::int64_t c = 0; c < chunks; ++c)
+    implicit_rows(p, o, c * kCgChunk, std::min(n, (c + 1) * kCgChunk), [](std::int64_t) {});
 }
 
 template <typename Real>
 void CpuBackend<Real>::implicit_rhs(const DeviceVector& state_vec, double h, DeviceVector& rhs_vec) {
-  const auto& s = as_cpu<Real>(state_vec).data;
+  const auto& state = as_cpu<Real>(state_vec);
+  const auto& s = state.data;
   auto& o = as_cpu<Real>(rhs_vec).data;
   const std::int64_t n = desc_.capacity;
-  o.assign(static_cast<std::size_t>(n), {0, 0, 0, 0});
-  const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
-  const Real hr = Real(h), drag = Real(desc_.drag);
-  const Vec4Of<Real>* dem_f =
-      dem_ ? dem_forces<Real>(dem_view(s), dem_scratch_, grid_.dem_force<Real>())
-           : nullptr;
-#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
-  for (std::int64_t i = 0; i < n; ++i) {
-    if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;
-    const Real m = Real(1) / s[i][3];
-    const V3<Real> v = xyz(s[n + i]);
-    V3<Real> f = m * (g - drag * v) + aero_force<Real>(desc_, s, n, i);  // aerodynamics: explicit
-    for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
-      const SpringLink L = link(k);
-      const V3<Real> xj = xyz(s[L.other]), vj = xyz(s[n + L.other]);
-      f += spring_force<Real>(xyz(s[i]), v, xj, vj, L);
-      // h ∂f/∂x v: the filtered stiffness block acts on the relative velocity.
-      f -= hr * spring_stiffness_block<Real>(xyz(s[i]), xj, L) * (v - vj);
-    }
-    if (dem_ && i >= desc_.contacts.sortable_begin) {  // contacts: explicit (docs/numerics.md, correction 7)
+  // The springs' part and the system's blocks in one pass (the blocks are what the
+  // solve's products and preconditioner read next, for this same state and h).
+  assemble_implicit(s, state.stamp(), h, &o);
+  if (dem_) {  // contacts: explicit (docs/numerics.md, correction 7)
+    const Real hr = Real(h);
+    const Vec4Of<Real>* dem_f = dem_forces<Real>(dem_view(s), dem_scratch_, grid_.dem_force<Real>());
+    for (std::int64_t i = desc_.contacts.sortable_begin; i < n; ++i) {
+      if (!slot_free(s, n, i)) continue;
       const Vec4Of<Real>& fc = dem_f[i - desc_.contacts.sortable_begin];
-      f += V3<Real>(fc[0], fc[1], fc[2]);
+      for (int d = 0; d < 3; ++d) o[i][d] += hr * fc[d];
     }
-    const V3<Real> r = hr * f;
-    o[i] = {r[0], r[1], r[2], 0};
+    if (cloth_contacts_) cross_dem_add<Real>(cross_view(s), o, 0, false, hr);  // explicit too
   }
-  if (dem_ && cloth_contacts_) cross_dem_add<Real>(cross_view(s), o, 0, false, hr);  // explicit too
 }
 
 template <typename Real>
 void CpuBackend<Real>::implicit_precondition(const DeviceVector& state_vec, double h, const DeviceVector& in_vec,
                                              DeviceVector& out_vec) {
   const ImplicitBlocks<Real>& blocks = implicit_blocks(state_vec, h);
-  const auto& s = as_cpu<Real>(state_vec).data;
   const auto& p = as_cpu<Real>(in_vec).data;
   auto& o = as_cpu<Real>(out_vec).data;
   const std::int64_t n = desc_.capacity;
   o.resize(p.size());
 #pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i) {
-    if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) {
-      o[i] = {0, 0, 0, 0};
-      continue;
+    Real r0, r1, r2;
+    sym_mul(blocks.diagonal[static_cast<std::size_t>(i)].inv, p[i][0], p[i][1], p[i][2], r0, r1, r2);
+    o[i] = {r0, r1, r2, 0};
+  }
+}
+
+template <typename Real>
+double CpuBackend<Real>::implicit_matvec_dot(const DeviceVector& state_vec, double h, const DeviceVector& p_vec,
+                                             DeviceVector& out_vec) {
+  const ImplicitBlocks<Real>& blocks = implicit_blocks(state_vec, h);
+  const auto& p = as_cpu<Real>(p_vec).data;
+  auto& o = as_cpu<Real>(out_vec).data;
+  o.resize(p.size());
+  (void)blocks;
+  return cg_chunks<1>(desc_.capacity, implicit_split(), cg_partial_, [&](std::int64_t begin, std::int64_t end) {
+    double pap = 0.0;
+    implicit_rows(p, o, begin, end, [&](std::int64_t i) {
+      pap += double(p[i][0]) * o[i][0] + double(p[i][1]) * o[i][1] + double(p[i][2]) * o[i][2];
+    });
+    return std::array<double, 1>{pap};
+  })[0];
+}
+
+template <typename Real>
+std::array<double, 2> CpuBackend<Real>::implicit_cg_advance(const DeviceVector& state_vec, double h, double alpha,
+                                                            DeviceVector& x_vec, DeviceVector& r_vec,
+                                                            DeviceVector& z_vec, const DeviceVector& p_vec,
+                                                            const DeviceVector& ap_vec) {
+  const ImplicitBlocks<Real>& blocks = implicit_blocks(state_vec, h);
+  auto& x = as_cpu<Real>(x_vec).data;
+  auto& r = as_cpu<Real>(r_vec).data;
+  auto& z = as_cpu<Real>(z_vec).data;
+  const auto& p = as_cpu<Real>(p_vec).data;
+  const auto& ap = as_cpu<Real>(ap_vec).data;
+  z.resize(r.size());
+  const Real a = Real(alpha), minus_a = Real(-alpha);
+  return cg_chunks<2>(desc_.capacity, implicit_split(), cg_partial_, [&](std::int64_t begin, std::int64_t end) {
+    double rr = 0.0, rz = 0.0;
+    for (std::int64_t i = begin; i < end; ++i) {
+      for (int d = 0; d < 3; ++d) {
+        x[i][d] += a * p[i][d];
+        r[i][d] += minus_a * ap[i][d];
+      }
+      Real z0, z1, z2;
+      sym_mul(blocks.diagonal[static_cast<std::size_t>(i)].inv, r[i][0], r[i][1], r[i][2], z0, z1, z2);
+      z[i] = {z0, z1, z2, 0};
+      rr += double(r[i][0]) * r[i][0] + double(r[i][1]) * r[i][1] + double(r[i][2]) * r[i][2];
+      rz += double(r[i][0]) * z0 + double(r[i][1]) * z1 + double(r[i][2]) * z2;
     }
-    const V3<Real> r = blocks.diagonal_inverse[static_cast<std::size_t>(i)] * xyz(p[i]);
-    o[i] = {r[0], r[1], r[2], 0};
+    return std::array<double, 2>{rr, rz};
+  });
+}
+
+template <typename Real>
+void CpuBackend<Real>::cg_start(const CgLoop& loop) {
+  cg_loop_ = loop;
+  cg_out_ = cg_start_outcome(loop);
+}
+
+// Backend::cg_iterate's loop over the fused passes above, and p = z + β p without
+// combine's per-call vectors.
+template <typename Real>
+void CpuBackend<Real>::cg_iterate(const DeviceVector& state, double h, DeviceVector& x, DeviceVector& r,
+                                  DeviceVector& z, DeviceVector& p_vec, DeviceVector& ap, std::int64_t count) {
+  for (std::int64_t k = 0; k < count && cg_out_.stop == CgStop::Running; ++k) {
+    const double pap = implicit_matvec_dot(state, h, p_vec, ap);
+    if (!std::isfinite(pap)) {
+      cg_out_.stop = CgStop::NonFiniteCurvature;
+      return;
+    }
+    if (!(pap > 0.0)) {
+      cg_out_.stop = CgStop::NonPositiveCurvature;
+      return;
+    }
+    const double alpha = cg_loop_.rz / pap;
+    const std::array<double, 2> sums = implicit_cg_advance(state, h, alpha, x, r, z, p_vec, ap);
+    cg_out_.r_norm = std::sqrt(sums[0]);
+    ++cg_out_.iterations;
+    if (!std::isfinite(cg_out_.r_norm)) {
+      cg_out_.stop = CgStop::NonFiniteResidual;
+      return;
+    }
+    if (cg_out_.r_norm <= cg_loop_.tolerance * cg_loop_.b_norm) {
+      cg_out_.stop = CgStop::Converged;
+      return;
+    }
+    const double beta = sums[1] / cg_loop_.rz;
+    cg_loop_.rz = sums[1];
+    if (cg_out_.iterations >= cg_loop_.max_iterations) {
+      cg_out_.stop = CgStop::MaxIterations;
+      return;
+    }
+    auto& p = as_cpu<Real>(p_vec).data;
+    const auto& zz = as_cpu<Real>(z).data;
+    const Real b = Real(beta);
+    const std::int64_t n = static_cast<std::int64_t>(p.size());
+#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
+    for (std::int64_t i = 0; i < n; ++i) {
+      Vec4Of<Real> q = zz[i];
+      for (int d = 0; d < 3; ++d) q[d] += b * p[i][d];
+      p[i] = q;
+    }
   }
 }
 

@@ -57,6 +57,23 @@ class CpuBackend final : public Backend {
   void implicit_precondition(const DeviceVector& state, double h, const DeviceVector& in,
                              DeviceVector& out) override;
   void implicit_update(DeviceVector& state, const DeviceVector& dv, double h) override;
+  // Conjugate gradients in fused passes over the assembled blocks (implicit_blocks.hpp):
+  // A·p with p·Ap in one pass; x, r, z = P⁻¹ r with r·r and r·z in one; p = z + β p. The
+  // loop's scalars and control are Backend::cg_iterate's; the sums are summed in fixed
+  // chunks (kCgChunk rows, then over chunks in order), so the same bits at any thread count.
+  double implicit_matvec_dot(const DeviceVector& state, double h, const DeviceVector& p, DeviceVector& out) override;
+  std::array<double, 2> implicit_cg_advance(const DeviceVector& state, double h, double alpha, DeviceVector& x,
+                                            DeviceVector& r, DeviceVector& z, const DeviceVector& p,
+                                            const DeviceVector& ap) override;
+  void cg_start(const CgLoop& loop) override;
+  void cg_iterate(const DeviceVector& state, double h, DeviceVector& x, DeviceVector& r, DeviceVector& z,
+                  DeviceVector& p, DeviceVector& ap, std::int64_t count) override;
+  CgOutcome cg_outcome() override { return cg_out_; }
+  // For the tests: implicit_matvec row by row in scalar code over the same blocks (float32
+  // with AVX2: implicit_row_lanes, the twin of the 8-lane product), and whether the blocks
+  // are in the lanes' layout.
+  void implicit_matvec_scalar(const DeviceVector& state, double h, const DeviceVector& in, DeviceVector& out);
+  bool implicit_lanes() const;
   void xpbd_predict(const DeviceVector& u0, DeviceVector& u1, double h) override;
   void xpbd_sweep(const DeviceVector& prev, const DeviceVector& from, DeviceVector& to, DeviceVector& lambda,
                   double h, bool first) override;
@@ -96,6 +113,17 @@ class CpuBackend final : public Backend {
   SelfCollisionGrid self_grid_;  // cloth self-collision: its own grid over the cloth vertices
   ImplicitBlocks<Real> implicit_;  // implicit Euler's blocks for the last (state, h) (implicit_blocks.hpp)
   const ImplicitBlocks<Real>& implicit_blocks(const DeviceVector& state, double h);
+  // Assembles implicit_ for (state, h); with `rhs`, implicit_rhs's right-hand side (without
+  // the contact forces) in the same pass.
+  void assemble_implicit(const std::vector<Vec4Of<Real>>& s, std::uint64_t stamp, double h,
+                         std::vector<Vec4Of<Real>>* rhs);
+  bool implicit_split() const;  // whether the implicit passes run on all threads
+  template <typename Each>
+  void implicit_rows(const std::vector<Vec4Of<Real>>& p, std::vector<Vec4Of<Real>>& o, std::int64_t begin,
+                     std::int64_t end, Each&& each) const;
+  std::vector<double> cg_partial_;  // per chunk: the fused passes' partial sums
+  CgLoop cg_loop_;                  // the fused loop's scalars (rz as it evolves)
+  CgOutcome cg_out_;
   bool dem_ = false;  // contacts on with the dem model: derivative() adds contact forces
   NeighbourList dem_list_;        // dem over a grid: the pairs of the last broad phase
   DemScratch<Real> dem_scratch_;  // and dem_forces' scratch

@@ -1,20 +1,27 @@
-// The cpu backend's cache of implicit Euler's 3×3 blocks for one (state, h): within a
-// CG solve every matrix–vector product and preconditioner application used to recompute
-// each spring's block (a square root, four divisions, n nᵀ) from the same state. They
-// are built once, when a solve first asks for them, and kept while the state vector's
-// stamp (DeviceVector::stamp, renewed by as_cpu in cpu_vector.hpp) and h are unchanged.
-//   link[k]: spring_system_block of link end k, all 9 entries (it is symmetric only up
-//            to rounding: Eigen folds the scalar factors into one side of n nᵀ, so
-//            h c (n_a) n_b and h c (n_b) n_a differ in the last bit), 36 bytes a link
-//            end in float32 (a 10^6-vertex cloth: 430 MB while implicit Euler runs);
-//   diagonal_inverse[i]: the inverse of slot i's diagonal block of A (free slots).
+// The cpu backend's implicit Euler system for one (state, h), assembled once per step
+// into a block CSR over the vertices (the spring CSR's own order) and kept while the
+// state vector's stamp (DeviceVector::stamp, renewed by as_cpu in cpu_vector.hpp) and h
+// are unchanged. implicit_rhs() builds it in the same pass as the right-hand side (one
+// square root per link end a step, for both); implicit_matvec / implicit_precondition
+// build it on their own when asked first.
+//
+// A spring's block of A (spring_system_block: h c n nᵀ + h² K̃, K̃ the filtered stiffness
+// k (n nᵀ + λ (I − n nᵀ)), λ = max(0, 1 − L0/l)) is written α n nᵀ + β I with
+//   α = h c + h² k (1 − λ) ≥ 0,   β = h² k λ ≥ 0,
+// and stored as the 4 reals (u = √α n, β): B d = β d + u (u · d), 16 bytes a link end in
+// float32 where the full 3×3 block took 36, and 12 flops a product instead of 21.
+//   link[k]:     (u, β) of link end k of slot i towards j; all zero unless both i and j
+//                are free (a fixed neighbour's column is dropped, as CG's filter wants),
+//                so A's row i is  D_i p_i − Σ_k (β_k p_j + u_k (u_k · p_j)).
+//   diagonal[i]: D_i = m_i (1 + h drag) I + Σ_k (α_k n_k n_kᵀ + β_k I) over all of i's
+//                links (the identity for a fixed or dead slot), then D_i⁻¹ (the
+//                block-Jacobi preconditioner; zero for a fixed or dead slot), both
+//                symmetric: xx, yy, zz, xy, xz, yz each.
 #pragma once
 
-#include <Eigen/Dense>
+#include <array>
 #include <cstdint>
 #include <vector>
-
-#include "cpu_reference/spring_terms.hpp"
 
 namespace drape::reference {
 
@@ -22,8 +29,12 @@ template <typename Real>
 struct ImplicitBlocks {
   std::uint64_t stamp = 0;  // of the state they belong to; 0: none yet
   double h = 0.0;
-  std::vector<Mat3R<Real>> link;
-  std::vector<Mat3R<Real>> diagonal_inverse;
+  std::vector<std::array<Real, 4>> link;
+  struct Diagonal {
+    Real d[6];    // D_i
+    Real inv[6];  // D_i⁻¹
+  };
+  std::vector<Diagonal> diagonal;
 
   bool holds(std::uint64_t state_stamp, double step) const { return stamp != 0 && stamp == state_stamp && h == step; }
 };

@@ -5,7 +5,12 @@
 //   counts, partial blocks and coincident spring ends;
 // - the implicit Euler block cache (cpu_reference/implicit_blocks.hpp): after the state
 //   changes through any backend op, implicit_matvec and implicit_precondition equal those
-//   of a fresh backend that never cached anything (a stale cache would not).
+//   of a fresh backend that never cached anything (a stale cache would not);
+// - the assembled implicit system (implicit_blocks.hpp: a spring's block kept as
+//   α n nᵀ + β I, the diagonal blocks summed once): A p, the right-hand side and the
+//   block-Jacobi preconditioner against the per-link formulas of spring_terms.hpp
+//   (float64, to rounding), and where the CPU has AVX2 the 8-row float32 product
+//   (implicit_lanes.hpp) bit for bit against its scalar twin.
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -17,6 +22,7 @@
 #include <vector>
 
 #include "backends/registry.hpp"
+#include "cpu_reference/cpu_backend.hpp"
 #include "cpu_reference/lane_links.hpp"
 #include "cpu_reference/spring_gather.hpp"
 #include "cpu_reference/spring_terms.hpp"
@@ -164,6 +170,145 @@ void expect_implicit_cache_follows_state(Precision p) {
 
 TEST(CpuFastPaths, ImplicitBlockCacheFollowsTheStateFloat32) { expect_implicit_cache_follows_state(Precision::Float32); }
 TEST(CpuFastPaths, ImplicitBlockCacheFollowsTheStateFloat64) { expect_implicit_cache_follows_state(Precision::Float64); }
+
+// A rows × cols grid of slots (structural, shear and bend springs of three stiffnesses,
+// both ways in CSR), spacing 0.1, two corners pinned, jittered so that some springs are
+// stretched and some compressed; then `extra` free slots in no spring.
+SystemDesc grid_desc(int rows, int cols, int extra) {
+  SystemDesc d;
+  const std::int64_t cloth = std::int64_t(rows) * cols, n = cloth + extra;
+  d.precision = Precision::Float64;
+  d.capacity = n;
+  d.drag = 0.3;
+  d.radius.assign(static_cast<std::size_t>(n), 0.01);
+  d.slot_id.resize(static_cast<std::size_t>(n));
+  d.link_offsets.push_back(0);
+  const int offsets[12][3] = {{0, 1, 0},  {0, -1, 0}, {1, 0, 0},  {-1, 0, 0},  {1, 1, 1},  {-1, -1, 1},
+                              {1, -1, 1}, {-1, 1, 1}, {0, 2, 2},  {0, -2, 2},  {2, 0, 2},  {-2, 0, 2}};
+  const double stiffness[3] = {2000, 1500, 200}, rest[3] = {0.1, 0.1 * std::sqrt(2.0), 0.2};
+  for (std::int64_t i = 0; i < n; ++i) {
+    d.slot_id[static_cast<std::size_t>(i)] = i;
+    if (i < cloth) {
+      const int r = int(i / cols), c = int(i % cols);
+      for (const auto& o : offsets) {
+        const int rr = r + o[0], cc = c + o[1];
+        if (rr < 0 || rr >= rows || cc < 0 || cc >= cols) continue;
+        d.links.push_back({rr * cols + cc, rest[o[2]], stiffness[o[2]], o[2] == 0 ? 0.05 : 0.0});
+      }
+    }
+    d.link_offsets.push_back(static_cast<std::int64_t>(d.links.size()));
+  }
+  return d;
+}
+
+std::vector<Real4> grid_state(const SystemDesc& d, int cols, unsigned seed) {
+  const std::int64_t n = d.capacity;
+  std::vector<Real4> x(static_cast<std::size_t>(2 * n));
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-0.02, 0.02);
+  for (std::int64_t i = 0; i < n; ++i) {
+    const double mass = 1e-2;
+    const bool pinned = i == 0 || i == cols - 1;
+    x[static_cast<std::size_t>(i)] = {0.1 * double(i % cols) + u(rng), u(rng), 0.1 * double(i / cols) + u(rng),
+                                      pinned ? 0.0 : 1.0 / mass};
+    x[static_cast<std::size_t>(n + i)] = {10 * u(rng), 10 * u(rng), 10 * u(rng), i == n - 1 ? 0.0 : 1.0};  // last: dead
+  }
+  return x;
+}
+
+std::vector<Real4> random_vectors(std::size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Real4> v(n);
+  for (auto& e : v) e = {u(rng), u(rng), u(rng), 0.0};
+  return v;
+}
+
+TEST(CpuFastPaths, AssembledImplicitSystemEqualsTheSpringBlocks) {
+  using reference::Vec3R;
+  const int rows = 9, cols = 7;
+  const SystemDesc desc = grid_desc(rows, cols, 3);
+  const std::int64_t n = desc.capacity;
+  const std::vector<Real4> x0 = grid_state(desc, cols, 5), dir = random_vectors(std::size_t(n), 6);
+  auto b = create_backend(BackendKind::Cpu, Precision::Float64);
+  b->initialize(desc);
+  auto state = b->allocate(2 * n), in = b->allocate(n), out = b->allocate(n), pre = b->allocate(n),
+       rhs = b->allocate(n);
+  b->upload(*state, x0);
+  b->upload(*in, dir);
+  const double h = 1.0 / 240;
+  b->implicit_rhs(*state, h, *rhs);
+  b->implicit_matvec(*state, h, *in, *out);
+  b->implicit_precondition(*state, h, *in, *pre);
+  std::vector<Real4> got, got_pre, got_rhs;
+  b->download(*out, got);
+  b->download(*pre, got_pre);
+  b->download(*rhs, got_rhs);
+  auto at = [&](const std::vector<Real4>& v, std::int64_t i) { return Vec3R<double>(v[i][0], v[i][1], v[i][2]); };
+  auto is_free = [&](std::int64_t i) { return x0[i][3] != 0.0 && x0[n + i][3] != 0.0; };
+  int compressed = 0;
+  const Vec3R<double> g(desc.gravity[0], desc.gravity[1], desc.gravity[2]);
+  for (std::int64_t i = 0; i < n; ++i) {
+    Vec3R<double> want = at(dir, i), want_rhs = Vec3R<double>::Zero(), want_pre = Vec3R<double>::Zero();
+    if (is_free(i)) {
+      const double m = 1.0 / x0[i][3];
+      Eigen::Matrix3d D = m * (1.0 + h * desc.drag) * Eigen::Matrix3d::Identity();
+      want = D * at(dir, i);
+      Vec3R<double> f = m * (g - desc.drag * at(x0, n + i));
+      for (std::int64_t k = desc.link_offsets[i]; k < desc.link_offsets[i + 1]; ++k) {
+        const SpringLink& L = desc.links[static_cast<std::size_t>(k)];
+        const Vec3R<double> xi = at(x0, i), xj = at(x0, L.other), vi = at(x0, n + i), vj = at(x0, n + L.other);
+        const Eigen::Matrix3d B = reference::spring_system_block<double>(xi, xj, L, h);
+        D += B;
+        want += B * (at(dir, i) - (is_free(L.other) ? at(dir, L.other) : Vec3R<double>::Zero()));
+        f += reference::spring_force<double>(xi, vi, xj, vj, L);
+        f -= h * reference::spring_stiffness_block<double>(xi, xj, L) * (vi - vj);
+        if ((xi - xj).norm() < L.rest_length) ++compressed;
+      }
+      want_rhs = h * f;
+      want_pre = D.inverse() * at(dir, i);
+    }
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(got[i][c], want[c], 1e-12 * (1.0 + std::abs(want[c]))) << "A p, slot " << i << " component " << c;
+      EXPECT_NEAR(got_rhs[i][c], want_rhs[c], 1e-12 * (1.0 + std::abs(want_rhs[c]))) << "rhs, slot " << i;
+      EXPECT_NEAR(got_pre[i][c], want_pre[c], 1e-12 * (1.0 + std::abs(want_pre[c]))) << "P^-1 p, slot " << i;
+    }
+  }
+  EXPECT_GT(compressed, 10);  // the filter's branch is exercised
+}
+
+TEST(CpuFastPaths, ImplicitProductIsBitwiseItsScalarTwinFloat32) {
+  for (const int cols : {7, 16}) {  // 9 × 7 + 3 = 66 slots: the last 8-row block is partial
+    const int rows = 9;
+    SystemDesc desc = grid_desc(rows, cols, 3);
+    desc.precision = Precision::Float32;
+    const std::int64_t n = desc.capacity;
+    auto backend = create_backend(BackendKind::Cpu, Precision::Float32);
+    backend->initialize(desc);
+    auto* cpu = dynamic_cast<reference::CpuBackend<float>*>(backend.get());
+    ASSERT_NE(cpu, nullptr);
+    if (!cpu->implicit_lanes()) std::printf("(no AVX2 on this CPU: the 8-row product is not tested here)\n");
+    auto state = backend->allocate(2 * n), in = backend->allocate(n), fast = backend->allocate(n),
+         fused = backend->allocate(n), scalar = backend->allocate(n);
+    backend->upload(*state, grid_state(desc, cols, 8));
+    backend->upload(*in, random_vectors(std::size_t(n), 9));
+    const double h = 1.0 / 600;
+    backend->implicit_matvec(*state, h, *in, *fast);
+    const double pap = backend->implicit_matvec_dot(*state, h, *in, *fused);
+    cpu->implicit_matvec_scalar(*state, h, *in, *scalar);
+    std::vector<Real4> a, f, c;
+    backend->download(*fast, a);
+    backend->download(*fused, f);
+    backend->download(*scalar, c);
+    ASSERT_EQ(a.size(), c.size());
+    for (std::size_t i = 0; i < a.size(); ++i)
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_EQ(0, std::memcmp(&a[i][k], &c[i][k], sizeof(double))) << "slot " << i << ": " << a[i][k] << " vs " << c[i][k];
+        EXPECT_EQ(0, std::memcmp(&f[i][k], &c[i][k], sizeof(double))) << "fused, slot " << i;
+      }
+    EXPECT_EQ(pap, backend->dot(*in, *fused));  // under one chunk: the same sum as dot()
+  }
+}
 
 }  // namespace
 }  // namespace drape
