@@ -647,7 +647,13 @@ std::array<double, K> cg_chunks(std::int64_t n, bool split, std::vector<double>&
 
 template <typename Real>
 bool CpuBackend<Real>::implicit_lanes() const {
-  return std::is_same_v<Real, float> && !lane_links_.empty();
+  return std::is_same_v<Real, float> && !lane_links_.empty() && implicit_lanes_enabled_;
+}
+
+template <typename Real>
+void CpuBackend<Real>::use_implicit_lanes(bool on) {
+  implicit_lanes_enabled_ = on;
+  implicit_ = ImplicitBlocks<Real>{};  // the layout changes: assemble again
 }
 
 // Rows [begin, end) of A p into o (begin a multiple of 8): 8 at a time with AVX2 over the
@@ -714,88 +720,76 @@ void CpuBackend<Real>::assemble_implicit(const std::vector<Vec4Of<Real>>& s, std
                                          std::vector<Vec4Of<Real>>* rhs) {
   ImplicitBlocks<Real>& c = implicit_;
   const std::int64_t n = desc_.capacity;
-  const Real hr = Real(h), drag = Real(desc_.drag);
+  const Real hr = Real(h), h2 = hr * hr, drag = Real(desc_.drag);
   const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
   const bool lanes = implicit_lanes();
   // Lanes: the records in LaneLinks' order (implicit_lanes.hpp); the padding's stay zero.
   c.link.resize(lanes ? lane_links_.links.size() : packed_links_.size(), {0, 0, 0, 0});
   c.diagonal.resize(static_cast<std::size_t>(n));
-  if (rhs) rhs->assign(static_cast<std::size_t>(n), {0, 0, 0, 0});
+  if (rhs) rhs->resize(static_cast<std::size_t>(n));
   const std::int64_t* offsets = desc_.link_offsets.data();
+  // D's start: m (1 + h drag) I for a free slot, the identity for a fixed or dead one.
+  auto diagonal_start = [&](std::int64_t i) {
+    return slot_free(s, n, i) ? (Real(1) + hr * drag) / s[i][3] : Real(1);
+  };
+  // Slot i once its links are summed (D, f: implicit_link_share's sums): D⁻¹, and the
+  // right-hand side h (f + m (g − drag v) + aerodynamics).
+  auto finish = [&](std::int64_t i, const Real D[6], const Real f[3]) {
+    typename ImplicitBlocks<Real>::Diagonal& diag = c.diagonal[static_cast<std::size_t>(i)];
+    for (int e = 0; e < 6; ++e) diag.d[e] = D[e];
+    if (!slot_free(s, n, i)) {
+      for (int e = 0; e < 6; ++e) diag.inv[e] = 0;
+      if (rhs) (*rhs)[static_cast<std::size_t>(i)] = {0, 0, 0, 0};
+      return;
+    }
+    // The symmetric inverse by cofactors (D is symmetric positive definite).
+    const Real c00 = D[1] * D[2] - D[5] * D[5], c11 = D[0] * D[2] - D[4] * D[4], c22 = D[0] * D[1] - D[3] * D[3];
+    const Real c01 = D[4] * D[5] - D[3] * D[2], c02 = D[3] * D[5] - D[4] * D[1], c12 = D[3] * D[4] - D[0] * D[5];
+    const Real inv_det = Real(1) / (D[0] * c00 + D[3] * c01 + D[4] * c02);
+    diag.inv[0] = c00 * inv_det, diag.inv[1] = c11 * inv_det, diag.inv[2] = c22 * inv_det;
+    diag.inv[3] = c01 * inv_det, diag.inv[4] = c02 * inv_det, diag.inv[5] = c12 * inv_det;
+    if (rhs) {
+      const Real m = Real(1) / s[i][3];
+      const V3<Real> vi = xyz(s[n + i]);
+      const V3<Real> fi = V3<Real>(f[0], f[1], f[2]) + (m * (g - drag * vi) + aero_force<Real>(desc_, s, n, i));
+      (*rhs)[static_cast<std::size_t>(i)] = {hr * fi[0], hr * fi[1], hr * fi[2], 0};
+    }
+  };
+  if constexpr (std::is_same_v<Real, float>) {
+    if (lanes) {  // 8 slots at a time (implicit_assemble8_avx2, bit for bit the loop below)
+      const std::int64_t blocks = (n + 7) / 8;
+#pragma omp parallel for schedule(static) if (implicit_split())
+      for (std::int64_t b = 0; b < blocks; ++b) {
+        float D[6][8] = {}, f[3][8];
+        for (int l = 0; l < 8; ++l) D[0][l] = D[1][l] = D[2][l] = diagonal_start(std::min(8 * b + l, n - 1));
+        implicit_assemble8_avx2(s.data(), n, lane_links_, link_params_.data(), hr, h2, b, D, f, c.link.data());
+        const int count = static_cast<int>(std::min<std::int64_t>(8, n - 8 * b));
+        for (int l = 0; l < count; ++l) {
+          const float Dl[6] = {D[0][l], D[1][l], D[2][l], D[3][l], D[4][l], D[5][l]};
+          const float fl[3] = {f[0][l], f[1][l], f[2][l]};
+          finish(8 * b + l, Dl, fl);
+        }
+      }
+      c.stamp = stamp;
+      c.h = h;
+      return;
+    }
+  }
 #pragma omp parallel for schedule(static) if (implicit_split())
   for (std::int64_t i = 0; i < n; ++i) {
     const bool free = slot_free(s, n, i);
-    Real D[6] = {1, 1, 1, 0, 0, 0};
-    if (free) {
-      const Real m = (Real(1) + hr * drag) / s[i][3];
-      D[0] = D[1] = D[2] = m;
-    }
-    const V3<Real> xi = xyz(s[i]), vi = xyz(s[n + i]);
-    V3<Real> f = V3<Real>::Zero();
+    const Real m = diagonal_start(i);
+    Real D[6] = {m, m, m, 0, 0, 0}, f[3] = {0, 0, 0};
     for (std::int64_t k = offsets[i]; k < offsets[i + 1]; ++k) {
       const PackedLink& L = packed_links_[static_cast<std::size_t>(k)];
       const LinkParams<Real>& q = link_params_[static_cast<std::size_t>(L.param)];
-      // Where this link end's record lives: u_x, u_y, u_z, β `stride` reals apart.
-      Real* rec;
-      std::int64_t stride = 1;
-      if (lanes) {
-        rec = c.link[static_cast<std::size_t>(lane_links_.first[static_cast<std::size_t>(i / 8)] +
-                                              8 * (k - offsets[i]))].data() + i % 8;
-        stride = 8;
-      } else {
-        rec = c.link[static_cast<std::size_t>(k)].data();
-      }
-      for (int e = 0; e < 4; ++e) rec[e * stride] = 0;
+      Real* rec = c.link[static_cast<std::size_t>(k)].data();
+      rec[0] = rec[1] = rec[2] = rec[3] = 0;
       if (!free) continue;
-      const V3<Real> xj = xyz(s[L.other]);
-      const V3<Real> dx = xi - xj;
-      const Real l = dx.norm();
-      if (!(l > Real(0))) continue;  // coincident ends: no force, no block
-      const Real inv_l = Real(1) / l;
-      const V3<Real> nrm = dx * inv_l;
-      Real lateral = Real(1) - q.rest_length * inv_l;
-      if (lateral < Real(0)) lateral = Real(0);  // compressed: the indefinite part dropped
-      const Real alpha = hr * q.damping + hr * hr * q.stiffness * (Real(1) - lateral);
-      const Real beta = hr * hr * q.stiffness * lateral;
-      D[0] += alpha * nrm[0] * nrm[0] + beta;
-      D[1] += alpha * nrm[1] * nrm[1] + beta;
-      D[2] += alpha * nrm[2] * nrm[2] + beta;
-      D[3] += alpha * nrm[0] * nrm[1];
-      D[4] += alpha * nrm[0] * nrm[2];
-      D[5] += alpha * nrm[1] * nrm[2];
-      if (slot_free(s, n, L.other)) {
-        const Real root = std::sqrt(std::max(alpha, Real(0)));
-        rec[0] = root * nrm[0];
-        rec[stride] = root * nrm[1];
-        rec[2 * stride] = root * nrm[2];
-        rec[3 * stride] = beta;
-      }
-      if (rhs) {
-        const V3<Real> vj = xyz(s[n + L.other]);
-        const V3<Real> dv = vi - vj;
-        // The spring force (spring_force), then h K̃ (v − vj), K̃ = k ((1 − λ) n nᵀ + λ I).
-        f += (q.stiffness * (q.rest_length - l) - q.damping * dv.dot(nrm)) * nrm;
-        const Real kn = q.stiffness * (Real(1) - lateral) * nrm.dot(dv), kl = q.stiffness * lateral;
-        f -= hr * (kl * dv + kn * nrm);
-      }
+      implicit_link_share<Real>(s[i].data(), s[n + i].data(), s[L.other].data(), s[n + L.other].data(), q.rest_length,
+                                q.stiffness, q.damping, hr, h2, slot_free(s, n, L.other), D, f, rec);
     }
-    typename ImplicitBlocks<Real>::Diagonal& diag = c.diagonal[static_cast<std::size_t>(i)];
-    for (int e = 0; e < 6; ++e) diag.d[e] = D[e];
-    if (free) {
-      // The symmetric inverse by cofactors (D is symmetric positive definite).
-      const Real c00 = D[1] * D[2] - D[5] * D[5], c11 = D[0] * D[2] - D[4] * D[4], c22 = D[0] * D[1] - D[3] * D[3];
-      const Real c01 = D[4] * D[5] - D[3] * D[2], c02 = D[3] * D[5] - D[4] * D[1], c12 = D[3] * D[4] - D[0] * D[5];
-      const Real inv_det = Real(1) / (D[0] * c00 + D[3] * c01 + D[4] * c02);
-      diag.inv[0] = c00 * inv_det, diag.inv[1] = c11 * inv_det, diag.inv[2] = c22 * inv_det;
-      diag.inv[3] = c01 * inv_det, diag.inv[4] = c02 * inv_det, diag.inv[5] = c12 * inv_det;
-      if (rhs) {
-        const Real m = Real(1) / s[i][3];
-        f += m * (g - drag * vi) + aero_force<Real>(desc_, s, n, i);  // aerodynamics: explicit
-        (*rhs)[static_cast<std::size_t>(i)] = {hr * f[0], hr * f[1], hr * f[2], 0};
-      }
-    } else {
-      for (int e = 0; e < 6; ++e) diag.inv[e] = 0;
-    }
+    finish(i, D, f);
   }
   c.stamp = stamp;
   c.h = h;

@@ -74,6 +74,8 @@ class CpuBackend final : public Backend {
   // are in the lanes' layout.
   void implicit_matvec_scalar(const DeviceVector& state, double h, const DeviceVector& in, DeviceVector& out);
   bool implicit_lanes() const;
+  // Off: the scalar assembly and product over the spring CSR even where AVX2 would run.
+  void use_implicit_lanes(bool on);
   void xpbd_predict(const DeviceVector& u0, DeviceVector& u1, double h) override;
   void xpbd_sweep(const DeviceVector& prev, const DeviceVector& from, DeviceVector& to, DeviceVector& lambda,
                   double h, bool first) override;
@@ -121,6 +123,7 @@ class CpuBackend final : public Backend {
   template <typename Each>
   void implicit_rows(const std::vector<Vec4Of<Real>>& p, std::vector<Vec4Of<Real>>& o, std::int64_t begin,
                      std::int64_t end, Each&& each) const;
+  bool implicit_lanes_enabled_ = true;
   std::vector<double> cg_partial_;  // per chunk: the fused passes' partial sums
   CgLoop cg_loop_;                  // the fused loop's scalars (rz as it evolves)
   CgOutcome cg_out_;

@@ -40,7 +40,111 @@ __attribute__((target("avx2"), always_inline)) inline V8 load8(const float* a) {
   return reinterpret_cast<V8>(_mm256_loadu_ps(a));
 }
 
+__attribute__((target("avx2"), always_inline)) inline V8 select8(V8 mask, V8 if_set, V8 otherwise) {
+  return reinterpret_cast<V8>(_mm256_blendv_ps(reinterpret_cast<__m256>(otherwise), reinterpret_cast<__m256>(if_set),
+                                               reinterpret_cast<__m256>(mask)));
+}
+
+__attribute__((target("avx2"), always_inline)) inline V8 greater8(V8 a, V8 b) {
+  return reinterpret_cast<V8>(_mm256_cmp_ps(reinterpret_cast<__m256>(a), reinterpret_cast<__m256>(b), _CMP_GT_OQ));
+}
+
+__attribute__((target("avx2"), always_inline)) inline V8 not_equal8(V8 a, V8 b) {
+  return reinterpret_cast<V8>(_mm256_cmp_ps(reinterpret_cast<__m256>(a), reinterpret_cast<__m256>(b), _CMP_NEQ_UQ));
+}
+
+__attribute__((target("avx2"), always_inline)) inline V8 and8(V8 a, V8 b) {
+  return reinterpret_cast<V8>(_mm256_and_ps(reinterpret_cast<__m256>(a), reinterpret_cast<__m256>(b)));
+}
+
+__attribute__((target("avx2"), always_inline)) inline V8 max8(V8 a, V8 b) {  // a > b ? a : b (NaN → b)
+  return reinterpret_cast<V8>(_mm256_max_ps(reinterpret_cast<__m256>(a), reinterpret_cast<__m256>(b)));
+}
+
+__attribute__((target("avx2"), always_inline)) inline V8 sqrt8(V8 a) {
+  return reinterpret_cast<V8>(_mm256_sqrt_ps(reinterpret_cast<__m256>(a)));
+}
+
 }  // namespace
+
+__attribute__((target("avx2"))) void implicit_assemble8_avx2(const Vec4Of<float>* s, std::int64_t n,
+                                                             const LaneLinks& L, const LinkParams<float>* params,
+                                                             float h, float h2, std::int64_t b, float D[6][8],
+                                                             float f[3][8], std::array<float, 4>* rec) {
+  constexpr int W = LaneLinks::kLanes;
+  const Vec4Of<float>* v = s + n;
+  const float* xr[W];
+  const float* vr[W];
+  const float* qr[W];
+  for (int l = 0; l < W; ++l) {
+    const std::int64_t i = std::min<std::int64_t>(W * b + l, n - 1);
+    xr[l] = s[i].data();
+    vr[l] = v[i].data();
+  }
+  V8 xix, xiy, xiz, xiw, vix, viy, viz, viw;
+  load_transposed4_8(xr, xix, xiy, xiz, xiw);
+  load_transposed4_8(vr, vix, viy, viz, viw);
+  const V8 zero = {0, 0, 0, 0, 0, 0, 0, 0};
+  const V8 one = zero + 1.0f, hv = zero + h, h2v = zero + h2;
+  const V8 free_i = and8(not_equal8(xiw, zero), not_equal8(viw, zero));
+  V8 D0 = load8(D[0]), D1 = load8(D[1]), D2 = load8(D[2]), D3 = load8(D[3]), D4 = load8(D[4]), D5 = load8(D[5]);
+  V8 f0 = zero, f1 = zero, f2 = zero;
+  const std::int64_t first = L.first[static_cast<std::size_t>(b)];
+  const std::int32_t most = L.most[static_cast<std::size_t>(b)];
+  for (std::int32_t k = 0; k < most; ++k) {
+    const std::int64_t e = first + static_cast<std::int64_t>(k) * W;
+    const PackedLink* links = L.links.data() + e;
+    for (int l = 0; l < W; ++l) {
+      xr[l] = s[links[l].other].data();
+      vr[l] = v[links[l].other].data();
+      qr[l] = &params[links[l].param].rest_length;
+    }
+    V8 xjx, xjy, xjz, xjw, vjx, vjy, vjz, vjw, rest, stiff, damp, unused;
+    load_transposed4_8(xr, xjx, xjy, xjz, xjw);
+    load_transposed4_8(vr, vjx, vjy, vjz, vjw);
+    load_transposed4_8(qr, rest, stiff, damp, unused);
+    // From here on as implicit_link_share, 8 lanes wide.
+    const V8 dx0 = xix - xjx, dx1 = xiy - xjy, dx2 = xiz - xjz;
+    const V8 l = sqrt8(dx0 * dx0 + dx1 * dx1 + dx2 * dx2);
+    const V8 valid = and8(greater8(l, zero), free_i);
+    const V8 inv_l = one / l;
+    const V8 n0 = dx0 * inv_l, n1 = dx1 * inv_l, n2 = dx2 * inv_l;
+    const V8 lat = max8(one - rest * inv_l, zero);
+    const V8 hk = h2v * stiff;
+    const V8 alpha = hv * damp + hk * (one - lat);
+    const V8 beta = hk * lat;
+    const V8 an0 = alpha * n0, an1 = alpha * n1, an2 = alpha * n2;
+    D0 = select8(valid, D0 + (an0 * n0 + beta), D0);
+    D1 = select8(valid, D1 + (an1 * n1 + beta), D1);
+    D2 = select8(valid, D2 + (an2 * n2 + beta), D2);
+    D3 = select8(valid, D3 + an0 * n1, D3);
+    D4 = select8(valid, D4 + an0 * n2, D4);
+    D5 = select8(valid, D5 + an1 * n2, D5);
+    const V8 keep = and8(valid, and8(not_equal8(xjw, zero), not_equal8(vjw, zero)));
+    const V8 root = sqrt8(max8(alpha, zero));
+    float* g = rec[e].data();
+    _mm256_storeu_ps(g, reinterpret_cast<__m256>(select8(keep, root * n0, zero)));
+    _mm256_storeu_ps(g + W, reinterpret_cast<__m256>(select8(keep, root * n1, zero)));
+    _mm256_storeu_ps(g + 2 * W, reinterpret_cast<__m256>(select8(keep, root * n2, zero)));
+    _mm256_storeu_ps(g + 3 * W, reinterpret_cast<__m256>(select8(keep, beta, zero)));
+    const V8 dv0 = vix - vjx, dv1 = viy - vjy, dv2 = viz - vjz;
+    const V8 vn = dv0 * n0 + dv1 * n1 + dv2 * n2;
+    const V8 fs = stiff * (rest - l) - damp * vn;
+    const V8 kn = (stiff * (one - lat)) * vn, kl = stiff * lat;
+    f0 = select8(valid, (f0 + fs * n0) - hv * (kl * dv0 + kn * n0), f0);
+    f1 = select8(valid, (f1 + fs * n1) - hv * (kl * dv1 + kn * n1), f1);
+    f2 = select8(valid, (f2 + fs * n2) - hv * (kl * dv2 + kn * n2), f2);
+  }
+  _mm256_storeu_ps(D[0], reinterpret_cast<__m256>(D0));
+  _mm256_storeu_ps(D[1], reinterpret_cast<__m256>(D1));
+  _mm256_storeu_ps(D[2], reinterpret_cast<__m256>(D2));
+  _mm256_storeu_ps(D[3], reinterpret_cast<__m256>(D3));
+  _mm256_storeu_ps(D[4], reinterpret_cast<__m256>(D4));
+  _mm256_storeu_ps(D[5], reinterpret_cast<__m256>(D5));
+  _mm256_storeu_ps(f[0], reinterpret_cast<__m256>(f0));
+  _mm256_storeu_ps(f[1], reinterpret_cast<__m256>(f1));
+  _mm256_storeu_ps(f[2], reinterpret_cast<__m256>(f2));
+}
 
 __attribute__((target("avx2"))) void implicit_rows8_avx2(const Vec4Of<float>* p, std::int64_t n, const LaneLinks& L,
                                                          const ImplicitBlocks<float>::Diagonal* diag,
@@ -86,6 +190,11 @@ __attribute__((target("avx2"))) void implicit_rows8_avx2(const Vec4Of<float>* p,
 }
 
 #else
+
+void implicit_assemble8_avx2(const Vec4Of<float>*, std::int64_t, const LaneLinks&, const LinkParams<float>*, float,
+                             float, std::int64_t, float (*)[8], float (*)[8], std::array<float, 4>*) {
+  throw std::logic_error("implicit_assemble8_avx2: not built for this target");
+}
 
 void implicit_rows8_avx2(const Vec4Of<float>*, std::int64_t, const LaneLinks&, const ImplicitBlocks<float>::Diagonal*,
                          const std::array<float, 4>*, std::int64_t, float (*)[8]) {

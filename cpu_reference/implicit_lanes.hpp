@@ -1,3 +1,10 @@
+// The implicit Euler system's assembly and product (implicit_blocks.hpp), scalar, and for
+// float32 8 slots at a time (AVX2, where the CPU has it).
+//
+// The assembly: implicit_link_share is one link end's share (its record, its terms of
+// D_i, its spring force with h K̃ (v − vj)), written out operation by operation so that
+// implicit_assemble8_avx2 can do exactly the same 8 lanes wide.
+//
 // The float32 implicit Euler product 8 rows at a time (AVX2, where the CPU has it): the
 // blocks (implicit_blocks.hpp) of slots 8b .. 8b + 7 are kept in the lanes' order of
 // LaneLinks (lane_links.hpp): the records of link k of the block's 8 slots side by side,
@@ -12,12 +19,65 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "cpu_reference/implicit_blocks.hpp"
 #include "cpu_reference/lane_links.hpp"
+#include "cpu_reference/packed_links.hpp"
 
 namespace drape::reference {
+
+// One link end of a free slot i towards j (x, v: 4-wide records; rest, stiffness, damping;
+// h and h² in the backend's precision): D += α n nᵀ + β I, f += k (L0 − l) n − c (Δv·n) n
+// − h K̃ Δv with Δv = vi − vj, and rec = (√α n, β) if j is free (left as it is otherwise:
+// the caller zeroes it). Coincident ends: nothing.
+template <typename Real>
+inline void implicit_link_share(const Real* xi, const Real* vi, const Real* xj, const Real* vj, Real rest, Real stiff,
+                                Real damp, Real h, Real h2, bool j_free, Real D[6], Real f[3], Real* rec) {
+  const Real dx0 = xi[0] - xj[0], dx1 = xi[1] - xj[1], dx2 = xi[2] - xj[2];
+  const Real l = std::sqrt(dx0 * dx0 + dx1 * dx1 + dx2 * dx2);
+  if (!(l > Real(0))) return;
+  const Real inv_l = Real(1) / l;
+  const Real n0 = dx0 * inv_l, n1 = dx1 * inv_l, n2 = dx2 * inv_l;
+  Real lat = Real(1) - rest * inv_l;  // λ, 0 for a compressed spring (the filter)
+  lat = lat > Real(0) ? lat : Real(0);
+  const Real hk = h2 * stiff;
+  const Real alpha = h * damp + hk * (Real(1) - lat);
+  const Real beta = hk * lat;
+  const Real an0 = alpha * n0, an1 = alpha * n1, an2 = alpha * n2;
+  D[0] = D[0] + (an0 * n0 + beta);
+  D[1] = D[1] + (an1 * n1 + beta);
+  D[2] = D[2] + (an2 * n2 + beta);
+  D[3] = D[3] + an0 * n1;
+  D[4] = D[4] + an0 * n2;
+  D[5] = D[5] + an1 * n2;
+  if (j_free) {
+    const Real root = std::sqrt(alpha > Real(0) ? alpha : Real(0));
+    rec[0] = root * n0;
+    rec[1] = root * n1;
+    rec[2] = root * n2;
+    rec[3] = beta;
+  }
+  const Real dv0 = vi[0] - vj[0], dv1 = vi[1] - vj[1], dv2 = vi[2] - vj[2];
+  const Real vn = dv0 * n0 + dv1 * n1 + dv2 * n2;
+  const Real fs = stiff * (rest - l) - damp * vn;
+  const Real kn = (stiff * (Real(1) - lat)) * vn, kl = stiff * lat;
+  f[0] = f[0] + fs * n0;
+  f[0] = f[0] - h * (kl * dv0 + kn * n0);
+  f[1] = f[1] + fs * n1;
+  f[1] = f[1] - h * (kl * dv1 + kn * n1);
+  f[2] = f[2] + fs * n2;
+  f[2] = f[2] - h * (kl * dv2 + kn * n2);
+}
+
+// The assembly of slots 8b .. 8b + 7 over the lanes' layout: D (in: its start, out: the
+// sums) and f (out: the spring sums) per lane, and the block's records written into rec
+// (the whole groups, padding zero). A lane past the last slot stands in for slot n − 1
+// (its sums are not used). Only where cpu_has_avx2(); bit for bit implicit_link_share.
+void implicit_assemble8_avx2(const Vec4Of<float>* s, std::int64_t n, const LaneLinks& L,
+                             const LinkParams<float>* params, float h, float h2, std::int64_t b, float D[6][8],
+                             float f[3][8], std::array<float, 4>* rec);
 
 // y = S x for a symmetric 3×3 stored xx, yy, zz, xy, xz, yz.
 template <typename Real>

@@ -307,6 +307,36 @@ TEST(CpuFastPaths, ImplicitProductIsBitwiseItsScalarTwinFloat32) {
         EXPECT_EQ(0, std::memcmp(&f[i][k], &c[i][k], sizeof(double))) << "fused, slot " << i;
       }
     EXPECT_EQ(pap, backend->dot(*in, *fused));  // under one chunk: the same sum as dot()
+    // The 8-slot assembly (implicit_assemble8_avx2) against the scalar one over the CSR:
+    // the right-hand side, the preconditioner (D⁻¹) and the product, bit for bit.
+    auto plain_backend = create_backend(BackendKind::Cpu, Precision::Float32);
+    auto* plain = dynamic_cast<reference::CpuBackend<float>*>(plain_backend.get());
+    plain->use_implicit_lanes(false);
+    plain->initialize(desc);
+    ASSERT_FALSE(plain->implicit_lanes());
+    auto run = [&](Backend& on, std::vector<Real4>& rhs, std::vector<Real4>& pre, std::vector<Real4>& prod) {
+      auto st = on.allocate(2 * n), v = on.allocate(n), r = on.allocate(n), z = on.allocate(n), o = on.allocate(n);
+      on.upload(*st, grid_state(desc, cols, 8));
+      on.upload(*v, random_vectors(std::size_t(n), 9));
+      on.implicit_rhs(*st, h, *r);
+      on.implicit_precondition(*st, h, *v, *z);
+      on.implicit_matvec(*st, h, *v, *o);
+      on.download(*r, rhs);
+      on.download(*z, pre);
+      on.download(*o, prod);
+    };
+    std::vector<Real4> rhs_l, pre_l, prod_l, rhs_p, pre_p, prod_p;
+    run(*backend, rhs_l, pre_l, prod_l);
+    run(*plain, rhs_p, pre_p, prod_p);
+    int nonzero = 0;
+    for (std::size_t i = 0; i < rhs_l.size(); ++i)
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_EQ(0, std::memcmp(&rhs_l[i][k], &rhs_p[i][k], sizeof(double))) << "rhs, slot " << i;
+        EXPECT_EQ(0, std::memcmp(&pre_l[i][k], &pre_p[i][k], sizeof(double))) << "P^-1, slot " << i;
+        EXPECT_EQ(0, std::memcmp(&prod_l[i][k], &prod_p[i][k], sizeof(double))) << "A p, slot " << i;
+        nonzero += rhs_l[i][k] != 0.0;
+      }
+    EXPECT_GT(nonzero, 3 * (n - 4) - 3);  // every free slot has a right-hand side
   }
 }
 
