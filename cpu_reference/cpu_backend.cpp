@@ -116,6 +116,8 @@ void CpuBackend<Real>::initialize(const SystemDesc& desc) {
   lane_links_ = LaneLinks{};
   if (std::is_same_v<Real, float> && cpu_has_avx2())
     lane_links_ = LaneLinks::build(desc.capacity, desc.link_offsets.data(), packed_links_);
+  lane_other_.clear();
+  for (const PackedLink& l : lane_links_.links) lane_other_.push_back(l.other);
   ids_ = desc.slot_id;
   ids_.resize(static_cast<std::size_t>(desc.capacity), -1);
   grid_ = CpuGrid{};
@@ -614,7 +616,7 @@ template <typename Real>
 inline void system_row(const ImplicitBlocks<Real>& B, const std::int64_t* offsets, const PackedLink* links,
                        const Vec4Of<Real>* p, std::int64_t i, Real& r0, Real& r1, Real& r2) {
   const Vec4Of<Real>& pi = p[i];
-  sym_mul(B.diagonal[static_cast<std::size_t>(i)].d, pi[0], pi[1], pi[2], r0, r1, r2);
+  sym_mul(B.diagonal[static_cast<std::size_t>(i)].data(), pi[0], pi[1], pi[2], r0, r1, r2);
   const std::array<Real, 4>* rec = B.link.data();
   for (std::int64_t k = offsets[i]; k < offsets[i + 1]; ++k) {
     const Vec4Of<Real>& pj = p[links[k].other];
@@ -668,7 +670,7 @@ void CpuBackend<Real>::implicit_rows(const std::vector<Vec4Of<Real>>& p, std::ve
       const std::int64_t n = desc_.capacity;
       for (std::int64_t b = begin / 8; 8 * b < end; ++b) {
         float rows[3][8];
-        implicit_rows8_avx2(p.data(), n, lane_links_, B.diagonal.data(), B.link.data(), b, rows);
+        implicit_rows8_avx2(p.data(), n, lane_links_, lane_other_.data(), B.diagonal.data(), B.link.data(), b, rows);
         const int lanes = static_cast<int>(std::min<std::int64_t>(8, end - 8 * b));
         for (int l = 0; l < lanes; ++l) {
           o[8 * b + l] = {rows[0][l], rows[1][l], rows[2][l], 0};
@@ -699,7 +701,7 @@ void CpuBackend<Real>::implicit_matvec_scalar(const DeviceVector& state_vec, dou
     Real r0, r1, r2;
     if constexpr (std::is_same_v<Real, float>) {
       if (implicit_lanes()) {
-        implicit_row_lanes(p.data(), lane_links_, B.diagonal.data(), B.link.data(), i, r0, r1, r2);
+        implicit_row_lanes(p.data(), lane_links_, lane_other_.data(), B.diagonal.data(), B.link.data(), i, r0, r1, r2);
         o[i] = {r0, r1, r2, 0};
         continue;
       }
@@ -725,7 +727,8 @@ void CpuBackend<Real>::assemble_implicit(const std::vector<Vec4Of<Real>>& s, std
   const bool lanes = implicit_lanes();
   // Lanes: the records in LaneLinks' order (implicit_lanes.hpp); the padding's stay zero.
   c.link.resize(lanes ? lane_links_.links.size() : packed_links_.size(), {0, 0, 0, 0});
-  c.diagonal.resize(static_cast<std::size_t>(n));
+  c.diagonal.resize(static_cast<std::size_t>(n + 1), {0, 0, 0, 0, 0, 0});
+  c.inverse.resize(static_cast<std::size_t>(n + 1), {0, 0, 0, 0, 0, 0});
   if (rhs) rhs->resize(static_cast<std::size_t>(n));
   const std::int64_t* offsets = desc_.link_offsets.data();
   // D's start: m (1 + h drag) I for a free slot, the identity for a fixed or dead one.
@@ -735,10 +738,10 @@ void CpuBackend<Real>::assemble_implicit(const std::vector<Vec4Of<Real>>& s, std
   // Slot i once its links are summed (D, f: implicit_link_share's sums): D⁻¹, and the
   // right-hand side h (f + m (g − drag v) + aerodynamics).
   auto finish = [&](std::int64_t i, const Real D[6], const Real f[3]) {
-    typename ImplicitBlocks<Real>::Diagonal& diag = c.diagonal[static_cast<std::size_t>(i)];
-    for (int e = 0; e < 6; ++e) diag.d[e] = D[e];
+    typename ImplicitBlocks<Real>::Sym3& inv = c.inverse[static_cast<std::size_t>(i)];
+    for (int e = 0; e < 6; ++e) c.diagonal[static_cast<std::size_t>(i)][e] = D[e];
     if (!slot_free(s, n, i)) {
-      for (int e = 0; e < 6; ++e) diag.inv[e] = 0;
+      for (int e = 0; e < 6; ++e) inv[e] = 0;
       if (rhs) (*rhs)[static_cast<std::size_t>(i)] = {0, 0, 0, 0};
       return;
     }
@@ -746,8 +749,8 @@ void CpuBackend<Real>::assemble_implicit(const std::vector<Vec4Of<Real>>& s, std
     const Real c00 = D[1] * D[2] - D[5] * D[5], c11 = D[0] * D[2] - D[4] * D[4], c22 = D[0] * D[1] - D[3] * D[3];
     const Real c01 = D[4] * D[5] - D[3] * D[2], c02 = D[3] * D[5] - D[4] * D[1], c12 = D[3] * D[4] - D[0] * D[5];
     const Real inv_det = Real(1) / (D[0] * c00 + D[3] * c01 + D[4] * c02);
-    diag.inv[0] = c00 * inv_det, diag.inv[1] = c11 * inv_det, diag.inv[2] = c22 * inv_det;
-    diag.inv[3] = c01 * inv_det, diag.inv[4] = c02 * inv_det, diag.inv[5] = c12 * inv_det;
+    inv[0] = c00 * inv_det, inv[1] = c11 * inv_det, inv[2] = c22 * inv_det;
+    inv[3] = c01 * inv_det, inv[4] = c02 * inv_det, inv[5] = c12 * inv_det;
     if (rhs) {
       const Real m = Real(1) / s[i][3];
       const V3<Real> vi = xyz(s[n + i]);
@@ -849,7 +852,7 @@ void CpuBackend<Real>::implicit_precondition(const DeviceVector& state_vec, doub
 #pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i) {
     Real r0, r1, r2;
-    sym_mul(blocks.diagonal[static_cast<std::size_t>(i)].inv, p[i][0], p[i][1], p[i][2], r0, r1, r2);
+    sym_mul(blocks.inverse[static_cast<std::size_t>(i)].data(), p[i][0], p[i][1], p[i][2], r0, r1, r2);
     o[i] = {r0, r1, r2, 0};
   }
 }
@@ -886,13 +889,26 @@ std::array<double, 2> CpuBackend<Real>::implicit_cg_advance(const DeviceVector& 
   const Real a = Real(alpha), minus_a = Real(-alpha);
   return cg_chunks<2>(desc_.capacity, implicit_split(), cg_partial_, [&](std::int64_t begin, std::int64_t end) {
     double rr = 0.0, rz = 0.0;
-    for (std::int64_t i = begin; i < end; ++i) {
+    std::int64_t i = begin;
+    if constexpr (std::is_same_v<Real, float>) {
+      if (implicit_lanes())  // whole blocks of 8 rows (implicit_advance8_avx2, bit for bit the loop below)
+        for (; i + 8 <= end; i += 8) {
+          double trr[8], trz[8];
+          implicit_advance8_avx2(x.data(), r.data(), z.data(), p.data(), ap.data(), blocks.inverse.data(), a, minus_a,
+                                 i / 8, trr, trz);
+          for (int l = 0; l < 8; ++l) {
+            rr += trr[l];
+            rz += trz[l];
+          }
+        }
+    }
+    for (; i < end; ++i) {
       for (int d = 0; d < 3; ++d) {
         x[i][d] += a * p[i][d];
         r[i][d] += minus_a * ap[i][d];
       }
       Real z0, z1, z2;
-      sym_mul(blocks.diagonal[static_cast<std::size_t>(i)].inv, r[i][0], r[i][1], r[i][2], z0, z1, z2);
+      sym_mul(blocks.inverse[static_cast<std::size_t>(i)].data(), r[i][0], r[i][1], r[i][2], z0, z1, z2);
       z[i] = {z0, z1, z2, 0};
       rr += double(r[i][0]) * r[i][0] + double(r[i][1]) * r[i][1] + double(r[i][2]) * r[i][2];
       rz += double(r[i][0]) * z0 + double(r[i][1]) * z1 + double(r[i][2]) * z2;

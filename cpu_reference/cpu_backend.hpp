@@ -106,6 +106,7 @@ class CpuBackend final : public Backend {
   // VBD's Gauss–Seidel order: the slots of each colour (vbd_colouring.hpp).
   std::vector<std::vector<std::int64_t>> vbd_colour_slots_;
   LaneLinks lane_links_;  // float32 with AVX2: the links regrouped for the 8-wide gather, else empty
+  std::vector<std::int32_t> lane_other_;  // lane_links_.links' other slots alone (the implicit product)
   SpringLink link(std::int64_t k) const {
     const PackedLink& p = packed_links_[static_cast<std::size_t>(k)];
     return unpack_link(p, link_params_[static_cast<std::size_t>(p.param)]);

@@ -65,7 +65,90 @@ __attribute__((target("avx2"), always_inline)) inline V8 sqrt8(V8 a) {
   return reinterpret_cast<V8>(_mm256_sqrt_ps(reinterpret_cast<__m256>(a)));
 }
 
+// Eight 4-wide records at r[0] .. r[7] (consecutive) from the vectors of their components.
+__attribute__((target("avx2"), always_inline)) inline void store_transposed4_8(float* r, V8 x, V8 y, V8 z, V8 w) {
+  const __m256 t0 = _mm256_unpacklo_ps(reinterpret_cast<__m256>(x), reinterpret_cast<__m256>(y));
+  const __m256 t1 = _mm256_unpackhi_ps(reinterpret_cast<__m256>(x), reinterpret_cast<__m256>(y));
+  const __m256 t2 = _mm256_unpacklo_ps(reinterpret_cast<__m256>(z), reinterpret_cast<__m256>(w));
+  const __m256 t3 = _mm256_unpackhi_ps(reinterpret_cast<__m256>(z), reinterpret_cast<__m256>(w));
+  const __m256 r0 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));  // records 0 | 4
+  const __m256 r1 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));  // 1 | 5
+  const __m256 r2 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));  // 2 | 6
+  const __m256 r3 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));  // 3 | 7
+  _mm_storeu_ps(r + 0, _mm256_castps256_ps128(r0));
+  _mm_storeu_ps(r + 4, _mm256_castps256_ps128(r1));
+  _mm_storeu_ps(r + 8, _mm256_castps256_ps128(r2));
+  _mm_storeu_ps(r + 12, _mm256_castps256_ps128(r3));
+  _mm_storeu_ps(r + 16, _mm256_extractf128_ps(r0, 1));
+  _mm_storeu_ps(r + 20, _mm256_extractf128_ps(r1, 1));
+  _mm_storeu_ps(r + 24, _mm256_extractf128_ps(r2, 1));
+  _mm_storeu_ps(r + 28, _mm256_extractf128_ps(r3, 1));
+}
+
+// Σ over the 3 components of double(a_c) · double(b_c), per lane, as (a0 b0 + a1 b1) + a2 b2.
+__attribute__((target("avx2"), always_inline)) inline void dot3_double(V8 a0, V8 a1, V8 a2, V8 b0, V8 b1, V8 b2,
+                                                                       double out[8]) {
+  const __m256 A[3] = {reinterpret_cast<__m256>(a0), reinterpret_cast<__m256>(a1), reinterpret_cast<__m256>(a2)};
+  const __m256 B[3] = {reinterpret_cast<__m256>(b0), reinterpret_cast<__m256>(b1), reinterpret_cast<__m256>(b2)};
+  for (int half = 0; half < 2; ++half) {
+    __m256d s = _mm256_setzero_pd();
+    for (int c = 0; c < 3; ++c) {
+      const __m128 a4 = half ? _mm256_extractf128_ps(A[c], 1) : _mm256_castps256_ps128(A[c]);
+      const __m128 b4 = half ? _mm256_extractf128_ps(B[c], 1) : _mm256_castps256_ps128(B[c]);
+      const __m256d t = _mm256_mul_pd(_mm256_cvtps_pd(a4), _mm256_cvtps_pd(b4));
+      s = c == 0 ? t : _mm256_add_pd(s, t);
+    }
+    _mm256_storeu_pd(out + 4 * half, s);
+  }
+}
+
 }  // namespace
+
+__attribute__((target("avx2"))) void implicit_advance8_avx2(Vec4Of<float>* x, Vec4Of<float>* r, Vec4Of<float>* z,
+                                                            const Vec4Of<float>* p, const Vec4Of<float>* ap,
+                                                            const ImplicitBlocks<float>::Sym3* inverse, float a,
+                                                            float minus_a, std::int64_t b, double rr[8],
+                                                            double rz[8]) {
+  constexpr int W = 8;
+  const std::int64_t i0 = W * b;
+  const float* xr[W];
+  const float* rr_[W];
+  const float* pr[W];
+  const float* ar[W];
+  const float* d0[W];
+  const float* d1[W];
+  for (int l = 0; l < W; ++l) {
+    xr[l] = x[i0 + l].data();
+    rr_[l] = r[i0 + l].data();
+    pr[l] = p[i0 + l].data();
+    ar[l] = ap[i0 + l].data();
+    d0[l] = inverse[i0 + l].data();
+    d1[l] = inverse[i0 + l].data() + 4;
+  }
+  V8 xx, xy, xz, xw, rx, ry, rz_, rw, px, py, pz, pw, qx, qy, qz, qw, s0, s1, s2, s3, s4, s5, e0, e1;
+  load_transposed4_8(xr, xx, xy, xz, xw);
+  load_transposed4_8(rr_, rx, ry, rz_, rw);
+  load_transposed4_8(pr, px, py, pz, pw);
+  load_transposed4_8(ar, qx, qy, qz, qw);
+  load_transposed4_8(d0, s0, s1, s2, s3);
+  load_transposed4_8(d1, s4, s5, e0, e1);
+  const V8 av = {a, a, a, a, a, a, a, a}, mv = {minus_a, minus_a, minus_a, minus_a, minus_a, minus_a, minus_a, minus_a};
+  xx = xx + av * px;
+  xy = xy + av * py;
+  xz = xz + av * pz;
+  rx = rx + mv * qx;
+  ry = ry + mv * qy;
+  rz_ = rz_ + mv * qz;
+  const V8 z0 = s0 * rx + s3 * ry + s4 * rz_;
+  const V8 z1 = s3 * rx + s1 * ry + s5 * rz_;
+  const V8 z2 = s4 * rx + s5 * ry + s2 * rz_;
+  const V8 zero = {0, 0, 0, 0, 0, 0, 0, 0};
+  store_transposed4_8(x[i0].data(), xx, xy, xz, xw);
+  store_transposed4_8(r[i0].data(), rx, ry, rz_, rw);
+  store_transposed4_8(z[i0].data(), z0, z1, z2, zero);
+  dot3_double(rx, ry, rz_, rx, ry, rz_, rr);
+  dot3_double(rx, ry, rz_, z0, z1, z2, rz);
+}
 
 __attribute__((target("avx2"))) void implicit_assemble8_avx2(const Vec4Of<float>* s, std::int64_t n,
                                                              const LaneLinks& L, const LinkParams<float>* params,
@@ -147,7 +230,8 @@ __attribute__((target("avx2"))) void implicit_assemble8_avx2(const Vec4Of<float>
 }
 
 __attribute__((target("avx2"))) void implicit_rows8_avx2(const Vec4Of<float>* p, std::int64_t n, const LaneLinks& L,
-                                                         const ImplicitBlocks<float>::Diagonal* diag,
+                                                         const std::int32_t* other,
+                                                         const ImplicitBlocks<float>::Sym3* diag,
                                                          const std::array<float, 4>* rec, std::int64_t b,
                                                          float out[3][8]) {
   constexpr int W = LaneLinks::kLanes;
@@ -157,8 +241,8 @@ __attribute__((target("avx2"))) void implicit_rows8_avx2(const Vec4Of<float>* p,
   for (int l = 0; l < W; ++l) {
     const std::int64_t i = std::min<std::int64_t>(W * b + l, n - 1);
     pr[l] = p[i].data();
-    d0r[l] = diag[i].d;
-    d1r[l] = diag[i].d + 4;  // xz, yz and the first two entries of the inverse
+    d0r[l] = diag[i].data();
+    d1r[l] = diag[i].data() + 4;  // xz, yz and two reals of the next entry
   }
   V8 px, py, pz, pw, d0, d1, d2, d3, d4, d5, e0, e1;
   load_transposed4_8(pr, px, py, pz, pw);
@@ -171,8 +255,8 @@ __attribute__((target("avx2"))) void implicit_rows8_avx2(const Vec4Of<float>* p,
   const std::int32_t most = L.most[static_cast<std::size_t>(b)];
   for (std::int32_t k = 0; k < most; ++k) {
     const std::int64_t e = first + static_cast<std::int64_t>(k) * W;
-    const PackedLink* links = L.links.data() + e;
-    for (int l = 0; l < W; ++l) pr[l] = p[links[l].other].data();
+    const std::int32_t* o = other + e;
+    for (int l = 0; l < W; ++l) pr[l] = p[o[l]].data();
     V8 qx, qy, qz, qw;
     load_transposed4_8(pr, qx, qy, qz, qw);
     const float* g = rec[e].data();
@@ -196,7 +280,14 @@ void implicit_assemble8_avx2(const Vec4Of<float>*, std::int64_t, const LaneLinks
   throw std::logic_error("implicit_assemble8_avx2: not built for this target");
 }
 
-void implicit_rows8_avx2(const Vec4Of<float>*, std::int64_t, const LaneLinks&, const ImplicitBlocks<float>::Diagonal*,
+void implicit_advance8_avx2(Vec4Of<float>*, Vec4Of<float>*, Vec4Of<float>*, const Vec4Of<float>*,
+                            const Vec4Of<float>*, const ImplicitBlocks<float>::Sym3*, float, float, std::int64_t,
+                            double*, double*) {
+  throw std::logic_error("implicit_advance8_avx2: not built for this target");
+}
+
+void implicit_rows8_avx2(const Vec4Of<float>*, std::int64_t, const LaneLinks&, const std::int32_t*,
+                         const ImplicitBlocks<float>::Sym3*,
                          const std::array<float, 4>*, std::int64_t, float (*)[8]) {
   throw std::logic_error("implicit_rows8_avx2: not built for this target");
 }

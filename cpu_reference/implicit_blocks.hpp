@@ -14,9 +14,11 @@
 //                are free (a fixed neighbour's column is dropped, as CG's filter wants),
 //                so A's row i is  D_i p_i − Σ_k (β_k p_j + u_k (u_k · p_j)).
 //   diagonal[i]: D_i = m_i (1 + h drag) I + Σ_k (α_k n_k n_kᵀ + β_k I) over all of i's
-//                links (the identity for a fixed or dead slot), then D_i⁻¹ (the
-//                block-Jacobi preconditioner; zero for a fixed or dead slot), both
-//                symmetric: xx, yy, zz, xy, xz, yz each.
+//                links (the identity for a fixed or dead slot);
+//   inverse[i]:  D_i⁻¹ (the block-Jacobi preconditioner; zero for a fixed or dead slot);
+//                both symmetric, xx, yy, zz, xy, xz, yz, in arrays of their own (the
+//                product reads only D, the CG update only D⁻¹), one entry longer than the
+//                slots so that a 16-byte load at an entry's 5th real stays inside.
 #pragma once
 
 #include <array>
@@ -30,11 +32,8 @@ struct ImplicitBlocks {
   std::uint64_t stamp = 0;  // of the state they belong to; 0: none yet
   double h = 0.0;
   std::vector<std::array<Real, 4>> link;
-  struct Diagonal {
-    Real d[6];    // D_i
-    Real inv[6];  // D_i⁻¹
-  };
-  std::vector<Diagonal> diagonal;
+  using Sym3 = std::array<Real, 6>;
+  std::vector<Sym3> diagonal, inverse;
 
   bool holds(std::uint64_t state_stamp, double step) const { return stamp != 0 && stamp == state_stamp && h == step; }
 };

@@ -75,6 +75,13 @@ inline void implicit_link_share(const Real* xi, const Real* vi, const Real* xj, 
 // sums) and f (out: the spring sums) per lane, and the block's records written into rec
 // (the whole groups, padding zero). A lane past the last slot stands in for slot n − 1
 // (its sums are not used). Only where cpu_has_avx2(); bit for bit implicit_link_share.
+// One CG update of rows 8b .. 8b + 7 (all < n): x += a p, r += minus_a ap, z = D⁻¹ r
+// (w kept in x and r, 0 in z), and each row's r·r and r·z terms in double (summed by the
+// caller in row order), as the scalar update does.
+void implicit_advance8_avx2(Vec4Of<float>* x, Vec4Of<float>* r, Vec4Of<float>* z, const Vec4Of<float>* p,
+                            const Vec4Of<float>* ap, const ImplicitBlocks<float>::Sym3* inverse, float a, float minus_a,
+                            std::int64_t b, double rr[8], double rz[8]);
+
 void implicit_assemble8_avx2(const Vec4Of<float>* s, std::int64_t n, const LaneLinks& L,
                              const LinkParams<float>* params, float h, float h2, std::int64_t b, float D[6][8],
                              float f[3][8], std::array<float, 4>* rec);
@@ -88,17 +95,17 @@ inline void sym_mul(const Real* S, Real x0, Real x1, Real x2, Real& y0, Real& y1
 }
 
 // Row i of A p, D_i p_i − Σ_k (β_k p_j + u_k (u_k · p_j)), over the lanes' layout.
-inline void implicit_row_lanes(const Vec4Of<float>* p, const LaneLinks& L,
-                               const ImplicitBlocks<float>::Diagonal* diag, const std::array<float, 4>* rec,
+inline void implicit_row_lanes(const Vec4Of<float>* p, const LaneLinks& L, const std::int32_t* other,
+                               const ImplicitBlocks<float>::Sym3* diag, const std::array<float, 4>* rec,
                                std::int64_t i, float& r0, float& r1, float& r2) {
   constexpr int W = LaneLinks::kLanes;
   const std::int64_t b = i / W;
   const int l = static_cast<int>(i % W);
-  sym_mul(diag[i].d, p[i][0], p[i][1], p[i][2], r0, r1, r2);
+  sym_mul(diag[i].data(), p[i][0], p[i][1], p[i][2], r0, r1, r2);
   const std::int64_t first = L.first[static_cast<std::size_t>(b)];
   for (std::int32_t k = 0; k < L.most[static_cast<std::size_t>(b)]; ++k) {
     const std::int64_t e = first + static_cast<std::int64_t>(k) * W;
-    const Vec4Of<float>& q = p[L.links[static_cast<std::size_t>(e + l)].other];
+    const Vec4Of<float>& q = p[other[e + l]];
     const float* g = rec[e].data();
     const float ux = g[l], uy = g[W + l], uz = g[2 * W + l], be = g[3 * W + l];
     const float s = ux * q[0] + uy * q[1] + uz * q[2];
@@ -108,10 +115,11 @@ inline void implicit_row_lanes(const Vec4Of<float>* p, const LaneLinks& L,
   }
 }
 
+// (`other`: L.links' other slots alone, 4 bytes a link end instead of 8.)
 // The rows of slots 8b .. 8b + 7 (a lane past the last slot stands in for slot n − 1):
 // out[c][l] is component c of slot 8b + l. Only where cpu_has_avx2().
-void implicit_rows8_avx2(const Vec4Of<float>* p, std::int64_t n, const LaneLinks& L,
-                         const ImplicitBlocks<float>::Diagonal* diag, const std::array<float, 4>* rec, std::int64_t b,
+void implicit_rows8_avx2(const Vec4Of<float>* p, std::int64_t n, const LaneLinks& L, const std::int32_t* other,
+                         const ImplicitBlocks<float>::Sym3* diag, const std::array<float, 4>* rec, std::int64_t b,
                          float out[3][8]);
 
 }  // namespace drape::reference

@@ -314,27 +314,47 @@ TEST(CpuFastPaths, ImplicitProductIsBitwiseItsScalarTwinFloat32) {
     plain->use_implicit_lanes(false);
     plain->initialize(desc);
     ASSERT_FALSE(plain->implicit_lanes());
-    auto run = [&](Backend& on, std::vector<Real4>& rhs, std::vector<Real4>& pre, std::vector<Real4>& prod) {
-      auto st = on.allocate(2 * n), v = on.allocate(n), r = on.allocate(n), z = on.allocate(n), o = on.allocate(n);
+    // ... and the CG update (implicit_advance8_avx2 on whole 8-row blocks, then the tail).
+    struct Out {
+      std::vector<Real4> rhs, pre, prod, x, r, z;
+      std::array<double, 2> sums{};
+    };
+    auto run = [&](Backend& on, Out& out) {
+      auto st = on.allocate(2 * n), v = on.allocate(n), r = on.allocate(n), z = on.allocate(n), o = on.allocate(n),
+           x = on.allocate(n), rr = on.allocate(n);
       on.upload(*st, grid_state(desc, cols, 8));
       on.upload(*v, random_vectors(std::size_t(n), 9));
+      on.upload(*x, random_vectors(std::size_t(n), 10));
+      on.upload(*rr, random_vectors(std::size_t(n), 11));
       on.implicit_rhs(*st, h, *r);
       on.implicit_precondition(*st, h, *v, *z);
       on.implicit_matvec(*st, h, *v, *o);
-      on.download(*r, rhs);
-      on.download(*z, pre);
-      on.download(*o, prod);
+      on.download(*r, out.rhs);
+      on.download(*z, out.pre);
+      on.download(*o, out.prod);
+      out.sums = on.implicit_cg_advance(*st, h, 0.37, *x, *rr, *z, *v, *o);
+      on.download(*x, out.x);
+      on.download(*rr, out.r);
+      on.download(*z, out.z);
     };
-    std::vector<Real4> rhs_l, pre_l, prod_l, rhs_p, pre_p, prod_p;
-    run(*backend, rhs_l, pre_l, prod_l);
-    run(*plain, rhs_p, pre_p, prod_p);
+    Out lanes, scalar_out;
+    run(*backend, lanes);
+    run(*plain, scalar_out);
+    EXPECT_EQ(lanes.sums[0], scalar_out.sums[0]) << "r.r";
+    EXPECT_EQ(lanes.sums[1], scalar_out.sums[1]) << "r.z";
     int nonzero = 0;
-    for (std::size_t i = 0; i < rhs_l.size(); ++i)
+    for (std::size_t i = 0; i < lanes.rhs.size(); ++i)
       for (int k = 0; k < 3; ++k) {
-        EXPECT_EQ(0, std::memcmp(&rhs_l[i][k], &rhs_p[i][k], sizeof(double))) << "rhs, slot " << i;
-        EXPECT_EQ(0, std::memcmp(&pre_l[i][k], &pre_p[i][k], sizeof(double))) << "P^-1, slot " << i;
-        EXPECT_EQ(0, std::memcmp(&prod_l[i][k], &prod_p[i][k], sizeof(double))) << "A p, slot " << i;
-        nonzero += rhs_l[i][k] != 0.0;
+        auto same = [&](const std::vector<Real4>& u, const std::vector<Real4>& w) {
+          return std::memcmp(&u[i][k], &w[i][k], sizeof(double)) == 0;
+        };
+        EXPECT_TRUE(same(lanes.rhs, scalar_out.rhs)) << "rhs, slot " << i;
+        EXPECT_TRUE(same(lanes.pre, scalar_out.pre)) << "P^-1, slot " << i;
+        EXPECT_TRUE(same(lanes.prod, scalar_out.prod)) << "A p, slot " << i;
+        EXPECT_TRUE(same(lanes.x, scalar_out.x)) << "x, slot " << i;
+        EXPECT_TRUE(same(lanes.r, scalar_out.r)) << "r, slot " << i;
+        EXPECT_TRUE(same(lanes.z, scalar_out.z)) << "z, slot " << i;
+        nonzero += lanes.rhs[i][k] != 0.0;
       }
     EXPECT_GT(nonzero, 3 * (n - 4) - 3);  // every free slot has a right-hand side
   }
