@@ -673,8 +673,9 @@ void CpuBackend<Real>::implicit_rows(const std::vector<Vec4Of<Real>>& p, std::ve
         implicit_rows8_avx2(p.data(), n, lane_links_, lane_other_.data(), B.diagonal.data(), B.link.data(), b, rows);
         const int lanes = static_cast<int>(std::min<std::int64_t>(8, end - 8 * b));
         for (int l = 0; l < lanes; ++l) {
-          o[8 * b + l] = {rows[0][l], rows[1][l], rows[2][l], 0};
-          each(8 * b + l);
+          const std::int64_t i = 8 * b + l;
+          o[i] = B.free[static_cast<std::size_t>(i)] ? Vec4Of<Real>{rows[0][l], rows[1][l], rows[2][l], 0} : p[i];
+          each(i);
         }
       }
       return;
@@ -685,7 +686,7 @@ void CpuBackend<Real>::implicit_rows(const std::vector<Vec4Of<Real>>& p, std::ve
   for (std::int64_t i = begin; i < end; ++i) {
     Real r0, r1, r2;
     system_row(B, offsets, links, p.data(), i, r0, r1, r2);
-    o[i] = {r0, r1, r2, 0};
+    o[i] = B.free[static_cast<std::size_t>(i)] ? Vec4Of<Real>{r0, r1, r2, 0} : p[i];
     each(i);
   }
 }
@@ -702,12 +703,12 @@ void CpuBackend<Real>::implicit_matvec_scalar(const DeviceVector& state_vec, dou
     if constexpr (std::is_same_v<Real, float>) {
       if (implicit_lanes()) {
         implicit_row_lanes(p.data(), lane_links_, lane_other_.data(), B.diagonal.data(), B.link.data(), i, r0, r1, r2);
-        o[i] = {r0, r1, r2, 0};
+        o[i] = B.free[static_cast<std::size_t>(i)] ? Vec4Of<Real>{r0, r1, r2, 0} : p[i];
         continue;
       }
     }
     system_row(B, desc_.link_offsets.data(), packed_links_.data(), p.data(), i, r0, r1, r2);
-    o[i] = {r0, r1, r2, 0};
+    o[i] = B.free[static_cast<std::size_t>(i)] ? Vec4Of<Real>{r0, r1, r2, 0} : p[i];
   }
 }
 
@@ -719,7 +720,7 @@ bool CpuBackend<Real>::implicit_split() const {
 
 template <typename Real>
 void CpuBackend<Real>::assemble_implicit(const std::vector<Vec4Of<Real>>& s, std::uint64_t stamp, double h,
-                                         std::vector<Vec4Of<Real>>* rhs) {
+                                         std::vector<Vec4Of<Real>>* rhs, const Vec4Of<Real>* dem_f) {
   ImplicitBlocks<Real>& c = implicit_;
   const std::int64_t n = desc_.capacity;
   const Real hr = Real(h), h2 = hr * hr, drag = Real(desc_.drag);
@@ -729,17 +730,26 @@ void CpuBackend<Real>::assemble_implicit(const std::vector<Vec4Of<Real>>& s, std
   c.link.resize(lanes ? lane_links_.links.size() : packed_links_.size(), {0, 0, 0, 0});
   c.diagonal.resize(static_cast<std::size_t>(n + 1), {0, 0, 0, 0, 0, 0});
   c.inverse.resize(static_cast<std::size_t>(n + 1), {0, 0, 0, 0, 0, 0});
+  c.free.resize(static_cast<std::size_t>(n));
   if (rhs) rhs->resize(static_cast<std::size_t>(n));
   const std::int64_t* offsets = desc_.link_offsets.data();
   // D's start: m (1 + h drag) I for a free slot, the identity for a fixed or dead one.
   auto diagonal_start = [&](std::int64_t i) {
     return slot_free(s, n, i) ? (Real(1) + hr * drag) / s[i][3] : Real(1);
   };
-  // Slot i once its links are summed (D, f: implicit_link_share's sums): D⁻¹, and the
-  // right-hand side h (f + m (g − drag v) + aerodynamics).
+  // f's start for a free slot, as the oracle has always summed it: m (g − drag v) +
+  // aerodynamics (explicit), then the links (implicit_link_share), then the contacts.
+  auto force_start = [&](std::int64_t i, Real f[3]) {
+    const V3<Real> b = slot_free(s, n, i) ? V3<Real>(Real(1) / s[i][3] * (g - drag * xyz(s[n + i])) +
+                                                     aero_force<Real>(desc_, s, n, i))
+                                          : V3<Real>::Zero();
+    f[0] = b[0], f[1] = b[1], f[2] = b[2];
+  };
+  // Slot i once its links are summed (D, f): D⁻¹, and the right-hand side h (f + contacts).
   auto finish = [&](std::int64_t i, const Real D[6], const Real f[3]) {
     typename ImplicitBlocks<Real>::Sym3& inv = c.inverse[static_cast<std::size_t>(i)];
     for (int e = 0; e < 6; ++e) c.diagonal[static_cast<std::size_t>(i)][e] = D[e];
+    c.free[static_cast<std::size_t>(i)] = slot_free(s, n, i) ? 1 : 0;
     if (!slot_free(s, n, i)) {
       for (int e = 0; e < 6; ++e) inv[e] = 0;
       if (rhs) (*rhs)[static_cast<std::size_t>(i)] = {0, 0, 0, 0};
@@ -752,10 +762,13 @@ void CpuBackend<Real>::assemble_implicit(const std::vector<Vec4Of<Real>>& s, std
     inv[0] = c00 * inv_det, inv[1] = c11 * inv_det, inv[2] = c22 * inv_det;
     inv[3] = c01 * inv_det, inv[4] = c02 * inv_det, inv[5] = c12 * inv_det;
     if (rhs) {
-      const Real m = Real(1) / s[i][3];
-      const V3<Real> vi = xyz(s[n + i]);
-      const V3<Real> fi = V3<Real>(f[0], f[1], f[2]) + (m * (g - drag * vi) + aero_force<Real>(desc_, s, n, i));
-      (*rhs)[static_cast<std::size_t>(i)] = {hr * fi[0], hr * fi[1], hr * fi[2], 0};
+      V3<Real> fi(f[0], f[1], f[2]);
+      if (dem_f && i >= desc_.contacts.sortable_begin) {  // contacts: explicit (docs/numerics.md, correction 7)
+        const Vec4Of<Real>& fc = dem_f[i - desc_.contacts.sortable_begin];
+        fi += V3<Real>(fc[0], fc[1], fc[2]);
+      }
+      const V3<Real> r = hr * fi;
+      (*rhs)[static_cast<std::size_t>(i)] = {r[0], r[1], r[2], 0};
     }
   };
   if constexpr (std::is_same_v<Real, float>) {
@@ -764,7 +777,13 @@ void CpuBackend<Real>::assemble_implicit(const std::vector<Vec4Of<Real>>& s, std
 #pragma omp parallel for schedule(static) if (implicit_split())
       for (std::int64_t b = 0; b < blocks; ++b) {
         float D[6][8] = {}, f[3][8];
-        for (int l = 0; l < 8; ++l) D[0][l] = D[1][l] = D[2][l] = diagonal_start(std::min(8 * b + l, n - 1));
+        for (int l = 0; l < 8; ++l) {
+          const std::int64_t i = std::min(8 * b + l, n - 1);
+          D[0][l] = D[1][l] = D[2][l] = diagonal_start(i);
+          float fl[3];
+          force_start(i, fl);
+          for (int q = 0; q < 3; ++q) f[q][l] = fl[q];
+        }
         implicit_assemble8_avx2(s.data(), n, lane_links_, link_params_.data(), hr, h2, b, D, f, c.link.data());
         const int count = static_cast<int>(std::min<std::int64_t>(8, n - 8 * b));
         for (int l = 0; l < count; ++l) {
@@ -782,7 +801,8 @@ void CpuBackend<Real>::assemble_implicit(const std::vector<Vec4Of<Real>>& s, std
   for (std::int64_t i = 0; i < n; ++i) {
     const bool free = slot_free(s, n, i);
     const Real m = diagonal_start(i);
-    Real D[6] = {m, m, m, 0, 0, 0}, f[3] = {0, 0, 0};
+    Real D[6] = {m, m, m, 0, 0, 0}, f[3];
+    force_start(i, f);
     for (std::int64_t k = offsets[i]; k < offsets[i + 1]; ++k) {
       const PackedLink& L = packed_links_[static_cast<std::size_t>(k)];
       const LinkParams<Real>& q = link_params_[static_cast<std::size_t>(L.param)];
@@ -828,17 +848,10 @@ void CpuBackend<Real>::implicit_rhs(const DeviceVector& state_vec, double h, Dev
   const std::int64_t n = desc_.capacity;
   // The springs' part and the system's blocks in one pass (the blocks are what the
   // solve's products and preconditioner read next, for this same state and h).
-  assemble_implicit(s, state.stamp(), h, &o);
-  if (dem_) {  // contacts: explicit (docs/numerics.md, correction 7)
-    const Real hr = Real(h);
-    const Vec4Of<Real>* dem_f = dem_forces<Real>(dem_view(s), dem_scratch_, grid_.dem_force<Real>());
-    for (std::int64_t i = desc_.contacts.sortable_begin; i < n; ++i) {
-      if (!slot_free(s, n, i)) continue;
-      const Vec4Of<Real>& fc = dem_f[i - desc_.contacts.sortable_begin];
-      for (int d = 0; d < 3; ++d) o[i][d] += hr * fc[d];
-    }
-    if (cloth_contacts_) cross_dem_add<Real>(cross_view(s), o, 0, false, hr);  // explicit too
-  }
+  const Vec4Of<Real>* dem_f = dem_ ? dem_forces<Real>(dem_view(s), dem_scratch_, grid_.dem_force<Real>()) : nullptr;
+  assemble_implicit(s, state.stamp(), h, &o, dem_f);
+  (void)n;
+  if (dem_ && cloth_contacts_) cross_dem_add<Real>(cross_view(s), o, 0, false, Real(h));  // explicit too
 }
 
 template <typename Real>

@@ -116,10 +116,10 @@ class CpuBackend final : public Backend {
   SelfCollisionGrid self_grid_;  // cloth self-collision: its own grid over the cloth vertices
   ImplicitBlocks<Real> implicit_;  // implicit Euler's blocks for the last (state, h) (implicit_blocks.hpp)
   const ImplicitBlocks<Real>& implicit_blocks(const DeviceVector& state, double h);
-  // Assembles implicit_ for (state, h); with `rhs`, implicit_rhs's right-hand side (without
-  // the contact forces) in the same pass.
+  // Assembles implicit_ for (state, h); with `rhs`, implicit_rhs's right-hand side in the
+  // same pass (with the DEM forces `dem_f` of the sortable slots; not the cloth–particle ones).
   void assemble_implicit(const std::vector<Vec4Of<Real>>& s, std::uint64_t stamp, double h,
-                         std::vector<Vec4Of<Real>>* rhs);
+                         std::vector<Vec4Of<Real>>* rhs, const Vec4Of<Real>* dem_f = nullptr);
   bool implicit_split() const;  // whether the implicit passes run on all threads
   template <typename Each>
   void implicit_rows(const std::vector<Vec4Of<Real>>& p, std::vector<Vec4Of<Real>>& o, std::int64_t begin,

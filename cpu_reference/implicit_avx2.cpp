@@ -49,6 +49,10 @@ __attribute__((target("avx2"), always_inline)) inline V8 greater8(V8 a, V8 b) {
   return reinterpret_cast<V8>(_mm256_cmp_ps(reinterpret_cast<__m256>(a), reinterpret_cast<__m256>(b), _CMP_GT_OQ));
 }
 
+__attribute__((target("avx2"), always_inline)) inline V8 less8(V8 a, V8 b) {
+  return reinterpret_cast<V8>(_mm256_cmp_ps(reinterpret_cast<__m256>(a), reinterpret_cast<__m256>(b), _CMP_LT_OQ));
+}
+
 __attribute__((target("avx2"), always_inline)) inline V8 not_equal8(V8 a, V8 b) {
   return reinterpret_cast<V8>(_mm256_cmp_ps(reinterpret_cast<__m256>(a), reinterpret_cast<__m256>(b), _CMP_NEQ_UQ));
 }
@@ -171,7 +175,7 @@ __attribute__((target("avx2"))) void implicit_assemble8_avx2(const Vec4Of<float>
   const V8 one = zero + 1.0f, hv = zero + h, h2v = zero + h2;
   const V8 free_i = and8(not_equal8(xiw, zero), not_equal8(viw, zero));
   V8 D0 = load8(D[0]), D1 = load8(D[1]), D2 = load8(D[2]), D3 = load8(D[3]), D4 = load8(D[4]), D5 = load8(D[5]);
-  V8 f0 = zero, f1 = zero, f2 = zero;
+  V8 f0 = load8(f[0]), f1 = load8(f[1]), f2 = load8(f[2]);
   const std::int64_t first = L.first[static_cast<std::size_t>(b)];
   const std::int32_t most = L.most[static_cast<std::size_t>(b)];
   for (std::int32_t k = 0; k < most; ++k) {
@@ -186,13 +190,25 @@ __attribute__((target("avx2"))) void implicit_assemble8_avx2(const Vec4Of<float>
     load_transposed4_8(xr, xjx, xjy, xjz, xjw);
     load_transposed4_8(vr, vjx, vjy, vjz, vjw);
     load_transposed4_8(qr, rest, stiff, damp, unused);
-    // From here on as implicit_link_share, 8 lanes wide.
-    const V8 dx0 = xix - xjx, dx1 = xiy - xjy, dx2 = xiz - xjz;
-    const V8 l = sqrt8(dx0 * dx0 + dx1 * dx1 + dx2 * dx2);
+    // From here on as implicit_link_share, 8 lanes wide (float: sum3(a, b, c) = a + (b + c)).
+    const V8 d0 = xix - xjx, d1 = xiy - xjy, d2 = xiz - xjz;
+    const V8 l = sqrt8(d0 * d0 + (d1 * d1 + d2 * d2));
     const V8 valid = and8(greater8(l, zero), free_i);
-    const V8 inv_l = one / l;
-    const V8 n0 = dx0 * inv_l, n1 = dx1 * inv_l, n2 = dx2 * inv_l;
-    const V8 lat = max8(one - rest * inv_l, zero);
+    const V8 n0 = d0 / l, n1 = d1 / l, n2 = d2 / l;
+    const V8 dv0 = vix - vjx, dv1 = viy - vjy, dv2 = viz - vjz;
+    const V8 fs = stiff * (rest - l) - damp * (dv0 * n0 + (dv1 * n1 + dv2 * n2));
+    f0 = select8(valid, f0 + fs * n0, f0);
+    f1 = select8(valid, f1 + fs * n1, f1);
+    f2 = select8(valid, f2 + fs * n2, f2);
+    V8 lat = one - rest / l;
+    lat = select8(less8(lat, zero), zero, lat);
+    const V8 nn00 = n0 * n0, nn11 = n1 * n1, nn22 = n2 * n2, nn01 = n0 * n1, nn02 = n0 * n2, nn12 = n1 * n2;
+    const V8 k00 = stiff * (nn00 + lat * (one - nn00)), k11 = stiff * (nn11 + lat * (one - nn11)),
+             k22 = stiff * (nn22 + lat * (one - nn22)), k01 = stiff * (nn01 + lat * (zero - nn01)),
+             k02 = stiff * (nn02 + lat * (zero - nn02)), k12 = stiff * (nn12 + lat * (zero - nn12));
+    f0 = select8(valid, f0 - ((hv * k00) * dv0 + ((hv * k01) * dv1 + (hv * k02) * dv2)), f0);
+    f1 = select8(valid, f1 - ((hv * k01) * dv0 + ((hv * k11) * dv1 + (hv * k12) * dv2)), f1);
+    f2 = select8(valid, f2 - ((hv * k02) * dv0 + ((hv * k12) * dv1 + (hv * k22) * dv2)), f2);
     const V8 hk = h2v * stiff;
     const V8 alpha = hv * damp + hk * (one - lat);
     const V8 beta = hk * lat;
@@ -210,13 +226,6 @@ __attribute__((target("avx2"))) void implicit_assemble8_avx2(const Vec4Of<float>
     _mm256_storeu_ps(g + W, reinterpret_cast<__m256>(select8(keep, root * n1, zero)));
     _mm256_storeu_ps(g + 2 * W, reinterpret_cast<__m256>(select8(keep, root * n2, zero)));
     _mm256_storeu_ps(g + 3 * W, reinterpret_cast<__m256>(select8(keep, beta, zero)));
-    const V8 dv0 = vix - vjx, dv1 = viy - vjy, dv2 = viz - vjz;
-    const V8 vn = dv0 * n0 + dv1 * n1 + dv2 * n2;
-    const V8 fs = stiff * (rest - l) - damp * vn;
-    const V8 kn = (stiff * (one - lat)) * vn, kl = stiff * lat;
-    f0 = select8(valid, (f0 + fs * n0) - hv * (kl * dv0 + kn * n0), f0);
-    f1 = select8(valid, (f1 + fs * n1) - hv * (kl * dv1 + kn * n1), f1);
-    f2 = select8(valid, (f2 + fs * n2) - hv * (kl * dv2 + kn * n2), f2);
   }
   _mm256_storeu_ps(D[0], reinterpret_cast<__m256>(D0));
   _mm256_storeu_ps(D[1], reinterpret_cast<__m256>(D1));

@@ -18,7 +18,8 @@
 //   inverse[i]:  D_i⁻¹ (the block-Jacobi preconditioner; zero for a fixed or dead slot);
 //                both symmetric, xx, yy, zz, xy, xz, yz, in arrays of their own (the
 //                product reads only D, the CG update only D⁻¹), one entry longer than the
-//                slots so that a 16-byte load at an entry's 5th real stays inside.
+//                slots so that a 16-byte load at an entry's 5th real stays inside;
+//   free[i]:     0 for a fixed or dead slot, whose row of A p copies p_i (w included).
 #pragma once
 
 #include <array>
@@ -34,6 +35,7 @@ struct ImplicitBlocks {
   std::vector<std::array<Real, 4>> link;
   using Sym3 = std::array<Real, 6>;
   std::vector<Sym3> diagonal, inverse;
+  std::vector<std::uint8_t> free;  // per slot: 1 for an unknown of the system, 0 for a fixed or dead slot
 
   bool holds(std::uint64_t state_stamp, double step) const { return stamp != 0 && stamp == state_stamp && h == step; }
 };

@@ -28,20 +28,49 @@
 
 namespace drape::reference {
 
+// Three-term sums in the order the kernels (kernels/common/dr_vec.h DR_SUM3, after
+// Eigen's) and the oracle before them use: (a + b) + c in double, a + (b + c) in float;
+// a matrix's third row a + (b + c) in both (DR_SUM3_ROW2).
+template <typename Real>
+inline Real sum3(Real a, Real b, Real c) {
+  if constexpr (sizeof(Real) == 4)
+    return a + (b + c);
+  else
+    return (a + b) + c;
+}
+template <typename Real>
+inline Real sum3_row2(Real a, Real b, Real c) {
+  return a + (b + c);
+}
+
 // One link end of a free slot i towards j (x, v: 4-wide records; rest, stiffness, damping;
-// h and h² in the backend's precision): D += α n nᵀ + β I, f += k (L0 − l) n − c (Δv·n) n
-// − h K̃ Δv with Δv = vi − vj, and rec = (√α n, β) if j is free (left as it is otherwise:
-// the caller zeroes it). Coincident ends: nothing.
+// h and h² in the backend's precision). The spring force and h K̃ (vi − vj) are added to f
+// operation for operation as spring_force and spring_stiffness_block (and the kernels'
+// dr_implicit_rhs_slot) compute them, so that the right-hand side keeps the oracle's
+// rounding (a float32 net force is a sum of large opposing spring forces: another order
+// moves it by 3e-4 relative); D += α n nᵀ + β I and, if j is free, rec = (√α n, β) (left
+// as it is otherwise: the caller zeroes it). Coincident ends: nothing.
 template <typename Real>
 inline void implicit_link_share(const Real* xi, const Real* vi, const Real* xj, const Real* vj, Real rest, Real stiff,
                                 Real damp, Real h, Real h2, bool j_free, Real D[6], Real f[3], Real* rec) {
-  const Real dx0 = xi[0] - xj[0], dx1 = xi[1] - xj[1], dx2 = xi[2] - xj[2];
-  const Real l = std::sqrt(dx0 * dx0 + dx1 * dx1 + dx2 * dx2);
+  const Real d0 = xi[0] - xj[0], d1 = xi[1] - xj[1], d2 = xi[2] - xj[2];
+  const Real l = std::sqrt(sum3(d0 * d0, d1 * d1, d2 * d2));
   if (!(l > Real(0))) return;
-  const Real inv_l = Real(1) / l;
-  const Real n0 = dx0 * inv_l, n1 = dx1 * inv_l, n2 = dx2 * inv_l;
-  Real lat = Real(1) - rest * inv_l;  // λ, 0 for a compressed spring (the filter)
-  lat = lat > Real(0) ? lat : Real(0);
+  const Real n0 = d0 / l, n1 = d1 / l, n2 = d2 / l;
+  const Real dv0 = vi[0] - vj[0], dv1 = vi[1] - vj[1], dv2 = vi[2] - vj[2];
+  const Real fs = stiff * (rest - l) - damp * sum3(dv0 * n0, dv1 * n1, dv2 * n2);
+  f[0] = f[0] + fs * n0;
+  f[1] = f[1] + fs * n1;
+  f[2] = f[2] + fs * n2;
+  Real lat = Real(1) - rest / l;  // λ, 0 for a compressed spring (the filter)
+  if (lat < Real(0)) lat = Real(0);
+  const Real nn00 = n0 * n0, nn11 = n1 * n1, nn22 = n2 * n2, nn01 = n0 * n1, nn02 = n0 * n2, nn12 = n1 * n2;
+  const Real k00 = stiff * (nn00 + lat * (Real(1) - nn00)), k11 = stiff * (nn11 + lat * (Real(1) - nn11)),
+             k22 = stiff * (nn22 + lat * (Real(1) - nn22)), k01 = stiff * (nn01 + lat * (Real(0) - nn01)),
+             k02 = stiff * (nn02 + lat * (Real(0) - nn02)), k12 = stiff * (nn12 + lat * (Real(0) - nn12));
+  f[0] = f[0] - sum3((h * k00) * dv0, (h * k01) * dv1, (h * k02) * dv2);
+  f[1] = f[1] - sum3((h * k01) * dv0, (h * k11) * dv1, (h * k12) * dv2);
+  f[2] = f[2] - sum3_row2((h * k02) * dv0, (h * k12) * dv1, (h * k22) * dv2);
   const Real hk = h2 * stiff;
   const Real alpha = h * damp + hk * (Real(1) - lat);
   const Real beta = hk * lat;
@@ -59,20 +88,10 @@ inline void implicit_link_share(const Real* xi, const Real* vi, const Real* xj, 
     rec[2] = root * n2;
     rec[3] = beta;
   }
-  const Real dv0 = vi[0] - vj[0], dv1 = vi[1] - vj[1], dv2 = vi[2] - vj[2];
-  const Real vn = dv0 * n0 + dv1 * n1 + dv2 * n2;
-  const Real fs = stiff * (rest - l) - damp * vn;
-  const Real kn = (stiff * (Real(1) - lat)) * vn, kl = stiff * lat;
-  f[0] = f[0] + fs * n0;
-  f[0] = f[0] - h * (kl * dv0 + kn * n0);
-  f[1] = f[1] + fs * n1;
-  f[1] = f[1] - h * (kl * dv1 + kn * n1);
-  f[2] = f[2] + fs * n2;
-  f[2] = f[2] - h * (kl * dv2 + kn * n2);
 }
 
-// The assembly of slots 8b .. 8b + 7 over the lanes' layout: D (in: its start, out: the
-// sums) and f (out: the spring sums) per lane, and the block's records written into rec
+// The assembly of slots 8b .. 8b + 7 over the lanes' layout: D and f (in: their starts,
+// out: with the links' shares) per lane, and the block's records written into rec
 // (the whole groups, padding zero). A lane past the last slot stands in for slot n − 1
 // (its sums are not used). Only where cpu_has_avx2(); bit for bit implicit_link_share.
 // One CG update of rows 8b .. 8b + 7 (all < n): x += a p, r += minus_a ap, z = D⁻¹ r
