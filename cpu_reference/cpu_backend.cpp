@@ -621,10 +621,11 @@ inline void system_row(const ImplicitBlocks<Real>& B, const std::int64_t* offset
   for (std::int64_t k = offsets[i]; k < offsets[i + 1]; ++k) {
     const Vec4Of<Real>& pj = p[links[k].other];
     const std::array<Real, 4>& u = rec[k];
-    const Real s = u[0] * pj[0] + u[1] * pj[1] + u[2] * pj[2];
-    r0 = r0 - (u[3] * pj[0] + u[0] * s);
-    r1 = r1 - (u[3] * pj[1] + u[1] * s);
-    r2 = r2 - (u[3] * pj[2] + u[2] * s);
+    const Real d0 = pi[0] - pj[0], d1 = pi[1] - pj[1], d2 = pi[2] - pj[2];
+    const Real s = u[0] * d0 + u[1] * d1 + u[2] * d2;
+    r0 = r0 + (u[3] * d0 + u[0] * s);
+    r1 = r1 + (u[3] * d1 + u[1] * s);
+    r2 = r2 + (u[3] * d2 + u[2] * s);
   }
 }
 
@@ -746,9 +747,9 @@ void CpuBackend<Real>::assemble_implicit(const std::vector<Vec4Of<Real>>& s, std
     f[0] = b[0], f[1] = b[1], f[2] = b[2];
   };
   // Slot i once its links are summed (D, f): D⁻¹, and the right-hand side h (f + contacts).
-  auto finish = [&](std::int64_t i, const Real D[6], const Real f[3]) {
+  auto finish = [&](std::int64_t i, const Real D[12], const Real f[3]) {
     typename ImplicitBlocks<Real>::Sym3& inv = c.inverse[static_cast<std::size_t>(i)];
-    for (int e = 0; e < 6; ++e) c.diagonal[static_cast<std::size_t>(i)][e] = D[e];
+    for (int e = 0; e < 6; ++e) c.diagonal[static_cast<std::size_t>(i)][e] = D[6 + e];
     c.free[static_cast<std::size_t>(i)] = slot_free(s, n, i) ? 1 : 0;
     if (!slot_free(s, n, i)) {
       for (int e = 0; e < 6; ++e) inv[e] = 0;
@@ -776,10 +777,10 @@ void CpuBackend<Real>::assemble_implicit(const std::vector<Vec4Of<Real>>& s, std
       const std::int64_t blocks = (n + 7) / 8;
 #pragma omp parallel for schedule(static) if (implicit_split())
       for (std::int64_t b = 0; b < blocks; ++b) {
-        float D[6][8] = {}, f[3][8];
+        float D[12][8] = {}, f[3][8];
         for (int l = 0; l < 8; ++l) {
           const std::int64_t i = std::min(8 * b + l, n - 1);
-          D[0][l] = D[1][l] = D[2][l] = diagonal_start(i);
+          D[0][l] = D[1][l] = D[2][l] = D[6][l] = D[7][l] = D[8][l] = diagonal_start(i);
           float fl[3];
           force_start(i, fl);
           for (int q = 0; q < 3; ++q) f[q][l] = fl[q];
@@ -787,7 +788,8 @@ void CpuBackend<Real>::assemble_implicit(const std::vector<Vec4Of<Real>>& s, std
         implicit_assemble8_avx2(s.data(), n, lane_links_, link_params_.data(), hr, h2, b, D, f, c.link.data());
         const int count = static_cast<int>(std::min<std::int64_t>(8, n - 8 * b));
         for (int l = 0; l < count; ++l) {
-          const float Dl[6] = {D[0][l], D[1][l], D[2][l], D[3][l], D[4][l], D[5][l]};
+          float Dl[12];
+          for (int e = 0; e < 12; ++e) Dl[e] = D[e][l];
           const float fl[3] = {f[0][l], f[1][l], f[2][l]};
           finish(8 * b + l, Dl, fl);
         }
@@ -801,7 +803,7 @@ void CpuBackend<Real>::assemble_implicit(const std::vector<Vec4Of<Real>>& s, std
   for (std::int64_t i = 0; i < n; ++i) {
     const bool free = slot_free(s, n, i);
     const Real m = diagonal_start(i);
-    Real D[6] = {m, m, m, 0, 0, 0}, f[3];
+    Real D[12] = {m, m, m, 0, 0, 0, m, m, m, 0, 0, 0}, f[3];
     force_start(i, f);
     for (std::int64_t k = offsets[i]; k < offsets[i + 1]; ++k) {
       const PackedLink& L = packed_links_[static_cast<std::size_t>(k)];

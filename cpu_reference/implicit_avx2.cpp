@@ -61,6 +61,10 @@ __attribute__((target("avx2"), always_inline)) inline V8 and8(V8 a, V8 b) {
   return reinterpret_cast<V8>(_mm256_and_ps(reinterpret_cast<__m256>(a), reinterpret_cast<__m256>(b)));
 }
 
+__attribute__((target("avx2"), always_inline)) inline V8 andnot8(V8 a, V8 b) {  // (not a) and b
+  return reinterpret_cast<V8>(_mm256_andnot_ps(reinterpret_cast<__m256>(a), reinterpret_cast<__m256>(b)));
+}
+
 __attribute__((target("avx2"), always_inline)) inline V8 max8(V8 a, V8 b) {  // a > b ? a : b (NaN → b)
   return reinterpret_cast<V8>(_mm256_max_ps(reinterpret_cast<__m256>(a), reinterpret_cast<__m256>(b)));
 }
@@ -156,7 +160,7 @@ __attribute__((target("avx2"))) void implicit_advance8_avx2(Vec4Of<float>* x, Ve
 
 __attribute__((target("avx2"))) void implicit_assemble8_avx2(const Vec4Of<float>* s, std::int64_t n,
                                                              const LaneLinks& L, const LinkParams<float>* params,
-                                                             float h, float h2, std::int64_t b, float D[6][8],
+                                                             float h, float h2, std::int64_t b, float D[12][8],
                                                              float f[3][8], std::array<float, 4>* rec) {
   constexpr int W = LaneLinks::kLanes;
   const Vec4Of<float>* v = s + n;
@@ -175,6 +179,7 @@ __attribute__((target("avx2"))) void implicit_assemble8_avx2(const Vec4Of<float>
   const V8 one = zero + 1.0f, hv = zero + h, h2v = zero + h2;
   const V8 free_i = and8(not_equal8(xiw, zero), not_equal8(viw, zero));
   V8 D0 = load8(D[0]), D1 = load8(D[1]), D2 = load8(D[2]), D3 = load8(D[3]), D4 = load8(D[4]), D5 = load8(D[5]);
+  V8 M0 = load8(D[6]), M1 = load8(D[7]), M2 = load8(D[8]), M3 = load8(D[9]), M4 = load8(D[10]), M5 = load8(D[11]);
   V8 f0 = load8(f[0]), f1 = load8(f[1]), f2 = load8(f[2]);
   const std::int64_t first = L.first[static_cast<std::size_t>(b)];
   const std::int32_t most = L.most[static_cast<std::size_t>(b)];
@@ -219,7 +224,15 @@ __attribute__((target("avx2"))) void implicit_assemble8_avx2(const Vec4Of<float>
     D3 = select8(valid, D3 + an0 * n1, D3);
     D4 = select8(valid, D4 + an0 * n2, D4);
     D5 = select8(valid, D5 + an1 * n2, D5);
-    const V8 keep = and8(valid, and8(not_equal8(xjw, zero), not_equal8(vjw, zero)));
+    const V8 j_free = and8(not_equal8(xjw, zero), not_equal8(vjw, zero));
+    const V8 keep = and8(valid, j_free);
+    const V8 fixed = andnot8(j_free, valid);  // valid and j not free
+    M0 = select8(fixed, M0 + (an0 * n0 + beta), M0);
+    M1 = select8(fixed, M1 + (an1 * n1 + beta), M1);
+    M2 = select8(fixed, M2 + (an2 * n2 + beta), M2);
+    M3 = select8(fixed, M3 + an0 * n1, M3);
+    M4 = select8(fixed, M4 + an0 * n2, M4);
+    M5 = select8(fixed, M5 + an1 * n2, M5);
     const V8 root = sqrt8(max8(alpha, zero));
     float* g = rec[e].data();
     _mm256_storeu_ps(g, reinterpret_cast<__m256>(select8(keep, root * n0, zero)));
@@ -233,6 +246,12 @@ __attribute__((target("avx2"))) void implicit_assemble8_avx2(const Vec4Of<float>
   _mm256_storeu_ps(D[3], reinterpret_cast<__m256>(D3));
   _mm256_storeu_ps(D[4], reinterpret_cast<__m256>(D4));
   _mm256_storeu_ps(D[5], reinterpret_cast<__m256>(D5));
+  _mm256_storeu_ps(D[6], reinterpret_cast<__m256>(M0));
+  _mm256_storeu_ps(D[7], reinterpret_cast<__m256>(M1));
+  _mm256_storeu_ps(D[8], reinterpret_cast<__m256>(M2));
+  _mm256_storeu_ps(D[9], reinterpret_cast<__m256>(M3));
+  _mm256_storeu_ps(D[10], reinterpret_cast<__m256>(M4));
+  _mm256_storeu_ps(D[11], reinterpret_cast<__m256>(M5));
   _mm256_storeu_ps(f[0], reinterpret_cast<__m256>(f0));
   _mm256_storeu_ps(f[1], reinterpret_cast<__m256>(f1));
   _mm256_storeu_ps(f[2], reinterpret_cast<__m256>(f2));
@@ -270,10 +289,11 @@ __attribute__((target("avx2"))) void implicit_rows8_avx2(const Vec4Of<float>* p,
     load_transposed4_8(pr, qx, qy, qz, qw);
     const float* g = rec[e].data();
     const V8 ux = load8(g), uy = load8(g + W), uz = load8(g + 2 * W), be = load8(g + 3 * W);
-    const V8 s = ux * qx + uy * qy + uz * qz;
-    r0 = r0 - (be * qx + ux * s);
-    r1 = r1 - (be * qy + uy * s);
-    r2 = r2 - (be * qz + uz * s);
+    const V8 d0 = px - qx, d1 = py - qy, d2 = pz - qz;
+    const V8 s = ux * d0 + uy * d1 + uz * d2;
+    r0 = r0 + (be * d0 + ux * s);
+    r1 = r1 + (be * d1 + uy * s);
+    r2 = r2 + (be * d2 + uz * s);
   }
   for (int l = 0; l < W; ++l) {
     out[0][l] = r0[l];

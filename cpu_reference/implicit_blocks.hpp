@@ -11,13 +11,19 @@
 // and stored as the 4 reals (u = √α n, β): B d = β d + u (u · d), 16 bytes a link end in
 // float32 where the full 3×3 block took 36, and 12 flops a product instead of 21.
 //   link[k]:     (u, β) of link end k of slot i towards j; all zero unless both i and j
-//                are free (a fixed neighbour's column is dropped, as CG's filter wants),
-//                so A's row i is  D_i p_i − Σ_k (β_k p_j + u_k (u_k · p_j)).
-//   diagonal[i]: D_i = m_i (1 + h drag) I + Σ_k (α_k n_k n_kᵀ + β_k I) over all of i's
-//                links (the identity for a fixed or dead slot);
-//   inverse[i]:  D_i⁻¹ (the block-Jacobi preconditioner; zero for a fixed or dead slot);
+//                are free (a fixed neighbour's column is dropped, as CG's filter wants);
+//   diagonal[i]: M_i = m_i (1 + h drag) I + the blocks of i's links to fixed neighbours
+//                (the identity for a fixed or dead slot), so that A's row i is
+//                  M_i p_i + Σ_k (β_k d + u_k (u_k · d)),  d = p_i − p_j:
+//                the differences first, as the oracle always formed B (p_i − p_j). The
+//                other grouping, D_i p_i − Σ_k B_k p_j, subtracts sums ~700× larger than
+//                the row on this cloth (h² k / m = 55, 12 links) and raised float32's
+//                residual floor: 0.35 mm RMS off the reference at cg_tolerance 1e-4
+//                where the difference form stays at 0.07 mm;
+//   inverse[i]:  D_i⁻¹, D_i = m_i (1 + h drag) I + Σ_k (α_k n_k n_kᵀ + β_k I) over all of
+//                i's links (the block-Jacobi preconditioner; zero for a fixed or dead slot);
 //                both symmetric, xx, yy, zz, xy, xz, yz, in arrays of their own (the
-//                product reads only D, the CG update only D⁻¹), one entry longer than the
+//                product reads only M, the CG update only D⁻¹), one entry longer than the
 //                slots so that a 16-byte load at an entry's 5th real stays inside;
 //   free[i]:     0 for a fixed or dead slot, whose row of A p copies p_i (w included).
 #pragma once

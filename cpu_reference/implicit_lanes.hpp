@@ -48,11 +48,12 @@ inline Real sum3_row2(Real a, Real b, Real c) {
 // operation for operation as spring_force and spring_stiffness_block (and the kernels'
 // dr_implicit_rhs_slot) compute them, so that the right-hand side keeps the oracle's
 // rounding (a float32 net force is a sum of large opposing spring forces: another order
-// moves it by 3e-4 relative); D += α n nᵀ + β I and, if j is free, rec = (√α n, β) (left
-// as it is otherwise: the caller zeroes it). Coincident ends: nothing.
+// moves it by 3e-4 relative); D[0..6) += α n nᵀ + β I (D_i, for D⁻¹) and, if j is free,
+// rec = (√α n, β) (left as it is otherwise: the caller zeroes it), else D[6..12) += the
+// same (M_i, the product's diagonal part). Coincident ends: nothing.
 template <typename Real>
 inline void implicit_link_share(const Real* xi, const Real* vi, const Real* xj, const Real* vj, Real rest, Real stiff,
-                                Real damp, Real h, Real h2, bool j_free, Real D[6], Real f[3], Real* rec) {
+                                Real damp, Real h, Real h2, bool j_free, Real D[12], Real f[3], Real* rec) {
   const Real d0 = xi[0] - xj[0], d1 = xi[1] - xj[1], d2 = xi[2] - xj[2];
   const Real l = std::sqrt(sum3(d0 * d0, d1 * d1, d2 * d2));
   if (!(l > Real(0))) return;
@@ -87,6 +88,13 @@ inline void implicit_link_share(const Real* xi, const Real* vi, const Real* xj, 
     rec[1] = root * n1;
     rec[2] = root * n2;
     rec[3] = beta;
+  } else {  // the block of a fixed neighbour's dropped column stays on the diagonal (M)
+    D[6] = D[6] + (an0 * n0 + beta);
+    D[7] = D[7] + (an1 * n1 + beta);
+    D[8] = D[8] + (an2 * n2 + beta);
+    D[9] = D[9] + an0 * n1;
+    D[10] = D[10] + an0 * n2;
+    D[11] = D[11] + an1 * n2;
   }
 }
 
@@ -102,7 +110,7 @@ void implicit_advance8_avx2(Vec4Of<float>* x, Vec4Of<float>* r, Vec4Of<float>* z
                             std::int64_t b, double rr[8], double rz[8]);
 
 void implicit_assemble8_avx2(const Vec4Of<float>* s, std::int64_t n, const LaneLinks& L,
-                             const LinkParams<float>* params, float h, float h2, std::int64_t b, float D[6][8],
+                             const LinkParams<float>* params, float h, float h2, std::int64_t b, float D[12][8],
                              float f[3][8], std::array<float, 4>* rec);
 
 // y = S x for a symmetric 3×3 stored xx, yy, zz, xy, xz, yz.
@@ -113,7 +121,8 @@ inline void sym_mul(const Real* S, Real x0, Real x1, Real x2, Real& y0, Real& y1
   y2 = S[4] * x0 + S[5] * x1 + S[2] * x2;
 }
 
-// Row i of A p, D_i p_i − Σ_k (β_k p_j + u_k (u_k · p_j)), over the lanes' layout.
+// Row i of A p, M_i p_i + Σ_k (β_k d + u_k (u_k · d)) with d = p_i − p_j, over the lanes'
+// layout.
 inline void implicit_row_lanes(const Vec4Of<float>* p, const LaneLinks& L, const std::int32_t* other,
                                const ImplicitBlocks<float>::Sym3* diag, const std::array<float, 4>* rec,
                                std::int64_t i, float& r0, float& r1, float& r2) {
@@ -127,10 +136,11 @@ inline void implicit_row_lanes(const Vec4Of<float>* p, const LaneLinks& L, const
     const Vec4Of<float>& q = p[other[e + l]];
     const float* g = rec[e].data();
     const float ux = g[l], uy = g[W + l], uz = g[2 * W + l], be = g[3 * W + l];
-    const float s = ux * q[0] + uy * q[1] + uz * q[2];
-    r0 = r0 - (be * q[0] + ux * s);
-    r1 = r1 - (be * q[1] + uy * s);
-    r2 = r2 - (be * q[2] + uz * s);
+    const float d0 = p[i][0] - q[0], d1 = p[i][1] - q[1], d2 = p[i][2] - q[2];
+    const float s = ux * d0 + uy * d1 + uz * d2;
+    r0 = r0 + (be * d0 + ux * s);
+    r1 = r1 + (be * d1 + uy * s);
+    r2 = r2 + (be * d2 + uz * s);
   }
 }
 
