@@ -9,7 +9,7 @@
 // k (n nᵀ + λ (I − n nᵀ)), λ = max(0, 1 − L0/l)) is written α n nᵀ + β I with
 //   α = h c + h² k (1 − λ) ≥ 0,   β = h² k λ ≥ 0,
 // and stored as the 4 reals (u = √α n, β): B d = β d + u (u · d), 16 bytes a link end in
-// float32 where the full 3×3 block took 36, and 12 flops a product instead of 21.
+// float32 where the full 3×3 block took 36, and 15 flops a product instead of 21.
 //   link[k]:     (u, β) of link end k of slot i towards j; all zero unless both i and j
 //                are free (a fixed neighbour's column is dropped, as CG's filter wants);
 //   diagonal[i]: M_i = m_i (1 + h drag) I + the blocks of i's links to fixed neighbours

@@ -70,7 +70,7 @@ struct FloorWatch {
 
 ConjugateGradientResult solve_implicit_euler_system(Backend& backend, const DeviceVector& state, double h,
                                                     double tolerance, std::int64_t max_iterations,
-                                                    const ConjugateGradientWorkspace& ws, CgStart start) {
+                                                    const ConjugateGradientWorkspace& ws, CgStart start, bool restart) {
   ConjugateGradientResult result;
   const CgLoop loop = start_conjugate_gradient(backend, state, h, tolerance, max_iterations, ws, start, &result.warm);
   if (loop.b_norm == 0.0) {
@@ -121,6 +121,20 @@ ConjugateGradientResult solve_implicit_euler_system(Backend& backend, const Devi
   }
   result.relative_residual =
       result.at_floor ? truth_at_floor : true_relative_residual(backend, state, h, loop.b_norm, ws);
+  // The recurrence residual met the tolerance but the true one did not: in float32 near
+  // its floor the two drift apart (issue 16's cloth solver: 1.8% over at 1e-4 on a stiff
+  // 8 × 8 cloth). Restart once from x (r = b − A x), with the iterations left: the solve
+  // then reaches the tolerance, or the floor rule stops it there, or it says it failed.
+  if (restart && result.converged && !result.at_floor && result.relative_residual > tolerance &&
+      result.iterations < max_iterations) {
+    const ConjugateGradientResult again = solve_implicit_euler_system(
+        backend, state, h, tolerance, max_iterations - result.iterations, ws, CgStart::Guess, false);
+    const bool warm = result.warm;
+    const std::int64_t iterations = result.iterations + again.iterations;
+    result = again;
+    result.iterations = iterations;
+    result.warm = warm;
+  }
   return result;
 }
 

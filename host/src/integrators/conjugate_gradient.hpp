@@ -52,10 +52,12 @@ CgLoop start_conjugate_gradient(Backend& backend, const DeviceVector& state, dou
                                 CgStart start = CgStart::Zero, bool* warm = nullptr);
 
 // Solves for Δv of one implicit Euler step from `state` over h; the result is left in
-// ws.solution. Throws UnstableError if the iteration produces non-finite values.
+// ws.solution. Throws UnstableError if the iteration produces non-finite values. With
+// `restart`, a solve whose recurrence residual met the tolerance while the true residual
+// did not (and not at the floor) restarts once from its x with the iterations left.
 ConjugateGradientResult solve_implicit_euler_system(Backend& backend, const DeviceVector& state, double h,
                                                     double tolerance, std::int64_t max_iterations,
                                                     const ConjugateGradientWorkspace& ws,
-                                                    CgStart start = CgStart::Zero);
+                                                    CgStart start = CgStart::Zero, bool restart = true);
 
 }  // namespace drape
