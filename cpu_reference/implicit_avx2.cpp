@@ -289,11 +289,11 @@ __attribute__((target("avx2"))) void implicit_rows8_avx2(const Vec4Of<float>* p,
     load_transposed4_8(pr, qx, qy, qz, qw);
     const float* g = rec[e].data();
     const V8 ux = load8(g), uy = load8(g + W), uz = load8(g + 2 * W), be = load8(g + 3 * W);
-    const V8 d0 = px - qx, d1 = py - qy, d2 = pz - qz;
-    const V8 s = ux * d0 + uy * d1 + uz * d2;
-    r0 = r0 + (be * d0 + ux * s);
-    r1 = r1 + (be * d1 + uy * s);
-    r2 = r2 + (be * d2 + uz * s);
+    const V8 dx = px - qx, dy = py - qy, dz = pz - qz;
+    const V8 s = ux * dx + uy * dy + uz * dz;
+    r0 = r0 + (be * dx + ux * s);
+    r1 = r1 + (be * dy + uy * s);
+    r2 = r2 + (be * dz + uz * s);
   }
   for (int l = 0; l < W; ++l) {
     out[0][l] = r0[l];
