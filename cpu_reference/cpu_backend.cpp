@@ -611,7 +611,7 @@ inline bool slot_free(const std::vector<Vec4Of<Real>>& s, std::int64_t n, std::i
   return s[i][3] != Real(0) && s[n + i][3] != Real(0);
 }
 
-// Row i of A p (implicit_blocks.hpp): D_i p_i − Σ_k (β_k p_j + u_k (u_k · p_j)).
+// Row i of A p (implicit_blocks.hpp): M_i p_i + Σ_k (β_k d + u_k (u_k · d)), d = p_i − p_j.
 template <typename Real>
 inline void system_row(const ImplicitBlocks<Real>& B, const std::int64_t* offsets, const PackedLink* links,
                        const Vec4Of<Real>* p, std::int64_t i, Real& r0, Real& r1, Real& r2) {

@@ -16,8 +16,8 @@
 //                (the identity for a fixed or dead slot), so that A's row i is
 //                  M_i p_i + Σ_k (β_k d + u_k (u_k · d)),  d = p_i − p_j:
 //                the differences first, as the oracle always formed B (p_i − p_j). The
-//                other grouping, D_i p_i − Σ_k B_k p_j, subtracts sums ~700× larger than
-//                the row on this cloth (h² k / m = 55, 12 links) and raised float32's
+//                other grouping, D_i p_i − Σ_k B_k p_j, subtracts sums ~200× larger than
+//                the row on this cloth (h² k / m = 55, Σ n nᵀ ≈ 4 I in plane) and raised float32's
 //                residual floor: 0.35 mm RMS off the reference at cg_tolerance 1e-4
 //                where the difference form stays at 0.07 mm;
 //   inverse[i]:  D_i⁻¹, D_i = m_i (1 + h drag) I + Σ_k (α_k n_k n_kᵀ + β_k I) over all of
