@@ -26,6 +26,8 @@
 //                product reads only M, the CG update only D⁻¹), one entry longer than the
 //                slots so that a 16-byte load at an entry's 5th real stays inside;
 //   free[i]:     0 for a fixed or dead slot, whose row of A p copies p_i (w included).
+// A fixed neighbour's entry of p is multiplied by a zero record, not skipped: it must be
+// finite (CG's vectors hold zeros there; the old per-link product never read it).
 #pragma once
 
 #include <array>
