@@ -13,6 +13,7 @@
 #include "cpu_reference/collide.hpp"
 #include "cpu_reference/contacts.hpp"
 #include "cpu_reference/cpu_vector.hpp"
+#include "cpu_reference/implicit_lanes.hpp"
 #include "cpu_reference/rng.hpp"
 #include "cpu_reference/spring_gather.hpp"
 #include "cpu_reference/spring_terms.hpp"
@@ -115,6 +116,8 @@ void CpuBackend<Real>::initialize(const SystemDesc& desc) {
   lane_links_ = LaneLinks{};
   if (std::is_same_v<Real, float> && cpu_has_avx2())
     lane_links_ = LaneLinks::build(desc.capacity, desc.link_offsets.data(), packed_links_);
+  lane_other_.clear();
+  for (const PackedLink& l : lane_links_.links) lane_other_.push_back(l.other);
   ids_ = desc.slot_id;
   ids_.resize(static_cast<std::size_t>(desc.capacity), -1);
   grid_ = CpuGrid{};
@@ -597,113 +600,387 @@ InstabilityReport CpuBackend<Real>::find_unstable(const DeviceVector& state_vec,
 
 // ---- implicit Euler ------------------------------------------------------------------
 
+namespace {
+
+// The fused CG passes sum in chunks of this many rows (then over the chunks in order):
+// smaller than kReductionChunk so that a 10^4-vertex cloth splits evenly over 2 threads.
+constexpr std::int64_t kCgChunk = 1024;
+
+template <typename Real>
+inline bool slot_free(const std::vector<Vec4Of<Real>>& s, std::int64_t n, std::int64_t i) {
+  return s[i][3] != Real(0) && s[n + i][3] != Real(0);
+}
+
+// Row i of A p (implicit_blocks.hpp): M_i p_i + Σ_k (β_k d + u_k (u_k · d)), d = p_i − p_j.
+template <typename Real>
+inline void system_row(const ImplicitBlocks<Real>& B, const std::int64_t* offsets, const PackedLink* links,
+                       const Vec4Of<Real>* p, std::int64_t i, Real& r0, Real& r1, Real& r2) {
+  const Vec4Of<Real>& pi = p[i];
+  sym_mul(B.diagonal[static_cast<std::size_t>(i)].data(), pi[0], pi[1], pi[2], r0, r1, r2);
+  const std::array<Real, 4>* rec = B.link.data();
+  for (std::int64_t k = offsets[i]; k < offsets[i + 1]; ++k) {
+    const Vec4Of<Real>& pj = p[links[k].other];
+    const std::array<Real, 4>& u = rec[k];
+    const Real d0 = pi[0] - pj[0], d1 = pi[1] - pj[1], d2 = pi[2] - pj[2];
+    const Real s = u[0] * d0 + u[1] * d1 + u[2] * d2;
+    r0 = r0 + (u[3] * d0 + u[0] * s);
+    r1 = r1 + (u[3] * d1 + u[1] * s);
+    r2 = r2 + (u[3] * d2 + u[2] * s);
+  }
+}
+
+// Runs body(c, begin, end) over the fixed chunks of [0, n) and returns the per-chunk
+// sums that body returns, added in chunk order: bitwise the same at any thread count.
+template <std::size_t K, typename Fn>
+std::array<double, K> cg_chunks(std::int64_t n, bool split, std::vector<double>& partial, Fn&& body) {
+  const std::int64_t chunks = (n + kCgChunk - 1) / kCgChunk;
+  partial.resize(static_cast<std::size_t>(chunks) * K);
+#pragma omp parallel for schedule(static) if (split && chunks > 1)
+  for (std::int64_t c = 0; c < chunks; ++c) {
+    const std::array<double, K> s = body(c * kCgChunk, std::min(n, (c + 1) * kCgChunk));
+    for (std::size_t q = 0; q < K; ++q) partial[static_cast<std::size_t>(c) * K + q] = s[q];
+  }
+  std::array<double, K> total{};
+  for (std::int64_t c = 0; c < chunks; ++c)
+    for (std::size_t q = 0; q < K; ++q) total[q] += partial[static_cast<std::size_t>(c) * K + q];
+  return total;
+}
+
+}  // namespace
+
+template <typename Real>
+bool CpuBackend<Real>::implicit_lanes() const {
+  return std::is_same_v<Real, float> && !lane_links_.empty() && implicit_lanes_enabled_;
+}
+
+template <typename Real>
+void CpuBackend<Real>::use_implicit_lanes(bool on) {
+  implicit_lanes_enabled_ = on;
+  implicit_ = ImplicitBlocks<Real>{};  // the layout changes: assemble again
+}
+
+// Rows [begin, end) of A p into o (begin a multiple of 8): 8 at a time with AVX2 over the
+// lanes' layout, else row by row over the spring CSR; then, per row in order, `each(i)`.
+template <typename Real>
+template <typename Each>
+void CpuBackend<Real>::implicit_rows(const std::vector<Vec4Of<Real>>& p, std::vector<Vec4Of<Real>>& o,
+                                     std::int64_t begin, std::int64_t end, Each&& each) const {
+  const ImplicitBlocks<Real>& B = implicit_;
+  if constexpr (std::is_same_v<Real, float>) {
+    if (implicit_lanes()) {
+      const std::int64_t n = desc_.capacity;
+      for (std::int64_t b = begin / 8; 8 * b < end; ++b) {
+        float rows[3][8];
+        implicit_rows8_avx2(p.data(), n, lane_links_, lane_other_.data(), B.diagonal.data(), B.link.data(), b, rows);
+        const int lanes = static_cast<int>(std::min<std::int64_t>(8, end - 8 * b));
+        for (int l = 0; l < lanes; ++l) {
+          const std::int64_t i = 8 * b + l;
+          o[i] = B.free[static_cast<std::size_t>(i)] ? Vec4Of<Real>{rows[0][l], rows[1][l], rows[2][l], 0} : p[i];
+          each(i);
+        }
+      }
+      return;
+    }
+  }
+  const std::int64_t* offsets = desc_.link_offsets.data();
+  const PackedLink* links = packed_links_.data();
+  for (std::int64_t i = begin; i < end; ++i) {
+    Real r0, r1, r2;
+    system_row(B, offsets, links, p.data(), i, r0, r1, r2);
+    o[i] = B.free[static_cast<std::size_t>(i)] ? Vec4Of<Real>{r0, r1, r2, 0} : p[i];
+    each(i);
+  }
+}
+
+template <typename Real>
+void CpuBackend<Real>::implicit_matvec_scalar(const DeviceVector& state_vec, double h, const DeviceVector& in_vec,
+                                              DeviceVector& out_vec) {
+  const ImplicitBlocks<Real>& B = implicit_blocks(state_vec, h);
+  const auto& p = as_cpu<Real>(in_vec).data;
+  auto& o = as_cpu<Real>(out_vec).data;
+  o.resize(p.size());
+  for (std::int64_t i = 0; i < desc_.capacity; ++i) {
+    Real r0, r1, r2;
+    if constexpr (std::is_same_v<Real, float>) {
+      if (implicit_lanes()) {
+        implicit_row_lanes(p.data(), lane_links_, lane_other_.data(), B.diagonal.data(), B.link.data(), i, r0, r1, r2);
+        o[i] = B.free[static_cast<std::size_t>(i)] ? Vec4Of<Real>{r0, r1, r2, 0} : p[i];
+        continue;
+      }
+    }
+    system_row(B, desc_.link_offsets.data(), packed_links_.data(), p.data(), i, r0, r1, r2);
+    o[i] = B.free[static_cast<std::size_t>(i)] ? Vec4Of<Real>{r0, r1, r2, 0} : p[i];
+  }
+}
+
+template <typename Real>
+bool CpuBackend<Real>::implicit_split() const {
+  // As derivative(): a link end costs about as much as a combine of several entries.
+  return desc_.capacity >= kParallelThreshold || static_cast<std::int64_t>(packed_links_.size()) >= kParallelThreshold;
+}
+
+template <typename Real>
+void CpuBackend<Real>::assemble_implicit(const std::vector<Vec4Of<Real>>& s, std::uint64_t stamp, double h,
+                                         std::vector<Vec4Of<Real>>* rhs, const Vec4Of<Real>* dem_f) {
+  ImplicitBlocks<Real>& c = implicit_;
+  const std::int64_t n = desc_.capacity;
+  const Real hr = Real(h), h2 = hr * hr, drag = Real(desc_.drag);
+  const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
+  const bool lanes = implicit_lanes();
+  // Lanes: the records in LaneLinks' order (implicit_lanes.hpp); the padding's stay zero.
+  c.link.resize(lanes ? lane_links_.links.size() : packed_links_.size(), {0, 0, 0, 0});
+  c.diagonal.resize(static_cast<std::size_t>(n + 1), {0, 0, 0, 0, 0, 0});
+  c.inverse.resize(static_cast<std::size_t>(n + 1), {0, 0, 0, 0, 0, 0});
+  c.free.resize(static_cast<std::size_t>(n));
+  if (rhs) rhs->resize(static_cast<std::size_t>(n));
+  const std::int64_t* offsets = desc_.link_offsets.data();
+  // D's start: m (1 + h drag) I for a free slot, the identity for a fixed or dead one.
+  auto diagonal_start = [&](std::int64_t i) {
+    return slot_free(s, n, i) ? (Real(1) + hr * drag) / s[i][3] : Real(1);
+  };
+  // f's start for a free slot, as the oracle has always summed it: m (g − drag v) +
+  // aerodynamics (explicit), then the links (implicit_link_share), then the contacts.
+  auto force_start = [&](std::int64_t i, Real f[3]) {
+    const V3<Real> b = slot_free(s, n, i) ? V3<Real>(Real(1) / s[i][3] * (g - drag * xyz(s[n + i])) +
+                                                     aero_force<Real>(desc_, s, n, i))
+                                          : V3<Real>::Zero();
+    f[0] = b[0], f[1] = b[1], f[2] = b[2];
+  };
+  // Slot i once its links are summed (D, f): D⁻¹, and the right-hand side h (f + contacts).
+  auto finish = [&](std::int64_t i, const Real D[12], const Real f[3]) {
+    typename ImplicitBlocks<Real>::Sym3& inv = c.inverse[static_cast<std::size_t>(i)];
+    for (int e = 0; e < 6; ++e) c.diagonal[static_cast<std::size_t>(i)][e] = D[6 + e];
+    c.free[static_cast<std::size_t>(i)] = slot_free(s, n, i) ? 1 : 0;
+    if (!slot_free(s, n, i)) {
+      for (int e = 0; e < 6; ++e) inv[e] = 0;
+      if (rhs) (*rhs)[static_cast<std::size_t>(i)] = {0, 0, 0, 0};
+      return;
+    }
+    // The symmetric inverse by cofactors (D is symmetric positive definite).
+    const Real c00 = D[1] * D[2] - D[5] * D[5], c11 = D[0] * D[2] - D[4] * D[4], c22 = D[0] * D[1] - D[3] * D[3];
+    const Real c01 = D[4] * D[5] - D[3] * D[2], c02 = D[3] * D[5] - D[4] * D[1], c12 = D[3] * D[4] - D[0] * D[5];
+    const Real inv_det = Real(1) / (D[0] * c00 + D[3] * c01 + D[4] * c02);
+    inv[0] = c00 * inv_det, inv[1] = c11 * inv_det, inv[2] = c22 * inv_det;
+    inv[3] = c01 * inv_det, inv[4] = c02 * inv_det, inv[5] = c12 * inv_det;
+    if (rhs) {
+      V3<Real> fi(f[0], f[1], f[2]);
+      if (dem_f && i >= desc_.contacts.sortable_begin) {  // contacts: explicit (docs/numerics.md, correction 7)
+        const Vec4Of<Real>& fc = dem_f[i - desc_.contacts.sortable_begin];
+        fi += V3<Real>(fc[0], fc[1], fc[2]);
+      }
+      const V3<Real> r = hr * fi;
+      (*rhs)[static_cast<std::size_t>(i)] = {r[0], r[1], r[2], 0};
+    }
+  };
+  if constexpr (std::is_same_v<Real, float>) {
+    if (lanes) {  // 8 slots at a time (implicit_assemble8_avx2, bit for bit the loop below)
+      const std::int64_t blocks = (n + 7) / 8;
+#pragma omp parallel for schedule(static) if (implicit_split())
+      for (std::int64_t b = 0; b < blocks; ++b) {
+        float D[12][8] = {}, f[3][8];
+        for (int l = 0; l < 8; ++l) {
+          const std::int64_t i = std::min(8 * b + l, n - 1);
+          D[0][l] = D[1][l] = D[2][l] = D[6][l] = D[7][l] = D[8][l] = diagonal_start(i);
+          float fl[3];
+          force_start(i, fl);
+          for (int q = 0; q < 3; ++q) f[q][l] = fl[q];
+        }
+        implicit_assemble8_avx2(s.data(), n, lane_links_, link_params_.data(), hr, h2, b, D, f, c.link.data());
+        const int count = static_cast<int>(std::min<std::int64_t>(8, n - 8 * b));
+        for (int l = 0; l < count; ++l) {
+          float Dl[12];
+          for (int e = 0; e < 12; ++e) Dl[e] = D[e][l];
+          const float fl[3] = {f[0][l], f[1][l], f[2][l]};
+          finish(8 * b + l, Dl, fl);
+        }
+      }
+      c.stamp = stamp;
+      c.h = h;
+      return;
+    }
+  }
+#pragma omp parallel for schedule(static) if (implicit_split())
+  for (std::int64_t i = 0; i < n; ++i) {
+    const bool free = slot_free(s, n, i);
+    const Real m = diagonal_start(i);
+    Real D[12] = {m, m, m, 0, 0, 0, m, m, m, 0, 0, 0}, f[3];
+    force_start(i, f);
+    for (std::int64_t k = offsets[i]; k < offsets[i + 1]; ++k) {
+      const PackedLink& L = packed_links_[static_cast<std::size_t>(k)];
+      const LinkParams<Real>& q = link_params_[static_cast<std::size_t>(L.param)];
+      Real* rec = c.link[static_cast<std::size_t>(k)].data();
+      rec[0] = rec[1] = rec[2] = rec[3] = 0;
+      if (!free) continue;
+      implicit_link_share<Real>(s[i].data(), s[n + i].data(), s[L.other].data(), s[n + L.other].data(), q.rest_length,
+                                q.stiffness, q.damping, hr, h2, slot_free(s, n, L.other), D, f, rec);
+    }
+    finish(i, D, f);
+  }
+  c.stamp = stamp;
+  c.h = h;
+}
+
 template <typename Real>
 const ImplicitBlocks<Real>& CpuBackend<Real>::implicit_blocks(const DeviceVector& state_vec, double h) {
   const auto& state = as_cpu<Real>(state_vec);
-  ImplicitBlocks<Real>& c = implicit_;
-  if (c.holds(state.stamp(), h)) return c;
-  const auto& s = state.data;
-  const std::int64_t n = desc_.capacity;
-  const Real hr = Real(h), drag = Real(desc_.drag);
-  c.link.resize(packed_links_.size());
-  c.diagonal_inverse.resize(static_cast<std::size_t>(n));
-#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
-  for (std::int64_t i = 0; i < n; ++i) {
-    const bool free = s[i][3] != Real(0) && s[n + i][3] != Real(0);
-    Eigen::Matrix<Real, 3, 3> block = Eigen::Matrix<Real, 3, 3>::Zero();
-    if (free) block = (Real(1) + hr * drag) / s[i][3] * Eigen::Matrix<Real, 3, 3>::Identity();
-    for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
-      const SpringLink L = link(k);
-      Eigen::Matrix<Real, 3, 3>& b = c.link[static_cast<std::size_t>(k)];
-      b = spring_system_block<Real>(xyz(s[i]), xyz(s[L.other]), L, hr);
-      if (free) block += b;
-    }
-    if (free) c.diagonal_inverse[static_cast<std::size_t>(i)] = block.inverse();
-  }
-  c.stamp = state.stamp();
-  c.h = h;
-  return c;
+  if (!implicit_.holds(state.stamp(), h)) assemble_implicit(state.data, state.stamp(), h, nullptr);
+  return implicit_;
 }
 
 template <typename Real>
 void CpuBackend<Real>::implicit_matvec(const DeviceVector& state_vec, double h, const DeviceVector& in_vec,
                                        DeviceVector& out_vec) {
   const ImplicitBlocks<Real>& blocks = implicit_blocks(state_vec, h);
-  const auto& s = as_cpu<Real>(state_vec).data;
   const auto& p = as_cpu<Real>(in_vec).data;
   auto& o = as_cpu<Real>(out_vec).data;
   const std::int64_t n = desc_.capacity;
   o.resize(p.size());
-  const Real hr = Real(h), drag = Real(desc_.drag);
-  auto is_free = [&](std::int64_t j) { return s[j][3] != Real(0) && s[n + j][3] != Real(0); };
-#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
-  for (std::int64_t i = 0; i < n; ++i) {
-    if (!is_free(i)) {
-      o[i] = p[i];
-      continue;
-    }
-    const V3<Real> pi = xyz(p[i]);
-    V3<Real> r = (Real(1) + hr * drag) / s[i][3] * pi;
-    for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
-      const std::int32_t j = packed_links_[static_cast<std::size_t>(k)].other;
-      const V3<Real> pj = is_free(j) ? xyz(p[j]) : V3<Real>::Zero();
-      r += blocks.link[static_cast<std::size_t>(k)] * (pi - pj);
-    }
-    o[i] = {r[0], r[1], r[2], 0};
-  }
+  (void)blocks;
+  const std::int64_t chunks = (n + kCgChunk - 1) / kCgChunk;
+#pragma omp parallel for schedule(static) if (implicit_split() && chunks > 1)
+  for (std::int64_t c = 0; c < chunks; ++c)
+    implicit_rows(p, o, c * kCgChunk, std::min(n, (c + 1) * kCgChunk), [](std::int64_t) {});
 }
 
 template <typename Real>
 void CpuBackend<Real>::implicit_rhs(const DeviceVector& state_vec, double h, DeviceVector& rhs_vec) {
-  const auto& s = as_cpu<Real>(state_vec).data;
+  const auto& state = as_cpu<Real>(state_vec);
+  const auto& s = state.data;
   auto& o = as_cpu<Real>(rhs_vec).data;
   const std::int64_t n = desc_.capacity;
-  o.assign(static_cast<std::size_t>(n), {0, 0, 0, 0});
-  const V3<Real> g(Real(desc_.gravity[0]), Real(desc_.gravity[1]), Real(desc_.gravity[2]));
-  const Real hr = Real(h), drag = Real(desc_.drag);
-  const Vec4Of<Real>* dem_f =
-      dem_ ? dem_forces<Real>(dem_view(s), dem_scratch_, grid_.dem_force<Real>())
-           : nullptr;
-#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
-  for (std::int64_t i = 0; i < n; ++i) {
-    if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) continue;
-    const Real m = Real(1) / s[i][3];
-    const V3<Real> v = xyz(s[n + i]);
-    V3<Real> f = m * (g - drag * v) + aero_force<Real>(desc_, s, n, i);  // aerodynamics: explicit
-    for (std::int64_t k = desc_.link_offsets[i]; k < desc_.link_offsets[i + 1]; ++k) {
-      const SpringLink L = link(k);
-      const V3<Real> xj = xyz(s[L.other]), vj = xyz(s[n + L.other]);
-      f += spring_force<Real>(xyz(s[i]), v, xj, vj, L);
-      // h ∂f/∂x v: the filtered stiffness block acts on the relative velocity.
-      f -= hr * spring_stiffness_block<Real>(xyz(s[i]), xj, L) * (v - vj);
-    }
-    if (dem_ && i >= desc_.contacts.sortable_begin) {  // contacts: explicit (docs/numerics.md, correction 7)
-      const Vec4Of<Real>& fc = dem_f[i - desc_.contacts.sortable_begin];
-      f += V3<Real>(fc[0], fc[1], fc[2]);
-    }
-    const V3<Real> r = hr * f;
-    o[i] = {r[0], r[1], r[2], 0};
-  }
-  if (dem_ && cloth_contacts_) cross_dem_add<Real>(cross_view(s), o, 0, false, hr);  // explicit too
+  // The springs' part and the system's blocks in one pass (the blocks are what the
+  // solve's products and preconditioner read next, for this same state and h).
+  const Vec4Of<Real>* dem_f = dem_ ? dem_forces<Real>(dem_view(s), dem_scratch_, grid_.dem_force<Real>()) : nullptr;
+  assemble_implicit(s, state.stamp(), h, &o, dem_f);
+  (void)n;
+  if (dem_ && cloth_contacts_) cross_dem_add<Real>(cross_view(s), o, 0, false, Real(h));  // explicit too
 }
 
 template <typename Real>
 void CpuBackend<Real>::implicit_precondition(const DeviceVector& state_vec, double h, const DeviceVector& in_vec,
                                              DeviceVector& out_vec) {
   const ImplicitBlocks<Real>& blocks = implicit_blocks(state_vec, h);
-  const auto& s = as_cpu<Real>(state_vec).data;
   const auto& p = as_cpu<Real>(in_vec).data;
   auto& o = as_cpu<Real>(out_vec).data;
   const std::int64_t n = desc_.capacity;
   o.resize(p.size());
 #pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
   for (std::int64_t i = 0; i < n; ++i) {
-    if (s[i][3] == Real(0) || s[n + i][3] == Real(0)) {
-      o[i] = {0, 0, 0, 0};
-      continue;
+    Real r0, r1, r2;
+    sym_mul(blocks.inverse[static_cast<std::size_t>(i)].data(), p[i][0], p[i][1], p[i][2], r0, r1, r2);
+    o[i] = {r0, r1, r2, 0};
+  }
+}
+
+template <typename Real>
+double CpuBackend<Real>::implicit_matvec_dot(const DeviceVector& state_vec, double h, const DeviceVector& p_vec,
+                                             DeviceVector& out_vec) {
+  const ImplicitBlocks<Real>& blocks = implicit_blocks(state_vec, h);
+  const auto& p = as_cpu<Real>(p_vec).data;
+  auto& o = as_cpu<Real>(out_vec).data;
+  o.resize(p.size());
+  (void)blocks;
+  return cg_chunks<1>(desc_.capacity, implicit_split(), cg_partial_, [&](std::int64_t begin, std::int64_t end) {
+    double pap = 0.0;
+    implicit_rows(p, o, begin, end, [&](std::int64_t i) {
+      pap += double(p[i][0]) * o[i][0] + double(p[i][1]) * o[i][1] + double(p[i][2]) * o[i][2];
+    });
+    return std::array<double, 1>{pap};
+  })[0];
+}
+
+template <typename Real>
+std::array<double, 2> CpuBackend<Real>::implicit_cg_advance(const DeviceVector& state_vec, double h, double alpha,
+                                                            DeviceVector& x_vec, DeviceVector& r_vec,
+                                                            DeviceVector& z_vec, const DeviceVector& p_vec,
+                                                            const DeviceVector& ap_vec) {
+  const ImplicitBlocks<Real>& blocks = implicit_blocks(state_vec, h);
+  auto& x = as_cpu<Real>(x_vec).data;
+  auto& r = as_cpu<Real>(r_vec).data;
+  auto& z = as_cpu<Real>(z_vec).data;
+  const auto& p = as_cpu<Real>(p_vec).data;
+  const auto& ap = as_cpu<Real>(ap_vec).data;
+  z.resize(r.size());
+  const Real a = Real(alpha), minus_a = Real(-alpha);
+  return cg_chunks<2>(desc_.capacity, implicit_split(), cg_partial_, [&](std::int64_t begin, std::int64_t end) {
+    double rr = 0.0, rz = 0.0;
+    std::int64_t i = begin;
+    if constexpr (std::is_same_v<Real, float>) {
+      if (implicit_lanes())  // whole blocks of 8 rows (implicit_advance8_avx2, bit for bit the loop below)
+        for (; i + 8 <= end; i += 8) {
+          double trr[8], trz[8];
+          implicit_advance8_avx2(x.data(), r.data(), z.data(), p.data(), ap.data(), blocks.inverse.data(), a, minus_a,
+                                 i / 8, trr, trz);
+          for (int l = 0; l < 8; ++l) {
+            rr += trr[l];
+            rz += trz[l];
+          }
+        }
     }
-    const V3<Real> r = blocks.diagonal_inverse[static_cast<std::size_t>(i)] * xyz(p[i]);
-    o[i] = {r[0], r[1], r[2], 0};
+    for (; i < end; ++i) {
+      for (int d = 0; d < 3; ++d) {
+        x[i][d] += a * p[i][d];
+        r[i][d] += minus_a * ap[i][d];
+      }
+      Real z0, z1, z2;
+      sym_mul(blocks.inverse[static_cast<std::size_t>(i)].data(), r[i][0], r[i][1], r[i][2], z0, z1, z2);
+      z[i] = {z0, z1, z2, 0};
+      rr += double(r[i][0]) * r[i][0] + double(r[i][1]) * r[i][1] + double(r[i][2]) * r[i][2];
+      rz += double(r[i][0]) * z0 + double(r[i][1]) * z1 + double(r[i][2]) * z2;
+    }
+    return std::array<double, 2>{rr, rz};
+  });
+}
+
+template <typename Real>
+void CpuBackend<Real>::cg_start(const CgLoop& loop) {
+  cg_loop_ = loop;
+  cg_out_ = cg_start_outcome(loop);
+}
+
+// Backend::cg_iterate's loop over the fused passes above, and p = z + β p without
+// combine's per-call vectors.
+template <typename Real>
+void CpuBackend<Real>::cg_iterate(const DeviceVector& state, double h, DeviceVector& x, DeviceVector& r,
+                                  DeviceVector& z, DeviceVector& p_vec, DeviceVector& ap, std::int64_t count) {
+  for (std::int64_t k = 0; k < count && cg_out_.stop == CgStop::Running; ++k) {
+    const double pap = implicit_matvec_dot(state, h, p_vec, ap);
+    if (!std::isfinite(pap)) {
+      cg_out_.stop = CgStop::NonFiniteCurvature;
+      return;
+    }
+    if (!(pap > 0.0)) {
+      cg_out_.stop = CgStop::NonPositiveCurvature;
+      return;
+    }
+    const double alpha = cg_loop_.rz / pap;
+    const std::array<double, 2> sums = implicit_cg_advance(state, h, alpha, x, r, z, p_vec, ap);
+    cg_out_.r_norm = std::sqrt(sums[0]);
+    ++cg_out_.iterations;
+    if (!std::isfinite(cg_out_.r_norm)) {
+      cg_out_.stop = CgStop::NonFiniteResidual;
+      return;
+    }
+    if (cg_out_.r_norm <= cg_loop_.tolerance * cg_loop_.b_norm) {
+      cg_out_.stop = CgStop::Converged;
+      return;
+    }
+    const double beta = sums[1] / cg_loop_.rz;
+    cg_loop_.rz = sums[1];
+    if (cg_out_.iterations >= cg_loop_.max_iterations) {
+      cg_out_.stop = CgStop::MaxIterations;
+      return;
+    }
+    auto& p = as_cpu<Real>(p_vec).data;
+    const auto& zz = as_cpu<Real>(z).data;
+    const Real b = Real(beta);
+    const std::int64_t n = static_cast<std::int64_t>(p.size());
+#pragma omp parallel for schedule(static) if (n >= kParallelThreshold)
+    for (std::int64_t i = 0; i < n; ++i) {
+      Vec4Of<Real> q = zz[i];
+      for (int d = 0; d < 3; ++d) q[d] += b * p[i][d];
+      p[i] = q;
+    }
   }
 }
 
