@@ -1,9 +1,9 @@
 // SPH fluids on the cpu backend (docs/fluids.md): the whole step (Simulation::advance) of
 // a dam break, a cube of side ∛n particles (spacing 0.02 m) released at one end of a tank
-// twice its width, both models; and PBF's density-error tolerance against its cost (the
+// twice its width, each model (pbf, dfsph, wcsph); and PBF's density-error tolerance against its cost (the
 // speed–accuracy trade of issue 18), at 10^4 particles. The timed steps start 25 steps
 // after the release (the column already falling and spreading). Counters: particles,
-// iterations a step (PBF's corrections; WCSPH: 1), the average density error over the
+// iterations a step (PBF's corrections; DFSPH's two solves together; WCSPH: 1), the average density error over the
 // timed steps, µs a step per pipeline stage. Threads from OMP_NUM_THREADS.
 //   drape_bench --benchmark_filter='fluid_'
 #include <benchmark/benchmark.h>
@@ -62,7 +62,7 @@ void fluid_step(benchmark::State& st, const std::string& model, double max_error
 }
 
 int register_all() {
-  for (const char* model : {"pbf", "wcsph"}) {
+  for (const char* model : {"pbf", "dfsph", "wcsph"}) {
     const std::string label = std::string("fluid_step/cpu_float64/") + model;
     benchmark::RegisterBenchmark(label.c_str(), [m = std::string(model)](benchmark::State& st) { fluid_step(st, m, 1e-3); })
         ->Arg(1000)

@@ -862,7 +862,7 @@ void CpuBackend<Real>::resolve_self_collisions(DeviceVector& state_vec) {
 
 template <typename Real>
 FluidReport CpuBackend<Real>::solve_fluid(DeviceVector& state_vec, double dt) {
-  return solve_fluid_model<Real>(as_cpu<Real>(state_vec).data, desc_, radius_, dt);
+  return solve_fluid_model<Real>(as_cpu<Real>(state_vec).data, desc_, radius_, dt, nullptr, &dfsph_warm_);
 }
 
 template class CpuBackend<float>;

@@ -13,6 +13,7 @@
 #include "cpu_reference/cloth_self_collision.hpp"
 #include "cpu_reference/collide.hpp"
 #include "cpu_reference/contacts.hpp"
+#include "cpu_reference/dfsph_step.hpp"
 #include "cpu_reference/implicit_blocks.hpp"
 #include "cpu_reference/posed_colliders.hpp"
 
@@ -82,6 +83,7 @@ class CpuBackend final : public Backend {
   PosedColliders posed_;
   double collider_time_ = 0.0;  // the start of the step collide() runs over next
   std::vector<Real> radius_;
+  DfsphWarmStart dfsph_warm_;  // model dfsph: the divergence solve's last multipliers (dfsph_step.hpp)
   std::vector<PackedLink> packed_links_;     // desc_.links, 8 bytes a link end (packed_links.hpp)
   std::vector<LinkParams<Real>> link_params_;
   // VBD's Gauss–Seidel order: the slots of each colour (vbd_colouring.hpp).

@@ -11,22 +11,13 @@ namespace drape::reference {
 using sph::at;
 using sph::V3;
 
-namespace {
-
-// The constraint's relaxation ε in λ = −C / (Σ|∇C|² + ε): |∇C| is of order 1/h, so a
-// thousandth of 1/h² only keeps a particle with vanishing gradients finite.
-constexpr double kRelaxation = 1e-3;
-
-}  // namespace
-
 template <typename Real>
 FluidReport project_fluid(std::vector<Vec4Of<Real>>& state, const SystemDesc& desc, const std::vector<Real>& radius,
                           double dt, std::vector<double>* pressure) {
   const FluidDesc& f = desc.fluid;
   const std::int64_t n = f.count(), first = f.begin;
   const sph::FluidFrame<Real> fr(f);
-  const Real m_over_rho0 = fr.mass / fr.rho0;
-  const Real eps = Real(kRelaxation) / (fr.w.h * fr.w.h);
+  const Real eps = Real(sph::kRelaxation) / (fr.w.h * fr.w.h);
 
   std::vector<V3<Real>> p = sph::fluid_positions(state, f);
   const std::vector<V3<Real>> start = p;
@@ -55,36 +46,12 @@ FluidReport project_fluid(std::vector<Vec4Of<Real>>& state, const SystemDesc& de
 #pragma omp parallel for schedule(static) if (n >= kFluidParallelFrom)
     for (std::int64_t i = 0; i < n; ++i) {
       const Real c = err[at(i)];
-      if (c == Real(0)) {
-        lambda[at(i)] = Real(0);
-        continue;
-      }
-      V3<Real> grad_i = V3<Real>::Zero();
-      Real grad_sq = Real(0);
-      for (std::int64_t k = nb.offsets[at(i)]; k < nb.offsets[at(i) + 1]; ++k) {
-        const V3<Real> g = m_over_rho0 * fr.w.gradient(p[at(i)] - p[at(nb.index[at(k)])]);
-        grad_i += g;
-        grad_sq += g.squaredNorm();
-      }
-      const sph::WallShare<Real> solid = sph::nearest_wall(p[at(i)], desc.planes, fr.wall);
-      grad_i -= solid.slope * solid.normal;  // the wall's share (the wall does not move)
-      lambda[at(i)] = -c / (grad_sq + grad_i.squaredNorm() + eps);
+      lambda[at(i)] = c == Real(0) ? Real(0) : -c / (sph::constraint_gradient_sq(p, nb, fr, desc.planes, i) + eps);
     }
     if (pressure)
       for (std::int64_t i = 0; i < n; ++i) (*pressure)[at(i)] -= double(fr.rho0) * double(lambda[at(i)]) / (dt * dt);
 #pragma omp parallel for schedule(static) if (n >= kFluidParallelFrom)
-    for (std::int64_t i = 0; i < n; ++i) {
-      V3<Real> d = V3<Real>::Zero();
-      const Real li = lambda[at(i)];
-      for (std::int64_t k = nb.offsets[at(i)]; k < nb.offsets[at(i) + 1]; ++k) {
-        const std::int32_t j = nb.index[at(k)];
-        d += (li + lambda[at(j)]) * fr.w.gradient(p[at(i)] - p[at(j)]);
-      }
-      delta[at(i)] = m_over_rho0 * d;
-      // The solid's push, λ_i ∇_i C_i of its term (only the particle moves).
-      const sph::WallShare<Real> solid = sph::nearest_wall(p[at(i)], desc.planes, fr.wall);
-      delta[at(i)] -= li * solid.slope * solid.normal;
-    }
+    for (std::int64_t i = 0; i < n; ++i) delta[at(i)] = sph::pressure_shift(p, nb, fr, desc.planes, lambda, i);
 #pragma omp parallel for schedule(static) if (n >= kFluidParallelFrom)
     for (std::int64_t i = 0; i < n; ++i) {
       if (state[at(first + i)][3] == Real(0)) continue;  // pinned

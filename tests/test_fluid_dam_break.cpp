@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,9 +36,12 @@ double front(const Simulation& sim, double spacing) {
   return x + 0.5 * spacing;
 }
 
-// Z at each measured T, linearly interpolated between the two steps around it.
-std::vector<double> front_at_measured_times(const std::string& scene_file) {
-  const Scene scene = load_scene_file(std::string(DRAPE_SOURCE_DIR) + "/scenes/" + scene_file);
+// Z at each measured T, linearly interpolated between the two steps around it; the scene
+// file as shipped, or with its fluid.model replaced. Mass: every particle is still there
+// with its mass (Σ m g y read back from the potential energy) at the end.
+std::vector<double> front_at_measured_times(const std::string& scene_file, std::optional<FluidModel> model = std::nullopt) {
+  Scene scene = load_scene_file(std::string(DRAPE_SOURCE_DIR) + "/scenes/" + scene_file);
+  if (model) scene.fluid.model = *model;
   const FluidBody& body = scene.fluids.front();
   const double s = body.spacing;
   double lo = body.positions.front()[0], hi = lo;  // the block's particle centres
@@ -56,6 +60,12 @@ std::vector<double> front_at_measured_times(const std::string& scene_file) {
     }
     t0 = t1, z0 = z1;
   }
+  const ParticleSnapshot end = sim.particles();
+  EXPECT_EQ(end.positions.size(), body.positions.size());
+  double sum_y = 0.0;
+  for (const auto& p : end.positions) sum_y += p[1];
+  const double mass = body.rest_density * s * s * s;
+  EXPECT_NEAR(sim.stats().potential_energy / (9.81 * sum_y) / mass, 1.0, 1e-12);
   return z;
 }
 
@@ -64,6 +74,16 @@ std::vector<double> front_at_measured_times(const std::string& scene_file) {
 // Measured: +7% at the first points (T < 2), −4% to −5% from T = 6.8 on.
 TEST(FluidDamBreak, PbfFrontFollowsMartinAndMoyceWithinTenPercent) {
   const std::vector<double> z = front_at_measured_times("fluid_dam_break_martin_moyce.json");
+  ASSERT_EQ(z.size(), kMartinMoyce.size()) << "the run ended before the last measured time";
+  for (std::size_t k = 0; k < z.size(); ++k)
+    EXPECT_NEAR(z[k] / kMartinMoyce[k].z, 1.0, 0.10) << "T = " << kMartinMoyce[k].t << ": Z = " << z[k]
+                                                     << ", measured " << kMartinMoyce[k].z;
+}
+
+// DFSPH on the same scene (same spacing, step and tolerance, fluid.model replaced): the
+// same bound against the experiment, not loosened for the model.
+TEST(FluidDamBreak, DfsphFrontFollowsMartinAndMoyceWithinTenPercent) {
+  const std::vector<double> z = front_at_measured_times("fluid_dam_break_martin_moyce.json", FluidModel::Dfsph);
   ASSERT_EQ(z.size(), kMartinMoyce.size()) << "the run ended before the last measured time";
   for (std::size_t k = 0; k < z.size(); ++k)
     EXPECT_NEAR(z[k] / kMartinMoyce[k].z, 1.0, 0.10) << "T = " << kMartinMoyce[k].t << ": Z = " << z[k]

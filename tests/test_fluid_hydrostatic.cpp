@@ -1,6 +1,7 @@
 // A fluid column at rest (docs/fluids.md, "Hydrostatic column"): it settles to its rest
 // volume and stays there, with the set density error, and its pressure carries it, for PBF
-// (pressure from the multipliers) and WCSPH (from the equation of state), both kernels.
+// (pressure from the multipliers), DFSPH (from its two solves' multipliers) and WCSPH
+// (from the equation of state), both kernels.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -72,6 +73,15 @@ TEST(FluidHydrostatic, PbfColumnSettlesAndItsPressureCarriesIt) {
   c.ny = 6, c.duration = 0.6;
   const ParticleSnapshot settled = settle(c, 0.001, 0.05);
   expect_pressure_carries_the_column(c, settled, 0.25);  // measured: +16%
+}
+
+// DFSPH on PBF's column and horizon, to the same tolerance (0.001) and pressure bound.
+TEST(FluidHydrostatic, DfsphColumnSettlesAndItsPressureCarriesIt) {
+  Column c;  // 8 × 6 × 8 particles, spacing 0.04 m, dt 0.004 s
+  c.ny = 6, c.duration = 0.6;
+  c.fluid = R"({"model": "dfsph"})";
+  const ParticleSnapshot settled = settle(c, 0.001, 0.05);
+  expect_pressure_carries_the_column(c, settled, 0.25);
 }
 
 TEST(FluidHydrostatic, WcsphColumnSettlesAndItsPressureCarriesIt) {

@@ -79,6 +79,16 @@ TEST(Fluids, DamBreakRunsAndTheFrontAdvancesWithBothModels) {
   EXPECT_LT(wcsph.worst_error, 0.02);
 }
 
+// DFSPH's dam break (same scene and step as PBF's above) runs, the front advances as
+// PBF's within 15%, and the per-frame average density error stays at PBF's tolerance.
+TEST(Fluids, DfsphDamBreakRunsAndTheFrontAdvancesAsPbfs) {
+  const DamBreak pbf = dam_break("{}", 0.004);
+  const DamBreak dfsph = dam_break(R"({"model": "dfsph"})", 0.004);
+  EXPECT_GT(dfsph.advance, 0.2);
+  EXPECT_NEAR(dfsph.advance, pbf.advance, 0.15 * pbf.advance);
+  EXPECT_LE(dfsph.worst_error, 0.001 * 1.0001);
+}
+
 std::string scene_error(const std::string& fluid_keys) {
   try {
     parse_scene(R"({"time": {"dt": 0.01, "steps": 1}, )" + fluid_keys + "}");
@@ -115,6 +125,31 @@ TEST(Fluids, SceneErrorsNameTheKeyPath) {
             std::string::npos);
   EXPECT_NE(scene_error(R"("fluids": [{)" + block + R"(, "spacing": 0.02}], "fluid": {"max_density_error": 0})")
                 .find("fluid.max_density_error: must be > 0 and < 1"), std::string::npos);
+}
+
+// "model": "dfsph" reads as FluidModel::Dfsph with the tolerances it shares with PBF, its
+// name writes back as "dfsph" and reads again the same; an unknown model is refused with
+// the key path and the allowed values.
+TEST(Fluids, DfsphModelKeyRoundTripsAndABadModelNamesTheAllowedOnes) {
+  const auto text = [](const std::string& model) {
+    return R"({"time": {"dt": 0.004, "steps": 1}, "fluids": [{"block": {"min": [0, 0, 0], "max": [0.1, 0.1, 0.1]},
+      "spacing": 0.02}], "fluid": {"model": ")" + model + R"(", "max_density_error": 0.002, "max_iterations": 7}})";
+  };
+  const Scene scene = parse_scene(text("dfsph"));
+  EXPECT_EQ(scene.fluid.model, FluidModel::Dfsph);
+  EXPECT_EQ(scene.fluid.max_density_error, 0.002);
+  EXPECT_EQ(scene.fluid.max_iterations, 7);
+  const std::string name = to_string(scene.fluid.model);
+  EXPECT_EQ(name, "dfsph");
+  EXPECT_EQ(parse_scene(text(name)).fluid.model, FluidModel::Dfsph);
+  try {
+    parse_scene(text("iisph"));
+    ADD_FAILURE() << "an unknown fluid.model was accepted";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("fluid.model: unknown value \"iisph\"; expected one of pbf, wcsph, dfsph"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // Device backends refuse a fluid scene by name, before anything runs (exit 2).

@@ -34,7 +34,7 @@ enum class AdaptiveMethod { Embedded, StepDoubling };
 enum class ContactModel { Impulse, Dem };
 enum class BroadPhase { HashedGrid, Grid, BruteForce };
 // Fluids (scene keys "fluids" and "fluid", docs/fluids.md).
-enum class FluidModel { Pbf, Wcsph };
+enum class FluidModel { Pbf, Wcsph, Dfsph };
 enum class SphKernel { Cubic, Wendland };
 // The pressure the plane walls' boundary particles carry (docs/fluids.md, "Boundaries").
 enum class WallPressure { Mirror, Hydrostatic };
@@ -239,13 +239,15 @@ struct FluidBody {
 
 // "fluid": how every fluid body is solved. PBF (Macklin & Müller 2013) projects the
 // positions after each step until the average relative density error is at most
-// max_density_error or max_iterations corrections have run; WCSPH applies the pressure
+// max_density_error or max_iterations corrections have run; DFSPH (Bender & Koschier
+// 2015) solves for a divergence-free velocity field and then for constant density, the
+// latter to the same max_density_error / max_iterations; WCSPH applies the pressure
 // force of a stiff equation of state once a step (docs/fluids.md).
 struct FluidSettings {
   FluidModel model = FluidModel::Pbf;
   SphKernel kernel = SphKernel::Cubic;
-  double max_density_error = 0.001;  // relative, in (0, 1); pbf only
-  std::int64_t max_iterations = 100; // >= 1; pbf only
+  double max_density_error = 0.001;  // relative, in (0, 1); pbf and dfsph
+  std::int64_t max_iterations = 100; // >= 1; pbf and dfsph (each of dfsph's two solves)
   // WCSPH (explicit, Tait equation of state): the speed of sound c fixes the stiffness
   // B = ρ0 c² / 7; 0 picks 10 · √(2 |g| H), H the fluids' initial height along gravity.
   double speed_of_sound = 0.0;       // m/s, >= 0; wcsph only

@@ -99,8 +99,8 @@ struct FluidDesc {
   double particle_mass = 0.0;     // rest_density · spacing³
   double support_radius = 0.0;    // m
   std::vector<double> viscosity;  // XSPH coefficient per fluid slot (end − begin entries)
-  double max_density_error = 1e-3;  // pbf
-  std::int64_t max_iterations = 100;  // pbf
+  double max_density_error = 1e-3;  // pbf, dfsph (both of its solves)
+  std::int64_t max_iterations = 100;  // pbf, dfsph (each of its solves)
   FluidModel model = FluidModel::Pbf;
   SphKernel kernel = SphKernel::Cubic;
   double spacing = 0.0;         // m: the particles' rest spacing (support_radius / 2)
@@ -601,11 +601,25 @@ class Backend {
   //   nearest plane as boundary particles of mirrored pressure); v += dt a, p += dt² a,
   //   push out of the colliders, then v += (p_pushed − p)/dt and XSPH as above
   //   (iterations reported as 1, errors from the ρ of that pass).
+  // model dfsph (divergence-free SPH, Bender & Koschier 2015/2017): same neighbours (at
+  //   the predicted p, kept all step), ρ_i and the diagonal D_i = Σ_k |∇_k C_i|² + ε of
+  //   PBF's λ (the nearest plane's share in ∇_i C_i), and PBF's symmetric shift
+  //   S_i(λ) = (m/ρ0) Σ_{j≠i} (λ_i + λ_j) ∇W_ij − λ_i slope n, here on velocities:
+  //   rate_i(u) = (m/ρ0) Σ_{j≠i} (u_i − u_j)·∇W_ij − slope n·u_i ((1/ρ0) Dρ_i/Dt);
+  //   constant density on dv (from 0): e_i = max(ρ_i/ρ0 − 1 + dt rate_i(dv), 0); stop
+  //     when the average e is <= max_density_error or after max_iterations; else
+  //     λ_i = −e_i / (dt D_i), dv += S(λ) (Jacobi); then p += dt dv, v += dv, every
+  //     particle pushed out of the colliders with v += (p_pushed − p)/dt;
+  //   ρ_i, D_i again at the new p (errors reported from this ρ);
+  //   divergence-free on v: r_i = max(rate_i(v), 0) where ρ_i > ρ0, else 0; warm start
+  //     v += S(λ_prev) with last step's summed λ (none: 0); stop when the average dt r_i
+  //     is <= max_density_error or after max_iterations; else λ_i = −r_i / D_i,
+  //     v += S(λ); then XSPH on v as above. Iterations reported: both solves' together.
   // hydrostatic_walls (fluid.wall_pressure "hydrostatic"): the nearest plane's boundary
   //   particles also carry the depth below the particle, P_b − P_i = ρ0 g·(x_b − x_i),
   //   whose force is h_i = −(moment g_n n + share g_t) (g_n, g_t gravity along n and along
   //   the plane; plane_boundary.hpp): wcsph adds h_i to a_i; pbf moves p_i += dt² h_i once,
-  //   before the first iteration.
+  //   before the first iteration; dfsph does that and v_i += dt h_i, before its solves.
   // kernel: cubic spline or Wendland C2, both of support h (docs/fluids.md).
   // Non-fluid slots are untouched. Returns the iterations and the final errors.
   virtual FluidReport solve_fluid(DeviceVector& /*state*/, double /*dt*/) {

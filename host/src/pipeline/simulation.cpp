@@ -89,6 +89,12 @@ std::vector<std::string> Simulation::stage_list() const {
       stages.push_back(fmt::format("fluid: {} particle(s), weakly compressible SPH ({} kernel, support {:g} m), Tait "
                                    "pressure with speed of sound {:g} m/s, one explicit pass a step, XSPH viscosity",
                                    f.count(), to_string(f.kernel), f.support_radius, f.speed_of_sound));
+    else if (f.model == FluidModel::Dfsph)
+      stages.push_back(fmt::format("fluid: {} particle(s), divergence-free SPH ({} kernel, support {:g} m), a "
+                                   "constant-density and a divergence-free solve, each until the average density "
+                                   "error is <= {:g} or {} iteration(s), XSPH viscosity",
+                                   f.count(), to_string(f.kernel), f.support_radius, f.max_density_error,
+                                   f.max_iterations));
     else
       stages.push_back(fmt::format("fluid: {} particle(s), position-based fluids ({} kernel, support {:g} m), "
                                    "until the average density error is <= {:g} or {} iteration(s), XSPH viscosity",

@@ -1,7 +1,7 @@
 // "fluids": bodies of SPH fluid, and "fluid": how they are solved (docs/fluids.md).
 //   "fluids": [{ "block": {"min": [...], "max": [...]} | "positions": [[x, y, z], ...],
 //                "spacing": 0.02, "rest_density": 1000, "viscosity": 0.01, "velocity": [0, 0, 0] }]
-//   "fluid": { "model": "pbf" | "wcsph", "kernel": "cubic" | "wendland", "max_density_error": 0.001,
+//   "fluid": { "model": "dfsph" | "pbf" | "wcsph", "kernel": "cubic" | "wendland", "max_density_error": 0.001,
 //              "max_iterations": 100, "speed_of_sound": 0, "wall_pressure": "mirror" | "hydrostatic" }
 #include <cmath>
 

@@ -47,6 +47,7 @@ inline constexpr std::pair<const char*, BroadPhase> kBroadPhases[] = {
 inline constexpr std::pair<const char*, FluidModel> kFluidModels[] = {
     {"pbf", FluidModel::Pbf},
     {"wcsph", FluidModel::Wcsph},
+    {"dfsph", FluidModel::Dfsph},
 };
 
 inline constexpr std::pair<const char*, SphKernel> kSphKernels[] = {
