@@ -30,6 +30,8 @@ using sph::V3;
 
 namespace {
 
+constexpr double kWarmStartShare = 0.5;  // of last step's divergence-free multipliers
+
 // (1/ρ0) Dρ_i/Dt for the velocities u: Σ_j (m/ρ0)(u_i − u_j)·∇W_ij, plus the wall's
 // ∇(share)·u_i = −slope n·u_i (the wall is at rest).
 template <typename Real>
@@ -97,36 +99,45 @@ FluidReport dfsph_step(std::vector<Vec4Of<Real>>& state, const SystemDesc& desc,
   // density there predicted to first order, ρ*_i/ρ0 − 1 = (ρ_i/ρ0 − 1) + dt Dρ_i(dv)/Dt/ρ0,
   // its error max(·, 0) (unilateral, as PBF: the free surface is not pulled in). ρ_i is
   // taken at p = x + dt v* itself, not predicted from x: the integrator has moved there.
+  // Re-linearised: the prediction's second-order error was as large as the tolerance at
+  // drape's steps (on the test column, predicted 0.001 measured 0.0027 after the move:
+  // docs/fluids.md), so after the particles move their density is measured, and while it
+  // misses max_density_error the solve starts again from there (within max_iterations
+  // in all). The errors reported are the measured ones.
   FluidReport report;
-  std::vector<V3<Real>> dv(at(n), V3<Real>::Zero());
+  std::vector<V3<Real>> dv(at(n));
   std::int64_t density_iterations = 0;
   for (;;) {
+    std::fill(dv.begin(), dv.end(), V3<Real>::Zero());
+    for (;;) {
 #pragma omp parallel for schedule(static) if (n >= kFluidParallelFrom)
-    for (std::int64_t i = 0; i < n; ++i)
-      error[at(i)] = std::max(Real(0), rho[at(i)] / fr.rho0 - Real(1) + step * density_rate(p, dv, nb, fr, desc.planes, i));
-    sph::summarise(error, report);
-    if (report.average_error <= double(tolerance) || density_iterations >= f.max_iterations) break;
-    ++density_iterations;
-    // Own share of −λ_i: dt · λ_i · diag_i on ρ*_i/ρ0, so λ_i = −error_i / (dt diag_i).
-    for (std::int64_t i = 0; i < n; ++i) {
-      lambda[at(i)] = -error[at(i)] / (step * diag[at(i)]);
-      total[at(i)] += lambda[at(i)];
+      for (std::int64_t i = 0; i < n; ++i)
+        error[at(i)] =
+            std::max(Real(0), rho[at(i)] / fr.rho0 - Real(1) + step * density_rate(p, dv, nb, fr, desc.planes, i));
+      sph::summarise(error, report);
+      if (report.average_error <= double(tolerance) || density_iterations >= f.max_iterations) break;
+      ++density_iterations;
+      // Own share of λ_i: dt · λ_i · diag_i on ρ*_i/ρ0, so λ_i = −error_i / (dt diag_i).
+      for (std::int64_t i = 0; i < n; ++i) {
+        lambda[at(i)] = -error[at(i)] / (step * diag[at(i)]);
+        total[at(i)] += lambda[at(i)];
+      }
+      apply_shift(p, nb, fr, desc.planes, lambda, pinned, dv);
     }
-    apply_shift(p, nb, fr, desc.planes, lambda, pinned, dv);
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (pinned[at(i)]) continue;
+      const V3<Real> moved = p[at(i)] + step * dv[at(i)];
+      V3<Real> pushed = moved;
+      push_out_of_colliders<Real>(pushed, radius[at(first + i)], desc.planes, desc.spheres, desc.boxes);
+      v[at(i)] += dv[at(i)] + (pushed - moved) / step;  // a wall takes the motion into it
+      p[at(i)] = pushed;
+    }
+    // The densities and factors at the new positions (the step's neighbour lists, as
+    // PBF's iterations keep them), measured.
+    factors();
+    sph::summarise(err, report);
+    if (report.average_error <= double(tolerance) || density_iterations >= f.max_iterations) break;
   }
-  for (std::int64_t i = 0; i < n; ++i) {
-    if (pinned[at(i)]) continue;
-    const V3<Real> moved = p[at(i)] + step * dv[at(i)];
-    V3<Real> pushed = moved;
-    push_out_of_colliders<Real>(pushed, radius[at(first + i)], desc.planes, desc.spheres, desc.boxes);
-    v[at(i)] += dv[at(i)] + (pushed - moved) / step;  // a wall takes the motion into it
-    p[at(i)] = pushed;
-  }
-
-  // The densities and factors at the new positions (the step's neighbour lists, as PBF's
-  // iterations keep them): the errors reported are these, measured, not the prediction.
-  factors();
-  sph::summarise(err, report);
 
   // Divergence-free velocities (Algorithm 2): Dρ_i/Dt → 0 where the fluid is compressing,
   // so the velocity handed to the next step does not compress it further. Only particles
@@ -134,10 +145,13 @@ FluidReport dfsph_step(std::vector<Vec4Of<Real>>& state, const SystemDesc& desc,
   // surface, may still approach), and only compression (Dρ/Dt > 0), as the unilateral
   // density constraint. Stops when the average density change the velocities would cause
   // over one step, dt Dρ/Dt/ρ0, is at most max_density_error, or after max_iterations.
-  // Warm start: last step's multipliers are applied first and then corrected.
+  // Warm start: half of last step's multipliers are applied first and then corrected.
+  // Half, not all: the solve is unilateral, so it never takes back an expansion that a
+  // too large warm start causes; with all of them the Martin & Moyce front ran 14–30%
+  // ahead of the experiment (docs/fluids.md), with half it is within PBF's agreement.
   std::vector<Real> divergence(at(n), Real(0));
   if (warm && warm->divergence.size() == at(n)) {
-    for (std::int64_t i = 0; i < n; ++i) divergence[at(i)] = Real(warm->divergence[at(i)]);
+    for (std::int64_t i = 0; i < n; ++i) divergence[at(i)] = Real(kWarmStartShare * warm->divergence[at(i)]);
     apply_shift(p, nb, fr, desc.planes, divergence, pinned, v);
   }
   std::int64_t divergence_iterations = 0;
