@@ -143,8 +143,11 @@ FluidReport dfsph_step(std::vector<Vec4Of<Real>>& state, const SystemDesc& desc,
   // so the velocity handed to the next step does not compress it further. Only particles
   // at or above rest density count (ρ_i > ρ0: a particle short of neighbours, at the free
   // surface, may still approach), and only compression (Dρ/Dt > 0), as the unilateral
-  // density constraint. Stops when the average density change the velocities would cause
-  // over one step, dt Dρ/Dt/ρ0, is at most max_density_error, or after max_iterations.
+  // density constraint. Stops when the average relative density rate Dρ/Dt/ρ0 is at most
+  // max_density_error per second (SPlisHSPlasH's convention: its divergence tolerance is
+  // the density tolerance's number per second), or after max_iterations. Per step instead
+  // (dt Dρ/Dt/ρ0 <= max_density_error) it never iterated on the tests' scenes (dt 0.002-
+  // 0.004 s): the density solve already left less than that.
   // Warm start: half of last step's multipliers are applied first and then corrected.
   // Half, not all: the solve is unilateral, so it never takes back an expansion that a
   // too large warm start causes; with all of them the Martin & Moyce front ran 14–30%
@@ -160,7 +163,7 @@ FluidReport dfsph_step(std::vector<Vec4Of<Real>>& state, const SystemDesc& desc,
 #pragma omp parallel for schedule(static) if (n >= kFluidParallelFrom)
     for (std::int64_t i = 0; i < n; ++i)
       error[at(i)] = err[at(i)] > Real(0) ? std::max(Real(0), density_rate(p, v, nb, fr, desc.planes, i)) : Real(0);
-    for (std::int64_t i = 0; i < n; ++i) sum += double(step * error[at(i)]);
+    for (std::int64_t i = 0; i < n; ++i) sum += double(error[at(i)]);  // 1/s
     if (n == 0 || sum / double(n) <= double(tolerance) || divergence_iterations >= f.max_iterations) break;
     ++divergence_iterations;
     // Own share: λ_i diag_i on Dρ_i/Dt/ρ0, so λ_i = −rate_i / diag_i.

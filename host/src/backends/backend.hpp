@@ -607,13 +607,15 @@ class Backend {
   //   S_i(λ) = (m/ρ0) Σ_{j≠i} (λ_i + λ_j) ∇W_ij − λ_i slope n, here on velocities:
   //   rate_i(u) = (m/ρ0) Σ_{j≠i} (u_i − u_j)·∇W_ij − slope n·u_i ((1/ρ0) Dρ_i/Dt);
   //   constant density on dv (from 0): e_i = max(ρ_i/ρ0 − 1 + dt rate_i(dv), 0); stop
-  //     when the average e is <= max_density_error or after max_iterations; else
-  //     λ_i = −e_i / (dt D_i), dv += S(λ) (Jacobi); then p += dt dv, v += dv, every
-  //     particle pushed out of the colliders with v += (p_pushed − p)/dt;
-  //   ρ_i, D_i again at the new p (errors reported from this ρ);
+  //     when the average e is <= max_density_error or after max_iterations (counted over
+  //     the whole step); else λ_i = −e_i / (dt D_i), dv += S(λ) (Jacobi); then p += dt dv,
+  //     v += dv, every particle pushed out of the colliders with v += (p_pushed − p)/dt;
+  //     ρ_i, D_i again at the new p; while their average error max(ρ_i/ρ0 − 1, 0) is above
+  //     max_density_error (and iterations remain), again from dv = 0 at the new p (errors
+  //     reported from this last measured ρ);
   //   divergence-free on v: r_i = max(rate_i(v), 0) where ρ_i > ρ0, else 0; warm start
-  //     v += S(λ_prev) with last step's summed λ (none: 0); stop when the average dt r_i
-  //     is <= max_density_error or after max_iterations; else λ_i = −r_i / D_i,
+  //     v += S(λ_prev / 2), λ_prev last step's summed λ (none: 0); stop when the average
+  //     r_i is <= max_density_error per second or after max_iterations; else λ_i = −r_i / D_i,
   //     v += S(λ); then XSPH on v as above. Iterations reported: both solves' together.
   // hydrostatic_walls (fluid.wall_pressure "hydrostatic"): the nearest plane's boundary
   //   particles also carry the depth below the particle, P_b − P_i = ρ0 g·(x_b − x_i),
