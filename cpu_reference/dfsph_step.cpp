@@ -150,7 +150,7 @@ FluidReport dfsph_step(std::vector<Vec4Of<Real>>& state, const SystemDesc& desc,
   // 0.004 s): the density solve already left less than that.
   // Warm start: half of last step's multipliers are applied first and then corrected.
   // Half, not all: the solve is unilateral, so it never takes back an expansion that a
-  // too large warm start causes; with all of them the Martin & Moyce front ran 14–30%
+  // too large warm start causes; with all of them the Martin & Moyce front ran 14–33%
   // ahead of the experiment (docs/fluids.md), with half it is within PBF's agreement.
   std::vector<Real> divergence(at(n), Real(0));
   if (warm && warm->divergence.size() == at(n)) {
