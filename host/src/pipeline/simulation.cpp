@@ -91,9 +91,10 @@ std::vector<std::string> Simulation::stage_list() const {
                                    f.count(), to_string(f.kernel), f.support_radius, f.speed_of_sound));
     else if (f.model == FluidModel::Dfsph)
       stages.push_back(fmt::format("fluid: {} particle(s), divergence-free SPH ({} kernel, support {:g} m), a "
-                                   "constant-density and a divergence-free solve, each until the average density "
-                                   "error is <= {:g} or {} iteration(s), XSPH viscosity",
-                                   f.count(), to_string(f.kernel), f.support_radius, f.max_density_error,
+                                   "constant-density solve until the average density error is <= {:g} and a "
+                                   "divergence-free one until the average density rate is <= {:g} per second, "
+                                   "at most {} iteration(s) each, XSPH viscosity",
+                                   f.count(), to_string(f.kernel), f.support_radius, f.max_density_error, f.max_density_error,
                                    f.max_iterations));
     else
       stages.push_back(fmt::format("fluid: {} particle(s), position-based fluids ({} kernel, support {:g} m), "
