@@ -13,6 +13,7 @@
 #include "cli/commands.hpp"
 #include "drape/drape_c.h"
 #include "drape/scene_io.hpp"
+#include "mpi/captured_error.hpp"
 #include "mpi/comm.hpp"
 #include "mpi/decomposed_simulation.hpp"
 #include "output/frame_sink.hpp"
@@ -47,17 +48,7 @@ BackendKind backend_from(const std::string& s) {
 // them (printed once, by the lowest rank that had it), so no rank waits for one that left.
 template <typename F>
 int agreed(MPI_Comm comm, F&& body) {
-  int code = 0;
-  std::string message;
-  try {
-    body();
-  } catch (const Error& e) {
-    code = static_cast<int>(e.code());
-    message = e.what();
-  } catch (const std::exception& e) {
-    code = static_cast<int>(ExitCode::Failure);
-    message = e.what();
-  }
+  const auto [code, message] = mpi::capture_error(body);
   const int worst = mpi::allreduce_max(comm, code);
   if (worst == 0) return 0;
   const int first = mpi::allreduce_min(comm, code != 0 ? mpi::rank(comm) : 1 << 30);

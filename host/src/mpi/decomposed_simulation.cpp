@@ -7,6 +7,7 @@
 #include <climits>
 #include <cmath>
 
+#include "mpi/captured_error.hpp"
 #include "mpi/comm.hpp"
 #include "mpi/contact_count.hpp"
 #include "mpi/decomposable.hpp"
@@ -155,20 +156,12 @@ void DecomposedSimulation::advance() {
   } else if (!ghosts_current_) {
     refresh_ghosts();
   }
-  int code = 0;
-  std::string message;
-  try {
+  auto [code, message] = capture_error([&] {
     if (local_) {
       local_->advance();
       local_->read_owned(owned_);
     }
-  } catch (const Error& e) {
-    code = static_cast<int>(e.code());
-    message = e.what();
-  } catch (const std::exception& e) {
-    code = static_cast<int>(ExitCode::Failure);
-    message = e.what();
-  }
+  });
   ghosts_current_ = false;
   clock_.complete(step);
   clock_.update_frame_schedule();
