@@ -830,12 +830,11 @@ const ImplicitBlocks<Real>& CpuBackend<Real>::implicit_blocks(const DeviceVector
 template <typename Real>
 void CpuBackend<Real>::implicit_matvec(const DeviceVector& state_vec, double h, const DeviceVector& in_vec,
                                        DeviceVector& out_vec) {
-  const ImplicitBlocks<Real>& blocks = implicit_blocks(state_vec, h);
+  implicit_blocks(state_vec, h);  // assembled for (state, h): implicit_rows reads them
   const auto& p = as_cpu<Real>(in_vec).data;
   auto& o = as_cpu<Real>(out_vec).data;
   const std::int64_t n = desc_.capacity;
   o.resize(p.size());
-  (void)blocks;
   const std::int64_t chunks = (n + kCgChunk - 1) / kCgChunk;
 #pragma omp parallel for schedule(static) if (implicit_split() && chunks > 1)
   for (std::int64_t c = 0; c < chunks; ++c)
@@ -875,11 +874,10 @@ void CpuBackend<Real>::implicit_precondition(const DeviceVector& state_vec, doub
 template <typename Real>
 double CpuBackend<Real>::implicit_matvec_dot(const DeviceVector& state_vec, double h, const DeviceVector& p_vec,
                                              DeviceVector& out_vec) {
-  const ImplicitBlocks<Real>& blocks = implicit_blocks(state_vec, h);
+  implicit_blocks(state_vec, h);  // assembled for (state, h): implicit_rows reads them
   const auto& p = as_cpu<Real>(p_vec).data;
   auto& o = as_cpu<Real>(out_vec).data;
   o.resize(p.size());
-  (void)blocks;
   return cg_chunks<1>(desc_.capacity, implicit_split(), cg_partial_, [&](std::int64_t begin, std::int64_t end) {
     double pap = 0.0;
     implicit_rows(p, o, begin, end, [&](std::int64_t i) {
