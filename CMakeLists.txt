@@ -222,7 +222,10 @@ endif()
 if(TARGET CLI11::CLI11)
   target_link_libraries(drape_cli PRIVATE CLI11::CLI11)
 endif()
-target_compile_options(drape_cli PRIVATE ${DRAPE_WARNINGS})
+# Extra options for the CLI's own sources (argument parsing and reporting; the physics is
+# in the libraries): .ci/sanitizers.sh passes -O0, which halves their compile under ASan.
+set(DRAPE_CLI_COMPILE_OPTIONS "" CACHE STRING "extra compile options for the drape CLI's own sources")
+target_compile_options(drape_cli PRIVATE ${DRAPE_WARNINGS} ${DRAPE_CLI_COMPILE_OPTIONS})
 # The default scene is compiled into the binary.
 set(DRAPE_DEFAULT_SCENE_INC ${CMAKE_CURRENT_BINARY_DIR}/generated/default_scene.inc)
 add_custom_command(OUTPUT ${DRAPE_DEFAULT_SCENE_INC}

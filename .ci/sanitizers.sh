@@ -19,6 +19,10 @@
 #     ASan they take 100–300 s (DRAPE_SANITIZER_SKIP: a ctest -E regex);
 #   - MeshBowlScene.RunsToTheEnd…: 400 particles for 2 s in a 736-triangle bowl, ~70 s
 #     under ASan, through the same BVH and mesh-contact code MeshColliders.* runs;
+#   - GarmentScene.RunsToTheEnd…: 480 implicit cloth steps against the turning body mesh,
+#     the slowest test of the suite under ASan, through the mesh-contact, posed-collider
+#     and implicit-cloth code that MeshColliderTest.*, MotionSceneTest.*, TurningMesh.* and
+#     ClothBackend.* run;
 #   - five cloth runs of thousands of steps (hanging cloth at rest, no vertex into a box /
 #     through a plane or sphere, the crumpling sheet and its rerun with self-collision):
 #     20–150 s each under ASan, and the code they run is the same gather, collide and
@@ -34,7 +38,9 @@ start=$(date +%s)
 # -g1: line tables for the reports, without the full debug info that doubles compile time.
 flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g1 -O1"
 # shellcheck disable=SC2086  # DRAPE_SANITIZER_CMAKE_ARGS is a list of arguments
-cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
+# CMAKE_*_FLAGS_DEBUG emptied: Debug's own -g would come after -g1 and undo it.
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_C_FLAGS_DEBUG="" -DCMAKE_CXX_FLAGS_DEBUG="" \
+  -DDRAPE_CLI_COMPILE_OPTIONS=-O0 \
   -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" \
   -DDRAPE_ENABLE_CUDA=OFF -DDRAPE_BUILD_BENCH=OFF -DDRAPE_BUILD_PYTHON=OFF -DDRAPE_BUILD_LONG_TESTS=OFF ${DRAPE_SANITIZER_CMAKE_ARGS:-}
@@ -46,7 +52,7 @@ built=$(date +%s)
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0"
-skip=${DRAPE_SANITIZER_SKIP:-'Stability\.ExplicitLimitsMatchTheory|BenchSmoke\.StabilityLimitsMatchTheory|MeshBowlScene\.RunsToTheEnd|ClothBackend\.(HangingClothComesToRest|NoVertexEntersABox|NoVertexCrossesAPlaneOrSphere)|ClothSelfCollision\.(FoldedCloth.*|RerunIsBitwiseIdentical)'}
+skip=${DRAPE_SANITIZER_SKIP:-'Stability\.ExplicitLimitsMatchTheory|BenchSmoke\.StabilityLimitsMatchTheory|MeshBowlScene\.RunsToTheEnd|GarmentScene\.RunsToTheEnd|ClothBackend\.(HangingClothComesToRest|NoVertexEntersABox|NoVertexCrossesAPlaneOrSphere)|ClothSelfCollision\.(FoldedCloth.*|RerunIsBitwiseIdentical)'}
 status=0
 ctest --test-dir "$build" -LE 'long|consumer' -E "$skip" --output-on-failure -j "$jobs" --timeout 900 || status=$?
 end=$(date +%s)
