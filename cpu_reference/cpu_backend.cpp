@@ -358,7 +358,7 @@ bool CpuBackend<Real>::particle_step(const DeviceVector& u0, DeviceVector& u1, d
   st.motion = motion && !nan_moved;  // a NaN: let max_motion decide from the reference itself
   st.moved2 = moved2;
   st.speed2 = speed2;
-  st.holds = listed ? (unlisted == 0 && 2.0 * reach <= desc_.contacts.cell_size) : -1;
+  st.holds = listed ? (!dem_list_.overflowed && unlisted == 0 && 2.0 * reach <= desc_.contacts.cell_size) : -1;
   st.finite = nonfinite == 0.0;
   st.lo[0] = lox, st.lo[1] = loy, st.lo[2] = loz;
   st.hi[0] = hix, st.hi[1] = hiy, st.hi[2] = hiz;

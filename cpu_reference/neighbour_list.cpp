@@ -28,7 +28,7 @@ void partners_above(const CpuGrid& g, const ContactDesc& c, const Vec4Of<Real>* 
 
 template <typename Real>
 void build_neighbour_list(NeighbourList& nl, const CpuGrid& g, const ContactDesc& c, const Vec4Of<Real>* s,
-                          std::int64_t n) {
+                          std::int64_t n, std::int64_t max_pairs) {
   const std::int64_t b = c.sortable_begin, m = std::max<std::int64_t>(0, n - b);
   if (m >= std::numeric_limits<std::int32_t>::max()) throw std::length_error("neighbour list: too many slots");
   const Vec4Of<Real>* x = s + b;
@@ -45,17 +45,27 @@ void build_neighbour_list(NeighbourList& nl, const CpuGrid& g, const ContactDesc
   // runs them, so neither does the list.
   const int parts = m >= 4096 ? std::max(1, omp_get_max_threads()) : 1;
   nl.parts.resize(static_cast<std::size_t>(parts));
-#pragma omp parallel num_threads(parts) if (parts > 1)
+  if (max_pairs < 0) max_pairs = std::max(kListedPairsFloor, kMaxListedPartners * m);
+  int over = 0;
+#pragma omp parallel num_threads(parts) if (parts > 1) reduction(| : over)
   for (int u = omp_get_thread_num(); u < parts; u += omp_get_num_threads()) {
     std::vector<std::int32_t>& out = nl.parts[static_cast<std::size_t>(u)];
     out.clear();
     const std::int64_t k0 = m * u / parts, k1 = m * (u + 1) / parts;
-    for (std::int64_t k = k0; k < k1; ++k) {
+    // Each part's share of the budget, so that no part grows past it before the others see.
+    const auto budget = static_cast<std::size_t>(max_pairs * (k1 - k0) / std::max<std::int64_t>(m, 1) + 1);
+    for (std::int64_t k = k0; k < k1 && !over; ++k) {
       if (keys[k] == sentinel) continue;
       const std::size_t before = out.size();
       partners_above<Real>(g, c, x, k, cut2, [&](std::int64_t p) { out.push_back(static_cast<std::int32_t>(p)); });
       row[k + 1] = static_cast<std::int32_t>(out.size() - before);
+      over |= out.size() > budget;
     }
+  }
+  nl.overflowed = over != 0;
+  if (nl.overflowed) {  // no pairs: the cells are scanned until the next build
+    for (auto& part : nl.parts) std::vector<std::int32_t>().swap(part);
+    std::fill(nl.row.begin(), nl.row.end(), 0);
   }
   for (std::int64_t k = 0; k < m; ++k) {
     if (std::int64_t{row[k]} + row[k + 1] > std::numeric_limits<std::int32_t>::max())
@@ -94,7 +104,7 @@ template <typename Real>
 bool neighbour_list_holds(const NeighbourList& nl, const ContactDesc& c, const Vec4Of<Real>* s, std::int64_t n,
                           const Real* radius) {
   const std::int64_t b = c.sortable_begin, m = std::max<std::int64_t>(0, n - b);
-  if (static_cast<std::int64_t>(nl.built_at.size()) != 3 * m) return false;
+  if (nl.overflowed || static_cast<std::int64_t>(nl.built_at.size()) != 3 * m) return false;
   const double* at0 = nl.built_at.data();
   double reach = 0.0;
   int unlisted = 0;
@@ -116,9 +126,9 @@ bool neighbour_list_holds(const NeighbourList& nl, const ContactDesc& c, const V
 }
 
 template void build_neighbour_list<float>(NeighbourList&, const CpuGrid&, const ContactDesc&, const Vec4Of<float>*,
-                                          std::int64_t);
+                                          std::int64_t, std::int64_t);
 template void build_neighbour_list<double>(NeighbourList&, const CpuGrid&, const ContactDesc&, const Vec4Of<double>*,
-                                           std::int64_t);
+                                           std::int64_t, std::int64_t);
 template bool neighbour_list_holds<float>(const NeighbourList&, const ContactDesc&, const Vec4Of<float>*, std::int64_t,
                                           const float*);
 template bool neighbour_list_holds<double>(const NeighbourList&, const ContactDesc&, const Vec4Of<double>*,

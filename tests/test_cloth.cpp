@@ -835,9 +835,11 @@ TEST(ClothCli, StiffExplicitRunEndsWithExit3AndReadableOutput) {
   const nlohmann::json stats = nlohmann::json::parse(in);  // complete JSON, not a torn file
   ASSERT_GE(stats["frames"].size(), 1u);
   for (const auto& f : stats["frames"]) EXPECT_TRUE(f["kinetic_energy"].is_number()) << f.dump();
-  const CliRun ok = run_cli(temp_dir("stiff_ok"), stiff_json("implicit_euler"), "--backend cpu --format none");
+  const fs::path ok_dir = temp_dir("stiff_ok");
+  const CliRun ok = run_cli(ok_dir, stiff_json("implicit_euler"), "--backend cpu --format none");
   EXPECT_EQ(ok.code, 0) << ok.err;
   fs::remove_all(dir);
+  fs::remove_all(ok_dir);
 }
 
 TEST(ClothCli, StatsCarryCgCountersAndStarvedCgWarns) {
@@ -943,6 +945,9 @@ TEST(ClothScene, MalformedClothAndBoxesNameTheKey) {
         "boxes": [{"half_extents": [1, 1, 1], "restitution": 2}]})", "boxes[0].restitution", "got 2"},
       {"box typo", R"({"time": {"dt": 0.01, "steps": 1}, "particles": [{"positions": [[0, 0, 0]], "mass": 1, "radius": 0}],
         "boxes": [{"half_extent": [1, 1, 1]}]})", "boxes[0].half_extent", "did you mean \"half_extents\""},
+      // No close name (a min/max box): the message lists the keys a box takes.
+      {"box min max", R"({"time": {"dt": 0.01, "steps": 1}, "particles": [{"positions": [[0, 0, 0]], "mass": 1, "radius": 0}],
+        "boxes": [{"max": [1, 1, 1]}]})", "boxes[0].max", "unknown key; this object takes center, half_extents"},
   };
   for (const Row& row : rows) {
     SCOPED_TRACE(row.label);

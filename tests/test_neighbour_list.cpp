@@ -250,6 +250,42 @@ void expect_cell_scan_past_the_margin() {
 TEST(NeighbourList, PastTheMarginForcesEqualTheCellScanFloat64) { expect_cell_scan_past_the_margin<double>(); }
 TEST(NeighbourList, PastTheMarginForcesEqualTheCellScanFloat32) { expect_cell_scan_past_the_margin<float>(); }
 
+// Spheres crushed into one another (a diverging run) would make a list of hundreds of
+// partners a sphere: past its budget the build keeps no pairs, says so, and the forces are
+// the cell scan's to the bit. Small systems keep their list (the budget's floor).
+template <typename Real>
+void expect_overflowed_list_scans_the_cells() {
+  const Cloud crushed = clouds()[3];  // "one cell": 50 spheres, every one touching every other
+  ASSERT_STREQ(crushed.name, "one cell");
+  Built<Real> r = build_and_move<Real>(cloud_scene(crushed, BroadPhase::Grid, 0.0));
+  const std::int64_t b = r.desc.sortable_begin, n = r.n;
+  EXPECT_FALSE(r.list.overflowed);
+  EXPECT_GT(r.list.pairs(), 1000) << "the default budget keeps a small system's list";
+  // Rebuilt at the state it was built from with a budget of 4 pairs a sphere.
+  Built<Real> at_build = build_and_move<Real>(cloud_scene(crushed, BroadPhase::Grid, 0.0), 0.0);
+  reference::build_neighbour_list<Real>(r.list, r.grid, r.desc, at_build.s.data(), n, 4 * (n - b));
+  EXPECT_TRUE(r.list.overflowed);
+  EXPECT_EQ(r.list.pairs(), 0);
+  EXPECT_FALSE(reference::neighbour_list_holds<Real>(r.list, r.desc, r.s.data(), n, r.radius.data()));
+  const reference::ContactView<Real> cells_view{r.s.data(), n, r.radius.data(), &r.grid, &r.desc, nullptr};
+  const reference::ContactView<Real> list_view{r.s.data(), n, r.radius.data(), &r.grid, &r.desc, &r.list};
+  std::vector<Vec4Of<Real>> force;
+  reference::DemScratch<Real> scratch;
+  const Vec4Of<Real>* f = reference::dem_forces<Real>(list_view, scratch, force);
+  std::int64_t differ = 0, pushed = 0;
+  for (std::int64_t i = b; i < n; ++i) {
+    if (r.s[static_cast<std::size_t>(i)][3] == Real(0) || r.s[static_cast<std::size_t>(n + i)][3] == Real(0)) continue;
+    const auto want = reference::dem_force_gathered<Real>(cells_view, i);
+    for (int a = 0; a < 3; ++a) differ += f[i - b][static_cast<std::size_t>(a)] != want[a];
+    pushed += want.squaredNorm() > Real(0);
+  }
+  EXPECT_EQ(differ, 0) << "force components not equal to the cell scan's bits";
+  EXPECT_GT(pushed, 40);
+}
+
+TEST(NeighbourList, PastItsBudgetTheListScansTheCellsFloat64) { expect_overflowed_list_scans_the_cells<double>(); }
+TEST(NeighbourList, PastItsBudgetTheListScansTheCellsFloat32) { expect_overflowed_list_scans_the_cells<float>(); }
+
 // The whole derivative on a settled-looking lattice of 4096 spheres (enough to run the
 // parallel passes) is the same on one thread and on two, in both precisions.
 TEST(NeighbourList, DerivativeIsTheSameOnOneAndTwoThreads) {

@@ -305,7 +305,10 @@ ObjectReader::ObjectReader(const Node& node, std::vector<std::string> known_keys
   if (!object_->is_object()) node.fail("must be an object, " + node.got());
   for (const auto& item : object_->items()) {
     if (std::find(known_keys_.begin(), known_keys_.end(), item.key()) == known_keys_.end()) {
-      fail(child_path(path_, item.key()), "unknown key" + did_you_mean(item.key(), known_keys_));
+      // No close name: list the keys this object takes, so the fix is in the message.
+      const std::string hint = did_you_mean(item.key(), known_keys_);
+      fail(child_path(path_, item.key()),
+           "unknown key" + (hint.empty() ? fmt::format("; this object takes {}", fmt::join(known_keys_, ", ")) : hint));
     }
   }
 }
