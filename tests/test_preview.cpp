@@ -11,6 +11,7 @@
 
 #include "drape/error.hpp"
 #include "drape/scene.hpp"
+#include "drape/scene_io.hpp"
 #include "drape/simulation.hpp"
 #include "preview/contact_sheet.hpp"
 #include "preview/png_file.hpp"
@@ -186,6 +187,26 @@ TEST(PreviewCamera, FramesEveryParticleOfEveryFrameOfTheRun) {
   EXPECT_TRUE(fs::exists(dir / preview_frame_name(static_cast<std::int64_t>(frames.size()) - 1)));
   EXPECT_FALSE(fs::exists(dir / "preview.spool"));  // removed once rendered
   fs::remove_all(dir);
+}
+
+// An emitter's path is framed until the run ends or the path enters what it may land in:
+// scenes/mesh_bowl.json pours 1000-s-lifetime particles from 1 m into a 0.3 m bowl, and its
+// picture was once blank (framed for 1000 s of falling: 5·10^6 m). Every particle of the
+// run stays in the bowl, so the framing must hold the nozzle and the bowl and little more.
+TEST(PreviewCamera, AnEmittersPathEndsInTheMeshBelowItAndWithTheRun) {
+  const Scene bowl = load_scene_file(std::filesystem::path(DRAPE_SOURCE_DIR) / "scenes" / "mesh_bowl.json");
+  ASSERT_EQ(bowl.emitters.size(), 1u);
+  ASSERT_GT(bowl.emitters[0].lifetime, 100.0);
+  const Bounds framed = initial_bounds(bowl);
+  EXPECT_LT(framed.max[1] - framed.min[1], 2.0) << framed.min[1] << " .. " << framed.max[1];
+  EXPECT_LE(framed.min[1], 0.0) << "the bowl's bottom is in the picture";
+  EXPECT_GE(framed.max[1], bowl.emitters[0].position[1]) << "the nozzle is in the picture";
+  // Without the bowl the path falls for the run's 1.2 s, not the particles' lifetime.
+  Scene open_air = bowl;
+  open_air.meshes.clear();
+  const Bounds fall = initial_bounds(open_air);
+  const double run = *bowl.time.duration, v = bowl.emitters[0].speed, g = 9.81;
+  EXPECT_NEAR(bowl.emitters[0].position[1] - fall.min[1], v * run + 0.5 * g * run * run, 0.5 + 0.3 * v * run);
 }
 
 std::vector<Image> plain_frames(int width, int height) { return std::vector<Image>(9, Image(width, height, kBackground)); }

@@ -61,18 +61,37 @@ Bounds initial_bounds(const Scene& scene) {
         for (const Vec3& x : triangle) b.add(x);
   }
   const Plane* floor = scene.planes.empty() ? nullptr : &scene.planes.front();
+  // What the emitted particles can land on before the floor: the boxes and meshes as
+  // they are at the start (a bowl under a nozzle, mesh_bowl.json).
+  Bounds catchers;
+  for (const auto& box : scene.boxes) {
+    catchers.add(box.center - norm(box.half_extents) * Vec3{1, 1, 1});
+    catchers.add(box.center + norm(box.half_extents) * Vec3{1, 1, 1});
+  }
+  for (const auto& m : scene.meshes)
+    for (const auto& triangle : posed_mesh(m, 0.0))
+      for (const Vec3& x : triangle) catchers.add(x);
+  const auto caught = [&](const Vec3& p) {
+    return !catchers.empty && p[0] >= catchers.min[0] && p[0] <= catchers.max[0] && p[1] >= catchers.min[1] &&
+           p[1] <= catchers.max[1] && p[2] >= catchers.min[2] && p[2] <= catchers.max[2];
+  };
+  const double run_end = scene.time.duration ? *scene.time.duration
+                                             : scene.time.dt * static_cast<double>(scene.time.steps.value_or(0));
   const double kPi = 3.14159265358979323846;
   for (const auto& e : scene.emitters) {
     // Where the emitted particles go: the central ballistic path (gravity only) with the
-    // cone's width around it, until the lifetime ends or the path reaches the floor.
+    // cone's width around it, until the lifetime or the run ends or the path reaches the
+    // floor or the region of a box or mesh it may land in.
     const double widening = std::sin(std::min(e.spread_deg, 89.0) * kPi / 180.0);
+    const double flight = run_end > 0.0 ? std::min(e.lifetime, run_end) : e.lifetime;
     const int samples = 16;
     b.add_sphere(e.position, e.radius);
     for (int i = 1; i <= samples; ++i) {
-      const double t = e.lifetime * i / samples;
+      const double t = flight * i / samples;
       const Vec3 p = e.position + (e.speed * t) * e.direction + (0.5 * t * t) * scene.gravity;
       if (floor && dot(p - floor->point, floor->normal) < 0.0) break;
       b.add_sphere(p, e.speed * t * widening + e.radius);
+      if (caught(p)) break;
     }
   }
   if (b.empty) b.add_sphere({0, 0, 0}, 1.0);
