@@ -20,6 +20,17 @@ if(DRAPE_BULLET_FOUND)
   target_compile_options(drape_bullet_compare PRIVATE ${DRAPE_WARNINGS})
 endif()
 
+# The mesh colliders' nearest-triangle query beside Intel Embree 3's rtcPointQuery (Debian
+# libembree-dev), built where Embree is found: bench/compare/embree_closest_point.cpp.
+find_package(embree 3 QUIET)
+if(embree_FOUND)
+  add_executable(drape_embree_compare compare/embree_closest_point.cpp)
+  target_include_directories(drape_embree_compare PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR})
+  target_link_libraries(drape_embree_compare PRIVATE drape_internal embree Eigen3::Eigen)
+  target_compile_definitions(drape_embree_compare PRIVATE DRAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_options(drape_embree_compare PRIVATE ${DRAPE_WARNINGS})
+endif()
+
 # XPBD beside implicit Euler on issue 16's cloth (drape alone: always built).
 add_executable(drape_xpbd_compare compare/xpbd_cloth.cpp)
 target_include_directories(drape_xpbd_compare PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR})
