@@ -359,6 +359,29 @@ TEST(Cli, BogusBackendIsBadUsage) {
   EXPECT_FALSE(fs::exists(out / "stats.json"));
 }
 
+// Counts and lengths out of range are bad usage, and the message says what to give.
+TEST(Cli, NumbersOutOfRangeNameTheOptionAndWhatItTakes) {
+  TempDir tmp;
+  write_file(tmp / "small.json", kSmallScene);
+  const fs::path out = tmp / "out";
+  const std::string run = "run " + quote((tmp / "small.json").string()) + " --out " + quote(out.string()) + " ";
+  struct Row {
+    const char* args;
+    const char* shown;
+  };
+  for (const Row& row : {Row{"--steps 0", "--steps: must be >= 1, got 0"}, Row{"--steps -5", "--steps: must be >= 1, got -5"},
+                         Row{"--steps 2.5", "--steps: must be a whole number >= 1, got 2.5"},
+                         Row{"--checkpoint-every 0", "--checkpoint-every: must be >= 1, got 0"},
+                         Row{"--surface-cell 0", "--surface-cell: must be a finite number > 0, got 0"},
+                         Row{"--surface-cell nan", "--surface-cell: must be a finite number > 0, got nan"}}) {
+    SCOPED_TRACE(row.args);
+    const auto r = drape(tmp, run + row.args);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find(row.shown), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out / "stats.json"));
+  }
+}
+
 // ---- output folder --------------------------------------------------------------------------
 
 TEST(Cli, RefusesToOverwriteDrapeOutputUnlessAsked) {

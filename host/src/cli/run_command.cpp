@@ -11,6 +11,7 @@
 #include <string>
 #include <tuple>
 
+#include "cli/cli_checks.hpp"
 #include "cli/commands.hpp"
 #include "cli/mpi_run.hpp"
 #include "cli/progress.hpp"
@@ -417,7 +418,7 @@ Subcommand add_run_command(CLI::App& app) {
       ->check(CLI::IsMember({"ply", "vtk", "vtk-ascii", "csv", "none"}))
       ->capture_default_str();
   cmd->add_option("--steps", args->steps, "Number of steps (overrides the scene's steps/duration)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_integer());
   cmd->add_flag("--overwrite", args->overwrite, "Replace drape output already in the output folder");
   auto* quiet = cmd->add_flag("--quiet", args->quiet, "Print only errors");
   cmd->add_flag("--verbose", args->verbose, "Print the backend, device and stage list")->excludes(quiet);
@@ -431,7 +432,7 @@ Subcommand add_run_command(CLI::App& app) {
           ->capture_default_str();
   cmd->add_option("--checkpoint-every", args->checkpoint_every,
                   "Write OUT/checkpoint.bin every N steps (durably; the previous one is kept as OUT/checkpoint.prev.bin)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_integer());
   cmd->add_option("--resume", args->resume_dir,
                   "Continue the run whose checkpoint is in DIR (takes no other argument: the checkpoint holds the scene "
                   "and every option)");
@@ -440,7 +441,7 @@ Subcommand add_run_command(CLI::App& app) {
   auto* surface_cell = cmd->add_option("--surface-cell", args->surface_options.cell,
                                        "With --surface: grid spacing of the marching cubes, m (default: half the "
                                        "fluid's spacing)")
-                           ->check(CLI::PositiveNumber);
+                           ->check(positive_length());
   auto* surface_threshold =
       cmd->add_option("--surface-threshold", args->surface_options.threshold,
                       "With --surface: the level of the blob potential, as a fraction of its value inside the fluid")
