@@ -272,15 +272,16 @@ void expect_overflowed_list_scans_the_cells() {
   std::vector<Vec4Of<Real>> force;
   reference::DemScratch<Real> scratch;
   const Vec4Of<Real>* f = reference::dem_forces<Real>(list_view, scratch, force);
-  std::int64_t differ = 0, pushed = 0;
+  std::int64_t differ = 0, pushed = 0, free_live = 0;
   for (std::int64_t i = b; i < n; ++i) {
     if (r.s[static_cast<std::size_t>(i)][3] == Real(0) || r.s[static_cast<std::size_t>(n + i)][3] == Real(0)) continue;
     const auto want = reference::dem_force_gathered<Real>(cells_view, i);
     for (int a = 0; a < 3; ++a) differ += f[i - b][static_cast<std::size_t>(a)] != want[a];
     pushed += want.squaredNorm() > Real(0);
+    ++free_live;
   }
   EXPECT_EQ(differ, 0) << "force components not equal to the cell scan's bits";
-  EXPECT_GT(pushed, 40);
+  EXPECT_GT(pushed, free_live / 2) << "most spheres are pushed: the forces compared are contact forces";
 }
 
 TEST(NeighbourList, PastItsBudgetTheListScansTheCellsFloat64) { expect_overflowed_list_scans_the_cells<double>(); }
