@@ -144,6 +144,7 @@ if(DRAPE_HAVE_OPENCL)
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_posed.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_step.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_reduce.h
+    ${PROJECT_SOURCE_DIR}/kernels/common/dr_fluid.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_cg.h
     ${PROJECT_SOURCE_DIR}/kernels/common/dr_kernels.h
     ${PROJECT_SOURCE_DIR}/kernels/opencl/radix_sort.h

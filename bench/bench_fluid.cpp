@@ -1,19 +1,24 @@
-// SPH fluids on the cpu backend (docs/fluids.md): the whole step (Simulation::advance) of
+// SPH fluids (docs/fluids.md): the whole step (Simulation::advance) of
 // a dam break, a cube of side ∛n particles (spacing 0.02 m) released at one end of a tank
 // twice its width, each model (pbf, dfsph, wcsph); and PBF's density-error tolerance against its cost (the
 // speed–accuracy trade of issue 18), at 10^4 particles. The timed steps start 25 steps
 // after the release (the column already falling and spreading). Counters: particles,
 // iterations a step (PBF's corrections; DFSPH's two solves together; WCSPH: 1), the average density error over the
-// timed steps, µs a step per pipeline stage. Threads from OMP_NUM_THREADS.
+// timed steps, µs a step per pipeline stage. Threads from OMP_NUM_THREADS. The device
+// backends built in (opencl, cuda: the same kernels) get rows of their own beside the
+// cpu's, fluid_step/<backend>_<precision>/<pbf|wcsph>/<n>, at 10^4 and 10^5 particles.
 //   drape_bench --benchmark_filter='fluid_'
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
+#include "drape/config.hpp"
 #include "drape/scene_io.hpp"
 #include "drape/simulation.hpp"
 
@@ -35,11 +40,12 @@ std::string dam_break(std::int64_t count, const std::string& model, double max_e
                      dt, w, w, w, s, model, max_error, 2.0 * w, w);
 }
 
-void fluid_step(benchmark::State& st, const std::string& model, double max_error) {
+void fluid_step(benchmark::State& st, const std::string& model, double max_error, BackendKind backend,
+                Precision precision) {
   try {
     RunOptions o;
-    o.backend = BackendKind::Cpu;
-    o.precision = Precision::Float64;
+    o.backend = backend;
+    o.precision = precision;
     Simulation sim(parse_scene(dam_break(st.range(0), model, max_error)), o);
     for (int k = 0; k < 25; ++k) sim.advance();
     sim.stats();  // iterations, errors and stage times counted from here on
@@ -56,24 +62,44 @@ void fluid_step(benchmark::State& st, const std::string& model, double max_error
     }
     st.counters["particle_steps/s"] =
         benchmark::Counter(static_cast<double>(stats.particles) * steps, benchmark::Counter::kIsRate);
+    st.SetLabel(sim.device());
   } catch (const std::exception& e) {
     st.SkipWithError(e.what());
   }
 }
 
-int register_all() {
-  for (const char* model : {"pbf", "dfsph", "wcsph"}) {
-    const std::string label = std::string("fluid_step/cpu_float64/") + model;
-    benchmark::RegisterBenchmark(label.c_str(), [m = std::string(model)](benchmark::State& st) { fluid_step(st, m, 1e-3); })
-        ->Arg(1000)
-        ->Arg(10000)
-        ->Iterations(20)
+void register_step(const std::string& model, BackendKind backend, Precision precision,
+                   std::initializer_list<std::int64_t> counts) {
+  const std::string label =
+      "fluid_step/" + std::string(to_string(backend)) + "_" + std::string(to_string(precision)) + "/" + model;
+  for (std::int64_t n : counts)
+    benchmark::RegisterBenchmark(label.c_str(), [=](benchmark::State& st) { fluid_step(st, model, 1e-3, backend, precision); })
+        ->Arg(n)
+        ->Iterations(n > 10000 ? 5 : 20)
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
-  }
+}
+
+int register_all() {
+  for (const char* model : {"pbf", "dfsph", "wcsph"}) register_step(model, BackendKind::Cpu, Precision::Float64, {1000, 10000});
+  register_step("pbf", BackendKind::Cpu, Precision::Float64, {100000});
+  std::vector<BackendKind> devices;
+#if DRAPE_BUILT_WITH_OPENCL
+  devices.push_back(BackendKind::OpenCL);
+#endif
+#if DRAPE_BUILT_WITH_CUDA
+  devices.push_back(BackendKind::Cuda);
+#endif
+  for (BackendKind d : devices)
+    for (Precision p : {Precision::Float32, Precision::Float64}) {
+      register_step("pbf", d, p, {10000, 100000});
+      register_step("wcsph", d, p, {10000});
+    }
   for (double tolerance : {1e-2, 1e-3, 1e-4}) {
     const std::string label = fmt::format("fluid_tolerance/cpu_float64/pbf_{:g}", tolerance);
-    benchmark::RegisterBenchmark(label.c_str(), [tolerance](benchmark::State& st) { fluid_step(st, "pbf", tolerance); })
+    benchmark::RegisterBenchmark(label.c_str(), [tolerance](benchmark::State& st) {
+      fluid_step(st, "pbf", tolerance, BackendKind::Cpu, Precision::Float64);
+    })
         ->Arg(10000)
         ->Iterations(20)
         ->Unit(benchmark::kMillisecond)

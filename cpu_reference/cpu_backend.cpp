@@ -15,6 +15,7 @@
 #include "cpu_reference/cpu_vector.hpp"
 #include "cpu_reference/implicit_lanes.hpp"
 #include "cpu_reference/rng.hpp"
+#include "cpu_reference/sph_common.hpp"
 #include "cpu_reference/spring_gather.hpp"
 #include "cpu_reference/spring_terms.hpp"
 #include "cpu_reference/vbd_solve.hpp"
@@ -1138,6 +1139,20 @@ void CpuBackend<Real>::resolve_self_collisions(DeviceVector& state_vec) {
 template <typename Real>
 FluidReport CpuBackend<Real>::solve_fluid(DeviceVector& state_vec, double dt) {
   return solve_fluid_model<Real>(as_cpu<Real>(state_vec).data, desc_, radius_, dt, nullptr, &dfsph_warm_);
+}
+
+template <typename Real>
+void CpuBackend<Real>::fluid_densities(const DeviceVector& state_vec, std::vector<double>& density,
+                                       std::vector<std::int64_t>& neighbours) {
+  const FluidDesc& f = desc_.fluid;
+  const sph::FluidFrame<Real> fr(f);
+  const auto p = sph::fluid_positions(as_cpu<Real>(state_vec).data, f);
+  const NeighbourLists nb = find_neighbours<Real>(p, fr.w.h);
+  std::vector<Real> rho(p.size()), err(p.size());
+  sph::densities(p, nb, fr, desc_.planes, rho, err);
+  density.assign(rho.begin(), rho.end());
+  neighbours.resize(p.size());
+  for (std::int64_t i = 0; i < f.count(); ++i) neighbours[static_cast<std::size_t>(i)] = nb.count_of(i);
 }
 
 template class CpuBackend<float>;

@@ -94,6 +94,8 @@ class CpuBackend final : public Backend {
   void resolve_contacts(DeviceVector& state) override;
   void resolve_self_collisions(DeviceVector& state) override;
   FluidReport solve_fluid(DeviceVector& state, double dt) override;
+  void fluid_densities(const DeviceVector& state, std::vector<double>& density,
+                       std::vector<std::int64_t>& neighbours) override;
 
  private:
   SystemDesc desc_;

@@ -1,6 +1,6 @@
 // SPH fluids (docs/fluids.md) on the cpu reference: the neighbour search against brute
-// force, a dam break that runs and spreads, the scene keys' errors, and the device
-// backends' refusal. The column at rest: test_fluid_hydrostatic.cpp.
+// force, a dam break that runs and spreads, the scene keys' errors. The column at rest:
+// test_fluid_hydrostatic.cpp; the device backends: test_device_fluid.cpp.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -150,24 +150,6 @@ TEST(Fluids, DfsphModelKeyRoundTripsAndABadModelNamesTheAllowedOnes) {
               std::string::npos)
         << e.what();
   }
-}
-
-// Device backends refuse a fluid scene by name, before anything runs (exit 2).
-TEST(Fluids, DeviceBackendsRefuseFluidScenes) {
-  bool tried = false;
-  for (const auto& probe : probe_backends()) {
-    if (probe.name == "cpu" || !probe.available) continue;
-    tried = true;
-    const BackendKind kind = probe.name == "opencl" ? BackendKind::OpenCL : BackendKind::Cuda;
-    try {
-      Simulation sim(parse_scene(fluid_test::Column{}.scene()), RunOptions{kind, Precision::Float32, std::nullopt, true});
-      ADD_FAILURE() << probe.name << " ran a fluid scene";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ExitCode::BadInput);
-      EXPECT_EQ(std::string(e.what()), "backend " + probe.name + " does not support fluids yet; use --backend cpu");
-    }
-  }
-  if (!tried) GTEST_SKIP() << "no device backend available here";
 }
 
 }  // namespace

@@ -55,7 +55,14 @@
   X(dr_cross_impulse)                 \
   X(dr_self_keys)                     \
   X(dr_self_counts)                   \
-  X(dr_self_sweep)
+  X(dr_self_sweep)                    \
+  X(dr_fluid_neighbours)              \
+  X(dr_fluid_begin)                   \
+  X(dr_fluid_density)                 \
+  X(dr_fluid_error_partial)           \
+  X(dr_fluid_move)                    \
+  X(dr_fluid_velocity)                \
+  X(dr_fluid_xsph)
 
 /* In kernels/cuda only: they use CUB's block sort, which OpenCL has no counterpart of
  * (the host asks ComputeContext::one_block_sort_limit() before launching one). */

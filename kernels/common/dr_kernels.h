@@ -499,3 +499,69 @@ DR_KERNEL dr_self_sweep(DR_SELF_ARGS, DR_GLOBAL const int* count, DR_GLOBAL cons
   if (k >= m) return;
   dr_self_sweep_entry(DR_SELF, count, approach, k, state, n);
 }
+
+/* ---- SPH fluids (dr_fluid.h): fluid index i, slot b + i; m fluid particles ------------ */
+
+/* The kernel (cubic 0 / Wendland 1), its support h and the rest spacing s. */
+#define DR_SPH_ARGS int sph_wendland, dr_real sph_h, dr_real sph_s
+#define DR_SPH dr_make_sph(sph_wendland, sph_h, sph_s)
+/* The neighbour rows: nbr (column-major, cap a row) and each row's true length. */
+#define DR_ROWS_ARGS DR_GLOBAL const int *nbr, DR_GLOBAL const int *nbr_count, dr_long cap
+#define DR_ROWS nbr, nbr_count, cap
+
+/* The fluid grid is dr_grid_keys / dr_grid_cells over g_b = b, g_m = m (hashed). */
+DR_KERNEL dr_fluid_neighbours(DR_GLOBAL const dr_real4* state, DR_GRID_ARGS, DR_GLOBAL const int* cells,
+                              DR_GLOBAL const int* cell_start, DR_GLOBAL const int* cell_end,
+                              DR_GLOBAL const int* index, dr_real h2, dr_long cap, DR_GLOBAL int* nbr,
+                              DR_GLOBAL int* nbr_count) {
+  const dr_long i = DR_GLOBAL_ID;
+  if (i >= g_m) return;
+  dr_fluid_neighbours_entry(state, DR_GRID, cells, cell_start, cell_end, index, h2, cap, i, nbr, nbr_count);
+}
+
+DR_KERNEL dr_fluid_begin(dr_long m, DR_GLOBAL const dr_real4* state, dr_long b, DR_SPH_ARGS, int hydro, dr_real dt2,
+                         dr_real4 gravity, DR_GLOBAL const dr_real4* planes, int n_planes, DR_GLOBAL dr_real4* pos) {
+  const dr_long i = DR_GLOBAL_ID;
+  if (i >= m) return;
+  dr_fluid_begin_entry(state, b, i, DR_SPH, hydro, dt2, dr_xyz(gravity), planes, n_planes, pos);
+}
+
+DR_KERNEL dr_fluid_density(dr_long m, DR_GLOBAL const dr_real4* pos, DR_ROWS_ARGS, DR_SPH_ARGS, dr_real mass,
+                           dr_real rho0, dr_real stiff, int mode, DR_GLOBAL const dr_real4* planes, int n_planes,
+                           DR_GLOBAL dr_real* rho, DR_GLOBAL dr_real* err, DR_GLOBAL dr_real* aux) {
+  const dr_long i = DR_GLOBAL_ID;
+  if (i >= m) return;
+  dr_fluid_density_entry(m, pos, DR_ROWS, i, DR_SPH, mass, rho0, stiff, mode, planes, n_planes, rho, err, aux);
+}
+
+DR_REDUCE_KERNEL dr_fluid_error_partial(dr_long m, DR_GLOBAL const dr_real* err, DR_GLOBAL const int* nbr_count,
+                                        DR_GLOBAL dr_acc* partial) {
+  DR_LOCAL_ARRAY(dr_acc, buf, 3 * DR_REDUCE_WG);
+  dr_fluid_error_group(err, nbr_count, m, DR_GROUP_ID, DR_NUM_GROUPS, DR_LOCAL_ID, buf, partial);
+}
+
+DR_KERNEL dr_fluid_move(dr_long m, DR_GLOBAL const dr_real* radius, dr_long b, DR_GLOBAL const dr_real4* pos,
+                        DR_ROWS_ARGS, DR_SPH_ARGS, dr_real mass, dr_real rho0, int wcsph, dr_real dt2, int hydro,
+                        dr_real4 gravity, DR_GLOBAL const dr_real* aux, DR_GLOBAL const dr_real4* planes, int n_planes,
+                        DR_GLOBAL const dr_real4* spheres, int n_spheres, DR_GLOBAL const dr_real4* boxes, int n_boxes,
+                        DR_GLOBAL dr_real4* out) {
+  const dr_long i = DR_GLOBAL_ID;
+  if (i >= m) return;
+  dr_fluid_move_entry(radius, b, m, pos, DR_ROWS, i, DR_SPH, mass, rho0, wcsph, dt2, hydro, dr_xyz(gravity), aux,
+                      planes, n_planes, spheres, n_spheres, boxes, n_boxes, out);
+}
+
+DR_KERNEL dr_fluid_velocity(dr_long m, DR_GLOBAL const dr_real4* state, dr_long n, dr_long b,
+                            DR_GLOBAL const dr_real4* pos, dr_real inv_dt, DR_GLOBAL dr_real4* vel) {
+  const dr_long i = DR_GLOBAL_ID;
+  if (i >= m) return;
+  dr_fluid_velocity_entry(state, n, b, i, pos, inv_dt, vel);
+}
+
+DR_KERNEL dr_fluid_xsph(dr_long m, DR_GLOBAL dr_real4* state, dr_long n, dr_long b, DR_GLOBAL const dr_real4* pos,
+                        DR_GLOBAL const dr_real4* vel, DR_GLOBAL const dr_real* rho,
+                        DR_GLOBAL const dr_real* viscosity, DR_ROWS_ARGS, DR_SPH_ARGS, dr_real mass) {
+  const dr_long i = DR_GLOBAL_ID;
+  if (i >= m) return;
+  dr_fluid_xsph_entry(state, n, b, m, i, pos, vel, rho, viscosity, nbr, nbr_count, cap, DR_SPH, mass);
+}

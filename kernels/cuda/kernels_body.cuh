@@ -22,6 +22,7 @@
 #include "kernels/common/dr_posed.h"
 #include "kernels/common/dr_step.h"
 #include "kernels/common/dr_reduce.h"
+#include "kernels/common/dr_fluid.h"
 #include "kernels/common/dr_cg.h"
 #include "kernels/common/dr_kernels.h"
 #include "kernels/cuda/small_broad_phase.cuh"

@@ -627,6 +627,13 @@ class Backend {
   virtual FluidReport solve_fluid(DeviceVector& /*state*/, double /*dt*/) {
     throw Error(ExitCode::BadInput, "backend " + name() + " does not support fluids yet; use --backend cpu");
   }
+  // At the state's positions as they are: each fluid particle's density ρ_i (the nearest
+  // plane's share included) and its number of neighbours, as solve_fluid's first pass
+  // finds them (nothing moves). For the tests that compare backends and brute force.
+  virtual void fluid_densities(const DeviceVector& /*state*/, std::vector<double>& /*density*/,
+                               std::vector<std::int64_t>& /*neighbours*/) {
+    throw Error(ExitCode::BadInput, "backend " + name() + " does not support fluids yet; use --backend cpu");
+  }
 
   // Model dem (no separate op): derivative() and implicit_rhs() add, for each live
   // unpinned slot i of the sortable range, the sum over its contacts j (ascending slot

@@ -55,7 +55,7 @@ DeviceBackend::~DeviceBackend() {
 bool DeviceBackend::supports(const std::string& feature) const {
   return feature == kFeatureBoxes || feature == kFeatureTriangleAero || feature == kFeatureClothSelfCollision ||
          feature == kFeatureMeshes || feature == kFeatureMovingColliders || feature == kFeatureOrientedBoxes ||
-         Backend::supports(feature);
+         feature == kFeatureFluids || Backend::supports(feature);
 }
 
 void DeviceBackend::initialize(const SystemDesc& desc_in) {
@@ -98,6 +98,7 @@ void DeviceBackend::initialize(const SystemDesc& desc_in) {
   init_neighbour_list(desc);
   init_self_collision(desc);
   init_vbd(desc);
+  init_fluid(desc);
 }
 
 // ---- memory ------------------------------------------------------------------------------

@@ -13,6 +13,7 @@
 
 #include "backends/backend.hpp"
 #include "backends/device/compute_context.hpp"
+#include "backends/device/device_fluid.hpp"
 #include "backends/device/device_pack.hpp"
 #include "backends/device/kernel_args.hpp"
 #include "cpu_reference/posed_colliders.hpp"
@@ -107,6 +108,11 @@ class DeviceBackend final : public Backend {
   void resolve_contacts(DeviceVector& state) override;
   void resolve_self_collisions(DeviceVector& state) override;
 
+  // ---- SPH fluid (device_fluid.cpp): PBF and WCSPH
+  FluidReport solve_fluid(DeviceVector& state, double dt) override;
+  void fluid_densities(const DeviceVector& state, std::vector<double>& density,
+                       std::vector<std::int64_t>& neighbours) override;
+
  private:
   // ---- launches: the arguments in the kernel's order
   template <typename... Args>
@@ -170,6 +176,18 @@ class DeviceBackend final : public Backend {
   UIntArg sentinel() const { return UIntArg{static_cast<std::uint32_t>(c_.key_count)}; }
   void require_contacts(const char* op) const;
   void require_grid(const char* op) const;
+  // ---- the fluid (device_fluid.cpp)
+  void init_fluid(const SystemDesc& desc);
+  void allocate_fluid_rows();
+  void build_fluid_rows(const DeviceArray& s);
+  struct FluidErrors {
+    double average = 0.0, max = 0.0;
+    std::int64_t longest_row = 0;
+  };
+  FluidErrors fluid_density(int mode, int from);
+  FluidErrors fluid_density_checked(const DeviceArray& s, int mode, int from);
+  SphArgs sph_args() const;
+  RowsArgs rows_args() const;
   // ---- the DEM neighbour list (device_neighbour_list.cpp)
   void init_neighbour_list(const SystemDesc& desc);
   void invalidate_neighbour_list();
@@ -257,6 +275,7 @@ class DeviceBackend final : public Backend {
   Buffer cg_scalars_;
   CgOutcome cg_outcome_;
   bool cg_queued_ = false;  // iterations queued since the last look
+  DeviceFluid fl_;
 };
 
 // The backend of a device API whose adapter is Context (constructed from the precision).

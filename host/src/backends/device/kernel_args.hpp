@@ -42,6 +42,16 @@ struct ListArgs {
   void* nbr;
   std::int64_t cap;
 };
+// The SPH kernel of a fluid launch (DR_SPH_ARGS: cubic 0 / Wendland 1, support, spacing)
+// and its neighbour rows (DR_ROWS_ARGS).
+struct SphArgs {
+  std::int32_t wendland;
+  double h, spacing;
+};
+struct RowsArgs {
+  void *nbr, *count;
+  std::int64_t cap;
+};
 struct ForceArgs {
   std::int32_t has_tris;
   void *tri_offsets, *vertex_tris, *tri_v, *tri_param;
@@ -74,6 +84,8 @@ class ArgList {
   void add(const CrossArgs& x) {
     add(x.side), add(x.cb), add(x.cm), add(x.own_cells), add(x.other_start), add(x.other_end), add(x.other_index);
   }
+  void add(const SphArgs& k) { add(k.wendland), add(RealArg{k.h}), add(RealArg{k.spacing}); }
+  void add(const RowsArgs& r) { add(r.nbr), add(r.count), add(r.cap); }
   void add(const ForceArgs& f) {
     add(f.has_tris), add(f.tri_offsets), add(f.vertex_tris), add(f.tri_v), add(f.tri_param), add(f.dem);
     add(f.grid), add(f.radius), add(f.cells), add(f.start), add(f.end), add(f.list.nbr), add(f.list.cap);

@@ -260,8 +260,9 @@ class OpenClContext final : public device::ComputeContext {
                                        " bytes). " + kOutOfDeviceMemoryRemedy);
   }
 
-  // Sets the arguments in order (converted to the kernel's types), then enqueues.
-  void set_arg(cl_kernel k, cl_uint i, const device::KernelArg& a) {
+  // Sets the arguments in order (converted to the kernel's types), then enqueues. A
+  // refused argument names the kernel and its index, so that the call site is found.
+  void set_arg(cl_kernel k, const char* name, cl_uint i, const device::KernelArg& a) {
     using Kind = device::KernelArg::Kind;
     cl_int e = CL_SUCCESS;
     switch (a.kind) {
@@ -306,11 +307,13 @@ class OpenClContext final : public device::ComputeContext {
         }
         break;
     }
-    check(e, "clSetKernelArg");
+    if (e != CL_SUCCESS)
+      throw Error(ExitCode::Failure, std::string("opencl: clSetKernelArg(") + name + ", argument " + std::to_string(i) +
+                                         ") failed: " + cl_error_text(e));
   }
   void enqueue(cl_kernel k, const char* name, std::size_t global, std::size_t local, const device::KernelArg* args,
                int count) {
-    for (int i = 0; i < count; ++i) set_arg(k, static_cast<cl_uint>(i), args[i]);
+    for (int i = 0; i < count; ++i) set_arg(k, name, static_cast<cl_uint>(i), args[i]);
     const cl_int e = clEnqueueNDRangeKernel(queue_, k, 1, nullptr, &global, &local, 0, nullptr, nullptr);
     if (e != CL_SUCCESS)
       throw Error(ExitCode::Failure, std::string("opencl: clEnqueueNDRangeKernel(") + name +
