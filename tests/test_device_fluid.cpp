@@ -1,7 +1,7 @@
 // SPH fluids on the device backends (kernels/common/dr_fluid.h, docs/fluids.md) against
 // the cpu reference and brute force: neighbour counts and densities on a random block,
-// a short PBF and WCSPH dam break particle by particle, and the settled column's density
-// error on the device. The cpu case of each suite checks the reference against brute
+// a short PBF, WCSPH and DFSPH dam break particle by particle, and the settled column's
+// density error on the device. The cpu case of each suite checks the reference against brute
 // force (the first test) or is skipped (it is what the others compare against).
 #include <gtest/gtest.h>
 
@@ -209,40 +209,39 @@ TEST_P(DeviceFluid, WcsphDamBreakAgreesWithTheCpu) {
   expect_agreement(dev, cpu, is_float32() ? 1e-3 : 2e-4, 1e-4);
 }
 
-// The 8 x 6 x 8 column of test_fluid_hydrostatic.cpp settles on the device: average
-// density error over the last 40% under the set 0.001, every particle kept.
+// The 8 x 6 x 8 column of test_fluid_hydrostatic.cpp settles on the device with PBF and
+// with DFSPH: average density error over the last 40% under the set 0.001, every
+// particle kept.
 TEST_P(DeviceFluid, HydrostaticColumnStaysUnderTheSetError) {
   if (is_cpu()) GTEST_SKIP() << "test_fluid_hydrostatic.cpp runs it on the cpu";
-  fluid_test::Column c;
-  c.ny = 6;
-  c.duration = 0.6;
-  Simulation sim(parse_scene(c.scene()), options());
-  const std::int64_t check_step = std::llround(0.6 * c.duration / c.dt);
-  while (!sim.done()) {
-    sim.advance();
-    if (sim.step_index() == check_step) sim.stats();  // the error below is over the steps after this one
+  for (const char* fluid : {"{}", R"({"model": "dfsph"})"}) {
+    SCOPED_TRACE(fluid);
+    fluid_test::Column c;
+    c.ny = 6;
+    c.duration = 0.6;
+    c.fluid = fluid;
+    Simulation sim(parse_scene(c.scene()), options());
+    const std::int64_t check_step = std::llround(0.6 * c.duration / c.dt);
+    while (!sim.done()) {
+      sim.advance();
+      if (sim.step_index() == check_step) sim.stats();  // the error below is over the steps after this one
+    }
+    EXPECT_EQ(static_cast<std::int64_t>(sim.particles().ids.size()), c.count());
+    const SimulationStats last = sim.stats();
+    EXPECT_LE(last.density_error_average, 0.001);
+    EXPECT_GT(last.pressure_iterations, 0);
   }
-  EXPECT_EQ(static_cast<std::int64_t>(sim.particles().ids.size()), c.count());
-  const SimulationStats last = sim.stats();
-  EXPECT_LE(last.density_error_average, 0.001);
-  EXPECT_GT(last.pressure_iterations, 0);
 }
 
-// DFSPH is the cpu's only: refused by name with the backend to use (exit 2).
-TEST_P(DeviceFluid, DfsphIsRefusedWithTheBackendToUse) {
-  if (is_cpu()) GTEST_SKIP() << "the cpu backend runs DFSPH";
-  fluid_test::Column c;
-  c.fluid = R"({"model": "dfsph"})";
-  try {
-    Simulation sim(parse_scene(c.scene()), options());
-    ADD_FAILURE() << "ran DFSPH";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ExitCode::BadInput);
-    const std::string name = to_string(GetParam().backend);
-    EXPECT_EQ(std::string(e.what()), "backend " + name +
-                                         " does not run fluid.model \"dfsph\" yet (it runs \"pbf\" and \"wcsph\"); "
-                                         "use --backend cpu for DFSPH");
-  }
+// DFSPH, 30 steps of 0.004 s: both solves and the warm start as the cpu's (about 6
+// iterations a step of two passes and a read each: the slowest of these on PoCL).
+TEST_P(DeviceFluid, DfsphDamBreakAgreesWithTheCpu) {
+  if (is_cpu()) GTEST_SKIP() << "the cpu backend is the reference";
+  const std::string fluid = R"({"model": "dfsph"})";
+  const FluidRun dev = dam_break(options(), fluid, 0.004, 30);
+  const FluidRun cpu = dam_break(RunOptions{BackendKind::Cpu, precision(), std::nullopt, true}, fluid, 0.004, 30);
+  EXPECT_LE(dev.worst_error, 0.001 * 1.0001);
+  expect_agreement(dev, cpu, is_float32() ? 4e-3 : 5e-6, 1e-4);  // measured 6.0e-7 and 1.7e-7 m
 }
 
 INSTANTIATE_TEST_SUITE_P(AllBackends, DeviceFluid, ::testing::ValuesIn(all_backend_cases()), case_name);

@@ -208,22 +208,26 @@ DR_INLINE dr_long dr_fluid_row_length(DR_GLOBAL const dr_int* count, dr_long cap
 
 /* ---- the passes ---------------------------------------------------------------------- */
 
-/* The step's working positions: the predicted ones, moved by dt^2 times the walls' depth
- * term when hydro (PBF with wall_pressure "hydrostatic"; pinned particles stay). */
-DR_INLINE void dr_fluid_begin_entry(DR_GLOBAL const dr_real4* state, dr_long b, dr_long i, dr_sph k, int hydro,
-                                    dr_real dt2, dr_vec3 g, DR_GLOBAL const dr_real4* planes, int n_planes,
-                                    DR_GLOBAL dr_real4* pos) {
-  dr_real4 x = state[b + i];
+/* The step's working positions and velocities: the predicted ones; with hydro (PBF and
+ * DFSPH with wall_pressure "hydrostatic") the walls' depth term a moves the position by
+ * dt^2 a and the velocity by dt a (the velocity only matters to DFSPH; pinned stay). */
+DR_INLINE void dr_fluid_begin_entry(DR_GLOBAL const dr_real4* state, dr_long n, dr_long b, dr_long i, dr_sph k,
+                                    int hydro, dr_real dt, dr_real dt2, dr_vec3 g, DR_GLOBAL const dr_real4* planes,
+                                    int n_planes, DR_GLOBAL dr_real4* pos, DR_GLOBAL dr_real4* vel) {
+  dr_real4 x = state[b + i], v = state[n + b + i];
   if (hydro && x.w != DR_R(0.0)) {
-    const dr_wall w = dr_nearest_wall(k, dr_xyz(x), planes, n_planes);
-    x = dr_add_scaled4(x, dt2, dr_wall_hydrostatic(w, g));
+    const dr_vec3 a = dr_wall_hydrostatic(dr_nearest_wall(k, dr_xyz(x), planes, n_planes), g);
+    v = dr_add_scaled4(v, dt, a);
+    x = dr_add_scaled4(x, dt2, a);
   }
   pos[i] = x;
+  vel[i] = v;
 }
 
 /* rho_i = m sum_j W_ij (self included) + rho0 share, err_i = max(rho_i/rho0 - 1, 0), and
- * per mode: 1 (PBF) lambda_i = -err_i / (sum_k |grad_k C_i|^2 + eps); 2 (WCSPH) aux_i =
- * P_i / rho_i^2 with Tait's P_i = max(stiff ((rho_i/rho0)^7 - 1), 0); 0 nothing. */
+ * per mode: 1 (PBF) lambda_i = -err_i / D_i; 2 (WCSPH) aux_i = P_i / rho_i^2 with Tait's
+ * P_i = max(stiff ((rho_i/rho0)^7 - 1), 0); 3 (DFSPH) aux_i = D_i; 0 nothing.
+ * D_i = sum_k |grad_k C_i|^2 + eps, the wall's share in grad_i C_i. */
 DR_INLINE void dr_fluid_density_entry(dr_long m, DR_GLOBAL const dr_real4* pos, DR_GLOBAL const dr_int* nbr,
                                       DR_GLOBAL const dr_int* count, dr_long cap, dr_long i, dr_sph k, dr_real mass,
                                       dr_real rho0, dr_real stiff, int mode,
@@ -237,7 +241,7 @@ DR_INLINE void dr_fluid_density_entry(dr_long m, DR_GLOBAL const dr_real4* pos, 
   for (dr_long t = 0; t < len; ++t) {
     const dr_vec3 x = dr_sub(pi, dr_xyz(pos[nbr[t * m + i]]));
     sum += dr_sph_w(k, dr_norm3(x));
-    if (mode == 1) {
+    if (mode == 1 || mode == 3) {
       const dr_vec3 gk = dr_scale(m_over_rho0, dr_sph_grad(k, x));
       grad_i = dr_add(grad_i, gk);
       grad_sq += dr_dot3(gk, gk);
@@ -248,9 +252,10 @@ DR_INLINE void dr_fluid_density_entry(dr_long m, DR_GLOBAL const dr_real4* pos, 
   const dr_real e = dr_max_r(DR_R(0.0), density / rho0 - DR_R(1.0));
   rho[i] = density;
   err[i] = e;
-  if (mode == 1) {
+  if (mode == 1 || mode == 3) {
     grad_i = dr_sub(grad_i, dr_scale(w.slope, w.normal)); /* the wall's share (the wall does not move) */
-    aux[i] = e == DR_R(0.0) ? DR_R(0.0) : -e / (grad_sq + dr_dot3(grad_i, grad_i) + eps);
+    const dr_real diag = grad_sq + dr_dot3(grad_i, grad_i) + eps;
+    aux[i] = mode == 3 ? diag : (e == DR_R(0.0) ? DR_R(0.0) : -e / diag);
   } else if (mode == 2) {
     const dr_real ratio = density / rho0, r2 = ratio * ratio;
     const dr_real p = dr_max_r(DR_R(0.0), stiff * (r2 * r2 * r2 * ratio - DR_R(1.0)));
@@ -332,6 +337,72 @@ DR_INLINE void dr_fluid_xsph_entry(DR_GLOBAL dr_real4* state, dr_long n, dr_long
   }
   state[b + i] = dr_with_w(pi, state[b + i].w);
   state[n + b + i] = dr_with_w(dr_add(vi, dr_scale(viscosity[i], blend)), vel[i].w);
+}
+
+/* ---- DFSPH (Bender & Koschier 2015, 2017): both solves on velocities ------------------ */
+
+/* (1/rho0) Drho_i/Dt for the velocities u: (m/rho0) sum_j (u_i - u_j).grad W_ij minus the
+ * wall's slope n.u_i; the error of solve `divergence` 0 (constant density, on dv):
+ * max(rho_i/rho0 - 1 + dt rate, 0); 1 (divergence-free, on v): max(rate, 0) where
+ * err_i > 0, else 0. */
+DR_INLINE void dr_fluid_rate_error_entry(dr_long m, DR_GLOBAL const dr_real4* pos, DR_GLOBAL const dr_real4* u,
+                                         DR_GLOBAL const dr_int* nbr, DR_GLOBAL const dr_int* count, dr_long cap,
+                                         dr_long i, dr_sph k, dr_real mass, dr_real rho0, dr_real dt, int divergence,
+                                         DR_GLOBAL const dr_real4* planes, int n_planes, DR_GLOBAL const dr_real* rho,
+                                         DR_GLOBAL const dr_real* err, DR_GLOBAL dr_real* out) {
+  if (divergence && !(err[i] > DR_R(0.0))) {
+    out[i] = DR_R(0.0);
+    return;
+  }
+  const dr_vec3 pi = dr_xyz(pos[i]), ui = dr_xyz(u[i]);
+  const dr_long len = dr_fluid_row_length(count, cap, i);
+  dr_real sum = DR_R(0.0);
+  for (dr_long t = 0; t < len; ++t) {
+    const dr_int j = nbr[t * m + i];
+    sum += dr_dot3(dr_sub(ui, dr_xyz(u[j])), dr_sph_grad(k, dr_sub(pi, dr_xyz(pos[j]))));
+  }
+  const dr_wall w = dr_nearest_wall(k, pi, planes, n_planes);
+  const dr_real rate = (mass / rho0) * sum - w.slope * dr_dot3(w.normal, ui);
+  out[i] = divergence ? dr_max_r(DR_R(0.0), rate) : dr_max_r(DR_R(0.0), rho[i] / rho0 - DR_R(1.0) + dt * rate);
+}
+
+/* lambda_i = -error_i / (scale D_i) (scale dt: constant density; 1: divergence), summed
+ * into total_i. */
+DR_INLINE void dr_fluid_multiplier_entry(dr_long i, DR_GLOBAL const dr_real* error, DR_GLOBAL const dr_real* diag,
+                                         dr_real scale, DR_GLOBAL dr_real* lambda, DR_GLOBAL dr_real* total) {
+  const dr_real l = -error[i] / (scale * diag[i]);
+  lambda[i] = l;
+  total[i] += l;
+}
+
+/* u_i += (m/rho0) sum_j (lambda_i + lambda_j) grad W_ij - lambda_i slope n (unpinned; the
+ * shift reads no u, so in place). */
+DR_INLINE void dr_fluid_shift_entry(dr_long m, DR_GLOBAL const dr_real4* pos, DR_GLOBAL const dr_int* nbr,
+                                    DR_GLOBAL const dr_int* count, dr_long cap, dr_long i, dr_sph k, dr_real mass,
+                                    dr_real rho0, DR_GLOBAL const dr_real* lambda, DR_GLOBAL const dr_real4* planes,
+                                    int n_planes, DR_GLOBAL dr_real4* u) {
+  if (pos[i].w == DR_R(0.0)) return;
+  const dr_vec3 sum = dr_fluid_pair_sum(m, pos, nbr, count, cap, i, k, lambda);
+  const dr_wall w = dr_nearest_wall(k, dr_xyz(pos[i]), planes, n_planes);
+  const dr_vec3 shift = dr_sub(dr_scale(mass / rho0, sum), dr_scale(lambda[i] * w.slope, w.normal));
+  u[i] = dr_with_w(dr_add(dr_xyz(u[i]), shift), u[i].w);
+}
+
+/* After the constant-density solve: p += dt dv, pushed out of the colliders, and
+ * v += dv + (pushed - moved) / dt (a wall takes the motion into it); dv back to 0. */
+DR_INLINE void dr_fluid_dfsph_move_entry(DR_GLOBAL const dr_real* radius, dr_long b, dr_long i, dr_real dt,
+                                         DR_GLOBAL dr_real4* pos, DR_GLOBAL dr_real4* vel, DR_GLOBAL dr_real4* dv,
+                                         DR_GLOBAL const dr_real4* planes, int n_planes,
+                                         DR_GLOBAL const dr_real4* spheres, int n_spheres,
+                                         DR_GLOBAL const dr_real4* boxes, int n_boxes) {
+  const dr_real4 x = pos[i];
+  const dr_vec3 d = dr_xyz(dv[i]);
+  dv[i] = dr_with_w(dr_v3_zero(), dv[i].w);
+  if (x.w == DR_R(0.0)) return;
+  const dr_vec3 moved = dr_add(dr_xyz(x), dr_scale(dt, d));
+  const dr_vec3 pushed = dr_fluid_push_out(moved, radius[b + i], planes, n_planes, spheres, n_spheres, boxes, n_boxes);
+  vel[i] = dr_with_w(dr_add(dr_xyz(vel[i]), dr_add(d, dr_div(dr_sub(pushed, moved), dt))), vel[i].w);
+  pos[i] = dr_with_w(pushed, x.w);
 }
 
 /* The errors' sum and largest value, and the longest row asked for (overflow when above

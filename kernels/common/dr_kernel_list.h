@@ -62,7 +62,12 @@
   X(dr_fluid_error_partial)           \
   X(dr_fluid_move)                    \
   X(dr_fluid_velocity)                \
-  X(dr_fluid_xsph)
+  X(dr_fluid_xsph)                    \
+  X(dr_fluid_rate_error)              \
+  X(dr_fluid_multiplier)              \
+  X(dr_fluid_shift)                   \
+  X(dr_fluid_dfsph_move)              \
+  X(dr_fluid_scaled)
 
 /* In kernels/cuda only: they use CUB's block sort, which OpenCL has no counterpart of
  * (the host asks ComputeContext::one_block_sort_limit() before launching one). */

@@ -519,11 +519,12 @@ DR_KERNEL dr_fluid_neighbours(DR_GLOBAL const dr_real4* state, DR_GRID_ARGS, DR_
   dr_fluid_neighbours_entry(state, DR_GRID, cells, cell_start, cell_end, index, h2, cap, i, nbr, nbr_count);
 }
 
-DR_KERNEL dr_fluid_begin(dr_long m, DR_GLOBAL const dr_real4* state, dr_long b, DR_SPH_ARGS, int hydro, dr_real dt2,
-                         dr_real4 gravity, DR_GLOBAL const dr_real4* planes, int n_planes, DR_GLOBAL dr_real4* pos) {
+DR_KERNEL dr_fluid_begin(dr_long m, DR_GLOBAL const dr_real4* state, dr_long n, dr_long b, DR_SPH_ARGS, int hydro,
+                         dr_real dt, dr_real dt2, dr_real4 gravity, DR_GLOBAL const dr_real4* planes, int n_planes,
+                         DR_GLOBAL dr_real4* pos, DR_GLOBAL dr_real4* vel) {
   const dr_long i = DR_GLOBAL_ID;
   if (i >= m) return;
-  dr_fluid_begin_entry(state, b, i, DR_SPH, hydro, dt2, dr_xyz(gravity), planes, n_planes, pos);
+  dr_fluid_begin_entry(state, n, b, i, DR_SPH, hydro, dt, dt2, dr_xyz(gravity), planes, n_planes, pos, vel);
 }
 
 DR_KERNEL dr_fluid_density(dr_long m, DR_GLOBAL const dr_real4* pos, DR_ROWS_ARGS, DR_SPH_ARGS, dr_real mass,
@@ -564,4 +565,45 @@ DR_KERNEL dr_fluid_xsph(dr_long m, DR_GLOBAL dr_real4* state, dr_long n, dr_long
   const dr_long i = DR_GLOBAL_ID;
   if (i >= m) return;
   dr_fluid_xsph_entry(state, n, b, m, i, pos, vel, rho, viscosity, nbr, nbr_count, cap, DR_SPH, mass);
+}
+
+/* DFSPH's solves (dr_fluid.h). */
+DR_KERNEL dr_fluid_rate_error(dr_long m, DR_GLOBAL const dr_real4* pos, DR_GLOBAL const dr_real4* u, DR_ROWS_ARGS,
+                              DR_SPH_ARGS, dr_real mass, dr_real rho0, dr_real dt, int divergence,
+                              DR_GLOBAL const dr_real4* planes, int n_planes, DR_GLOBAL const dr_real* rho,
+                              DR_GLOBAL const dr_real* err, DR_GLOBAL dr_real* out) {
+  const dr_long i = DR_GLOBAL_ID;
+  if (i >= m) return;
+  dr_fluid_rate_error_entry(m, pos, u, DR_ROWS, i, DR_SPH, mass, rho0, dt, divergence, planes, n_planes, rho, err, out);
+}
+
+DR_KERNEL dr_fluid_multiplier(dr_long m, DR_GLOBAL const dr_real* error, DR_GLOBAL const dr_real* diag, dr_real scale,
+                              DR_GLOBAL dr_real* lambda, DR_GLOBAL dr_real* total) {
+  const dr_long i = DR_GLOBAL_ID;
+  if (i >= m) return;
+  dr_fluid_multiplier_entry(i, error, diag, scale, lambda, total);
+}
+
+DR_KERNEL dr_fluid_shift(dr_long m, DR_GLOBAL const dr_real4* pos, DR_ROWS_ARGS, DR_SPH_ARGS, dr_real mass,
+                         dr_real rho0, DR_GLOBAL const dr_real* lambda, DR_GLOBAL const dr_real4* planes, int n_planes,
+                         DR_GLOBAL dr_real4* u) {
+  const dr_long i = DR_GLOBAL_ID;
+  if (i >= m) return;
+  dr_fluid_shift_entry(m, pos, DR_ROWS, i, DR_SPH, mass, rho0, lambda, planes, n_planes, u);
+}
+
+DR_KERNEL dr_fluid_dfsph_move(dr_long m, DR_GLOBAL const dr_real* radius, dr_long b, dr_real dt,
+                              DR_GLOBAL dr_real4* pos, DR_GLOBAL dr_real4* vel, DR_GLOBAL dr_real4* dv,
+                              DR_GLOBAL const dr_real4* planes, int n_planes, DR_GLOBAL const dr_real4* spheres,
+                              int n_spheres, DR_GLOBAL const dr_real4* boxes, int n_boxes) {
+  const dr_long i = DR_GLOBAL_ID;
+  if (i >= m) return;
+  dr_fluid_dfsph_move_entry(radius, b, i, dt, pos, vel, dv, planes, n_planes, spheres, n_spheres, boxes, n_boxes);
+}
+
+/* to = factor * from (DFSPH's warm start: half of last step's multipliers). */
+DR_KERNEL dr_fluid_scaled(dr_long m, DR_GLOBAL const dr_real* from, dr_real factor, DR_GLOBAL dr_real* to) {
+  const dr_long i = DR_GLOBAL_ID;
+  if (i >= m) return;
+  to[i] = factor * from[i];
 }

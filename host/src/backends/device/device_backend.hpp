@@ -185,6 +185,8 @@ class DeviceBackend final : public Backend {
     std::int64_t longest_row = 0;
   };
   FluidErrors fluid_density(int mode, int from);
+  FluidErrors fluid_errors(const Buffer& of);
+  FluidReport solve_dfsph(const DeviceArray& s, double dt);  // device_dfsph.cpp
   FluidErrors fluid_density_checked(const DeviceArray& s, int mode, int from);
   SphArgs sph_args() const;
   RowsArgs rows_args() const;

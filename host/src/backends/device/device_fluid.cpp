@@ -4,7 +4,7 @@
 // have no sphere contacts, so that grid is free) and from it a row of neighbours per
 // particle, ascending, which every pass of the step then reads. PBF's stop test needs the
 // average error on the host, so each iteration ends with one small read (the error
-// reduction's partials); WCSPH reads once a step. DFSPH is refused at initialize().
+// reduction's partials); WCSPH reads once a step. DFSPH's two solves: device_dfsph.cpp.
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -18,8 +18,6 @@ using K = KernelId;
 
 namespace {
 
-// dr_fluid_density's modes: the density only, with PBF's λ, or with WCSPH's P/ρ².
-constexpr std::int32_t kModeNone = 0, kModePbf = 1, kModeWcsph = 2;
 constexpr double kTaitExponent = 7.0;
 
 std::int64_t round_up_8(double v) { return (static_cast<std::int64_t>(std::ceil(v)) + 7) / 8 * 8; }
@@ -40,10 +38,6 @@ void DeviceBackend::init_fluid(const SystemDesc& desc) {
   fl_ = DeviceFluid{};
   const FluidDesc& f = desc.fluid;
   if (f.count() == 0) return;
-  if (f.model == FluidModel::Dfsph)
-    throw Error(ExitCode::BadInput, "backend " + api_ +
-                                        " does not run fluid.model \"dfsph\" yet (it runs \"pbf\" and \"wcsph\"); "
-                                        "use --backend cpu for DFSPH");
   fl_.desc = f;
   const std::int64_t m = f.count();
   const auto mz = static_cast<std::size_t>(m);
@@ -65,6 +59,11 @@ void DeviceBackend::init_fluid(const SystemDesc& desc) {
   fl_.viscosity = reals_of(f.viscosity, "fluid viscosities");
   fl_.partial = buffer(3 * devpack::kReduceMaxGroups * sizeof(double), "fluid error partials");
   fl_.count = buffer(mz * sizeof(std::int32_t), "fluid neighbour counts");
+  if (f.model == FluidModel::Dfsph) {
+    fl_.dv = buffer(bytes_of(m), "fluid velocity changes");
+    for (Buffer* b : {&fl_.error, &fl_.lambda, &fl_.total, &fl_.divergence, &fl_.last_divergence})
+      *b = buffer(mz * real_size_, "fluid multipliers");
+  }
   fl_.cap = initial_row_length(f.support_radius, spacing_of(f));
   allocate_fluid_rows();
   ctx_->reserve_sort(m, fl_.end_bit);
@@ -108,8 +107,14 @@ DeviceBackend::FluidErrors DeviceBackend::fluid_density(int mode, int from) {
   launch(K::dr_fluid_density, m, m, fl_.pos[from], rows_args(), sph_args(), RealArg{f.particle_mass},
          RealArg{f.rest_density}, RealArg{stiffness}, static_cast<std::int32_t>(mode), planes_, n_planes_, fl_.rho,
          fl_.err, fl_.aux);
+  return fluid_errors(fl_.err);
+}
+
+// The average and largest of `of` (m reals), and the longest neighbour row.
+DeviceBackend::FluidErrors DeviceBackend::fluid_errors(const Buffer& of) {
+  const std::int64_t m = fl_.desc.count();
   const std::int64_t groups = devpack::reduce_groups(m, reduce_wg_);
-  launch_groups(K::dr_fluid_error_partial, groups, m, fl_.err, fl_.count, fl_.partial);
+  launch_groups(K::dr_fluid_error_partial, groups, m, of, fl_.count, fl_.partial);
   const std::vector<double> part = read_partials(fl_.partial, 3 * groups);
   FluidErrors e;
   double sum = 0.0;
@@ -139,13 +144,14 @@ FluidReport DeviceBackend::solve_fluid(DeviceVector& state, double dt) {
   const std::int64_t m = f.count(), b = f.begin;
   FluidReport report;
   if (m == 0) return report;
+  if (f.model == FluidModel::Dfsph) return solve_dfsph(s, dt);
   const bool wcsph = f.model == FluidModel::Wcsph;
   const std::int32_t hydro = f.hydrostatic_walls ? 1 : 0;
   const RealArg dt2{dt * dt};
   build_fluid_rows(s);
   // PBF's wall depth term moves the predicted positions once; WCSPH adds it to a.
-  launch(K::dr_fluid_begin, m, m, s.buf, b, sph_args(), wcsph ? 0 : hydro, dt2, gravity_arg(), planes_, n_planes_,
-         fl_.pos[0]);
+  launch(K::dr_fluid_begin, m, m, s.buf, n_, b, sph_args(), wcsph ? 0 : hydro, RealArg{dt}, dt2, gravity_arg(), planes_,
+         n_planes_, fl_.pos[0], fl_.vel);
   int cur = 0;
   const auto move = [&] {
     launch(K::dr_fluid_move, m, m, radius_, b, fl_.pos[cur], rows_args(), sph_args(), RealArg{f.particle_mass},
@@ -153,7 +159,7 @@ FluidReport DeviceBackend::solve_fluid(DeviceVector& state, double dt) {
            fl_.aux, planes_, n_planes_, spheres_, n_spheres_, boxes_, n_boxes_, fl_.pos[1 - cur]);
     cur = 1 - cur;
   };
-  FluidErrors e = fluid_density_checked(s, wcsph ? kModeWcsph : kModePbf, cur);
+  FluidErrors e = fluid_density_checked(s, wcsph ? kFluidWcsph : kFluidPbf, cur);
   if (wcsph) {
     report.iterations = 1;
     move();  // XSPH then uses this pass's densities, as the reference does
@@ -161,7 +167,7 @@ FluidReport DeviceBackend::solve_fluid(DeviceVector& state, double dt) {
     while (!(e.average <= f.max_density_error) && report.iterations < f.max_iterations) {
       ++report.iterations;
       move();
-      e = fluid_density(kModePbf, cur);
+      e = fluid_density(kFluidPbf, cur);
     }
   }
   report.average_error = e.average;
@@ -180,9 +186,9 @@ void DeviceBackend::fluid_densities(const DeviceVector& state, std::vector<doubl
   neighbours.assign(static_cast<std::size_t>(m), 0);
   if (m == 0) return;
   build_fluid_rows(s);
-  launch(K::dr_fluid_begin, m, m, s.buf, fl_.desc.begin, sph_args(), static_cast<std::int32_t>(0), RealArg{0.0},
-         gravity_arg(), planes_, n_planes_, fl_.pos[0]);
-  fluid_density_checked(s, kModeNone, 0);
+  launch(K::dr_fluid_begin, m, m, s.buf, n_, fl_.desc.begin, sph_args(), static_cast<std::int32_t>(0), RealArg{0.0},
+         RealArg{0.0}, gravity_arg(), planes_, n_planes_, fl_.pos[0], fl_.vel);
+  fluid_density_checked(s, kFluidDensityOnly, 0);
   if (dbl_) {
     ctx_->read(density.data(), fl_.rho.get(), density.size() * sizeof(double), "fluid densities");
   } else {

@@ -10,6 +10,10 @@
 
 namespace drape::device {
 
+// dr_fluid_density's modes: the density only, or beside it PBF's λ, WCSPH's P/ρ², or the
+// Jacobi diagonal D_i of DFSPH's solves.
+inline constexpr std::int32_t kFluidDensityOnly = 0, kFluidPbf = 1, kFluidWcsph = 2, kFluidDfsph = 3;
+
 struct DeviceFluid {
   FluidDesc desc;            // count() == 0: no fluid
   std::int64_t cap = 0;      // neighbour row length (grows when a row overflows)
@@ -21,6 +25,11 @@ struct DeviceFluid {
   Buffer pos[2], vel;        // Jacobi positions (ping-pong), velocities before XSPH
   Buffer rho, err, aux;      // density, error, λ (PBF) or P/ρ² (WCSPH)
   Buffer viscosity, partial;  // XSPH coefficient per particle; the error reduction's partials
+  // DFSPH (device_dfsph.cpp): the density solve's velocity change, a solve's errors and
+  // multipliers, their sums over the step's iterations (the divergence solve's kept as
+  // the next step's warm start, `warm` once a step has run).
+  Buffer dv, error, lambda, total, divergence, last_divergence;
+  bool warm = false;
 };
 
 }  // namespace drape::device
