@@ -6,7 +6,7 @@
 // iterations a step (PBF's corrections; DFSPH's two solves together; WCSPH: 1), the average density error over the
 // timed steps, µs a step per pipeline stage. Threads from OMP_NUM_THREADS. The device
 // backends built in (opencl, cuda: the same kernels) get rows of their own beside the
-// cpu's, fluid_step/<backend>_<precision>/<pbf|wcsph>/<n>, at 10^4 and 10^5 particles.
+// cpu's, fluid_step/<backend>_<precision>/<pbf|dfsph|wcsph>/<n>, at 10^4 (PBF also 10^5).
 //   drape_bench --benchmark_filter='fluid_'
 #include <benchmark/benchmark.h>
 
@@ -93,6 +93,7 @@ int register_all() {
   for (BackendKind d : devices)
     for (Precision p : {Precision::Float32, Precision::Float64}) {
       register_step("pbf", d, p, {10000, 100000});
+      register_step("dfsph", d, p, {10000});
       register_step("wcsph", d, p, {10000});
     }
   for (double tolerance : {1e-2, 1e-3, 1e-4}) {
