@@ -23,17 +23,18 @@ using namespace drape::testing;
 
 namespace {
 
-// A jittered block of fluid particles (spacing s, each moved by up to 0.35 s per axis),
-// one far away (a sparse extent), over a floor at y = 0 when `floor`.
-SystemDesc random_block(Precision precision, SphKernel kernel, bool floor, std::vector<Vec3>& x) {
-  const double s = 0.02;
+// A jittered block of fluid particles (spacing s, laid `pitch` s apart, each moved by up
+// to 0.35 of that per axis), one far away (a sparse extent), over a floor at y = 0 when
+// `floor`.
+SystemDesc random_block(Precision precision, SphKernel kernel, bool floor, std::vector<Vec3>& x, double pitch = 1.0) {
+  const double s = 0.02, a = pitch * s;
   std::mt19937 rng(11);
-  std::uniform_real_distribution<double> jitter(-0.35 * s, 0.35 * s);
+  std::uniform_real_distribution<double> jitter(-0.35 * a, 0.35 * a);
   x.clear();
   for (int k = 0; k < 6; ++k)
     for (int j = 0; j < 9; ++j)
       for (int i = 0; i < 10; ++i)
-        x.push_back({(i + 0.5) * s + jitter(rng), (j + 0.5) * s + jitter(rng), (k + 0.5) * s + jitter(rng)});
+        x.push_back({(i + 0.5) * a + jitter(rng), (j + 0.5) * a + jitter(rng), (k + 0.5) * a + jitter(rng)});
   x.push_back({40.0, 0.5, 0.0});
   const auto n = static_cast<std::int64_t>(x.size());
   SystemDesc d;
@@ -81,47 +82,60 @@ class DeviceFluid : public BackendTest {
 // Neighbour counts equal brute force (pairs within rounding of h either way), and equal
 // the cpu's exactly; densities equal brute force's Σ m W (in double) to rounding without
 // walls, and the cpu's with a floor (whose share the cpu tabulates and the device sums in
-// closed form: they agree to the table's interpolation, ~1e-6 of the share).
+// closed form: they agree to the table's interpolation, ~1e-6 of the share). The last
+// case lays the block at 0.45 s: about 11 times the rest neighbours, past the device's
+// first rows (56 for the cubic), which must grow.
 TEST_P(DeviceFluid, NeighboursAndDensitiesEqualCpuAndBruteForce) {
-  for (SphKernel kernel : {SphKernel::Cubic, SphKernel::Wendland}) {
-    for (bool floor : {false, true}) {
-      SCOPED_TRACE(std::string(kernel == SphKernel::Cubic ? "cubic" : "wendland") + (floor ? ", floor" : ""));
-      std::vector<Vec3> x;
-      const SystemDesc d = random_block(precision(), kernel, floor, x);
-      const Densities got = densities_on(GetParam().backend, d, x);
-      const Densities cpu = densities_on(BackendKind::Cpu, d, x);
-      const double h = d.fluid.support_radius, rho0 = d.fluid.rest_density;
-      const reference::SmoothingKernel<double> w(kernel, h);
-      const double rel = is_float32() ? 1e-5 : 1e-12;
-      std::int64_t pairs = 0;
-      for (std::size_t i = 0; i < x.size(); ++i) {
-        std::int64_t surely = 0, maybe = 0;
-        double brute = w.value(0.0);
-        for (std::size_t j = 0; j < x.size(); ++j) {
-          if (j == i) continue;
-          const double r = std::sqrt((x[i][0] - x[j][0]) * (x[i][0] - x[j][0]) +
-                                     (x[i][1] - x[j][1]) * (x[i][1] - x[j][1]) +
-                                     (x[i][2] - x[j][2]) * (x[i][2] - x[j][2]));
-          surely += r < h * (1.0 - rel) ? 1 : 0;
-          maybe += r < h * (1.0 + rel) ? 1 : 0;
-          brute += w.value(r);
-        }
-        brute *= d.fluid.particle_mass;
-        pairs += surely;
-        ASSERT_GE(got.neighbours[i], surely) << "particle " << i;
-        ASSERT_LE(got.neighbours[i], maybe) << "particle " << i;
-        ASSERT_EQ(got.neighbours[i], cpu.neighbours[i]) << "particle " << i;
-        if (!floor) {
-          ASSERT_NEAR(got.density[i], brute, (is_float32() ? 2e-5 : 1e-11) * rho0) << "particle " << i;
-        } else {
-          ASSERT_NEAR(got.density[i], cpu.density[i], (is_float32() ? 2e-5 : 2e-6) * rho0) << "particle " << i;
-          if (x[i][1] < h - d.fluid.spacing) {  // within the layers' reach
-            ASSERT_GT(got.density[i], brute + 1e-3 * rho0) << "the floor lends particle " << i;
-          }
+  struct Case {
+    SphKernel kernel;
+    bool floor;
+    double pitch;
+  };
+  for (const Case& c : {Case{SphKernel::Cubic, false, 1.0}, Case{SphKernel::Cubic, true, 1.0},
+                        Case{SphKernel::Wendland, false, 1.0}, Case{SphKernel::Wendland, true, 1.0},
+                        Case{SphKernel::Cubic, false, 0.45}}) {
+    const SphKernel kernel = c.kernel;
+    const bool floor = c.floor;
+    SCOPED_TRACE(std::string(kernel == SphKernel::Cubic ? "cubic" : "wendland") + (floor ? ", floor" : "") +
+                 ", pitch " + std::to_string(c.pitch));
+    std::vector<Vec3> x;
+    const SystemDesc d = random_block(precision(), kernel, floor, x, c.pitch);
+    const Densities got = densities_on(GetParam().backend, d, x);
+    const Densities cpu = densities_on(BackendKind::Cpu, d, x);
+    const double h = d.fluid.support_radius, rho0 = d.fluid.rest_density;
+    const reference::SmoothingKernel<double> w(kernel, h);
+    const double rel = is_float32() ? 1e-5 : 1e-12;
+    std::int64_t pairs = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      std::int64_t surely = 0, maybe = 0;
+      double brute = w.value(0.0);
+      for (std::size_t j = 0; j < x.size(); ++j) {
+        if (j == i) continue;
+        const double r = std::sqrt((x[i][0] - x[j][0]) * (x[i][0] - x[j][0]) +
+                                   (x[i][1] - x[j][1]) * (x[i][1] - x[j][1]) +
+                                   (x[i][2] - x[j][2]) * (x[i][2] - x[j][2]));
+        surely += r < h * (1.0 - rel) ? 1 : 0;
+        maybe += r < h * (1.0 + rel) ? 1 : 0;
+        brute += w.value(r);
+      }
+      brute *= d.fluid.particle_mass;
+      pairs += surely;
+      ASSERT_GE(got.neighbours[i], surely) << "particle " << i;
+      ASSERT_LE(got.neighbours[i], maybe) << "particle " << i;
+      ASSERT_EQ(got.neighbours[i], cpu.neighbours[i]) << "particle " << i;
+      if (!floor) {
+        ASSERT_NEAR(got.density[i], brute, (is_float32() ? 2e-5 : 1e-11) * rho0) << "particle " << i;
+      } else {
+        ASSERT_NEAR(got.density[i], cpu.density[i], (is_float32() ? 2e-5 : 2e-6) * rho0) << "particle " << i;
+        if (x[i][1] < h - d.fluid.spacing) {  // within the layers' reach
+          ASSERT_GT(got.density[i], brute + 1e-3 * rho0) << "the floor lends particle " << i;
         }
       }
-      EXPECT_GT(pairs, 10000);  // real neighbourhoods
-      EXPECT_EQ(got.neighbours.back(), 0);  // the far particle
+    }
+    EXPECT_GT(pairs, 10000);  // real neighbourhoods
+    EXPECT_EQ(got.neighbours.back(), 0);  // the far particle
+    if (c.pitch < 1.0) {
+      EXPECT_GT(*std::max_element(got.neighbours.begin(), got.neighbours.end()), 200);
     }
   }
 }

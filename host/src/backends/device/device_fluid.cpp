@@ -1,10 +1,10 @@
-// DeviceBackend: SPH fluids (Backend::solve_fluid, models pbf and wcsph; the passes are
-// kernels/common/dr_fluid.h). Once a step the fluid slots get their own hashed grid of
-// cell size h (the broad phase's key kernels and sort over the fluid range: fluid scenes
-// have no sphere contacts, so that grid is free) and from it a row of neighbours per
-// particle, ascending, which every pass of the step then reads. PBF's stop test needs the
-// average error on the host, so each iteration ends with one small read (the error
-// reduction's partials); WCSPH reads once a step. DFSPH's two solves: device_dfsph.cpp.
+// DeviceBackend: SPH fluids (Backend::solve_fluid: PBF and WCSPH here, DFSPH in
+// device_dfsph.cpp; the passes are kernels/common/dr_fluid.h). Once a step the fluid
+// slots get their own hashed grid of cell size h (the broad phase's key kernels and sort
+// over the fluid range: fluid scenes have no sphere contacts, so that grid is free) and
+// from it a row of neighbours per particle, ascending, which every pass of the step then
+// reads. PBF's stop test needs the average error on the host, so each iteration ends with
+// one small read (the error reduction's partials); WCSPH reads once a step.
 #include <algorithm>
 #include <cmath>
 #include <string>
