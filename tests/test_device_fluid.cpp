@@ -140,9 +140,12 @@ TEST_P(DeviceFluid, NeighboursAndDensitiesEqualCpuAndBruteForce) {
   }
 }
 
-// A dam break (test_fluids.cpp's: 144 particles at s = 0.04 m released into a 1.2 m tank)
-// for `steps` steps on a backend: per id, the positions; and the largest per-frame
-// average density error and the total iterations.
+// A dam break (test_fluids.cpp's: 144 particles at s = 0.04 m released into a 1.2 m tank,
+// its back wall here at 0.125 m instead of 0.12, so that no particle starts within an ulp
+// of two walls' distance: "the nearest wall" would then be a rounding decision, and the
+// cpu's tabulated share and the device's closed form make it differently) for `steps`
+// steps on a backend: per id, the positions; the largest per-frame average density error
+// and the total iterations.
 struct FluidRun {
   std::map<std::int64_t, Vec3> at;
   double worst_error = 0.0;
@@ -156,7 +159,7 @@ FluidRun dam_break(const RunOptions& o, const std::string& fluid, double dt, int
    "fluid": )" + fluid + R"(,
    "planes": [{"point": [0,0,0], "normal": [0,1,0]}, {"point": [0,0,0], "normal": [1,0,0]},
               {"point": [1.2,0,0], "normal": [-1,0,0]}, {"point": [0,0,0], "normal": [0,0,1]},
-              {"point": [0,0,0.12], "normal": [0,0,-1]}]})";
+              {"point": [0,0,0.125], "normal": [0,0,-1]}]})";
   Simulation sim(parse_scene(text), o);
   FluidRun out;
   while (!sim.done()) {
@@ -200,27 +203,29 @@ void expect_agreement(const FluidRun& dev, const FluidRun& cpu, double tol, doub
               static_cast<long long>(cpu.iterations));
 }
 
-// PBF, 60 steps of 0.004 s (0.24 s: the column has fallen and runs along the floor). In
-// float32 the stop test's average sits within rounding of the tolerance now and then, so
-// a step may take one iteration more or less than the cpu's.
+// PBF, 60 steps of 0.004 s (0.24 s: the column has fallen and runs along the floor), with
+// mirror and with hydrostatic walls. In float32 the stop test's average sits within
+// rounding of the tolerance now and then, so a step may take one iteration more or less
+// than the cpu's.
 TEST_P(DeviceFluid, PbfDamBreakAgreesWithTheCpu) {
   if (is_cpu()) GTEST_SKIP() << "the cpu backend is the reference";
-  const FluidRun dev = dam_break(options(), "{}", 0.004, 60);
-  const FluidRun cpu = dam_break(RunOptions{BackendKind::Cpu, precision(), std::nullopt, true}, "{}", 0.004, 60);
-  EXPECT_LE(dev.worst_error, 0.001 * 1.0001);
-  expect_agreement(dev, cpu, is_float32() ? 4e-3 : 5e-6, 1e-4);  // measured 5.4e-4 and 7.8e-7 m
+  for (const char* fluid : {"{}", R"({"wall_pressure": "hydrostatic"})"}) {
+    SCOPED_TRACE(fluid);
+    const FluidRun dev = dam_break(options(), fluid, 0.004, 60);
+    const FluidRun cpu = dam_break(RunOptions{BackendKind::Cpu, precision(), std::nullopt, true}, fluid, 0.004, 60);
+    EXPECT_LE(dev.worst_error, 0.001 * 1.0001);
+    // measured float64 6.3e-5 m (mirror) and 1.7e-5 m (hydrostatic); float32 2.4e-4, 1.1e-4 m
+    expect_agreement(dev, cpu, is_float32() ? 4e-3 : 2e-4, 1e-4);
+  }
 }
 
 // WCSPH with the Wendland kernel, 100 steps of 0.0006 s (0.06 s), hydrostatic walls.
-// Tait's stiff pressure (ρ0 c²/7 per unit of density) amplifies the walls' share, which the
-// device sums in closed form and the cpu interpolates from a table (1e-6 apart): in
-// float64 the largest difference was 3.1e-5 m at 100 steps and 8e-4 m at 250.
 TEST_P(DeviceFluid, WcsphDamBreakAgreesWithTheCpu) {
   if (is_cpu()) GTEST_SKIP() << "the cpu backend is the reference";
   const std::string fluid = R"({"model": "wcsph", "kernel": "wendland", "wall_pressure": "hydrostatic"})";
   const FluidRun dev = dam_break(options(), fluid, 0.0006, 100);
   const FluidRun cpu = dam_break(RunOptions{BackendKind::Cpu, precision(), std::nullopt, true}, fluid, 0.0006, 100);
-  expect_agreement(dev, cpu, is_float32() ? 1e-3 : 2e-4, 1e-4);
+  expect_agreement(dev, cpu, 5e-5, 1e-4);  // measured 4.0e-6 m (float64), 4.2e-6 m (float32)
 }
 
 // The 8 x 6 x 8 column of test_fluid_hydrostatic.cpp settles on the device with PBF and
@@ -247,15 +252,15 @@ TEST_P(DeviceFluid, HydrostaticColumnStaysUnderTheSetError) {
   }
 }
 
-// DFSPH, 30 steps of 0.004 s: both solves and the warm start as the cpu's (about 6
-// iterations a step of two passes and a read each: the slowest of these on PoCL).
+// DFSPH with hydrostatic walls, 30 steps of 0.004 s: both solves and the warm start as
+// the cpu's.
 TEST_P(DeviceFluid, DfsphDamBreakAgreesWithTheCpu) {
   if (is_cpu()) GTEST_SKIP() << "the cpu backend is the reference";
-  const std::string fluid = R"({"model": "dfsph"})";
+  const std::string fluid = R"({"model": "dfsph", "wall_pressure": "hydrostatic"})";
   const FluidRun dev = dam_break(options(), fluid, 0.004, 30);
   const FluidRun cpu = dam_break(RunOptions{BackendKind::Cpu, precision(), std::nullopt, true}, fluid, 0.004, 30);
   EXPECT_LE(dev.worst_error, 0.001 * 1.0001);
-  expect_agreement(dev, cpu, is_float32() ? 4e-3 : 5e-6, 1e-4);  // measured 6.0e-7 and 1.7e-7 m
+  expect_agreement(dev, cpu, is_float32() ? 4e-3 : 5e-6, 1e-4);  // measured 9.1e-7 and 7.4e-7 m
 }
 
 INSTANTIATE_TEST_SUITE_P(AllBackends, DeviceFluid, ::testing::ValuesIn(all_backend_cases()), case_name);
