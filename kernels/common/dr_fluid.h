@@ -1,6 +1,7 @@
 /* SPH fluids on the device (Backend::solve_fluid in host/src/backends/backend.hpp,
- * docs/fluids.md): PBF (Macklin & Mueller 2013) and WCSPH (Tait, Becker & Teschner 2007)
- * over the fluid slots [b, b + m), written from that contract, not from the cpu code.
+ * docs/fluids.md): PBF (Macklin & Mueller 2013), WCSPH (Tait, Becker & Teschner 2007) and
+ * DFSPH (Bender & Koschier 2015, 2017) over the fluid slots [b, b + m), written from that
+ * contract, not from the cpu code.
  * Indices i, j below are fluid indices (slot b + i).
  *
  * Neighbours: the fluid's own hashed grid of cell size h (dr_grid_keys / the key sort /
