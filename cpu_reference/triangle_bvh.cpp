@@ -113,6 +113,45 @@ void traverse(const TriangleBvh& bvh, AcceptNode accept, VisitTriangle visit) {
   }
 }
 
+// The nearest-point walk: of an inner node's children the nearer box is walked first, so
+// that the best distance (`bound2`, which `visit` lowers) shrinks early and more of the
+// far boxes fail the test. The order changes no answer: a box is skipped only when it is
+// farther than the best so far, and ties go to the lowest input index either way.
+template <class VisitTriangle>
+void traverse_nearest_first(const TriangleBvh& bvh, const Point3& p, const double& bound2, VisitTriangle visit) {
+  if (bvh.node_first.empty()) return;
+  std::int32_t stack[kBvhMaxDepth + 2];
+  double stack_d2[kBvhMaxDepth + 2];
+  int top = 0;
+  stack_d2[top] = box_distance2(bvh, 0, p);
+  stack[top++] = 0;
+  while (top > 0) {
+    --top;
+    const std::int32_t node = stack[top];
+    if (stack_d2[top] > bound2) continue;
+    const std::int32_t count = bvh.node_count[static_cast<std::size_t>(node)];
+    const std::int32_t first = bvh.node_first[static_cast<std::size_t>(node)];
+    if (count > 0) {
+      for (std::int32_t i = first; i < first + count; ++i) visit(i);
+      continue;
+    }
+    std::int32_t near = node + 1, far = first;
+    double near_d2 = box_distance2(bvh, near, p), far_d2 = box_distance2(bvh, far, p);
+    if (far_d2 < near_d2) {
+      std::swap(near, far);
+      std::swap(near_d2, far_d2);
+    }
+    if (far_d2 <= bound2) {
+      stack_d2[top] = far_d2;
+      stack[top++] = far;
+    }
+    if (near_d2 <= bound2) {
+      stack_d2[top] = near_d2;
+      stack[top++] = near;
+    }
+  }
+}
+
 bool better(double value, std::int32_t id, double best, std::int32_t best_id) {
   return value < best || (value == best && id < best_id);
 }
@@ -139,18 +178,16 @@ NearestTriangle nearest_triangle(const TriangleBvh& bvh, const Point3& p, double
   NearestTriangle best;
   double best_d2 = radius * radius;
   std::int32_t best_id = std::numeric_limits<std::int32_t>::max();
-  traverse(
-      bvh, [&](std::int32_t node) { return box_distance2(bvh, node, p) <= best_d2; },
-      [&](std::int32_t i) {
-        const Point3 q = closest_point_on_triangle(p, bvh_corner(bvh, i, 0), bvh_corner(bvh, i, 1), bvh_corner(bvh, i, 2));
-        const double d2 = (q - p).squaredNorm();
-        const std::int32_t id = bvh.triangle_id[static_cast<std::size_t>(i)];
-        if (d2 <= radius * radius && better(d2, id, best_d2, best_id)) {
-          best_d2 = d2;
-          best_id = id;
-          best = {id, std::sqrt(d2), q};
-        }
-      });
+  traverse_nearest_first(bvh, p, best_d2, [&](std::int32_t i) {
+    const Point3 q = closest_point_on_triangle(p, bvh_corner(bvh, i, 0), bvh_corner(bvh, i, 1), bvh_corner(bvh, i, 2));
+    const double d2 = (q - p).squaredNorm();
+    const std::int32_t id = bvh.triangle_id[static_cast<std::size_t>(i)];
+    if (d2 <= radius * radius && better(d2, id, best_d2, best_id)) {
+      best_d2 = d2;
+      best_id = id;
+      best = {id, std::sqrt(d2), q};
+    }
+  });
   return best;
 }
 
