@@ -3,6 +3,7 @@
 
 #include <random>
 
+#include "drape/error.hpp"
 #include "mpi/bisection.hpp"
 
 namespace drape::mpi {
@@ -52,6 +53,26 @@ TEST(Bisection, TwoPartsCutTheLongestAxisAtTheMedian) {
   EXPECT_EQ(p.owner({1e9, -1e9, 1e9}), 0);
   EXPECT_EQ(p.owner({-1e9, 1e9, 1e9}), 1);
   EXPECT_DOUBLE_EQ(p.box(1).distance({0.0, p.box(1).lo[1] - 0.25, 0.0}), 0.25);
+}
+
+// A rebalance is cut on rank 0 and sent as numbers; a checkpoint keeps them.
+TEST(Bisection, TheEncodedCutTreeDecodesToTheSamePartition) {
+  const auto points = random_points(2000, {2.0, 1.0, 3.0}, 11);
+  for (int parts : {1, 2, 5}) {
+    const Partition p(points, parts);
+    const Partition q = Partition::decode(p.encode());
+    ASSERT_EQ(q.parts(), parts);
+    for (int r = 0; r < parts; ++r)
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_EQ(q.box(r).lo[k], p.box(r).lo[k]);
+        EXPECT_EQ(q.box(r).hi[k], p.box(r).hi[k]);
+      }
+    for (const Vec3& x : points) ASSERT_EQ(q.owner(x), p.owner(x));
+  }
+  std::vector<double> broken = Partition(points, 2).encode();
+  broken[2] = 0.0;  // the root's left child made the root itself: a walk would never end
+  EXPECT_THROW(Partition::decode(broken), Error);
+  EXPECT_THROW(Partition::decode({1.0, 2.0}), Error);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "drape/scene_io.hpp"
 #include "mpi/comm.hpp"
 #include "mpi/decomposed_simulation.hpp"
+#include "one_process_agreement.hpp"
 
 namespace drape::mpi {
 namespace {
@@ -44,65 +45,14 @@ MPI_Comm world() { return MPI_COMM_WORLD; }
 
 void expect_agreement(const std::string& integrator) {
   const Scene scene = collision(integrator);
-  Simulation reference(scene);
   DecomposedSimulation sim(scene, {}, world());
-  const std::int64_t n = scene.declared_particle_count();
-  std::map<std::int64_t, int> owner_before;
-  std::int64_t migrations = 0, frames = 0;
-  double fastest_migrant = 0.0, worst = 0.0;
-  while (!sim.done()) {
-    reference.advance();
-    sim.advance();
-    // Ownership: the owned ids of all ranks are 0..n-1, each exactly once.
-    const std::vector<std::int64_t> mine = sim.owned_ids();
-    std::vector<std::int64_t> tagged;  // id, rank
-    for (auto id : mine) tagged.insert(tagged.end(), {id, sim.rank()});
-    const std::vector<std::int64_t> all = gather_to_root(world(), tagged);
-    if (sim.rank() == 0) {
-      std::vector<std::int64_t> ids;
-      const ParticleSnapshot ref = reference.particles();
-      for (std::size_t k = 0; k < all.size(); k += 2) {
-        ids.push_back(all[k]);
-        auto it = owner_before.find(all[k]);
-        if (it != owner_before.end() && it->second != all[k + 1]) {
-          ++migrations;
-          const Vec3& v = ref.velocities[static_cast<std::size_t>(all[k])];
-          fastest_migrant = std::max(fastest_migrant, std::abs(v[0]));
-        }
-        owner_before[all[k]] = static_cast<int>(all[k + 1]);
-      }
-      std::sort(ids.begin(), ids.end());
-      std::vector<std::int64_t> expected(static_cast<std::size_t>(n));
-      std::iota(expected.begin(), expected.end(), 0);
-      ASSERT_EQ(ids, expected) << "step " << sim.step_index() << ": an id lost or owned twice";
-    }
-    ASSERT_EQ(sim.frame_due(), reference.frame_due());
-    if (!sim.frame_due()) continue;
-    ++frames;
-    const SimulationStats st = sim.stats();
-    const SimulationStats rs = reference.stats();
-    EXPECT_EQ(st.contacts, rs.contacts) << "step " << st.step;
-    EXPECT_EQ(st.particles, rs.particles);
-    EXPECT_NEAR(st.kinetic_energy, rs.kinetic_energy, 1e-12 * (1.0 + rs.kinetic_energy));
-    EXPECT_NEAR(st.momentum[0], rs.momentum[0], 1e-12);
-    EXPECT_EQ(st.step, rs.step);
-    EXPECT_DOUBLE_EQ(st.time, rs.time);
-    const ParticleSnapshot got = sim.gather();
-    if (sim.rank() != 0) continue;
-    const ParticleSnapshot want = reference.particles();
-    ASSERT_EQ(got.ids, want.ids);
-    for (std::size_t i = 0; i < want.ids.size(); ++i)
-      for (int k = 0; k < 3; ++k) {
-        worst = std::max(worst, std::abs(got.positions[i][k] - want.positions[i][k]));
-        worst = std::max(worst, std::abs(got.velocities[i][k] - want.velocities[i][k]) * scene.time.dt);
-      }
-  }
-  EXPECT_EQ(frames, 12);
+  const Agreement a = step_beside_one_process(scene, sim);
+  EXPECT_EQ(a.frames, 12);
   if (sim.ranks() > 1 && sim.rank() == 0) {
     // The sums of the forces run in another order on each rank: rounding, not physics.
-    EXPECT_LT(worst, 1e-10) << integrator;
-    EXPECT_GT(migrations, 5) << "the scene must move particles across the cut";
-    EXPECT_GT(fastest_migrant, 1.0) << "some at speed";
+    EXPECT_LT(a.worst, 1e-10) << integrator;
+    EXPECT_GT(a.migrations, 5) << "the scene must move particles across the cut";
+    EXPECT_GT(a.fastest_migrant, 1.0) << "some at speed";
   }
   if (sim.ranks() > 1) {
     EXPECT_GT(sim.halo().ghosts + allreduce_sum(world(), sim.halo().ghosts), 0);

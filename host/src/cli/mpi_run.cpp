@@ -9,15 +9,20 @@
 
 #ifdef DRAPE_HAVE_MPI
 #include <chrono>
+#include <filesystem>
 
 #include "cli/commands.hpp"
+#include "cli/mpi_checkpoint.hpp"
+#include "cli/scene_source.hpp"
 #include "drape/drape_c.h"
 #include "drape/scene_io.hpp"
 #include "mpi/captured_error.hpp"
 #include "mpi/comm.hpp"
 #include "mpi/decomposed_simulation.hpp"
+#include "output/checkpoint_file.hpp"
 #include "output/frame_sink.hpp"
 #include "output/output_dir.hpp"
+#include "output/rank_checkpoints.hpp"
 #include "output/stats_writer.hpp"
 #endif
 
@@ -56,9 +61,64 @@ int agreed(MPI_Comm comm, F&& body) {
   return worst;
 }
 
-int run(const MpiRunRequest& req, MPI_Comm comm) {
+// What stats.json's frame record says of the split: the load (the largest rank's owned
+// count over the mean) and how often the boxes were cut afresh so far.
+nlohmann::ordered_json decomposition_record(const mpi::DecomposedSimulation& sim) {
+  nlohmann::ordered_json d;
+  d["ranks"] = sim.ranks();
+  d["imbalance"] = sim.imbalance();
+  d["rebalances"] = sim.rebalances();
+  return {{"decomposition", d}};
+}
+
+// A step or restore that threw on every rank: the rank that stopped the run prints why.
+int stopped(const mpi::DecomposedSimulation& sim, const Error& e) {
+  if (sim.rank() == sim.failed_rank()) fmt::print(stderr, "drape: error: {}\n", e.what());
+  return static_cast<int>(e.code());
+}
+
+// --resume DIR: rank 0 reads the manifest and every rank learns the step and rank count
+// from it; then each rank reads its own file. Agreed errors: no rank is left waiting.
+int read_resume_point(const std::string& dir, MPI_Comm comm, std::optional<MpiResumePoint>& point) {
+  std::vector<std::int64_t> manifest{0, 0};
+  int code = agreed(comm, [&] {
+    if (mpi::rank(comm) != 0) return;
+    if (!has_rank_manifest(dir) && std::filesystem::exists(std::filesystem::path(dir) / "checkpoint.bin"))
+      throw Error(ExitCode::BadInput, fmt::format("--resume {}: the checkpoint there is of a single-process run "
+                                                  "(checkpoint.bin); resume it without mpirun",
+                                                  dir));
+    const RankManifest m = read_rank_manifest(dir);
+    manifest = {m.ranks, m.step};
+  });
+  if (code != 0) return code;
+  mpi::broadcast_records(comm, manifest);
+  return agreed(comm, [&] {
+    const int ranks = mpi::size(comm);
+    if (manifest[0] != ranks)
+      throw Error(ExitCode::BadInput,
+                  fmt::format("--resume {}: the checkpoint is of a run over {} MPI ranks and this one has {}; resume "
+                              "with mpirun -np {} (each rank's file holds its own particles and boxes)",
+                              dir, manifest[0], ranks, manifest[0]));
+    const int me = mpi::rank(comm);
+    const std::filesystem::path path = rank_checkpoint_path(dir, me, manifest[1]);
+    point = decode_mpi_checkpoint(read_checkpoint_file(path), path.string());
+    point->request.out_dir = dir;
+    point->request.resume_dir = dir;
+    // A newer set a killed run left incomplete, or an older one.
+    remove_other_rank_checkpoints(dir, me, manifest[1]);
+  });
+}
+
+int run(MpiRunRequest req, MPI_Comm comm) {
   const auto started = std::chrono::steady_clock::now();
   const int me = mpi::rank(comm);
+  std::optional<MpiResumePoint> resume;
+  if (!req.resume_dir.empty()) {
+    if (const int code = read_resume_point(req.resume_dir, comm, resume); code != 0) return code;
+    req = resume->request;
+  }
+  const bool checkpoints = req.checkpoint_every > 0 || resume;
+  SceneSource source;
   std::optional<Scene> scene;
   std::optional<mpi::DecomposedSimulation> sim;
   std::optional<FrameSink> frames;
@@ -71,19 +131,33 @@ int run(const MpiRunRequest& req, MPI_Comm comm) {
       throw Error(ExitCode::BadInput, fmt::format("{} does not combine with a decomposed run (mpirun -np {}) yet "
                                                   "(docs/mpi.md); drop it or run as one process",
                                                   req.unsupported, mpi::size(comm)));
-    scene = req.scene_path.empty() ? parse_scene(default_scene_text(), "fountain") : load_scene_file(req.scene_path);
+    // A checkpoint keeps the scene's text, so a resumed run reads what the run read.
+    if (resume) source = resume->scene;
+    else if (checkpoints) source = scene_source(req.scene_path);
+    if (checkpoints) scene = parse_scene(source.text, source.name, source.base_dir);
+    else scene = req.scene_path.empty() ? parse_scene(default_scene_text(), "fountain") : load_scene_file(req.scene_path);
     format = parse_frame_format(req.format);
     RunOptions options;
     if (!req.backend.empty()) options.backend = backend_from(req.backend);
     if (req.precision == "float32") options.precision = Precision::Float32;
     if (req.precision == "float64") options.precision = Precision::Float64;
     options.steps = req.steps;
-    sim.emplace(*scene, options, comm);
+    mpi::DecompositionOptions decomposition;
+    if (req.rebalance_threshold) decomposition.rebalance_threshold = *req.rebalance_threshold;
+    sim.emplace(*scene, options, comm, decomposition);
   });
   if (code != 0) return code;
+  if (resume) {
+    try {
+      sim->restore_state(resume->simulation);  // collective
+    } catch (const Error& e) {
+      return stopped(*sim, e);
+    }
+  }
   code = agreed(comm, [&] {
     if (me != 0) return;
-    prepare_output_dir(req.out_dir, req.overwrite);
+    if (resume) remove_interrupted_writes(req.out_dir);  // a killed run may have left some
+    else prepare_output_dir(req.out_dir, req.overwrite);
     frames.emplace(req.out_dir, format);
     RunDescription run;
     run.scene = scene->name;
@@ -98,40 +172,74 @@ int run(const MpiRunRequest& req, MPI_Comm comm) {
   if (req.verbose && me == 0)
     fmt::print("scene {}: backend cpu on {} MPI ranks, precision {}, halo {:g} m\n", scene->name, sim->ranks(),
                to_string(sim->precision()), sim->halo_width());
-  auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(); };
+  const double earlier_seconds = resume ? resume->wall_seconds : 0.0;
+  auto wall = [&] {
+    return earlier_seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  };
   std::int64_t frame_index = 0;
+  std::vector<double> frame_times;
+  if (resume && me == 0) {
+    frame_index = resume->frame_index;
+    frame_times = resume->frame_times;
+    for (std::size_t k = 0; k < frame_times.size(); ++k) frames->note_existing(static_cast<std::int64_t>(k), frame_times[k]);
+    stats->restore_records(resume->stats_records);
+  }
   auto write_frame = [&] {
     const ParticleSnapshot particles = sim->gather();  // collective
     const SimulationStats st = sim->stats();          // collective
+    ++frame_index;
     return agreed(comm, [&] {
       if (me != 0) return;
-      if (format != FrameFormat::None) frames->write(particles, FrameStamp{frame_index, sim->step_index(), sim->time()});
-      stats->add(st);
+      if (format != FrameFormat::None)
+        frames->write(particles, FrameStamp{frame_index - 1, sim->step_index(), sim->time()});
+      stats->add(st, decomposition_record(*sim));
       stats->flush(wall());
+      frame_times.push_back(sim->time());
     });
   };
-  if ((code = write_frame()) != 0) return code;
-  ++frame_index;
+  // Each rank's file, then (once all are durable) the manifest that commits the set,
+  // then the older sets go.
+  auto write_checkpoint = [&] {
+    MpiResumePoint point;
+    point.request = req;
+    point.scene = source;
+    if (me == 0) {
+      point.frame_index = frame_index;
+      point.frame_times = frame_times;
+      point.stats_records = stats->records();
+    }
+    point.wall_seconds = wall();
+    point.simulation = sim->checkpoint_state();
+    const std::int64_t step = sim->step_index();
+    int c = agreed(comm, [&] {
+      write_checkpoint_file(rank_checkpoint_path(req.out_dir, me, step), encode_mpi_checkpoint(point));
+    });
+    if (c == 0) c = agreed(comm, [&] {
+      if (me == 0) write_rank_manifest(req.out_dir, {sim->ranks(), step});
+    });
+    if (c == 0) remove_other_rank_checkpoints(req.out_dir, me, step);
+    return c;
+  };
+  if (!resume && (code = write_frame()) != 0) return code;
   while (!sim->done()) {
     try {
       sim->advance();
     } catch (const Error& e) {
-      if (me == sim->failed_rank()) fmt::print(stderr, "drape: error: {}\n", e.what());
       if (me == 0) stats->flush(wall());  // the frames before it
-      return static_cast<int>(e.code());
+      return stopped(*sim, e);
     }
-    if (sim->frame_due()) {
-      if ((code = write_frame()) != 0) return code;
-      ++frame_index;
-    }
+    if (sim->frame_due() && (code = write_frame()) != 0) return code;
+    if (req.checkpoint_every > 0 && !sim->done() && sim->step_index() % req.checkpoint_every == 0 &&
+        (code = write_checkpoint()) != 0)
+      return code;
   }
   const std::int64_t bytes = mpi::allreduce_sum(comm, sim->halo().bytes_sent);
   const std::int64_t ghosts = mpi::allreduce_sum(comm, sim->halo().ghosts);
   if (me == 0 && !req.quiet)
-    fmt::print("drape: {} steps, t = {:g} s on {} ranks ({} halo rebuilds, {} ghosts now, {:.3g} MB exchanged), {} {} "
-               "frame(s), stats.json written to {}\n",
-               sim->step_index(), sim->time(), sim->ranks(), sim->halo().rebuilds, ghosts, bytes * 1e-6, frame_index,
-               to_string(format), req.out_dir);
+    fmt::print("drape: {} steps, t = {:g} s on {} ranks ({} halo rebuilds, {} rebalances, imbalance {:.3f}, {} ghosts "
+               "now, {:.3g} MB exchanged), {} {} frame(s), stats.json written to {}\n",
+               sim->step_index(), sim->time(), sim->ranks(), sim->halo().rebuilds, sim->rebalances(),
+               sim->imbalance(), ghosts, bytes * 1e-6, frame_index, to_string(format), req.out_dir);
   return 0;
 }
 

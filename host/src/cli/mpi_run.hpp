@@ -26,6 +26,11 @@ struct MpiRunRequest {
   std::string backend, precision, out_dir, format;
   std::optional<std::int64_t> steps;
   bool overwrite = false, quiet = false, verbose = false;
+  std::optional<double> rebalance_threshold;  // unset: DecompositionOptions' default
+  // --checkpoint-every N: a file a rank and a manifest every N steps
+  // (output/rank_checkpoints.hpp); --resume DIR continues from them on as many ranks.
+  std::int64_t checkpoint_every = 0;
+  std::string resume_dir;
   // The first option given that the decomposed run does not take yet ("--preview"...);
   // refused with exit 2.
   std::string unsupported;

@@ -5,8 +5,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
+#include <cstdlib>
 #include <optional>
 #include <string>
 #include <tuple>
@@ -14,10 +13,12 @@
 #include "cli/commands.hpp"
 #include "cli/mpi_run.hpp"
 #include "cli/progress.hpp"
+#include "cli/scene_source.hpp"
 #include "drape/drape_c.h"
 #include "drape/scene_io.hpp"
 #include "drape/simulation.hpp"
 #include "output/checkpoint_file.hpp"
+#include "output/rank_checkpoints.hpp"
 #include "output/frame_sink.hpp"
 #include "output/output_dir.hpp"
 #include "output/stats_writer.hpp"
@@ -51,6 +52,9 @@ struct RunArguments {
   // (0: half the fluid's spacing) and --surface-threshold F (of the bulk potential).
   bool surface = false;
   SurfaceOptions surface_options;
+  // --rebalance-threshold X (decomposed runs only): re-cut the boxes when max/mean owned
+  // count exceeds X; 0 never.
+  std::optional<double> rebalance_threshold;
 };
 
 // ---- checkpoints: the CLI's part of the payload (the simulation's is save_state) -----
@@ -92,22 +96,6 @@ RunArguments get_arguments(ByteReader& r) {
   return a;
 }
 
-// The scene as parsed: its text, source name and the folder relative files resolve in.
-struct SceneSource {
-  std::string text, name, base_dir;
-};
-
-SceneSource scene_source(const RunArguments& args) {
-  if (args.scene_path.empty()) return {default_scene_text(), "fountain", "."};
-  std::ifstream in(args.scene_path, std::ios::binary);
-  if (!in) throw Error(ExitCode::BadInput, fmt::format("cannot read scene {}", args.scene_path));
-  std::ostringstream text;
-  text << in.rdbuf();
-  const std::filesystem::path path(args.scene_path);
-  const std::filesystem::path base = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
-  return {text.str(), path.stem().string(), std::filesystem::absolute(base).string()};
-}
-
 // What --resume reads back.
 struct ResumePoint {
   RunArguments args;
@@ -125,6 +113,13 @@ ResumePoint read_resume_point(const std::string& dir) {
   std::error_code ec;
   // Killed between keeping the previous checkpoint and committing the new one.
   if (!std::filesystem::exists(path, ec) && std::filesystem::exists(previous, ec)) path = previous;
+  if (!std::filesystem::exists(path, ec) && has_rank_manifest(dir)) {
+    const RankManifest m = read_rank_manifest(dir);
+    throw Error(ExitCode::BadInput,
+                fmt::format("--resume {}: the checkpoint there is of a run over {} MPI ranks ({}); resume it as one: "
+                            "mpirun -np {} drape run --resume {}",
+                            dir, m.ranks, kRankManifestName, m.ranks, dir));
+  }
   const std::string payload = read_checkpoint_file(path);
   ByteReader r(payload, path.string());
   const auto tag = r.get<std::uint32_t>();
@@ -237,7 +232,7 @@ class Run {
       args_ = resume->args;
     }
     const SceneSource source =
-        resume ? resume->scene : (args_.checkpoint_every > 0 ? scene_source(args_) : SceneSource{});
+        resume ? resume->scene : (args_.checkpoint_every > 0 ? scene_source(args_.scene_path) : SceneSource{});
     const Scene scene = args_.checkpoint_every > 0 || resume ? parse_scene(source.text, source.name, source.base_dir)
                                                              : load(args_);
     if (args_.checkpoint_every > 0 && (args_.preview || args_.video))
@@ -377,16 +372,22 @@ int decomposed_run_command(const RunArguments& a) {
   r.overwrite = a.overwrite;
   r.quiet = a.quiet;
   r.verbose = a.verbose;
+  r.rebalance_threshold = a.rebalance_threshold;
+  r.checkpoint_every = a.checkpoint_every;
+  r.resume_dir = a.resume_dir;
   if (a.preview) r.unsupported = "--preview";
   else if (a.video) r.unsupported = "--video";
-  else if (a.checkpoint_every > 0) r.unsupported = "--checkpoint-every";
-  else if (!a.resume_dir.empty()) r.unsupported = "--resume";
   else if (a.surface) r.unsupported = "--surface";
   return mpi_run_command(r);
 }
 
 int run_command(const RunArguments& args) {
   if (launcher_world_size() > 1) return decomposed_run_command(args);
+  if (args.rebalance_threshold) {
+    fmt::print(stderr, "drape: error: --rebalance-threshold only applies to a run over several MPI ranks (mpirun -np N "
+                       "drape run, N > 1); drop it for a single process\n");
+    return static_cast<int>(ExitCode::BadInput);
+  }
   try {
     return Run(args).execute();
   } catch (const Error& e) {
@@ -446,6 +447,19 @@ Subcommand add_run_command(CLI::App& app) {
                       "With --surface: the level of the blob potential, as a fraction of its value inside the fluid")
           ->check(CLI::Range(0.01, 0.99))
           ->capture_default_str();
+  cmd->add_option("--rebalance-threshold", args->rebalance_threshold,
+                  "Under mpirun -np N > 1: cut the boxes afresh at a rebuild when the largest rank's particle count "
+                  "exceeds X times the mean (default 1.1; 0: never)")
+      ->check(CLI::Validator(
+          [](std::string& text) {
+            char* end = nullptr;
+            const double x = std::strtod(text.c_str(), &end);
+            const bool number = end != text.c_str() && *end == '\0';
+            return number && (x == 0.0 || x >= 1.0) ? std::string()
+                                                     : std::string("must be 0 (never) or a number of at least 1 "
+                                                                   "(the largest rank's count over the mean)");
+          },
+          "0 or >= 1"));
   return {cmd, [args, cmd, trails, preview_size, surface_cell, surface_threshold] {
             for (const CLI::Option* opt : {surface_cell, surface_threshold})
               if (opt->count() > 0 && !args->surface) {

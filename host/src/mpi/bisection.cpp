@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "drape/error.hpp"
+
 namespace drape::mpi {
 
 bool Box::contains(const Vec3& p) const {
@@ -99,6 +101,61 @@ int Partition::owner(const Vec3& p) const {
     index = p[n.axis] < n.cut ? n.left : n.right;
   }
   return nodes_[static_cast<std::size_t>(index)].part;
+}
+
+std::vector<double> Partition::encode() const {
+  std::vector<double> out;
+  out.reserve(nodes_.size() * 5);
+  for (const Node& n : nodes_)
+    out.insert(out.end(), {static_cast<double>(n.axis), n.cut, static_cast<double>(n.left),
+                           static_cast<double>(n.right), static_cast<double>(n.part)});
+  return out;
+}
+
+Partition Partition::decode(const std::vector<double>& numbers) {
+  auto bad = [](const char* why) { throw Error(ExitCode::BadInput, std::string("mpi partition: ") + why); };
+  if (numbers.empty() || numbers.size() % 5 != 0) bad("not five numbers a node");
+  Partition p;
+  const int count = static_cast<int>(numbers.size() / 5);
+  int leaves = 0;
+  for (int k = 0; k < count; ++k) {
+    const double* f = numbers.data() + 5 * k;
+    Node n;
+    n.axis = static_cast<int>(f[0]);
+    n.cut = f[1];
+    n.left = static_cast<int>(f[2]);
+    n.right = static_cast<int>(f[3]);
+    n.part = static_cast<int>(f[4]);
+    // Children come after their parent (build() numbers them so): the walk terminates.
+    const bool leaf_ok = n.axis == -1 && n.part >= 0 && n.part < count;
+    const bool inner_ok = n.axis >= 0 && n.axis < 3 && n.left > k && n.left < count && n.right > k && n.right < count;
+    if (!leaf_ok && !inner_ok) bad("a node out of range");
+    leaves += n.axis == -1 ? 1 : 0;
+    p.nodes_.push_back(n);
+  }
+  p.boxes_.resize(static_cast<std::size_t>(leaves));
+  std::vector<bool> seen(static_cast<std::size_t>(leaves), false);
+  for (const Node& n : p.nodes_) {
+    if (n.axis != -1) continue;
+    if (n.part >= leaves || seen[static_cast<std::size_t>(n.part)]) bad("a part number out of range or repeated");
+    seen[static_cast<std::size_t>(n.part)] = true;
+  }
+  const double inf = std::numeric_limits<double>::infinity();
+  p.assign_boxes(0, Box{{-inf, -inf, -inf}, {inf, inf, inf}});
+  return p;
+}
+
+void Partition::assign_boxes(int node, const Box& box) {
+  const Node& n = nodes_[static_cast<std::size_t>(node)];
+  if (n.axis < 0) {
+    boxes_[static_cast<std::size_t>(n.part)] = box;
+    return;
+  }
+  Box left = box, right = box;
+  left.hi[n.axis] = n.cut;
+  right.lo[n.axis] = n.cut;
+  assign_boxes(n.left, left);
+  assign_boxes(n.right, right);
 }
 
 }  // namespace drape::mpi

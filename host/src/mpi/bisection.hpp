@@ -31,7 +31,15 @@ class Partition {
   // coordinate goes to part 0 (the instability check then names the particle).
   int owner(const Vec3& p) const;
 
+  // The cut tree as plain numbers, five per node, and back: a rebalance is cut on rank 0
+  // and broadcast (so every rank has the identical partition), and checkpoints keep it.
+  // decode throws Error(BadInput) for numbers that are not a cut tree.
+  std::vector<double> encode() const;
+  static Partition decode(const std::vector<double>& numbers);
+
  private:
+  Partition() = default;
+  void assign_boxes(int node, const Box& box);
   struct Node {
     int axis = -1;      // -1: a leaf
     double cut = 0.0;   // left: p[axis] < cut

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -83,6 +84,18 @@ std::vector<T> gather_to_root(MPI_Comm comm, const std::vector<T>& mine) {
   MPI_Gatherv(mine.data(), static_cast<int>(bytes), MPI_BYTE, all.data(), icounts.data(), displs.data(), MPI_BYTE, 0,
               comm);
   return all;
+}
+
+// Rank 0's records on every rank (the others' `values` are replaced).
+template <typename T>
+void broadcast_records(MPI_Comm comm, std::vector<T>& values) {
+  static_assert(std::is_trivially_copyable_v<T>);
+  long long n = static_cast<long long>(values.size());
+  MPI_Bcast(&n, 1, MPI_LONG_LONG, 0, comm);
+  values.resize(static_cast<std::size_t>(n));
+  const long long bytes = n * static_cast<long long>(sizeof(T));
+  if (bytes > 0x7fffffff) throw std::length_error("mpi: a broadcast over 2 GiB");
+  MPI_Bcast(values.data(), static_cast<int>(bytes), MPI_BYTE, 0, comm);
 }
 
 // Rank 0's string on every rank.

@@ -11,6 +11,7 @@
 #include "mpi/comm.hpp"
 #include "mpi/contact_count.hpp"
 #include "mpi/decomposable.hpp"
+#include "output/checkpoint_file.hpp"
 #include "pipeline/unstable_message.hpp"
 #include "scene/validate_scene.hpp"
 
@@ -34,14 +35,16 @@ const Scene& checked(const Scene& scene, const RunOptions& options, MPI_Comm com
 
 }  // namespace
 
-DecomposedSimulation::DecomposedSimulation(const Scene& scene, const RunOptions& options, MPI_Comm comm)
+DecomposedSimulation::DecomposedSimulation(const Scene& scene, const RunOptions& options, MPI_Comm comm,
+                                           const DecompositionOptions& decomposition)
     : scene_(checked(scene, options, comm)),
       options_(options),
       comm_(comm),
       rank_(mpi::rank(comm)),
       ranks_(mpi::size(comm)),
       precision_(options.precision.value_or(scene.precision)),
-      clock_(scene.time, options.steps) {
+      clock_(scene.time, options.steps),
+      decomposition_(decomposition) {
   options_.backend = BackendKind::Cpu;
   depth_ = dependency_depth(scene_.time.integrator);
   // Every rank expands the same scene into the same records, ids in declaration order
@@ -83,8 +86,7 @@ DecomposedSimulation::DecomposedSimulation(const Scene& scene, const RunOptions&
 
 DecomposedSimulation::~DecomposedSimulation() = default;
 
-void DecomposedSimulation::rebuild(double h) {
-  // Migration: each owned particle goes to the rank whose box holds it now.
+void DecomposedSimulation::migrate() {
   std::vector<std::vector<ParticleRecord>> out(static_cast<std::size_t>(ranks_));
   std::vector<ParticleRecord> kept;
   for (const ParticleRecord& p : owned_) {
@@ -95,6 +97,39 @@ void DecomposedSimulation::rebuild(double h) {
   kept.insert(kept.end(), arrived.begin(), arrived.end());
   std::sort(kept.begin(), kept.end(), [](const ParticleRecord& a, const ParticleRecord& b) { return a.id < b.id; });
   owned_ = std::move(kept);
+}
+
+DecomposedSimulation::Load DecomposedSimulation::measure_load() {
+  std::vector<double> largest{static_cast<double>(owned_.size())}, total = largest;
+  allreduce_max(comm_, largest);
+  allreduce_sum(comm_, total);
+  return {largest[0], total[0] / ranks_};
+}
+
+void DecomposedSimulation::rebalance() {
+  std::vector<Vec3> mine;
+  mine.reserve(owned_.size());
+  for (const ParticleRecord& p : owned_) mine.push_back(p.x);
+  const std::vector<Vec3> all = gather_to_root(comm_, mine);
+  std::vector<double> tree;
+  if (rank_ == 0) tree = Partition(all, ranks_).encode();
+  broadcast_records(comm_, tree);
+  partition_ = std::make_unique<Partition>(Partition::decode(tree));
+  ++rebalances_;
+}
+
+void DecomposedSimulation::rebuild(double h) {
+  migrate();
+  Load load = measure_load();
+  // No re-cut when the largest rank holds no more than an even share rounded up: no cut
+  // can do better then, and a small run would re-cut at every rebuild.
+  const double threshold = decomposition_.rebalance_threshold;
+  if (threshold > 0.0 && load.imbalance() > threshold && load.largest > std::ceil(load.mean)) {
+    rebalance();
+    migrate();
+    load = measure_load();
+  }
+  imbalance_ = load.imbalance();
 
   // The halo: depth_ contact widths, each widened by how far two particles can close in
   // within a step (4·h·v_max: the broad phase's own reach rule, 2·h·|v|, for each of
@@ -205,6 +240,58 @@ void DecomposedSimulation::stop(int code, int bad_rank, const std::string& messa
       rank_ == bad_rank ? message : fmt::format("rank {} stopped the run (its message says why)", bad_rank);
   if (code == static_cast<int>(ExitCode::Unstable)) throw UnstableError(text);
   throw Error(static_cast<ExitCode>(code), text);
+}
+
+namespace {
+constexpr std::uint32_t kStateTag = 0x4d505331;  // "MPS1"
+}  // namespace
+
+std::string DecomposedSimulation::checkpoint_state() {
+  ByteWriter w;
+  w.put(kStateTag);
+  w.put<std::int32_t>(ranks_);
+  w.put<std::int32_t>(rank_);
+  clock_.save(w);
+  w.put_vector(partition_->encode());
+  w.put_vector(owned_);
+  for (std::int64_t c : {halo_.rebuilds, halo_.ghost_refreshes, halo_.bytes_sent, rebalances_}) w.put(c);
+  w.put<std::int64_t>(force_evaluations_ + (local_ ? local_->simulation().stats().force_evaluations : 0));
+  need_rebuild_ = true;
+  return w.bytes();
+}
+
+void DecomposedSimulation::restore_state(const std::string& bytes) {
+  auto [code, message] = capture_error([&] {
+    ByteReader r(bytes, fmt::format("of rank {}", rank_));
+    if (r.get<std::uint32_t>() != kStateTag) r.fail("not a decomposed run's state");
+    const auto ranks = r.get<std::int32_t>();
+    const auto rank = r.get<std::int32_t>();
+    if (ranks != ranks_ || rank != rank_)
+      r.fail(fmt::format("saved by rank {} of {}, read by rank {} of {}", rank, ranks, rank_, ranks_));
+    TimeControl clock = clock_;
+    clock.restore(r);
+    Partition partition = Partition::decode(r.get_vector<double>());
+    if (partition.parts() != ranks_) r.fail("the partition has another number of boxes");
+    std::vector<ParticleRecord> owned = r.get_vector<ParticleRecord>();
+    HaloCounters halo;
+    for (std::int64_t* c : {&halo.rebuilds, &halo.ghost_refreshes, &halo.bytes_sent, &rebalances_}) *c = r.get<std::int64_t>();
+    force_evaluations_ = r.get<std::int64_t>();
+    if (!r.at_end()) r.fail("unexpected bytes after the state");
+    clock_ = clock;
+    *partition_ = std::move(partition);
+    owned_ = std::move(owned);
+    halo_ = halo;
+  });
+  const int worst = allreduce_max(comm_, code);
+  if (worst != 0) {
+    const int bad_rank = allreduce_min(comm_, code != 0 ? rank_ : INT_MAX);
+    stop(worst, bad_rank, message);
+  }
+  // The rebuild the checkpointed run makes at its next step; the constructor's local
+  // system (from the scene's initial state) goes without counting.
+  local_.reset();
+  take_bytes_sent();
+  rebuild(clock_.plan().h);
 }
 
 std::vector<std::int64_t> DecomposedSimulation::owned_ids() const {

@@ -30,11 +30,19 @@ struct HaloCounters {
   std::int64_t ghosts = 0;         // ghosts held now
 };
 
+// How the run is split, beyond the scene and the single-process options.
+struct DecompositionOptions {
+  // At a rebuild, when the largest rank's owned count exceeds this many times the mean,
+  // the boxes are cut afresh from the current positions (docs/mpi.md); 0: never.
+  double rebalance_threshold = 1.1;
+};
+
 class DecomposedSimulation {
  public:
   // Throws Error(BadInput) on every rank, with the same message, for a scene the
   // decomposition cannot run (mpi/decomposable.hpp). Every rank passes the same scene.
-  DecomposedSimulation(const Scene& scene, const RunOptions& options, MPI_Comm comm);
+  DecomposedSimulation(const Scene& scene, const RunOptions& options, MPI_Comm comm,
+                       const DecompositionOptions& decomposition = {});
   ~DecomposedSimulation();
 
   int rank() const { return rank_; }
@@ -67,9 +75,35 @@ class DecomposedSimulation {
   int failed_rank() const { return failed_rank_; }
   // The halo width of the last rebuild, m.
   double halo_width() const { return halo_width_; }
+  // The largest rank's owned count over the mean (1: even), as of the last rebuild,
+  // which is when ownership changes; the same on every rank.
+  double imbalance() const { return imbalance_; }
+  // How often the boxes were cut afresh (the initial cut not counted).
+  std::int64_t rebalances() const { return rebalances_; }
+  const Partition& partition() const { return *partition_; }
+
+  // Checkpoints, one per rank: this rank's state (the clock, the partition, its owned
+  // particles, the counters). It also makes the next step a rebuild, which is where
+  // restore_state() puts a resumed run, so the two continue bitwise alike.
+  std::string checkpoint_state();
+  // On a DecomposedSimulation just built from the same scene and options over as many
+  // ranks; collective (it rebuilds). Throws Error(BadInput) on every rank if any rank's
+  // bytes are not its own checkpoint of such a run.
+  void restore_state(const std::string& bytes);
 
  private:
   void rebuild(double h);
+  // Each owned particle to the rank whose box holds it now.
+  void migrate();
+  // The owned counts over the ranks: the largest and the mean.
+  struct Load {
+    double largest = 0.0, mean = 0.0;
+    double imbalance() const { return mean > 0.0 ? largest / mean : 1.0; }
+  };
+  Load measure_load();
+  // The boxes cut again from every rank's owned positions: gathered on rank 0, cut
+  // there, the cut tree broadcast, so all ranks hold the identical partition.
+  void rebalance();
   void refresh_ghosts();
   // Pairs (i owned, j owned or ghost) in contact, each counted by one rank only.
   std::int64_t count_contacts() const;
@@ -101,6 +135,9 @@ class DecomposedSimulation {
   std::int64_t force_evaluations_ = 0;  // of the local systems built before this one
   HaloCounters halo_;
   int failed_rank_ = -1;
+  DecompositionOptions decomposition_;
+  double imbalance_ = 1.0;
+  std::int64_t rebalances_ = 0;
 };
 
 }  // namespace drape::mpi

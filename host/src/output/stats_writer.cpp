@@ -69,7 +69,11 @@ StatsWriter::StatsWriter(std::filesystem::path dir, const RunDescription& run, O
       dump_json(run.device), dump_json(run.precision));
 }
 
-void StatsWriter::add(const SimulationStats& stats) { records_.push_back(dump_json(stats_record(stats, keys_))); }
+void StatsWriter::add(const SimulationStats& stats, const nlohmann::ordered_json& extra) {
+  nlohmann::ordered_json record = stats_record(stats, keys_);
+  for (const auto& [key, value] : extra.items()) record[key] = value;
+  records_.push_back(dump_json(record));
+}
 
 void StatsWriter::flush(double wall_seconds) const {
   // Written by hand around pre-serialised records: one frame per line stays readable

@@ -37,8 +37,10 @@ class StatsWriter {
  public:
   StatsWriter(std::filesystem::path dir, const RunDescription& run, OptionalStatsKeys keys);
 
-  // Records a frame (serialised now; nothing is written until flush()).
-  void add(const SimulationStats& stats);
+  // Records a frame (serialised now; nothing is written until flush()). `extra`: keys
+  // appended to the record by a caller that knows more than SimulationStats (the
+  // decomposed run's "decomposition").
+  void add(const SimulationStats& stats, const nlohmann::ordered_json& extra = nlohmann::ordered_json::object());
 
   // Rewrites DIR/stats.json atomically with every frame added so far:
   // {"version": 1, "scene", "drape_version", "integrator", "backend", "device",
