@@ -75,21 +75,25 @@ if(DRAPE_HAVE_MPI)
   add_executable(drape_mpi_tests ${DRAPE_MPI_TEST_SOURCES})
   target_link_libraries(drape_mpi_tests PRIVATE drape_mpi GTest::gtest fmt::fmt)
   target_compile_options(drape_mpi_tests PRIVATE ${DRAPE_WARNINGS})
+  target_compile_definitions(drape_mpi_tests PRIVATE DRAPE_MPI_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}/mpi")
   add_dependencies(drape_tests drape_mpi_tests)
   add_test(NAME mpi_decomposition
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe $<TARGET_FILE:drape_mpi_tests>)
   add_test(NAME mpi_cli
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_mpi_cli.py $<TARGET_FILE:drape_cli>
                    ${MPIEXEC_EXECUTABLE})
-  set_tests_properties(mpi_decomposition mpi_cli PROPERTIES ENVIRONMENT "${DRAPE_MPI_TEST_ENV}" TIMEOUT 120)
+  add_test(NAME mpi_checkpoint
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_mpi_checkpoint.py $<TARGET_FILE:drape_cli>
+                   ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(mpi_decomposition mpi_cli mpi_checkpoint PROPERTIES ENVIRONMENT "${DRAPE_MPI_TEST_ENV}" TIMEOUT 120)
   # Under .ci/sanitizers.sh: Open MPI's libraries have no frame pointers, so LeakSanitizer's
   # fast unwinder cannot see that the allocations it keeps past MPI_Finalize are its own
   # (tests/sanitizers/lsan.supp names them); the DWARF unwinder can. Appended, so the
   # script's other options stay.
-  set_tests_properties(mpi_decomposition mpi_cli PROPERTIES
+  set_tests_properties(mpi_decomposition mpi_cli mpi_checkpoint PROPERTIES
     ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::fast_unwind_on_malloc=0")
 else()
-  foreach(name mpi_decomposition mpi_cli)
+  foreach(name mpi_decomposition mpi_cli mpi_checkpoint)
     add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -E echo
              "skipped: drape was built without MPI (apt-get install libopenmpi-dev openmpi-bin, then reconfigure)")
     set_tests_properties(${name} PROPERTIES SKIP_REGULAR_EXPRESSION "skipped:")

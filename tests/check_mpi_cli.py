@@ -8,9 +8,10 @@ usage: check_mpi_cli.py DRAPE MPIRUN"""
 import csv
 import json
 import os
-import subprocess
 import sys
 import tempfile
+
+from mpi_cli_helpers import Checks
 
 DRAPE, MPIRUN = sys.argv[1], sys.argv[2]
 
@@ -37,27 +38,8 @@ SPRING = {
     "springs": [{"a": 0, "b": 1, "stiffness": 10}],
 }
 
-failures = []
-
-
-def check(cond, what):
-    if not cond:
-        failures.append(what)
-        print("FAIL:", what)
-
-
-import time
-def run(args, ranks=1):
-    t0 = time.time()
-    try:
-        return _run(args, ranks)
-    finally:
-        print(f"{time.time() - t0:.2f} s", args[:1], ranks)
-
-
-def _run(args, ranks=1):
-    cmd = ([MPIRUN, "-np", str(ranks), "--oversubscribe"] if ranks > 1 else []) + [DRAPE, "run"] + args
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+checks = Checks(DRAPE, MPIRUN)
+check, run = checks.check, checks.run
 
 
 with tempfile.TemporaryDirectory() as tmp:
@@ -101,8 +83,7 @@ with tempfile.TemporaryDirectory() as tmp:
     check(r.returncode == 2, f"spring: exit 2, got {r.returncode}")
     check(r.stderr.count("springs:") == 1, f"spring: one message naming the key: {r.stderr!r}")
     check(not os.path.exists(os.path.join(tmp, "spring")), "spring: no output folder")
-    # (--preview, --checkpoint-every, --resume, --surface are refused the same way, exit 2: cli/mpi_run.cpp;
+    # (--preview, --video, --surface are refused the same way, exit 2: cli/mpi_run.cpp;
     # not run here, since each failing mpirun costs a second of teardown.)
 
-print("mpi_cli:", "ok" if not failures else f"{len(failures)} failure(s)")
-sys.exit(1 if failures else 0)
+checks.finish("mpi_cli")

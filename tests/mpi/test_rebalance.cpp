@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "drape/scene_io.hpp"
+#include "drift_scene.hpp"
 #include "mpi/comm.hpp"
 #include "mpi/decomposed_simulation.hpp"
 #include "one_process_agreement.hpp"
@@ -13,25 +13,10 @@
 namespace drape::mpi {
 namespace {
 
-// Two blocks of touching spheres in free space, the rear one (5 m/s) running into the
-// front one (3 m/s): the whole pile drifts 0.24 m along +x in 120 steps, so a cut made
-// at its initial median leaves most particles on the right.
-const char* const kDrift = R"({
-  "name": "drift", "backend": "cpu", "gravity": [0, 0, 0],
-  "time": {"dt": 0.0005, "steps": 120, "output_every": 20, "integrator": "symplectic_euler"},
-  "particles": [
-    {"lattice": {"min": [-0.3, 0, -0.05], "max": [0, 0.15, 0.05], "spacing": 0.05, "jitter": 0.005, "seed": 3},
-     "mass": 0.01, "radius": 0.024, "velocity": [5, 0, 0]},
-    {"lattice": {"min": [0.05, 0, -0.05], "max": [0.3, 0.15, 0.05], "spacing": 0.05, "jitter": 0.005, "seed": 4},
-     "mass": 0.01, "radius": 0.024, "velocity": [3, 0, 0]}
-  ],
-  "contacts": {"model": "dem", "stiffness": 2000, "damping": 0.5, "friction": 0.2, "skin": 0.01}
-})";
-
 constexpr double kThreshold = 1.1;
 
 TEST(Rebalance, APileDriftingAcrossTheCutIsRecutAndStillMatchesOneProcess) {
-  const Scene scene = parse_scene(kDrift, "drift");
+  const Scene scene = drift_scene(Integrator::SymplecticEuler);
   DecomposedSimulation sim(scene, {}, MPI_COMM_WORLD, DecompositionOptions{kThreshold});
   double worst_imbalance = 0.0;
   const Agreement a = step_beside_one_process(scene, sim, [&] { worst_imbalance = std::max(worst_imbalance, sim.imbalance()); });
