@@ -431,7 +431,8 @@ Subcommand add_run_command(CLI::App& app) {
       cmd->add_option("--preview-size", args->preview_size, "With --preview: image size WIDTHxHEIGHT")
           ->capture_default_str();
   cmd->add_option("--checkpoint-every", args->checkpoint_every,
-                  "Write OUT/checkpoint.bin every N steps (durably; the previous one is kept as OUT/checkpoint.prev.bin)")
+                  "Write OUT/checkpoint.bin every N steps (durably; the previous one is kept as OUT/checkpoint.prev.bin); "
+                  "under mpirun -np N > 1 one file a rank and OUT/checkpoint.ranks.json")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--resume", args->resume_dir,
                   "Continue the run whose checkpoint is in DIR (takes no other argument: the checkpoint holds the scene "
