@@ -69,7 +69,9 @@ endif()
 # rank); as root Open MPI needs the two OMPI_ALLOW_RUN_AS_ROOT variables. Without MPI
 # the same test names report themselves skipped with the reason.
 # btl self,vader (shared memory): no probing of network interfaces, half the start-up.
-set(DRAPE_MPI_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;OMPI_MCA_btl=self,vader")
+# odls_base_sigkill_timeout 0: a run whose ranks all exit non-zero (the refusals and
+# failures the scripts check) ends at once, not after Open MPI's 2 s of SIGTERM grace.
+set(DRAPE_MPI_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;OMPI_MCA_btl=self,vader;OMPI_MCA_odls_base_sigkill_timeout=0")
 if(DRAPE_HAVE_MPI)
   file(GLOB DRAPE_MPI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpi/*.cpp)
   add_executable(drape_mpi_tests ${DRAPE_MPI_TEST_SOURCES})
@@ -85,15 +87,18 @@ if(DRAPE_HAVE_MPI)
   add_test(NAME mpi_checkpoint
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_mpi_checkpoint.py $<TARGET_FILE:drape_cli>
                    ${MPIEXEC_EXECUTABLE})
-  set_tests_properties(mpi_decomposition mpi_cli mpi_checkpoint PROPERTIES ENVIRONMENT "${DRAPE_MPI_TEST_ENV}" TIMEOUT 120)
+  add_test(NAME mpi_preview
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_mpi_preview.py $<TARGET_FILE:drape_cli>
+                   ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(mpi_decomposition mpi_cli mpi_checkpoint mpi_preview PROPERTIES ENVIRONMENT "${DRAPE_MPI_TEST_ENV}" TIMEOUT 120)
   # Under .ci/sanitizers.sh: Open MPI's libraries have no frame pointers, so LeakSanitizer's
   # fast unwinder cannot see that the allocations it keeps past MPI_Finalize are its own
   # (tests/sanitizers/lsan.supp names them); the DWARF unwinder can. Appended, so the
   # script's other options stay.
-  set_tests_properties(mpi_decomposition mpi_cli mpi_checkpoint PROPERTIES
+  set_tests_properties(mpi_decomposition mpi_cli mpi_checkpoint mpi_preview PROPERTIES
     ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::fast_unwind_on_malloc=0")
 else()
-  foreach(name mpi_decomposition mpi_cli mpi_checkpoint)
+  foreach(name mpi_decomposition mpi_cli mpi_checkpoint mpi_preview)
     add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -E echo
              "skipped: drape was built without MPI (apt-get install libopenmpi-dev openmpi-bin, then reconfigure)")
     set_tests_properties(${name} PROPERTIES SKIP_REGULAR_EXPRESSION "skipped:")

@@ -123,6 +123,7 @@ int run(MpiRunRequest req, MPI_Comm comm) {
   std::optional<mpi::DecomposedSimulation> sim;
   std::optional<FrameSink> frames;
   std::optional<StatsWriter> stats;
+  std::optional<preview::PreviewWriter> preview;
   FrameFormat format = FrameFormat::Ply;
   // Every rank reads and checks the scene (the same rules, the same refusal); rank 0
   // alone touches the output folder.
@@ -131,6 +132,8 @@ int run(MpiRunRequest req, MPI_Comm comm) {
       throw Error(ExitCode::BadInput, fmt::format("{} does not combine with a decomposed run (mpirun -np {}) yet "
                                                   "(docs/mpi.md); drop it or run as one process",
                                                   req.unsupported, mpi::size(comm)));
+    if (req.checkpoint_every > 0 && (req.preview.preview || req.preview.video))
+      throw Error(ExitCode::BadInput, "--checkpoint-every does not combine with --preview/--video yet");
     // A checkpoint keeps the scene's text, so a resumed run reads what the run read.
     if (resume) source = resume->scene;
     else if (checkpoints) source = scene_source(req.scene_path);
@@ -156,9 +159,12 @@ int run(MpiRunRequest req, MPI_Comm comm) {
   }
   code = agreed(comm, [&] {
     if (me != 0) return;
+    // Rank 0 draws the preview (and finds ffmpeg for --video) from the gathered frames.
+    const auto preview_opts = preview_options(req.preview, *scene);
     if (resume) remove_interrupted_writes(req.out_dir);  // a killed run may have left some
     else prepare_output_dir(req.out_dir, req.overwrite);
     frames.emplace(req.out_dir, format);
+    if (preview_opts) preview.emplace(req.out_dir, *scene, *preview_opts);
     RunDescription run;
     run.scene = scene->name;
     run.drape_version = drape_version();
@@ -190,8 +196,9 @@ int run(MpiRunRequest req, MPI_Comm comm) {
     ++frame_index;
     return agreed(comm, [&] {
       if (me != 0) return;
-      if (format != FrameFormat::None)
-        frames->write(particles, FrameStamp{frame_index - 1, sim->step_index(), sim->time()});
+      const FrameStamp stamp{frame_index - 1, sim->step_index(), sim->time()};
+      if (format != FrameFormat::None) frames->write(particles, stamp);
+      if (preview) preview->write(particles, stamp);
       stats->add(st, decomposition_record(*sim));
       stats->flush(wall());
       frame_times.push_back(sim->time());
@@ -225,7 +232,10 @@ int run(MpiRunRequest req, MPI_Comm comm) {
     try {
       sim->advance();
     } catch (const Error& e) {
-      if (me == 0) stats->flush(wall());  // the frames before it
+      if (me == 0) {  // the frames before it
+        if (preview) preview->finish();
+        stats->flush(wall());
+      }
       return stopped(*sim, e);
     }
     if (sim->frame_due() && (code = write_frame()) != 0) return code;
@@ -233,6 +243,10 @@ int run(MpiRunRequest req, MPI_Comm comm) {
         (code = write_checkpoint()) != 0)
       return code;
   }
+  code = agreed(comm, [&] {
+    if (preview) preview->finish();  // rank 0's: the images, the contact sheet, the video
+  });
+  if (code != 0) return code;
   const std::int64_t bytes = mpi::allreduce_sum(comm, sim->halo().bytes_sent);
   const std::int64_t ghosts = mpi::allreduce_sum(comm, sim->halo().ghosts);
   if (me == 0 && !req.quiet)

@@ -7,6 +7,8 @@
 #include <optional>
 #include <string>
 
+#include "cli/preview_request.hpp"
+
 namespace drape::cli {
 
 // The ranks an MPI launcher started this process among (its environment: Open MPI's
@@ -31,7 +33,8 @@ struct MpiRunRequest {
   // (output/rank_checkpoints.hpp); --resume DIR continues from them on as many ranks.
   std::int64_t checkpoint_every = 0;
   std::string resume_dir;
-  // The first option given that the decomposed run does not take yet ("--preview"...);
+  PreviewRequest preview;  // drawn on rank 0 from the gathered frames
+  // The first option given that the decomposed run does not take yet ("--surface");
   // refused with exit 2.
   std::string unsupported;
 };

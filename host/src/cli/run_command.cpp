@@ -8,10 +8,10 @@
 #include <cstdlib>
 #include <optional>
 #include <string>
-#include <tuple>
 
 #include "cli/commands.hpp"
 #include "cli/mpi_run.hpp"
+#include "cli/preview_request.hpp"
 #include "cli/progress.hpp"
 #include "cli/scene_source.hpp"
 #include "drape/drape_c.h"
@@ -24,7 +24,6 @@
 #include "output/stats_writer.hpp"
 #include "output/surface_writer.hpp"
 #include "preview/preview_writer.hpp"
-#include "preview/video.hpp"
 
 namespace drape::cli {
 namespace {
@@ -140,22 +139,6 @@ ResumePoint read_resume_point(const std::string& dir) {
   return p;
 }
 
-// The preview writer when one was asked for; checks its options (and that ffmpeg is
-// there for --video) so that a bad request fails before the run starts.
-std::optional<preview::PreviewOptions> preview_options(const RunArguments& args, const Scene& scene) {
-  if (!args.preview && !args.video) return std::nullopt;
-  preview::PreviewOptions options;
-  std::tie(options.width, options.height) = preview::parse_preview_size(args.preview_size);
-  options.trail_length = args.trails;
-  if (args.video) {
-    options.ffmpeg = preview::find_ffmpeg();
-    if (!options.ffmpeg)
-      throw Error(ExitCode::BadInput, "--video: ffmpeg is not on the PATH (apt-get install ffmpeg), so no MP4 can be written");
-    options.frames_per_second = preview::video_frame_rate(scene);
-  }
-  return options;
-}
-
 std::atomic<bool> g_interrupted{false};
 extern "C" void on_interrupt(int) { g_interrupted.store(true); }
 
@@ -220,6 +203,8 @@ Scene load(const RunArguments& args) {
   return load_scene_file(args.scene_path);
 }
 
+PreviewRequest preview_request(const RunArguments& a) { return {a.preview, a.video, a.trails, a.preview_size}; }
+
 class Run {
  public:
   explicit Run(const RunArguments& args) : args_(args) {}
@@ -249,7 +234,7 @@ class Run {
     if (args_.precision == "float64") options.precision = Precision::Float64;
     options.steps = args_.steps;
     const FrameFormat format = parse_frame_format(args_.format);
-    const auto preview_opts = preview_options(args_, scene);
+    const auto preview_opts = preview_options(preview_request(args_), scene);
     if (!resume) prepare_output_dir(args_.out_dir, args_.overwrite);
     if (resume) remove_interrupted_writes(args_.out_dir);  // a killed run may have left some
 
@@ -375,9 +360,8 @@ int decomposed_run_command(const RunArguments& a) {
   r.rebalance_threshold = a.rebalance_threshold;
   r.checkpoint_every = a.checkpoint_every;
   r.resume_dir = a.resume_dir;
-  if (a.preview) r.unsupported = "--preview";
-  else if (a.video) r.unsupported = "--video";
-  else if (a.surface) r.unsupported = "--surface";
+  r.preview = preview_request(a);
+  if (a.surface) r.unsupported = "--surface";
   return mpi_run_command(r);
 }
 
