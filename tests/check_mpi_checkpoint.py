@@ -91,4 +91,12 @@ with tempfile.TemporaryDirectory() as tmp:
     check(r.returncode == 2 and "mpirun -np 2 drape run --resume" in r.stderr, f"one process: exit 2 ({r.stderr!r})")
     check(before == {n: read(os.path.join(full, n)) for n in files(full)}, "refused resumes leave the folder as it was")
 
+    # And the other way round: a single-process checkpoint resumed under mpirun.
+    single = os.path.join(tmp, "single")
+    r = run(args + ["--out", single])
+    check(r.returncode == 0 and os.path.isfile(os.path.join(single, "checkpoint.bin")), f"one process: {r.stderr}")
+    r = run(["--resume", single], ranks=2)
+    check(r.returncode == 2 and r.stderr.count("resume it without mpirun") == 1,
+          f"mpirun on a single-process checkpoint: exit 2, one message ({r.returncode}, {r.stderr!r})")
+
 checks.finish("mpi_checkpoint")
