@@ -274,13 +274,17 @@ void DecomposedSimulation::restore_state(const std::string& bytes) {
     if (partition.parts() != ranks_) r.fail("the partition has another number of boxes");
     std::vector<ParticleRecord> owned = r.get_vector<ParticleRecord>();
     HaloCounters halo;
-    for (std::int64_t* c : {&halo.rebuilds, &halo.ghost_refreshes, &halo.bytes_sent, &rebalances_}) *c = r.get<std::int64_t>();
-    force_evaluations_ = r.get<std::int64_t>();
+    std::int64_t rebalances = 0;
+    for (std::int64_t* c : {&halo.rebuilds, &halo.ghost_refreshes, &halo.bytes_sent, &rebalances}) *c = r.get<std::int64_t>();
+    const auto force_evaluations = r.get<std::int64_t>();
     if (!r.at_end()) r.fail("unexpected bytes after the state");
+    // Nothing changes until every part has been read.
     clock_ = clock;
     *partition_ = std::move(partition);
     owned_ = std::move(owned);
     halo_ = halo;
+    rebalances_ = rebalances;
+    force_evaluations_ = force_evaluations;
   });
   const int worst = allreduce_max(comm_, code);
   if (worst != 0) {
