@@ -7,6 +7,8 @@
 #include <optional>
 #include <string>
 
+#include "cli/preview_request.hpp"
+
 namespace drape::cli {
 
 // The ranks an MPI launcher started this process among (its environment: Open MPI's
@@ -26,7 +28,13 @@ struct MpiRunRequest {
   std::string backend, precision, out_dir, format;
   std::optional<std::int64_t> steps;
   bool overwrite = false, quiet = false, verbose = false;
-  // The first option given that the decomposed run does not take yet ("--preview"...);
+  std::optional<double> rebalance_threshold;  // unset: DecompositionOptions' default
+  // --checkpoint-every N: a file a rank and a manifest every N steps
+  // (output/rank_checkpoints.hpp); --resume DIR continues from them on as many ranks.
+  std::int64_t checkpoint_every = 0;
+  std::string resume_dir;
+  PreviewRequest preview;  // drawn on rank 0 from the gathered frames
+  // The first option given that the decomposed run does not take yet ("--surface");
   // refused with exit 2.
   std::string unsupported;
 };

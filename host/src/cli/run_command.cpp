@@ -5,26 +5,26 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
+#include <cstdlib>
 #include <optional>
 #include <string>
-#include <tuple>
 
 #include "cli/cli_checks.hpp"
 #include "cli/commands.hpp"
 #include "cli/mpi_run.hpp"
+#include "cli/preview_request.hpp"
 #include "cli/progress.hpp"
+#include "cli/scene_source.hpp"
 #include "drape/drape_c.h"
 #include "drape/scene_io.hpp"
 #include "drape/simulation.hpp"
 #include "output/checkpoint_file.hpp"
+#include "output/rank_checkpoints.hpp"
 #include "output/frame_sink.hpp"
 #include "output/output_dir.hpp"
 #include "output/stats_writer.hpp"
 #include "output/surface_writer.hpp"
 #include "preview/preview_writer.hpp"
-#include "preview/video.hpp"
 
 namespace drape::cli {
 namespace {
@@ -52,6 +52,9 @@ struct RunArguments {
   // (0: half the fluid's spacing) and --surface-threshold F (of the bulk potential).
   bool surface = false;
   SurfaceOptions surface_options;
+  // --rebalance-threshold X (decomposed runs only): re-cut the boxes when max/mean owned
+  // count exceeds X; 0 never.
+  std::optional<double> rebalance_threshold;
 };
 
 // ---- checkpoints: the CLI's part of the payload (the simulation's is save_state) -----
@@ -93,22 +96,6 @@ RunArguments get_arguments(ByteReader& r) {
   return a;
 }
 
-// The scene as parsed: its text, source name and the folder relative files resolve in.
-struct SceneSource {
-  std::string text, name, base_dir;
-};
-
-SceneSource scene_source(const RunArguments& args) {
-  if (args.scene_path.empty()) return {default_scene_text(), "fountain", "."};
-  std::ifstream in(args.scene_path, std::ios::binary);
-  if (!in) throw Error(ExitCode::BadInput, fmt::format("cannot read scene {}", args.scene_path));
-  std::ostringstream text;
-  text << in.rdbuf();
-  const std::filesystem::path path(args.scene_path);
-  const std::filesystem::path base = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
-  return {text.str(), path.stem().string(), std::filesystem::absolute(base).string()};
-}
-
 // What --resume reads back.
 struct ResumePoint {
   RunArguments args;
@@ -126,6 +113,13 @@ ResumePoint read_resume_point(const std::string& dir) {
   std::error_code ec;
   // Killed between keeping the previous checkpoint and committing the new one.
   if (!std::filesystem::exists(path, ec) && std::filesystem::exists(previous, ec)) path = previous;
+  if (!std::filesystem::exists(path, ec) && has_rank_manifest(dir)) {
+    const RankManifest m = read_rank_manifest(dir);
+    throw Error(ExitCode::BadInput,
+                fmt::format("--resume {}: the checkpoint there is of a run over {} MPI ranks ({}); resume it as one: "
+                            "mpirun -np {} drape run --resume {}",
+                            dir, m.ranks, kRankManifestName, m.ranks, dir));
+  }
   const std::string payload = read_checkpoint_file(path);
   ByteReader r(payload, path.string());
   const auto tag = r.get<std::uint32_t>();
@@ -144,22 +138,6 @@ ResumePoint read_resume_point(const std::string& dir) {
   p.simulation = r.get_string();
   if (!r.at_end()) r.fail("unexpected bytes after the payload");
   return p;
-}
-
-// The preview writer when one was asked for; checks its options (and that ffmpeg is
-// there for --video) so that a bad request fails before the run starts.
-std::optional<preview::PreviewOptions> preview_options(const RunArguments& args, const Scene& scene) {
-  if (!args.preview && !args.video) return std::nullopt;
-  preview::PreviewOptions options;
-  std::tie(options.width, options.height) = preview::parse_preview_size(args.preview_size);
-  options.trail_length = args.trails;
-  if (args.video) {
-    options.ffmpeg = preview::find_ffmpeg();
-    if (!options.ffmpeg)
-      throw Error(ExitCode::BadInput, "--video: ffmpeg is not on the PATH (apt-get install ffmpeg), so no MP4 can be written");
-    options.frames_per_second = preview::video_frame_rate(scene);
-  }
-  return options;
 }
 
 std::atomic<bool> g_interrupted{false};
@@ -226,6 +204,8 @@ Scene load(const RunArguments& args) {
   return load_scene_file(args.scene_path);
 }
 
+PreviewRequest preview_request(const RunArguments& a) { return {a.preview, a.video, a.trails, a.preview_size}; }
+
 class Run {
  public:
   explicit Run(const RunArguments& args) : args_(args) {}
@@ -238,7 +218,7 @@ class Run {
       args_ = resume->args;
     }
     const SceneSource source =
-        resume ? resume->scene : (args_.checkpoint_every > 0 ? scene_source(args_) : SceneSource{});
+        resume ? resume->scene : (args_.checkpoint_every > 0 ? scene_source(args_.scene_path) : SceneSource{});
     const Scene scene = args_.checkpoint_every > 0 || resume ? parse_scene(source.text, source.name, source.base_dir)
                                                              : load(args_);
     if (args_.checkpoint_every > 0 && (args_.preview || args_.video))
@@ -255,7 +235,7 @@ class Run {
     if (args_.precision == "float64") options.precision = Precision::Float64;
     options.steps = args_.steps;
     const FrameFormat format = parse_frame_format(args_.format);
-    const auto preview_opts = preview_options(args_, scene);
+    const auto preview_opts = preview_options(preview_request(args_), scene);
     if (!resume) prepare_output_dir(args_.out_dir, args_.overwrite);
     if (resume) remove_interrupted_writes(args_.out_dir);  // a killed run may have left some
 
@@ -378,16 +358,21 @@ int decomposed_run_command(const RunArguments& a) {
   r.overwrite = a.overwrite;
   r.quiet = a.quiet;
   r.verbose = a.verbose;
-  if (a.preview) r.unsupported = "--preview";
-  else if (a.video) r.unsupported = "--video";
-  else if (a.checkpoint_every > 0) r.unsupported = "--checkpoint-every";
-  else if (!a.resume_dir.empty()) r.unsupported = "--resume";
-  else if (a.surface) r.unsupported = "--surface";
+  r.rebalance_threshold = a.rebalance_threshold;
+  r.checkpoint_every = a.checkpoint_every;
+  r.resume_dir = a.resume_dir;
+  r.preview = preview_request(a);
+  if (a.surface) r.unsupported = "--surface";
   return mpi_run_command(r);
 }
 
 int run_command(const RunArguments& args) {
   if (launcher_world_size() > 1) return decomposed_run_command(args);
+  if (args.rebalance_threshold) {
+    fmt::print(stderr, "drape: error: --rebalance-threshold only applies to a run over several MPI ranks (mpirun -np N "
+                       "drape run, N > 1); drop it for a single process\n");
+    return static_cast<int>(ExitCode::BadInput);
+  }
   try {
     return Run(args).execute();
   } catch (const Error& e) {
@@ -431,7 +416,8 @@ Subcommand add_run_command(CLI::App& app) {
       cmd->add_option("--preview-size", args->preview_size, "With --preview: image size WIDTHxHEIGHT")
           ->capture_default_str();
   cmd->add_option("--checkpoint-every", args->checkpoint_every,
-                  "Write OUT/checkpoint.bin every N steps (durably; the previous one is kept as OUT/checkpoint.prev.bin)")
+                  "Write OUT/checkpoint.bin every N steps (durably; the previous one is kept as OUT/checkpoint.prev.bin); "
+                  "under mpirun -np N > 1 one file a rank and OUT/checkpoint.ranks.json")
       ->check(positive_integer());
   cmd->add_option("--resume", args->resume_dir,
                   "Continue the run whose checkpoint is in DIR (takes no other argument: the checkpoint holds the scene "
@@ -447,6 +433,19 @@ Subcommand add_run_command(CLI::App& app) {
                       "With --surface: the level of the blob potential, as a fraction of its value inside the fluid")
           ->check(CLI::Range(0.01, 0.99))
           ->capture_default_str();
+  cmd->add_option("--rebalance-threshold", args->rebalance_threshold,
+                  "Under mpirun -np N > 1: cut the boxes afresh at a rebuild when the largest rank's particle count "
+                  "exceeds X times the mean (default 1.1; 0: never)")
+      ->check(CLI::Validator(
+          [](std::string& text) {
+            char* end = nullptr;
+            const double x = std::strtod(text.c_str(), &end);
+            const bool number = end != text.c_str() && *end == '\0';
+            return number && (x == 0.0 || x >= 1.0) ? std::string()
+                                                     : std::string("must be 0 (never) or a number of at least 1 "
+                                                                   "(the largest rank's count over the mean)");
+          },
+          "0 or >= 1"));
   return {cmd, [args, cmd, trails, preview_size, surface_cell, surface_threshold] {
             for (const CLI::Option* opt : {surface_cell, surface_threshold})
               if (opt->count() > 0 && !args->surface) {
