@@ -6,7 +6,7 @@
 // iterations a step (PBF's corrections; DFSPH's two solves together; WCSPH: 1), the average density error over the
 // timed steps, µs a step per pipeline stage. Threads from OMP_NUM_THREADS. The device
 // backends built in (opencl, cuda: the same kernels) get rows of their own beside the
-// cpu's, fluid_step/<backend>_<precision>/<pbf|dfsph|wcsph>/<n>, at 10^4 (PBF also 10^5).
+// cpu's, fluid_step/<backend>_<precision>/<pbf|dfsph|wcsph>/<n>, at 10^4 (PBF also 10^5; on cuda every model to 10^6 in float32).
 //   drape_bench --benchmark_filter='fluid_'
 #include <benchmark/benchmark.h>
 
@@ -96,6 +96,12 @@ int register_all() {
       register_step("dfsph", d, p, {10000});
       register_step("wcsph", d, p, {10000});
     }
+#if DRAPE_BUILT_WITH_CUDA
+  // A GPU's sizes (issue 18: 10^4 to 10^6), float32, every model.
+  for (const char* model : {"pbf", "dfsph", "wcsph"})
+    register_step(model, BackendKind::Cuda, Precision::Float32, std::string(model) == "pbf" ? std::initializer_list<std::int64_t>{1000000}
+                                                                                              : std::initializer_list<std::int64_t>{100000, 1000000});
+#endif
   for (double tolerance : {1e-2, 1e-3, 1e-4}) {
     const std::string label = fmt::format("fluid_tolerance/cpu_float64/pbf_{:g}", tolerance);
     benchmark::RegisterBenchmark(label.c_str(), [tolerance](benchmark::State& st) {
