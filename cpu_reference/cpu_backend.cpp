@@ -90,6 +90,7 @@ V3<Real> aero_force(const SystemDesc& desc, const std::vector<Vec4Of<Real>>& s, 
 template <typename Real>
 bool CpuBackend<Real>::supports(const std::string& feature) const {
   return feature == kFeatureBoxes || feature == kFeatureTriangleAero || feature == kFeatureClothSelfCollision ||
+         feature == kFeatureClothTriangleCollision ||
          feature == kFeatureMeshes || feature == kFeatureFluids || feature == kFeatureMovingColliders ||
          feature == kFeatureOrientedBoxes || Backend::supports(feature);
 }
@@ -122,6 +123,7 @@ void CpuBackend<Real>::initialize(const SystemDesc& desc) {
   ids_.resize(static_cast<std::size_t>(desc.capacity), -1);
   grid_ = CpuGrid{};
   self_collision_setup(self_grid_, desc);
+  triangle_collision_setup(triangle_collision_, desc.cloth_triangles);
   dem_ = desc.contacts.enabled && desc.contacts.model == ContactModel::Dem;
   dem_list_ = NeighbourList{};
   implicit_ = ImplicitBlocks<Real>{};
@@ -1133,6 +1135,11 @@ void CpuBackend<Real>::resolve_contacts(DeviceVector& state_vec) {
 template <typename Real>
 void CpuBackend<Real>::resolve_self_collisions(DeviceVector& state_vec) {
   self_collision_sweeps<Real>(self_grid_, as_cpu<Real>(state_vec).data, desc_.capacity, radius_);
+}
+
+template <typename Real>
+void CpuBackend<Real>::resolve_cloth_triangle_collisions(DeviceVector& state_vec, double dt) {
+  triangle_report_ = resolve_triangle_collisions<Real>(triangle_collision_, as_cpu<Real>(state_vec).data, desc_.capacity, dt);
 }
 
 template <typename Real>

@@ -11,6 +11,7 @@
 #include "cpu_reference/broad_phase.hpp"
 #include "cpu_reference/cloth_contacts.hpp"
 #include "cpu_reference/cloth_self_collision.hpp"
+#include "cpu_reference/cloth_triangle_collision.hpp"
 #include "cpu_reference/collide.hpp"
 #include "cpu_reference/contacts.hpp"
 #include "cpu_reference/dfsph_step.hpp"
@@ -93,6 +94,9 @@ class CpuBackend final : public Backend {
   std::int64_t count_contacts(const DeviceVector& state, std::vector<std::array<std::int64_t, 2>>* id_pairs) override;
   void resolve_contacts(DeviceVector& state) override;
   void resolve_self_collisions(DeviceVector& state) override;
+  void resolve_cloth_triangle_collisions(DeviceVector& state, double dt) override;
+  // What the last resolve_cloth_triangle_collisions did (tests, bench).
+  const TriangleCollisionReport& triangle_collision_report() const { return triangle_report_; }
   FluidReport solve_fluid(DeviceVector& state, double dt) override;
 
  private:
@@ -116,6 +120,8 @@ class CpuBackend final : public Backend {
   std::vector<std::int64_t> ids_;  // per slot, -1: unused or dead
   CpuGrid grid_;
   SelfCollisionGrid self_grid_;  // cloth self-collision: its own grid over the cloth vertices
+  ClothTriangleCollision triangle_collision_;  // cloth triangle collision ("model": "triangles")
+  TriangleCollisionReport triangle_report_;
   ImplicitBlocks<Real> implicit_;  // implicit Euler's blocks for the last (state, h) (implicit_blocks.hpp)
   const ImplicitBlocks<Real>& implicit_blocks(const DeviceVector& state, double h);
   // Assembles implicit_ for (state, h); with `rhs`, implicit_rhs's right-hand side in the

@@ -30,6 +30,11 @@ enum class Integrator {
   Vbd,              // vertex block descent on the springs (Chen et al. 2024)
 };
 enum class AdaptiveMethod { Embedded, StepDoubling };
+// Cloth self-collision models (scene key cloth[].self_collision.model).
+enum class SelfCollisionModel {
+  Spheres,    // vertex–vertex repulsion within the vertex thickness: cheap, edges can pass
+  Triangles,  // vertex–triangle and edge–edge repulsion plus continuous collision detection
+};
 // Sphere–sphere contact models and broad phases (scene key "contacts").
 enum class ContactModel { Impulse, Dem };
 enum class BroadPhase { HashedGrid, Grid, BruteForce };
@@ -147,6 +152,8 @@ struct ClothSprings {
 // A cloth: a grid or an OBJ mesh of vertices joined by springs. It is expanded into
 // particles (ids after the declared particles, cloth by cloth, in vertex order: row-major
 // r · cols + c for a grid) and springs before the system is built (pipeline/cloth_builder).
+inline constexpr double kTriangleThicknessFraction = 0.25;  // of the spacing: a crease keeps its neighbours out
+
 struct Cloth {
   // Grid: vertex (r, c) at origin + c·spacing·u + r·spacing·v.
   std::int64_t rows = 0, cols = 0;  // >= 2 each (grid); 0 for a mesh
@@ -163,9 +170,14 @@ struct Cloth {
   double thickness = 0.0;          // collision radius of each vertex, m
   Vec3 wind{0, 0, 0};              // m/s, the air's velocity
   double drag = 0.0;               // aerodynamic coefficient on triangles, kg/(m²·s)
-  // Vertex–vertex self-collision within the thickness (and against the other cloths that
-  // have it on); off by default so that existing scenes keep their results.
+  // Self-collision (and against the other cloths with the same model); off by default so
+  // that existing scenes keep their results. Spheres: vertex–vertex within `thickness`.
+  // Triangles: vertex–triangle and edge–edge (docs/cloth_collision.md) within
+  // self_collision_thickness, 0 meaning kTriangleThicknessFraction × the spacing (a mesh:
+  // its mean edge length).
   bool self_collision = false;
+  SelfCollisionModel self_collision_model = SelfCollisionModel::Spheres;
+  double self_collision_thickness = 0.0;  // m, >= 0 (triangles model only)
 
   std::int64_t vertex_count() const {
     return mesh_path.empty() ? rows * cols : static_cast<std::int64_t>(mesh_vertices.size());

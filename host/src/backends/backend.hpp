@@ -69,6 +69,8 @@ inline constexpr const char* kFeatureBoxes = "boxes";                  // System
 inline constexpr const char* kFeatureTriangleAero = "triangle_aero";  // SystemDesc::triangles in derivative()
                                                                        // and implicit_rhs()
 inline constexpr const char* kFeatureClothSelfCollision = "cloth_self_collision";  // resolve_self_collisions()
+inline constexpr const char* kFeatureClothTriangleCollision =
+    "cloth_triangle_collision";  // resolve_cloth_triangle_collisions()
 inline constexpr const char* kFeatureMeshes = "meshes";  // SystemDesc::meshes in collide()
 // Spheres, boxes or meshes with a motion of two keys or more (set_collider_time()).
 inline constexpr const char* kFeatureMovingColliders = "moving_colliders";
@@ -191,6 +193,16 @@ struct MeshQueryHit {
   double value = 0.0;
 };
 
+// Feature "cloth_triangle_collision": the surface triangles (as slots) of every cloth whose
+// self_collision model is "triangles"; they all collide with one another. Per triangle the
+// thickness of its cloth; a pair's thickness is the mean of its two primitives'.
+struct ClothTriangleCollisionDesc {
+  std::vector<std::array<std::int32_t, 3>> triangles;
+  std::vector<double> thickness;  // size triangles.size(), > 0
+  std::int32_t ccd_passes = 8;    // impulse passes before the impact zones take over
+  bool empty() const { return triangles.empty(); }
+};
+
 struct SystemDesc {
   Precision precision = Precision::Float64;
   std::int64_t capacity = 0;  // N slots
@@ -226,6 +238,7 @@ struct SystemDesc {
   std::vector<std::int64_t> self_exclusion_offsets;  // size self_slots.size() + 1, or empty
   std::vector<std::int32_t> self_exclusions;
   std::int32_t self_collision_iterations = 4;
+  ClothTriangleCollisionDesc cloth_triangles;  // feature "cloth_triangle_collision"
   FluidDesc fluid;  // feature "fluids"; count() == 0: none
 };
 
@@ -576,6 +589,17 @@ class Backend {
   // Momentum is conserved (symmetric factors); pinned vertices do not move.
   virtual void resolve_self_collisions(DeviceVector& /*state*/) {
     throw Error(ExitCode::BadInput, "backend " + name() + " does not support cloth_self_collision yet");
+  }
+  // ---- cloth triangle collision (feature "cloth_triangle_collision") ---------------
+  // Called after each step of size dt (after resolve_self_collisions) when
+  // desc.cloth_triangles is not empty: the vertex–triangle and edge–edge proximity and
+  // continuous collision passes of docs/cloth_collision.md over the step's path x0 -> x,
+  // x0 the positions the previous call left (the first call after initialize: x − dt v).
+  // Impulses change a vertex's velocity by Δv and its position by
+  // dt Δv; they conserve momentum; pinned vertices do not move.
+  virtual void resolve_cloth_triangle_collisions(DeviceVector& /*state*/, double /*dt*/) {
+    throw Error(ExitCode::BadInput, "backend " + name() +
+                                        " does not support cloth_triangle_collision yet; use --backend cpu");
   }
   // ---- SPH fluid (feature "fluids", SystemDesc::fluid) ------------------------------
   // Called after each step (first of the after-step stages) with the step's dt; the

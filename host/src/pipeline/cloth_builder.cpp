@@ -225,7 +225,7 @@ void attach_cloth_self_collision(const ClothSurfaces& surfaces, const std::vecto
     std::int64_t base = 0;
     for (std::size_t k = 0; k < surfaces.cloths.size(); ++k) {
       const std::int64_t count = surfaces.cloths[k].vertex_count();
-      if (surfaces.cloths[k].self_collision)
+      if (surfaces.cloths[k].self_collision && surfaces.cloths[k].self_collision_model == SelfCollisionModel::Spheres)
         for (std::int64_t v = base; v < base + count; ++v) cloth_of[static_cast<std::size_t>(v)] = static_cast<std::int32_t>(k);
       base += count;
     }
@@ -278,6 +278,44 @@ void attach_cloth_self_collision(const ClothSurfaces& surfaces, const std::vecto
     std::sort(excl.begin(), excl.end());
     desc.self_exclusions.insert(desc.self_exclusions.end(), excl.begin(), excl.end());
     desc.self_exclusion_offsets.push_back(static_cast<std::int64_t>(desc.self_exclusions.size()));
+  }
+}
+
+double triangle_collision_thickness(const Cloth& cloth) {
+  if (cloth.self_collision_thickness > 0) return cloth.self_collision_thickness;
+  if (cloth.mesh_vertices.empty()) return kTriangleThicknessFraction * cloth.spacing;
+  double sum = 0;
+  std::int64_t count = 0;
+  for (const auto& t : cloth.mesh_triangles)
+    for (int e = 0; e < 3; ++e) {
+      const Vec3& a = cloth.mesh_vertices[static_cast<std::size_t>(t[e])];
+      const Vec3& b = cloth.mesh_vertices[static_cast<std::size_t>(t[(e + 1) % 3])];
+      sum += std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+      ++count;
+    }
+  return kTriangleThicknessFraction * sum / static_cast<double>(std::max<std::int64_t>(count, 1));
+}
+
+void attach_cloth_triangle_collision(const ClothSurfaces& surfaces, const std::vector<std::int64_t>& slot_of_id,
+                                     SystemDesc& desc) {
+  auto& out = desc.cloth_triangles;
+  out.triangles.clear();
+  out.thickness.clear();
+  std::vector<double> thickness(surfaces.cloths.size(), 0.0);
+  for (std::size_t k = 0; k < surfaces.cloths.size(); ++k) {
+    const Cloth& c = surfaces.cloths[k];
+    if (c.self_collision && c.self_collision_model == SelfCollisionModel::Triangles) {
+      thickness[k] = triangle_collision_thickness(c);
+      if (!(thickness[k] > 0)) bad_cloth(k, "self_collision: the triangles model needs a thickness > 0");
+    }
+  }
+  for (std::size_t t = 0; t < surfaces.triangles.size(); ++t) {
+    const double h = thickness[static_cast<std::size_t>(surfaces.cloth_of_triangle[t])];
+    if (!(h > 0)) continue;
+    std::array<std::int32_t, 3> tri{};
+    for (int k = 0; k < 3; ++k) tri[k] = static_cast<std::int32_t>(slot_of_id[static_cast<std::size_t>(surfaces.triangles[t][k])]);
+    out.triangles.push_back(tri);
+    out.thickness.push_back(h);
   }
 }
 

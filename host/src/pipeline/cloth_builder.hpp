@@ -54,6 +54,16 @@ inline constexpr int kSelfExclusionRings = 2;
 void attach_cloth_self_collision(const ClothSurfaces& surfaces, const std::vector<std::int64_t>& slot_of_id,
                                  SystemDesc& desc);
 
+// Fills desc.cloth_triangles (feature "cloth_triangle_collision") with the triangles of
+// every cloth whose self_collision model is "triangles", as slots, each with its cloth's
+// thickness (self_collision_thickness, or kTriangleThicknessFraction × the spacing, a
+// mesh's mean edge length).
+void attach_cloth_triangle_collision(const ClothSurfaces& surfaces, const std::vector<std::int64_t>& slot_of_id,
+                                     SystemDesc& desc);
+
+// The thickness the triangles model uses for `cloth`.
+double triangle_collision_thickness(const Cloth& cloth);
+
 // Fills desc.contacts.cloth_begin / cloth_end (cloth against free particles, see
 // ContactDesc) with the slots of every cloth vertex when `enabled` and contacts are on:
 // spring ends are placed before the free particles in id order, so the cloth vertices'

@@ -133,6 +133,11 @@ std::vector<std::string> Simulation::stage_list() const {
                                  "hashed grid, {} Jacobi iteration(s), pairs within {} rings of the rest mesh skipped",
                                  impl_->layout.desc.self_slots.size(), impl_->layout.desc.self_collision_iterations,
                                  kSelfExclusionRings));
+  if (!impl_->layout.desc.cloth_triangles.empty())
+    stages.push_back(fmt::format("self-collision (triangles): {} cloth triangles, vertex–triangle and edge–edge "
+                                 "proximity, then continuous collision detection ({} passes, then impact zones)",
+                                 impl_->layout.desc.cloth_triangles.triangles.size(),
+                                 impl_->layout.desc.cloth_triangles.ccd_passes));
   stages.push_back("check: non-finite or runaway particles");
   return stages;
 }

@@ -23,6 +23,7 @@ SystemLayout layout_for(const Scene& scene, const ClothSurfaces& cloth, const Fl
     // with contacts spring ends come first (system_builder.hpp).
     attach_cloth_aerodynamics(cloth, layout.slot_of_id, layout.desc);
     attach_cloth_self_collision(cloth, layout.slot_of_id, layout.desc);
+    attach_cloth_triangle_collision(cloth, layout.slot_of_id, layout.desc);
     attach_cloth_contacts(cloth, layout.slot_of_id, scene.contacts.cloth, layout.desc);
   }
   std::vector<const char*> needed;
@@ -40,6 +41,7 @@ SystemLayout layout_for(const Scene& scene, const ClothSurfaces& cloth, const Fl
                                     "boundary is static and axis-aligned); remove \"motion\" / \"rotation\" or the fluid");
   if (!layout.desc.triangles.empty()) needed.push_back(kFeatureTriangleAero);
   if (!layout.desc.self_slots.empty()) needed.push_back(kFeatureClothSelfCollision);
+  if (!layout.desc.cloth_triangles.empty()) needed.push_back(kFeatureClothTriangleCollision);
   if (layout.desc.fluid.count() > 0) needed.push_back(kFeatureFluids);
   for (const char* feature : needed)
     if (!backend.supports(feature))
@@ -243,7 +245,8 @@ void Simulation::Impl::run_after_step_stage(Stage stage, double t0) {
       stepper->invalidate_cache();  // the state moved (without a rebuild nothing else says so)
       break;
     case Stage::SelfCollision:
-      backend->resolve_self_collisions(*state);
+      if (!layout.desc.self_slots.empty()) backend->resolve_self_collisions(*state);
+      if (!layout.desc.cloth_triangles.empty()) backend->resolve_cloth_triangle_collisions(*state, time.last_dt());
       stepper->invalidate_cache();
       if (contacts) recheck_grid_after_moves();
       break;

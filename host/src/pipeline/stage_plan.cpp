@@ -42,7 +42,8 @@ StagePlan plan_stages(const Scene& scene, const SystemLayout& layout, bool stop_
     plan.after_step.push_back(Stage::BroadPhase);
     if (scene.contacts.model == ContactModel::Impulse) plan.after_step.push_back(Stage::Contacts);
   }
-  if (!layout.desc.self_slots.empty()) plan.after_step.push_back(Stage::SelfCollision);
+  if (!layout.desc.self_slots.empty() || !layout.desc.cloth_triangles.empty())
+    plan.after_step.push_back(Stage::SelfCollision);
   if (stop_when_unstable) plan.after_step.push_back(Stage::Check);
   return plan;
 }

@@ -18,7 +18,7 @@ enum class Stage {
   Fluid,          // SPH fluid: the density projection after the step
   BroadPhase,     // the contacts' grid where it is no longer exact; the count at frames
   Contacts,       // impulse contacts: the projection after the step
-  SelfCollision,  // cloth vertex-vertex, after the step
+  SelfCollision,  // cloth vertex-vertex and the triangles model, after the step
   Check,          // non-finite or runaway particles
 };
 inline constexpr std::size_t kStageKinds = 8;

@@ -7,7 +7,8 @@
 //     "total_mass": 0.2, "structural": { "stiffness": 5000, "damping": 1 },
 //     "shear": { ... }, "bend": { ..., "diagonal": false },
 //     "pins": [[0, 0], [0, 63]] | [vertex indices],
-//     "thickness": 0.005, "wind": [0, 0, 0], "drag": 0.0 }
+//     "thickness": 0.005, "wind": [0, 0, 0], "drag": 0.0,
+//     "self_collision": true | false | { "model": "spheres" | "triangles", "thickness": 0.002 } }
 //
 // A mesh is read here (scene/obj_file: faces are triangulated), so that its errors name
 // the key and the file, and a Cloth built in code needs no file at all.
@@ -17,6 +18,7 @@
 #include <cmath>
 
 #include "scene/obj_file.hpp"
+#include "scene/scene_names.hpp"
 #include "scene/scene_rules.hpp"
 #include "scene/scene_sections.hpp"
 
@@ -59,6 +61,24 @@ void read_mesh(const Node& node, const SceneContext& context, std::int64_t room,
   cloth.mesh_path = node.string();
   cloth.mesh_vertices = std::move(mesh.vertices);
   cloth.mesh_triangles = std::move(mesh.triangles);
+}
+
+// true / false, or an object choosing the model; `true` is the spheres model.
+void read_self_collision(const Node& node, Cloth& cloth) {
+  if (node.json().is_boolean()) {
+    cloth.self_collision = node.boolean();
+    return;
+  }
+  if (!node.json().is_object())
+    node.fail("must be true, false or {\"model\": \"spheres\" | \"triangles\", \"thickness\": m}, " + node.got());
+  const ObjectReader self(node, {"model", "thickness"});
+  cloth.self_collision = true;
+  cloth.self_collision_model = self.require("model").enumerated(scene_names::kSelfCollisionModels);
+  if (const auto thickness = self.find("thickness")) {
+    if (cloth.self_collision_model != SelfCollisionModel::Triangles)
+      thickness->fail("is for \"model\": \"triangles\" (spheres use the cloth's \"thickness\")");
+    cloth.self_collision_thickness = thickness->positive();
+  }
 }
 
 void read_pins(const Node& node, Cloth& cloth) {
@@ -108,7 +128,7 @@ Cloth parse_one_cloth(const Node& node, const SceneContext& context, std::int64_
   result.thickness = cloth.number_or("thickness", 0.0);
   result.wind = cloth.vec3_or("wind", result.wind);
   result.drag = cloth.number_or("drag", 0.0);
-  result.self_collision = cloth.boolean_or("self_collision", false);
+  if (const auto self = cloth.find("self_collision")) read_self_collision(*self, result);
   scene_rules::check_cloth_properties(result, node.path());
   std::sort(result.pins.begin(), result.pins.end());  // after the checks, whose messages name the pin as written
   return result;

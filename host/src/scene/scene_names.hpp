@@ -33,6 +33,11 @@ inline constexpr std::pair<const char*, AdaptiveMethod> kAdaptiveMethods[] = {
     {"step_doubling", AdaptiveMethod::StepDoubling},
 };
 
+inline constexpr std::pair<const char*, SelfCollisionModel> kSelfCollisionModels[] = {
+    {"spheres", SelfCollisionModel::Spheres},
+    {"triangles", SelfCollisionModel::Triangles},
+};
+
 inline constexpr std::pair<const char*, ContactModel> kContactModels[] = {
     {"impulse", ContactModel::Impulse},
     {"dem", ContactModel::Dem},

@@ -354,6 +354,8 @@ void check_cloth_properties(const Cloth& cloth, const std::string& path) {
   non_negative(cloth.thickness, at(path, "thickness"));
   finite(cloth.wind, at(path, "wind"));
   non_negative(cloth.drag, at(path, "drag"));
+  non_negative(cloth.self_collision_thickness, at(at(path, "self_collision"), "thickness"));
+  known(cloth.self_collision_model, scene_names::kSelfCollisionModels, at(at(path, "self_collision"), "model"));
 }
 
 void check_totals(const Scene& scene, std::int64_t max_particles) {
