@@ -35,7 +35,8 @@ file(GLOB DRAPE_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cp
 if(DRAPE_BENCH_SOURCES)
   add_executable(drape_bench ${DRAPE_BENCH_SOURCES})
   target_include_directories(drape_bench PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR})
-  target_link_libraries(drape_bench PRIVATE drape_tools drape_internal benchmark::benchmark)
+  # Eigen: bench_cloth_collision.cpp reads the cpu backend's triangle-collision report.
+  target_link_libraries(drape_bench PRIVATE drape_tools drape_internal benchmark::benchmark Eigen3::Eigen)
   # The garment rows (bench_mesh.cpp) run the shipped scenes/garment_drape.json.
   target_compile_definitions(drape_bench PRIVATE DRAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_compile_options(drape_bench PRIVATE ${DRAPE_WARNINGS})

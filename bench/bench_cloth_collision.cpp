@@ -5,9 +5,11 @@
 //   cloth_collision/triangles/<p>/10000   one Backend::resolve_cloth_triangle_collisions
 //                                          (proximity, CCD passes, impact zones if needed)
 // The state: a 100 × 100 sheet (spacing 1 cm, thickness 2.5 mm for both models) folded in
-// half, the upper half 2 mm above the lower with 1 mm of jitter and falling at 1 m/s, so
-// both layers are full of contacts. Counters: proximity pairs and first-pass impacts of
-// the triangles model. Registered at static initialisation beside bench_step.cpp's main().
+// half, the upper half landing on the lower at 2 m/s: 0.5 mm above it with ±1 mm of jitter
+// (so parts are already through, which the CCD must undo), the lower half with ±0.5 mm.
+// Each iteration starts from a fresh initialize (untimed), so the triangles model sweeps
+// from x − dt v as on a first call. Counters: the triangles model's proximity pairs,
+// first-pass impacts, passes with impacts and impact-zone rounds. Registered at static initialisation beside bench_step.cpp's main().
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -56,9 +58,9 @@ std::vector<Real4> folded_state(const SystemLayout& layout) {
       const bool upper = r >= kSide / 2;
       const double z = double(upper ? kSide - 1 - r : r) * kSpacing;
       s[slot][0] = double(col) * kSpacing + 5e-4 * u(rng);
-      s[slot][1] = (upper ? 2e-3 : 0.0) + 5e-4 * u(rng);
+      s[slot][1] = upper ? 5e-4 + 1e-3 * u(rng) : 5e-4 * u(rng);
       s[slot][2] = z + 5e-4 * u(rng);
-      s[static_cast<std::size_t>(n) + slot] = {0, upper ? -1.0 : 0.0, 0, 1};
+      s[static_cast<std::size_t>(n) + slot] = {0, upper ? -2.0 : 0.0, 0, 1};
     }
   return s;
 }
@@ -70,12 +72,13 @@ void collide(benchmark::State& st, SelfCollisionModel model, Precision p) {
   attach_cloth_self_collision(surfaces, layout.slot_of_id, layout.desc);
   attach_cloth_triangle_collision(surfaces, layout.slot_of_id, layout.desc);
   const auto backend = make_cpu_backend(p);
-  backend->initialize(layout.desc);
   const std::vector<Real4> start = folded_state(layout);
+  backend->initialize(layout.desc);
   auto state = backend->allocate(2 * layout.capacity);
   const bool triangles = model == SelfCollisionModel::Triangles;
   for (auto _ : st) {
     st.PauseTiming();
+    backend->initialize(layout.desc);
     backend->upload(*state, start);
     st.ResumeTiming();
     if (triangles)
