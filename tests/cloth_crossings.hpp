@@ -1,11 +1,12 @@
 // Counts edges of one part of the cloth passing through triangles of another: the check of
 // "no edge through a triangle" for the triangles model (tests/test_cloth_triangle_collision.cpp).
 // A crossing is decided by the signs of orientation determinants (the segment's ends on
-// opposite sides of the triangle's plane, the line through it inside all three edges);
-// touching and coplanar cases do not count.
+// opposite sides of the triangle's plane, each clear of it, the line through it inside all
+// three edges); touching and coplanar cases do not count.
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -21,7 +22,15 @@ inline double orient(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d)
 }
 
 inline bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const double sp = orient(a, b, c, p), sq = orient(a, b, c, q);
+  // The ends' heights over the plane, as orient / |(b − a) × (c − a)|, must each be clear of
+  // rounding (1e-6 of the segment's length): a segment lying in the plane has determinants
+  // of rounding with random signs, and is no crossing.
+  const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2], vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
+  const double nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
+  const double area2 = std::sqrt(nx * nx + ny * ny + nz * nz);
+  const double length = std::sqrt((q[0] - p[0]) * (q[0] - p[0]) + (q[1] - p[1]) * (q[1] - p[1]) + (q[2] - p[2]) * (q[2] - p[2]));
+  const double sp = orient(a, b, c, p), sq = orient(a, b, c, q), clear = 1e-6 * length * area2;
+  if (!(area2 > 0) || std::fabs(sp) <= clear || std::fabs(sq) <= clear) return false;
   if (!((sp > 0 && sq < 0) || (sp < 0 && sq > 0))) return false;
   const double e0 = orient(p, q, a, b), e1 = orient(p, q, b, c), e2 = orient(p, q, c, a);
   return (e0 > 0 && e1 > 0 && e2 > 0) || (e0 < 0 && e1 < 0 && e2 < 0);

@@ -32,6 +32,7 @@ using testing::empty_scene;
 using testing::exclusions_of;
 using testing::close_pairs;
 using testing::ClosePairs;
+using testing::folded_sheet;
 
 Cloth sheet(std::int64_t rows, std::int64_t cols, double spacing, Vec3 origin, Vec3 u, Vec3 v, double mass,
             double thickness, bool self_collision) {
@@ -46,36 +47,6 @@ Cloth sheet(std::int64_t rows, std::int64_t cols, double spacing, Vec3 origin, V
   c.structural = {1500, 0.1};
   c.shear = {300, 0.05};
   c.bend = {5, 0.01};
-  c.thickness = thickness;
-  c.self_collision = self_collision;
-  return c;
-}
-
-// A half-closed book (the mesh of scenes/fold.obj, smaller): a rows × cols sheet whose
-// columns 0 .. hinge lie flat just above the floor and whose columns past the hinge rise
-// back over them at `alpha_deg` (so the upper part is shorter and lands inside the lower
-// one). Under gravity the upper part falls onto the lower one: the sheet folds onto itself.
-// Thickness = spacing (vertex–vertex repulsion needs thickness above spacing/√2 to keep a
-// vertex from slipping between the vertices of another layer).
-Cloth folded_sheet(std::int64_t rows, std::int64_t cols, std::int64_t hinge, double alpha_deg, bool self_collision) {
-  const double sp = 0.02, thickness = 0.02, y0 = thickness + 0.002, a = alpha_deg * std::acos(-1.0) / 180.0;
-  Cloth c;
-  c.mesh_path = "folded_sheet (built in the test)";
-  for (std::int64_t r = 0; r < rows; ++r)
-    for (std::int64_t col = 0; col < cols; ++col) {
-      const double z = (static_cast<double>(r) - 0.5 * static_cast<double>(rows - 1)) * sp;
-      const double s = static_cast<double>(col - hinge) * sp;  // signed distance from the hinge
-      c.mesh_vertices.push_back(col <= hinge ? Vec3{s, y0, z} : Vec3{-s * std::cos(a), y0 + s * std::sin(a), z});
-    }
-  for (std::int64_t r = 0; r + 1 < rows; ++r)
-    for (std::int64_t col = 0; col + 1 < cols; ++col) {
-      const std::int64_t v = r * cols + col;
-      c.mesh_triangles.push_back({v, v + 1, v + cols + 1});
-      c.mesh_triangles.push_back({v, v + cols + 1, v + cols});
-    }
-  c.total_mass = 0.05;
-  c.structural = {1500, 0.1};
-  c.bend = {2, 0.01};
   c.thickness = thickness;
   c.self_collision = self_collision;
   return c;

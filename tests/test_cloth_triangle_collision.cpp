@@ -12,6 +12,7 @@
 
 #include "backend_matrix.hpp"
 #include "cloth_crossings.hpp"
+#include "fold_check.hpp"
 #include "backends/registry.hpp"
 #include "cpu_reference/cloth_ccd.hpp"
 #include "cpu_reference/cpu_backend.hpp"
@@ -296,6 +297,39 @@ TEST_P(ClothTriangleCollision, SheetsThrownOntoEachOtherNeverCrossAndRestApart) 
               "spheres %lld / %.2f mm\n",
               static_cast<long long>(tri.worst_crossings), 1e3 * tri.mean_gap,
               static_cast<long long>(spheres.worst_crossings), 1e3 * spheres.mean_gap);
+}
+
+// One sheet folded onto itself (tests/fold_check.hpp's half-closed book, 10 × 21, spacing
+// 2 cm, triangles model at its default h = 5 mm): at no step does an edge of the sheet pass
+// through one of its own triangles (pairs sharing a vertex aside), and it did fold.
+TEST_P(ClothTriangleCollision, SheetFoldedOntoItselfNeverCrossesItself) {
+  constexpr std::int64_t rows = 10, cols = 21, hinge = 11;
+  Scene s = empty_scene(4e-3, 100, Integrator::ImplicitEuler);
+  s.time.cg_tolerance = 1e-6;
+  s.time.cg_max_iterations = 200;
+  s.planes.push_back({{0, 0, 0}, {0, 1, 0}, 0.0, 0.5});
+  Cloth c = testing::folded_sheet(rows, cols, hinge, 30, true);
+  c.self_collision_model = SelfCollisionModel::Triangles;
+  s.cloths.push_back(c);
+  Scene expanded = s;
+  const ClothSurfaces surfaces = expand_cloths(expanded);
+  const double h = triangle_collision_thickness(c);
+  RunOptions o;
+  o.backend = BackendKind::Cpu;
+  o.precision = GetParam();
+  Simulation sim(s, o);
+  std::int64_t worst = 0, most_landed = 0;
+  std::vector<Vec3> x;
+  while (!sim.done()) {
+    sim.advance();
+    const ParticleSnapshot p = sim.particles();
+    x.assign(p.positions.begin(), p.positions.end());
+    worst = std::max(worst, testing::count_crossings(x, surfaces.triangles, surfaces.triangles));
+    most_landed = std::max(most_landed, testing::landed_on_the_other_half(p, cols, hinge, 4 * h));
+  }
+  EXPECT_EQ(worst, 0) << "an edge went through a triangle of the same sheet";
+  const std::int64_t upper = rows * (cols - hinge - 3);
+  EXPECT_GE(most_landed, upper * 9 / 10) << "of " << upper << ": the sheet did not fold onto itself";
 }
 
 // A cloth of two loose triangles: one pinned (the target, 10 cm across), one flying at it
