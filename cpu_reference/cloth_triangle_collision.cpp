@@ -312,15 +312,23 @@ TriangleCollisionReport resolve_triangle_collisions(ClothTriangleCollision& g, s
       u[static_cast<std::size_t>(d)] = static_cast<Real>(g.v[i][d]);
     }
   }
-  g.previous.resize(nv);
-  for (std::size_t i = 0; i < nv; ++i) {
-    const auto& x = s[static_cast<std::size_t>(g.vertex_slot[i])];
-    g.previous[i] = Point3(x[0], x[1], x[2]);  // as stored (rounded to Real)
-  }
-  g.has_previous = true;
+  restart_triangle_paths(g, s);  // as stored (rounded to Real)
   return report;
 }
 
+template <typename Real>
+void restart_triangle_paths(ClothTriangleCollision& g, const std::vector<Vec4Of<Real>>& s) {
+  if (!g.enabled()) return;
+  g.previous.resize(g.vertex_slot.size());
+  for (std::size_t i = 0; i < g.vertex_slot.size(); ++i) {
+    const auto& x = s[static_cast<std::size_t>(g.vertex_slot[i])];
+    g.previous[i] = Point3(x[0], x[1], x[2]);
+  }
+  g.has_previous = true;
+}
+
+template void restart_triangle_paths<float>(ClothTriangleCollision&, const std::vector<Vec4Of<float>>&);
+template void restart_triangle_paths<double>(ClothTriangleCollision&, const std::vector<Vec4Of<double>>&);
 template TriangleCollisionReport resolve_triangle_collisions<float>(ClothTriangleCollision&,
                                                                     std::vector<Vec4Of<float>>&, std::int64_t, double);
 template TriangleCollisionReport resolve_triangle_collisions<double>(ClothTriangleCollision&,

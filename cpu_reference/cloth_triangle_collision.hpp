@@ -1,7 +1,7 @@
 // Cloth triangle collision on the cpu reference (feature "cloth_triangle_collision",
 // docs/cloth_collision.md): Bridson, Fedkiw & Anderson 2002 over the step's path x0 -> x
 // of every cloth vertex whose cloth has "model": "triangles", x0 where the previous call
-// left the vertex (the first call after initialize: x − dt v).
+// or restart_triangle_paths left the vertex (neither yet: x − dt v).
 //   1. proximity: vertex–triangle and edge–edge pairs closer than the pair's thickness h at
 //      the end of the step (pairs sharing a vertex excluded) get an inelastic impulse that
 //      removes their approach, plus the repulsion of Bridson's stiff-spring limit, a
@@ -72,6 +72,10 @@ void triangle_collision_setup(ClothTriangleCollision& g, const ClothTriangleColl
 template <typename Real>
 TriangleCollisionReport resolve_triangle_collisions(ClothTriangleCollision& g, std::vector<Vec4Of<Real>>& state,
                                                     std::int64_t n, double dt);
+
+// The next call sweeps from the positions in `state` (Backend::restart_cloth_paths).
+template <typename Real>
+void restart_triangle_paths(ClothTriangleCollision& g, const std::vector<Vec4Of<Real>>& state);
 
 // The parts, for the tests: candidate detection at the current g.x0 / g.x1 and one impulse.
 std::vector<FeaturePair> find_proximities(ClothTriangleCollision& g);

@@ -1143,6 +1143,11 @@ void CpuBackend<Real>::resolve_cloth_triangle_collisions(DeviceVector& state_vec
 }
 
 template <typename Real>
+void CpuBackend<Real>::restart_cloth_paths(const DeviceVector& state_vec) {
+  restart_triangle_paths<Real>(triangle_collision_, as_cpu<Real>(state_vec).data);
+}
+
+template <typename Real>
 FluidReport CpuBackend<Real>::solve_fluid(DeviceVector& state_vec, double dt) {
   return solve_fluid_model<Real>(as_cpu<Real>(state_vec).data, desc_, radius_, dt, nullptr, &dfsph_warm_);
 }

@@ -95,6 +95,7 @@ class CpuBackend final : public Backend {
   void resolve_contacts(DeviceVector& state) override;
   void resolve_self_collisions(DeviceVector& state) override;
   void resolve_cloth_triangle_collisions(DeviceVector& state, double dt) override;
+  void restart_cloth_paths(const DeviceVector& state) override;
   // What the last resolve_cloth_triangle_collisions did (tests, bench).
   const TriangleCollisionReport& triangle_collision_report() const { return triangle_report_; }
   FluidReport solve_fluid(DeviceVector& state, double dt) override;

@@ -332,6 +332,35 @@ TEST_P(ClothTriangleCollision, SheetFoldedOntoItselfNeverCrossesItself) {
   EXPECT_GE(most_landed, upper * 9 / 10) << "of " << upper << ": the sheet did not fold onto itself";
 }
 
+// The sweep's start is the state a step begins from, so a state saved between steps and
+// restored continues bit for bit (the checkpoint holds no extra positions).
+TEST(ClothTriangleCollisionState, RestoredRunContinuesBitForBit) {
+  RunOptions o;
+  o.backend = BackendKind::Cpu;
+  const Scene scene = two_sheets(true);
+  auto thrown = [&](Simulation& sim) {
+    std::vector<std::int64_t> ids;
+    std::vector<Vec3> v;
+    for (std::int64_t id = 144; id < 288; ++id) {
+      ids.push_back(id);
+      v.push_back({0, -4, 0});
+    }
+    sim.set_velocities(ids, v);
+  };
+  Simulation a(scene, o);
+  thrown(a);
+  for (int k = 0; k < 4; ++k) a.advance();  // just before the first contacts and impacts (steps 5 to 9)
+  const std::string saved = a.save_state();
+  Simulation b(scene, o);
+  b.restore_state(saved);
+  for (int k = 0; k < 10; ++k) {
+    a.advance();
+    b.advance();
+    ASSERT_EQ(a.particles().positions, b.particles().positions) << "step " << a.step_index();
+    ASSERT_EQ(a.particles().velocities, b.particles().velocities) << "step " << a.step_index();
+  }
+}
+
 // A cloth of two loose triangles: one pinned (the target, 10 cm across), one flying at it
 // at 100 m/s (10 cm a step): its leading vertex would cross the target in the first step.
 Scene bullet_scene(bool collide) {

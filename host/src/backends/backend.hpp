@@ -594,9 +594,13 @@ class Backend {
   // Called after each step of size dt (after resolve_self_collisions) when
   // desc.cloth_triangles is not empty: the vertex–triangle and edge–edge proximity and
   // continuous collision passes of docs/cloth_collision.md over the step's path x0 -> x,
-  // x0 the positions the previous call left (the first call after initialize: x − dt v).
+  // x0 the positions the previous call or restart_cloth_paths left (neither yet: x − dt v).
   // Impulses change a vertex's velocity by Δv and its position by
   // dt Δv; they conserve momentum; pinned vertices do not move.
+  // The state's positions are where the cloth vertices are now, not where a step took
+  // them (a start, a resume, a host's move): the next call sweeps from them. Without it
+  // the first call after initialize() sweeps from x − dt v.
+  virtual void restart_cloth_paths(const DeviceVector& /*state*/) {}
   virtual void resolve_cloth_triangle_collisions(DeviceVector& /*state*/, double /*dt*/) {
     throw Error(ExitCode::BadInput, "backend " + name() +
                                         " does not support cloth_triangle_collision yet; use --backend cpu");

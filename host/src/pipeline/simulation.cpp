@@ -258,6 +258,7 @@ void Simulation::set_positions(const std::vector<std::int64_t>& ids, const std::
   for (std::size_t k = 0; k < slots.size(); ++k)
     for (std::size_t c = 0; c < 3; ++c) host[static_cast<std::size_t>(slots[k])][c] = positions[k][c];
   m.backend->upload(*m.state, host);
+  m.backend->restart_cloth_paths(*m.state);  // a move, not a step: nothing to sweep
   m.stepper->invalidate_cache();
   if (m.contacts) m.run_broad_phase();  // the grid must match the moved particles
 }
@@ -294,6 +295,7 @@ void Simulation::set_states(const std::vector<std::int64_t>& ids, const std::vec
     for (std::size_t c = 0; c < 3; ++c) host[static_cast<std::size_t>(m.n) + s][c] = velocities[k][c];
   }
   m.backend->upload(*m.state, host);
+  m.backend->restart_cloth_paths(*m.state);
   m.stepper->invalidate_cache();
   if (!m.contacts) return;
   // A kept grid (DEM with a skin) measures the moves since its build, whoever made them:

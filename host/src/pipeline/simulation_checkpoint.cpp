@@ -228,6 +228,7 @@ void Simulation::restore_state(const std::string& bytes) {
   if (!m.external && !force_ids.empty())
     m.external = std::make_unique<ExternalForces>(*m.backend, m.slots);
   if (m.external) m.external->set(force_ids, forces);
+  m.backend->restart_cloth_paths(*m.state);  // saved between steps: the next one sweeps from here
   m.stepper->invalidate_cache();
   if (cache) m.stepper->restore_cache(*cache);
   // Last: the grid's rebuild above forgets the guess, as a rebuild in the run would.

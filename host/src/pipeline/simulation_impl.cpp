@@ -76,6 +76,7 @@ Simulation::Impl::Impl(const Scene& s, const RunOptions& opts)
   state = backend->allocate(2 * n);
   next = backend->allocate(2 * n);
   backend->upload(*state, layout.initial_state);
+  backend->restart_cloth_paths(*state);
 
   if (time.adaptive()) {
     error = backend->allocate(2 * n);
