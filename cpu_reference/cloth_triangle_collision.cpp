@@ -51,18 +51,12 @@ Quad quad_of(const std::vector<Point3>& x, const std::array<std::int32_t, 4>& v)
 using Narrow = bool (*)(const ClothTriangleCollision& g, const std::array<std::int32_t, 4>& v, double h,
                         FeaturePair& out);
 
-bool proximity_vt(const ClothTriangleCollision& g, const std::array<std::int32_t, 4>& v, double h, FeaturePair& out) {
+// A pair closer than h at the end positions, its normal the closest points' difference.
+template <FeatureClosest (*Closest)(const Quad&)>
+bool proximity(const ClothTriangleCollision& g, const std::array<std::int32_t, 4>& v, double h, FeaturePair& out) {
   const Quad x = quad_of(g.x1, v);
-  const FeatureClosest near = vertex_triangle_closest(x);
+  const FeatureClosest near = Closest(x);
   if (!(near.distance < h && near.distance > kMinProximity * h)) return false;
-  out = {v, near.c, combine(near.c, x) / near.distance, h};
-  return true;
-}
-
-bool proximity_ee(const ClothTriangleCollision& g, const std::array<std::int32_t, 4>& v, double h, FeaturePair& out) {
-  const Quad x = quad_of(g.x1, v);
-  const FeatureClosest near = edge_edge_closest(x);
-  if (!(near.distance < h && near.distance > 0)) return false;
   out = {v, near.c, combine(near.c, x) / near.distance, h};
   return true;
 }
@@ -250,7 +244,7 @@ void triangle_collision_setup(ClothTriangleCollision& g, const ClothTriangleColl
 std::vector<FeaturePair> find_proximities(ClothTriangleCollision& g) {
   const std::vector<Point3> start = g.x0;
   g.x0 = g.x1;  // boxes around the end positions only
-  std::vector<FeaturePair> pairs = detect(g, 0.5, proximity_vt, proximity_ee, nullptr);
+  std::vector<FeaturePair> pairs = detect(g, 0.5, proximity<vertex_triangle_closest>, proximity<edge_edge_closest>, nullptr);
   g.x0 = start;
   return pairs;
 }
