@@ -14,7 +14,10 @@ bool SweptBoxGrid::cell_range(const Box3& b, std::array<std::int64_t, 3>& lo, st
   std::int64_t cells = 1;
   for (int d = 0; d < 3; ++d) {
     const double span = (b.hi[d] - b.lo[d]) / cell_;
-    if (!(std::isfinite(b.lo[d] / cell_) && std::isfinite(b.hi[d] / cell_) && span < kMaxCellsPerBox)) return false;
+    constexpr double kMaxCoordinate = 1e15;  // cells beyond are kept aside: the int64 casts below stay defined
+    if (!(std::fabs(b.lo[d] / cell_) < kMaxCoordinate && std::fabs(b.hi[d] / cell_) < kMaxCoordinate &&
+          span < kMaxCellsPerBox))
+      return false;
     lo[d] = static_cast<std::int64_t>(std::floor(b.lo[d] / cell_));
     hi[d] = static_cast<std::int64_t>(std::floor(b.hi[d] / cell_));
     cells *= hi[d] - lo[d] + 1;
