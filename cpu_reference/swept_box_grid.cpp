@@ -5,9 +5,11 @@
 
 namespace drape::reference {
 
-std::int64_t SweptBoxGrid::key(std::int64_t i, std::int64_t j, std::int64_t k) const {
-  constexpr std::int64_t kBias = 1 << 20, kMask = (1 << 21) - 1;  // 21 bits a coordinate, wrapping
-  return (((i + kBias) & kMask) << 42) | (((j + kBias) & kMask) << 21) | ((k + kBias) & kMask);
+std::size_t SweptBoxGrid::bucket(std::int64_t i, std::int64_t j, std::int64_t k) const {
+  // The hash of Teschner et al. 2003 (spatial hashing for deformable bodies).
+  const auto h = (static_cast<std::uint64_t>(i) * 73856093u) ^ (static_cast<std::uint64_t>(j) * 19349663u) ^
+                 (static_cast<std::uint64_t>(k) * 83492791u);
+  return static_cast<std::size_t>(h & (start_.size() - 2));  // start_ has buckets + 1 entries
 }
 
 bool SweptBoxGrid::cell_range(const Box3& b, std::array<std::int64_t, 3>& lo, std::array<std::int64_t, 3>& hi) const {
@@ -26,31 +28,40 @@ bool SweptBoxGrid::cell_range(const Box3& b, std::array<std::int64_t, 3>& lo, st
   return true;
 }
 
+template <typename Fn>
+void SweptBoxGrid::for_each_cell(const Box3& b, Fn&& fn) const {
+  std::array<std::int64_t, 3> lo{}, hi{};
+  if (!cell_range(b, lo, hi)) return;
+  for (auto i = lo[0]; i <= hi[0]; ++i)
+    for (auto j = lo[1]; j <= hi[1]; ++j)
+      for (auto k = lo[2]; k <= hi[2]; ++k) fn(bucket(i, j, k));
+}
+
 void SweptBoxGrid::build(const std::vector<Box3>& boxes, double min_cell) {
   boxes_ = boxes;
-  entries_.clear();
-  ranges_.clear();
   large_.clear();
   double side = 0;
   for (const Box3& b : boxes) side += std::max({b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]});
   cell_ = std::max(boxes.empty() ? 1.0 : side / static_cast<double>(boxes.size()), min_cell);
+  // Count the entries first, to size the buckets.
+  std::int64_t total = 0;
   std::array<std::int64_t, 3> lo{}, hi{};
   for (std::size_t n = 0; n < boxes.size(); ++n) {
     if (!cell_range(boxes[n], lo, hi)) {
       large_.push_back(static_cast<std::int32_t>(n));
       continue;
     }
-    for (auto i = lo[0]; i <= hi[0]; ++i)
-      for (auto j = lo[1]; j <= hi[1]; ++j)
-        for (auto k = lo[2]; k <= hi[2]; ++k) entries_.emplace_back(key(i, j, k), static_cast<std::int32_t>(n));
+    total += (hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1) * (hi[2] - lo[2] + 1);
   }
-  std::sort(entries_.begin(), entries_.end());
-  for (std::size_t e = 0; e < entries_.size();) {
-    std::size_t f = e;
-    while (f < entries_.size() && entries_[f].first == entries_[e].first) ++f;
-    ranges_.emplace(entries_[e].first, std::make_pair(static_cast<std::int32_t>(e), static_cast<std::int32_t>(f)));
-    e = f;
-  }
+  std::size_t buckets = 16;
+  while (buckets < 2 * static_cast<std::size_t>(total)) buckets *= 2;
+  start_.assign(buckets + 1, 0);
+  for (const Box3& b : boxes) for_each_cell(b, [&](std::size_t c) { ++start_[c + 1]; });
+  for (std::size_t c = 0; c < buckets; ++c) start_[c + 1] += start_[c];
+  entries_.resize(static_cast<std::size_t>(total));
+  std::vector<std::int32_t> fill(start_.begin(), start_.end() - 1);
+  for (std::size_t n = 0; n < boxes.size(); ++n)  // ascending n within a bucket
+    for_each_cell(boxes[n], [&](std::size_t c) { entries_[static_cast<std::size_t>(fill[c]++)] = static_cast<std::int32_t>(n); });
 }
 
 void SweptBoxGrid::query(const Box3& q, std::vector<std::int32_t>& out, std::vector<std::int32_t>& stamp,
@@ -66,13 +77,9 @@ void SweptBoxGrid::query(const Box3& q, std::vector<std::int32_t>& out, std::vec
   if (!cell_range(q, lo, hi)) {  // a huge query: every box
     for (std::size_t n = 0; n < boxes_.size(); ++n) consider(static_cast<std::int32_t>(n));
   } else {
-    for (auto i = lo[0]; i <= hi[0]; ++i)
-      for (auto j = lo[1]; j <= hi[1]; ++j)
-        for (auto k = lo[2]; k <= hi[2]; ++k) {
-          const auto it = ranges_.find(key(i, j, k));
-          if (it == ranges_.end()) continue;
-          for (auto e = it->second.first; e < it->second.second; ++e) consider(entries_[static_cast<std::size_t>(e)].second);
-        }
+    for_each_cell(q, [&](std::size_t c) {
+      for (auto e = start_[c]; e < start_[c + 1]; ++e) consider(entries_[static_cast<std::size_t>(e)]);
+    });
   }
   std::sort(out.begin() + static_cast<std::ptrdiff_t>(first), out.end());
 }

@@ -8,8 +8,6 @@
 
 #include <array>
 #include <cstdint>
-#include <unordered_map>
-#include <utility>
 #include <vector>
 
 namespace drape::reference {
@@ -34,13 +32,17 @@ class SweptBoxGrid {
  private:
   // Boxes over this many cells are kept aside and tested against every query.
   static constexpr std::int64_t kMaxCellsPerBox = 4096;
-  std::int64_t key(std::int64_t i, std::int64_t j, std::int64_t k) const;
+  // Cells are hashed into buckets (a power of two, at least twice the entries); cells that
+  // share a bucket only cost box tests, since every candidate's box is tested.
+  std::size_t bucket(std::int64_t i, std::int64_t j, std::int64_t k) const;
   bool cell_range(const Box3& b, std::array<std::int64_t, 3>& lo, std::array<std::int64_t, 3>& hi) const;
+  template <typename Fn>
+  void for_each_cell(const Box3& b, Fn&& fn) const;  // false when the box is kept aside
 
   double cell_ = 1.0;
   std::vector<Box3> boxes_;
-  std::vector<std::pair<std::int64_t, std::int32_t>> entries_;  // (cell key, box), sorted
-  std::unordered_map<std::int64_t, std::pair<std::int32_t, std::int32_t>> ranges_;  // key -> [begin, end)
+  std::vector<std::int32_t> start_;    // per bucket, counting-sorted: [start_[b], start_[b + 1])
+  std::vector<std::int32_t> entries_;  // boxes by bucket, ascending within one
   std::vector<std::int32_t> large_;
 };
 
