@@ -446,6 +446,56 @@ TEST_P(ClothTriangleCollision, CollisionPassConservesMomentum) {
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(p1[k], p0[k], tol) << k;
 }
 
+// The impact zones alone (no impulse passes): the two flat layers' paths cross (the upper
+// sheet ends 3 mm under the lower one, from 7 mm over it at x − dt v), and the zones leave
+// every upper vertex over its lower neighbour, with Σ m v kept (a zone moves by its
+// mass-weighted mean displacement).
+TEST(ClothTriangleCollisionZones, ZonesAloneKeepTheLayersApart) {
+  Scene scene = two_sheets(true);
+  const ClothSurfaces surfaces = expand_cloths(scene);
+  SystemLayout layout = build_system(scene, Precision::Float64);
+  attach_cloth_triangle_collision(surfaces, layout.slot_of_id, layout.desc);
+  layout.desc.cloth_triangles.ccd_passes = 0;
+  const std::int64_t n = layout.capacity, vertices = 2 * scene.cloths[0].vertex_count();
+  const double dt = 2e-3;
+  std::vector<Real4> start = layout.initial_state;
+  std::vector<Vec3> x0(static_cast<std::size_t>(vertices)), x1(x0.size());
+  for (std::int64_t id = 0; id < vertices; ++id) {
+    const auto slot = static_cast<std::size_t>(layout.slot_of_id[static_cast<std::size_t>(id)]);
+    const bool upper = id >= vertices / 2;
+    start[slot][1] = upper ? 0.001 : 0.004;  // the upper sheet ends 3 mm under the lower
+    start[static_cast<std::size_t>(n) + slot] = {0, upper ? -4.0 : 1.0, 0, 1};
+    for (int k = 0; k < 3; ++k) {
+      x1[static_cast<std::size_t>(id)][k] = start[slot][static_cast<std::size_t>(k)];
+      x0[static_cast<std::size_t>(id)][k] = start[slot][static_cast<std::size_t>(k)] -
+                                            dt * start[static_cast<std::size_t>(n) + slot][static_cast<std::size_t>(k)];
+    }
+  }
+  ASSERT_EQ(testing::count_crossings(x0, surfaces.triangles, surfaces.triangles), 0) << "the start is clean";
+  const auto backend = make_cpu_backend(Precision::Float64);
+  backend->initialize(layout.desc);
+  auto state = backend->allocate(2 * n);
+  backend->upload(*state, start);
+  backend->resolve_cloth_triangle_collisions(*state, dt);
+  std::vector<Real4> end;
+  backend->download(*state, end);
+  const auto& report = dynamic_cast<const reference::CpuBackend<double>&>(*backend).triangle_collision_report();
+  EXPECT_GT(report.zone_rounds, 0);
+  EXPECT_EQ(report.unresolved, 0);
+  double p0 = 0, p1 = 0;
+  for (std::int64_t id = 0; id < vertices; ++id) {
+    const auto slot = static_cast<std::size_t>(layout.slot_of_id[static_cast<std::size_t>(id)]);
+    const bool upper = id >= vertices / 2;
+    p0 += start[static_cast<std::size_t>(n) + slot][1] / start[slot][3];
+    p1 += end[static_cast<std::size_t>(n) + slot][1] / start[slot][3];
+    if (upper) {
+      const std::size_t below = layout.slot_of_id[static_cast<std::size_t>(id - vertices / 2)];
+      EXPECT_GT(end[slot][1], end[below][1] - 1e-12) << "upper vertex " << id << " ended under the lower sheet";
+    }
+  }
+  EXPECT_NEAR(p1, p0, 1e-12 * std::fabs(p0));
+}
+
 INSTANTIATE_TEST_SUITE_P(Precisions, ClothTriangleCollision, ::testing::Values(Precision::Float64, Precision::Float32),
                          [](const ::testing::TestParamInfo<Precision>& p) { return std::string(to_string(p.param)); });
 
