@@ -133,6 +133,11 @@ std::vector<std::string> Simulation::stage_list() const {
                                  "hashed grid, {} Jacobi iteration(s), pairs within {} rings of the rest mesh skipped",
                                  impl_->layout.desc.self_slots.size(), impl_->layout.desc.self_collision_iterations,
                                  kSelfExclusionRings));
+  if (!impl_->layout.desc.cloth_triangles.empty())
+    stages.push_back(fmt::format("self-collision (triangles): {} cloth triangles, vertex–triangle and edge–edge "
+                                 "proximity, then continuous collision detection ({} passes, then impact zones)",
+                                 impl_->layout.desc.cloth_triangles.triangles.size(),
+                                 impl_->layout.desc.cloth_triangles.ccd_passes));
   stages.push_back("check: non-finite or runaway particles");
   return stages;
 }
@@ -253,6 +258,7 @@ void Simulation::set_positions(const std::vector<std::int64_t>& ids, const std::
   for (std::size_t k = 0; k < slots.size(); ++k)
     for (std::size_t c = 0; c < 3; ++c) host[static_cast<std::size_t>(slots[k])][c] = positions[k][c];
   m.backend->upload(*m.state, host);
+  m.backend->restart_cloth_paths(*m.state);  // a move, not a step: nothing to sweep
   m.stepper->invalidate_cache();
   if (m.contacts) m.run_broad_phase();  // the grid must match the moved particles
 }
@@ -289,6 +295,7 @@ void Simulation::set_states(const std::vector<std::int64_t>& ids, const std::vec
     for (std::size_t c = 0; c < 3; ++c) host[static_cast<std::size_t>(m.n) + s][c] = velocities[k][c];
   }
   m.backend->upload(*m.state, host);
+  m.backend->restart_cloth_paths(*m.state);
   m.stepper->invalidate_cache();
   if (!m.contacts) return;
   // A kept grid (DEM with a skin) measures the moves since its build, whoever made them:
