@@ -37,7 +37,7 @@ inline Scene everything_scene(Integrator integrator, std::int64_t steps) {
   s.particles.push_back(particles_at({{-0.6, 0.5, 0.0}, {0.6, 0.3, 0.1}, {0.0, 1.5, 0.05}},
                                      {{3.0, 0.0, 0.0}, {-2.0, 1.0, 0.0}, {0.0, -4.0, 0.0}}, 0.02, 0.03));
   s.planes.push_back({{0, 0, 0}, {0, 1, 0}, 0.5, 0.2});
-  s.spheres.push_back({{0, 0.45, 0}, 0.25, 0.7, 0.1});
+  s.spheres.push_back({{0, 0.45, 0}, 0.25, 0.7, 0.1, {}});
   Emitter e;
   e.position = {0.3, 0.2, -0.3};
   e.direction = {0, 1, 0};

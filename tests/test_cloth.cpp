@@ -564,8 +564,8 @@ Scene draped_scene(bool with_box) {
   Scene s = empty_scene(5e-3, 160, Integrator::ImplicitEuler);
   s.time.cg_tolerance = 1e-6;
   s.planes.push_back({{0, 0, 0}, {0, 1, 0}, 0.0, 0.4});
-  s.spheres.push_back({{0, 0.3, 0}, 0.2, 0.0, 0.3});
-  if (with_box) s.boxes.push_back({{0.35, 0.1, 0.0}, {0.1, 0.1, 0.3}, 0.0, 0.3});
+  s.spheres.push_back({{0, 0.3, 0}, 0.2, 0.0, 0.3, {}});
+  if (with_box) s.boxes.push_back({{0.35, 0.1, 0.0}, {0.1, 0.1, 0.3}, 0.0, 0.3, {1, 0, 0, 0}, {}});
   Cloth c = grid_cloth(12, 12, 0.06, {-0.33, 0.55, -0.33}, {1, 0, 0}, {0, 0, 1}, 0.2, {800, 0.1}, {200, 0.05}, {20, 0.01});
   c.thickness = 0.01;
   s.cloths.push_back(c);
@@ -601,7 +601,7 @@ TEST_P(ClothBackend, NoVertexEntersABox) {
 TEST_P(ClothBackend, BoxesStopParticlesAtAnySpeed) {
   SKIP_WITHOUT(kFeatureBoxes);
   Scene s = empty_scene(1e-3, 200, Integrator::SymplecticEuler);
-  s.boxes.push_back({{0, 0, 0}, {1, 0.01, 1}, 0.5, 0.0});
+  s.boxes.push_back({{0, 0, 0}, {1, 0.01, 1}, 0.5, 0.0, {1, 0, 0, 0}, {}});
   s.time.steps = 600;
   s.particles.push_back(particles_at({{0, 0.5, 0}, {0.2, 0.05, 0}, {-0.9, 0.1, 0.5}}, {{0, -1e5, 0}, {0, 0, 0}, {3e3, -1e3, 0}},
                                      0.1, 0.005));

@@ -124,7 +124,9 @@ TEST_P(DeviceNeighbourList, ListedForcesAreTheCellScansWithinTheMargin) {
   expect_same_values(GetParam(), listed.deriv, scanned.deriv, "derivative");
   expect_same_values(GetParam(), listed.stepped, scanned.stepped, "symplectic step");
   EXPECT_EQ(scanned.listed, 0) << "neighbour_list false never reads a list";
-  if (has_device_list(GetParam().backend)) EXPECT_EQ(listed.listed, 2) << "both evaluations read the list";
+  if (has_device_list(GetParam().backend)) {
+    EXPECT_EQ(listed.listed, 2) << "both evaluations read the list";
+  }
 }
 
 TEST_P(DeviceNeighbourList, PastTheMarginTheCellsAreScanned) {
@@ -143,7 +145,9 @@ TEST_P(DeviceNeighbourList, OverflowingRowsScanTheirCells) {
   DRAPE_OR_SKIP(scanned = evaluate(GetParam(), lattice(4, 0.4, false), 1.0));
   expect_same_values(GetParam(), listed.deriv, scanned.deriv, "derivative");
   expect_same_values(GetParam(), listed.stepped, scanned.stepped, "symplectic step");
-  if (has_device_list(GetParam().backend)) EXPECT_EQ(listed.listed, 2);
+  if (has_device_list(GetParam().backend)) {
+    EXPECT_EQ(listed.listed, 2);
+  }
 }
 
 TEST_P(DeviceNeighbourList, PipelineRunIsTheSameWithAndWithoutTheList) {

@@ -233,10 +233,10 @@ TEST_P(FusedOps, SymplecticCollideStepEqualsStepThenCollide) {
     Scene scene = dem ? dem_scene(false) : windy_cloth_scene();
     scene.planes.push_back({{0, 0.33, 0}, {0, 1, 0}, 0.4, 0.3});
     scene.planes.push_back({{0.15, 0, 0}, {-1, 0, 0}, 0.9, 0.0});
-    scene.spheres.push_back({dem ? Vec3{0.08, 0.38, 0.08} : Vec3{0.0, 1.2, 0.0}, dem ? 0.03 : 0.35, 0.5, 0.2});
+    scene.spheres.push_back({dem ? Vec3{0.08, 0.38, 0.08} : Vec3{0.0, 1.2, 0.0}, dem ? 0.03 : 0.35, 0.5, 0.2, {}});
     System probe = build(GetParam(), scene);
     if (probe.backend->supports(kFeatureBoxes))
-      scene.boxes.push_back({dem ? Vec3{0.02, 0.4, 0.14} : Vec3{0.3, 1.0, 0.2}, {0.03, 0.02, 0.04}, 0.3, 0.1});
+      scene.boxes.push_back({dem ? Vec3{0.02, 0.4, 0.14} : Vec3{0.3, 1.0, 0.2}, {0.03, 0.02, 0.04}, 0.3, 0.1, {1, 0, 0, 0}, {}});
     System sys = build(GetParam(), scene);
     Backend& b = *sys.backend;
     const std::int64_t n = sys.layout.capacity;

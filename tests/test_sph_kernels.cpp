@@ -108,7 +108,9 @@ TEST_P(SphKernels, WallDepthTermEqualsTheLatticeBehindIt) {
     const V3 closed = solid.hydrostatic(g);
     EXPECT_LT((closed - lattice).norm(), 2e-3 * lattice.norm() + 1e-9) << "d = " << d << ": " << closed.transpose()
                                                                       << " against " << lattice.transpose();
-    if (d < s) EXPECT_GT(lattice.norm(), 0.05 * g.norm()) << "the wall carries a real share at d = " << d;
+    if (d < s) {
+      EXPECT_GT(lattice.norm(), 0.05 * g.norm()) << "the wall carries a real share at d = " << d;
+    }
   }
 }
 

@@ -27,8 +27,12 @@ TEST(RankCheckpoint, ARestoredRunContinuesBitwiseAsTheCheckpointedOne) {
     saved = run.checkpoint_state();
     rebalances_at_save = run.rebalances();
   });
-  if (run.rank() == 0) EXPECT_LT(a.worst, 1e-10);
-  if (run.ranks() > 1) EXPECT_GE(rebalances_at_save, 1) << "the saved boxes must be a re-cut";
+  if (run.rank() == 0) {
+    EXPECT_LT(a.worst, 1e-10);
+  }
+  if (run.ranks() > 1) {
+    EXPECT_GE(rebalances_at_save, 1) << "the saved boxes must be a re-cut";
+  }
   ASSERT_FALSE(saved.empty());
 
   DecomposedSimulation resumed(scene, {}, MPI_COMM_WORLD);
@@ -65,8 +69,9 @@ TEST(RankCheckpoint, BytesThatAreNotThisRanksCheckpointStopEveryRank) {
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ExitCode::BadInput);
     EXPECT_EQ(resumed.failed_rank(), resumed.ranks() - 1);
-    if (resumed.rank() == resumed.failed_rank())
+    if (resumed.rank() == resumed.failed_rank()) {
       EXPECT_NE(std::string(e.what()).find("not a decomposed run's state"), std::string::npos) << e.what();
+    }
   }
 }
 

@@ -249,11 +249,14 @@ int run(MpiRunRequest req, MPI_Comm comm) {
   if (code != 0) return code;
   const std::int64_t bytes = mpi::allreduce_sum(comm, sim->halo().bytes_sent);
   const std::int64_t ghosts = mpi::allreduce_sum(comm, sim->halo().ghosts);
+  // Only what is there: no frame files with --format none.
+  const std::string frames_written =
+      format == FrameFormat::None ? std::string() : fmt::format("{} {} frame(s), ", frame_index, to_string(format));
   if (me == 0 && !req.quiet)
     fmt::print("drape: {} steps, t = {:g} s on {} ranks ({} halo rebuilds, {} rebalances, imbalance {:.3f}, {} ghosts "
-               "now, {:.3g} MB exchanged), {} {} frame(s), stats.json written to {}\n",
+               "now, {:.3g} MB exchanged), {}stats.json written to {}\n",
                sim->step_index(), sim->time(), sim->ranks(), sim->halo().rebuilds, sim->rebalances(),
-               sim->imbalance(), ghosts, bytes * 1e-6, frame_index, to_string(format), req.out_dir);
+               sim->imbalance(), ghosts, bytes * 1e-6, frames_written, req.out_dir);
   return 0;
 }
 
