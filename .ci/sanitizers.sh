@@ -40,7 +40,7 @@ flags="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-fr
 # shellcheck disable=SC2086  # DRAPE_SANITIZER_CMAKE_ARGS is a list of arguments
 # CMAKE_*_FLAGS_DEBUG emptied: Debug's own -g would come after -g1 and undo it.
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_C_FLAGS_DEBUG="" -DCMAKE_CXX_FLAGS_DEBUG="" \
-  -DDRAPE_CLI_COMPILE_OPTIONS=-O0 -DDRAPE_TEST_COMPILE_OPTIONS=-O0 \
+  -DDRAPE_CLI_COMPILE_OPTIONS=-O0 \
   -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" \
   -DDRAPE_ENABLE_CUDA=OFF -DDRAPE_BUILD_BENCH=OFF -DDRAPE_BUILD_PYTHON=OFF -DDRAPE_BUILD_LONG_TESTS=OFF ${DRAPE_SANITIZER_CMAKE_ARGS:-}

@@ -7,7 +7,5 @@ if ! command -v nvcc >/dev/null 2>&1 && [ -x /usr/local/cuda/bin/nvcc ]; then
   export PATH="/usr/local/cuda/bin:$PATH"
 fi
 if [ ! -f build/build.ninja ]; then
-  # The tests' own sources at -O1 (the libraries they test keep Release's -O3): a third
-  # less to compile, most of the build.
-  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DDRAPE_TEST_COMPILE_OPTIONS=-O1 "$@"
+  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release "$@"
 fi

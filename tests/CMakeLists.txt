@@ -9,11 +9,7 @@ target_include_directories(drape_tests PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${
 target_link_libraries(drape_tests PRIVATE drape_tools drape_internal GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
 # The OpenMP runtime only (omp_set_num_threads: results on 1 and 2 threads), no -fopenmp.
 target_link_libraries(drape_tests PRIVATE ${OpenMP_CXX_LIBRARIES})
-# Extra options for the tests' own sources (the code under test is in the libraries, built
-# with the project's flags): scripts/configure.sh passes -O1, .ci/sanitizers.sh -O0; the
-# test files then compile in about 0.7 of the time, most of the suite's build.
-set(DRAPE_TEST_COMPILE_OPTIONS "" CACHE STRING "extra compile options for the tests' own sources")
-target_compile_options(drape_tests PRIVATE ${DRAPE_WARNINGS} ${DRAPE_TEST_COMPILE_OPTIONS})
+target_compile_options(drape_tests PRIVATE ${DRAPE_WARNINGS})
 target_compile_definitions(drape_tests PRIVATE
   DRAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DRAPE_CLI_PATH="$<TARGET_FILE:drape_cli>")
 add_dependencies(drape_tests drape_cli)
@@ -28,7 +24,7 @@ if(DRAPE_LONG_TEST_SOURCES AND DRAPE_BUILD_LONG_TESTS)
   add_executable(drape_long_tests ${DRAPE_LONG_TEST_SOURCES})
   target_include_directories(drape_long_tests PRIVATE ${PROJECT_SOURCE_DIR}/host/src ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(drape_long_tests PRIVATE drape_tools drape_internal GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json fmt::fmt Eigen3::Eigen)
-  target_compile_options(drape_long_tests PRIVATE ${DRAPE_WARNINGS} ${DRAPE_TEST_COMPILE_OPTIONS})
+  target_compile_options(drape_long_tests PRIVATE ${DRAPE_WARNINGS})
   target_compile_definitions(drape_long_tests PRIVATE
     DRAPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DRAPE_CLI_PATH="$<TARGET_FILE:drape_cli>")
   gtest_discover_tests(drape_long_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS long TIMEOUT 3600)
@@ -80,7 +76,7 @@ if(DRAPE_HAVE_MPI)
   file(GLOB DRAPE_MPI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpi/*.cpp)
   add_executable(drape_mpi_tests ${DRAPE_MPI_TEST_SOURCES})
   target_link_libraries(drape_mpi_tests PRIVATE drape_mpi GTest::gtest fmt::fmt)
-  target_compile_options(drape_mpi_tests PRIVATE ${DRAPE_WARNINGS} ${DRAPE_TEST_COMPILE_OPTIONS})
+  target_compile_options(drape_mpi_tests PRIVATE ${DRAPE_WARNINGS})
   target_compile_definitions(drape_mpi_tests PRIVATE DRAPE_MPI_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}/mpi")
   add_dependencies(drape_tests drape_mpi_tests)
   add_test(NAME mpi_decomposition
