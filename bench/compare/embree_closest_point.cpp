@@ -28,6 +28,7 @@
 
 #include "cpu_reference/triangle_bvh.hpp"
 #include "drape/scene_io.hpp"
+#include "scene/mesh_geometry.hpp"
 
 namespace {
 
@@ -77,32 +78,14 @@ Soup random_soup(std::size_t count, std::uint32_t seed) {
 }
 
 Soup scene_mesh(const char* scene_file) {
-  const Scene s = load_scene_file(std::filesystem::path(DRAPE_SOURCE_DIR) / "scenes" / scene_file);
-  const MeshCollider& m = s.meshes.at(0);
-  Soup out;
-  for (const auto& t : m.triangles)
-    out.push_back({m.vertices[static_cast<std::size_t>(t[0])], m.vertices[static_cast<std::size_t>(t[1])],
-                   m.vertices[static_cast<std::size_t>(t[2])]});
-  return out;
+  return world_triangles(load_scene_file(std::filesystem::path(DRAPE_SOURCE_DIR) / "scenes" / scene_file).meshes.at(0));
 }
 
-struct Extent {
-  Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
-  double diagonal() const { return std::sqrt(std::pow(hi[0] - lo[0], 2) + std::pow(hi[1] - lo[1], 2) + std::pow(hi[2] - lo[2], 2)); }
-};
-
-Extent bounds(const Soup& soup) {
-  Extent b;
-  for (const auto& t : soup)
-    for (const Vec3& x : t)
-      for (int a = 0; a < 3; ++a) {
-        b.lo[a] = std::min(b.lo[a], x[a]);
-        b.hi[a] = std::max(b.hi[a], x[a]);
-      }
-  return b;
+double diagonal(const Bounds& b) {
+  return std::sqrt(std::pow(b.hi[0] - b.lo[0], 2) + std::pow(b.hi[1] - b.lo[1], 2) + std::pow(b.hi[2] - b.lo[2], 2));
 }
 
-std::vector<Point3> query_points(const Extent& b, std::size_t count, std::uint32_t seed) {
+std::vector<Point3> query_points(const Bounds& b, std::size_t count, std::uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-0.05, 1.05);
   std::vector<Point3> out;
@@ -192,7 +175,7 @@ int main(int argc, char** argv) {
   long disagreements = 0;
   const std::size_t count = 20000;
   for (const NamedMesh& m : meshes) {
-    const Extent box = bounds(m.triangles);
+    const Bounds box = bounds_of(m.triangles);
     const std::vector<Point3> points = query_points(box, count, 11);
     reference::TriangleBvh bvh;
     const double drape_build = fastest_seconds(repeats, [&] { bvh = reference::build_triangle_bvh(m.triangles); });
@@ -203,7 +186,7 @@ int main(int argc, char** argv) {
       embree_build = std::min(embree_build, std::chrono::duration<double>(Clock::now() - t0).count());
     }
     const EmbreeScene embree(m.triangles);
-    for (const double radius : {0.02 * box.diagonal(), 2.0 * box.diagonal()}) {
+    for (const double radius : {0.02 * diagonal(box), 2.0 * diagonal(box)}) {
       std::vector<double> drape_d(count), embree_d(count);
       const double t_drape = fastest_seconds(repeats, [&] {
         for (std::size_t i = 0; i < count; ++i) {
@@ -233,7 +216,7 @@ int main(int argc, char** argv) {
         const double a = drape_d[i], b = embree_d[i];
         const bool both = a >= 0 && b >= 0;
         const bool at_edge = std::max(a, b) > radius * (1 - 1e-6);
-        if (both ? std::abs(a - b) > 1e-6 * box.diagonal() : (a >= 0) != (b >= 0) && !at_edge) ++differ;
+        if (both ? std::abs(a - b) > 1e-6 * diagonal(box) : (a >= 0) != (b >= 0) && !at_edge) ++differ;
       }
       disagreements += differ;
       std::printf("%-13s %9zu %10.3g %11.1f %11.1f %7.2fx %10.2f ms %10.2f ms %9ld\n", m.name.c_str(),
